@@ -1,0 +1,261 @@
+"""Loading and checking the YAML files in ``configs/``.
+
+A leaf module shared by the three packages (simulator, autopilot, gcs_tools): it imports nothing
+else of the project. Every error names the file and the key, so a user sees what to fix instead of a
+traceback from deep inside the code that first used the value.
+"""
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+__all__ = [
+    "ConfigError",
+    "VehicleParams",
+    "Scenario",
+    "configs_dir",
+    "load_yaml",
+    "require",
+    "load_vehicle",
+    "load_controller",
+    "load_scenario",
+    "scenario_names",
+]
+
+
+class ConfigError(ValueError):
+    """A configuration file is missing, malformed, or has a missing or mistyped key.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file at fault.
+    key : str or None
+        The dotted key at fault (``None`` when the whole file is).
+    message : str
+        What is wrong and, where it helps, what to do.
+    """
+
+    def __init__(self, path: str | Path, key: str | None, message: str):
+        self.path = str(path)
+        self.key = key
+        where = f"{self.path}: {key}" if key else self.path
+        super().__init__(f"{where}: {message}")
+
+
+def configs_dir() -> Path:
+    """The ``configs/`` folder: ``$DOBC_CONFIGS`` if set, else the one beside the packages."""
+    env = os.environ.get("DOBC_CONFIGS")
+    path = Path(env) if env else Path(__file__).resolve().parent.parent / "configs"
+    if not path.is_dir():
+        raise ConfigError(path, None, "configs folder not found; set DOBC_CONFIGS or install the "
+                          "project with 'pip install -e .' from its checkout")
+    return path
+
+
+def load_yaml(path: str | Path) -> dict:
+    """Read a YAML file whose top level is a mapping."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(path, None, f"cannot read: {exc.strerror or exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        line = f" at line {mark.line + 1}" if mark is not None else ""
+        raise ConfigError(path, None, f"not valid YAML{line}") from None
+    if not isinstance(data, dict):
+        raise ConfigError(path, None, "top level must be a mapping of keys to values")
+    return data
+
+
+def require(mapping: Any, key: str, path: str | Path, kind: type = float, prefix: str = "",
+            default: Any = ...) -> Any:
+    """Return ``mapping[key]`` converted to ``kind``, or raise a :class:`ConfigError`.
+
+    ``prefix`` is the dotted path of ``mapping`` inside the file, used in the message. A
+    ``default`` makes the key optional.
+    """
+    dotted = f"{prefix}.{key}" if prefix else key
+    if not isinstance(mapping, dict):
+        raise ConfigError(path, prefix or None, "must be a mapping")
+    if key not in mapping:
+        if default is not ...:
+            return default
+        raise ConfigError(path, dotted, "missing key")
+    value = mapping[key]
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ConfigError(path, dotted, f"must be a number, got {value!r}")
+        value = float(value)
+        if not math.isfinite(value):
+            raise ConfigError(path, dotted, f"must be finite, got {value!r}")
+        return value
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(path, dotted, f"must be an integer, got {value!r}")
+        return value
+    if not isinstance(value, kind):
+        raise ConfigError(path, dotted, f"must be a {kind.__name__}, got {value!r}")
+    return value
+
+
+def _reject_unknown(mapping: dict, known: set[str], path: str | Path, prefix: str = "") -> None:
+    unknown = sorted(set(mapping) - known)
+    if unknown:
+        dotted = f"{prefix}.{unknown[0]}" if prefix else unknown[0]
+        raise ConfigError(path, dotted, f"unknown key (known: {', '.join(sorted(known))})")
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Physical parameters of the quadrotor (Table A1), SI units."""
+
+    m: float
+    l: float
+    k_f: float
+    kappa: float
+    ix: float
+    iy: float
+    iz: float
+    g: float
+    j: float
+    t_rot: float
+    omega_min: float
+    omega_max: float
+    u1_min: float
+    u1_max: float
+    tau_min: float
+    tau_max: float
+
+
+def load_vehicle(path: str | Path | None = None) -> VehicleParams:
+    """Load vehicle parameters; the default is ``configs/vehicle/crazyflie2.yaml``."""
+    path = Path(path) if path else configs_dir() / "vehicle" / "crazyflie2.yaml"
+    data = load_yaml(path)
+    names = {f.name for f in fields(VehicleParams)}
+    _reject_unknown(data, names, path)
+    values = {name: require(data, name, path) for name in names}
+    params = VehicleParams(**values)
+    for name in ("m", "l", "k_f", "kappa", "ix", "iy", "iz", "g", "t_rot", "omega_max"):
+        if getattr(params, name) <= 0.0:
+            raise ConfigError(path, name, "must be positive")
+    for low, high in (("omega_min", "omega_max"), ("u1_min", "u1_max"), ("tau_min", "tau_max")):
+        if getattr(params, low) >= getattr(params, high):
+            raise ConfigError(path, low, f"must be below {high}")
+    return params
+
+
+def load_controller(path: str | Path | None = None) -> dict:
+    """Load controller gains: one file, or every ``*.yaml`` of ``configs/controllers``.
+
+    A folder gives ``{file stem: contents}``; a single file gives its contents. The flight
+    controller checks the keys it needs (it knows them; this loader does not).
+    """
+    path = Path(path) if path else configs_dir() / "controllers"
+    if path.is_dir():
+        files = sorted(path.glob("*.yaml"))
+        if not files:
+            raise ConfigError(path, None, "no *.yaml controller files in this folder")
+        return {f.stem: load_yaml(f) | {"__file__": str(f)} for f in files}
+    return load_yaml(path) | {"__file__": str(path)}
+
+
+SCENARIO_KINDS = ("attitude", "waypoint", "trajectory")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One of the paper's missions as data (see ``configs/scenarios``).
+
+    Attributes
+    ----------
+    name, description : str
+    kind : str
+        ``attitude`` (references for roll/pitch/yaw at constant altitude), ``waypoint`` (a
+        mission of way-points) or ``trajectory`` (an offboard setpoint stream).
+    duration_s : float
+        Flight time from the start of the mission.
+    disturbance : dict
+        Per-axis signal profiles (``roll``, ``pitch``, ``yaw`` torques in N m, ``z`` force in N).
+    noise : dict
+        ``enabled``, ``var_pos_m2``, ``var_vel_m2_s2``, ``hold_s`` (Table 1).
+    reference : dict
+        Kind-specific reference description.
+    home : dict
+        ``lat_deg``, ``lon_deg``, ``alt_m``: the geodetic origin of the local frame.
+    path : str
+        The file it came from.
+    """
+
+    name: str
+    description: str
+    kind: str
+    duration_s: float
+    disturbance: dict
+    noise: dict
+    reference: dict
+    home: dict = field(default_factory=dict)
+    path: str = ""
+
+
+def scenario_names() -> list[str]:
+    """Names of the scenarios shipped in ``configs/scenarios``."""
+    return sorted(p.stem for p in (configs_dir() / "scenarios").glob("*.yaml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a scenario by name (``attitude``, ``waypoint``, ``trajectory``) or by path."""
+    candidate = Path(name_or_path)
+    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+        path = candidate
+    else:
+        path = configs_dir() / "scenarios" / f"{name_or_path}.yaml"
+        if not path.exists():
+            raise ConfigError(path, None, f"no scenario named {name_or_path!r}; "
+                              f"choose one of {', '.join(scenario_names())} or give a YAML path")
+    data = load_yaml(path)
+    _reject_unknown(data, {"name", "description", "kind", "duration_s", "disturbance", "noise",
+                           "reference", "home"}, path)
+    kind = require(data, "kind", path, str)
+    if kind not in SCENARIO_KINDS:
+        raise ConfigError(path, "kind", f"must be one of {', '.join(SCENARIO_KINDS)}, got {kind!r}")
+    duration = require(data, "duration_s", path)
+    if duration <= 0:
+        raise ConfigError(path, "duration_s", "must be positive")
+    disturbance = require(data, "disturbance", path, dict, default={})
+    _reject_unknown(disturbance, {"roll", "pitch", "yaw", "z"}, path, "disturbance")
+    for axis, profile in disturbance.items():
+        if not isinstance(profile, list):
+            raise ConfigError(path, f"disturbance.{axis}", "must be a list of signal components")
+    noise = require(data, "noise", path, dict, default={"enabled": False})
+    _reject_unknown(noise, {"enabled", "var_pos_m2", "var_vel_m2_s2", "hold_s"}, path, "noise")
+    noise = {
+        "enabled": require(noise, "enabled", path, bool, "noise"),
+        "var_pos_m2": require(noise, "var_pos_m2", path, float, "noise", 0.0),
+        "var_vel_m2_s2": require(noise, "var_vel_m2_s2", path, float, "noise", 0.0),
+        "hold_s": require(noise, "hold_s", path, float, "noise", 0.1),
+    }
+    if noise["hold_s"] <= 0 or noise["var_pos_m2"] < 0 or noise["var_vel_m2_s2"] < 0:
+        raise ConfigError(path, "noise", "variances must be >= 0 and hold_s > 0")
+    home = require(data, "home", path, dict, default={"lat_deg": 47.397742, "lon_deg": 8.545594,
+                                                       "alt_m": 488.0})
+    home = {k: require(home, k, path, float, "home") for k in ("lat_deg", "lon_deg", "alt_m")}
+    return Scenario(
+        name=require(data, "name", path, str, default=path.stem),
+        description=require(data, "description", path, str, default=""),
+        kind=kind,
+        duration_s=duration,
+        disturbance=disturbance,
+        noise=noise,
+        reference=require(data, "reference", path, dict),
+        home=home,
+        path=str(path),
+    )

@@ -1,0 +1,24 @@
+# Scenario 2b of the paper (section 3.1): the spiral of eqs (27) to (29), 140 s, under the same
+# disturbances and noise as the way-point scenario.
+#
+# Flown as an offboard setpoint stream (SET_POSITION_TARGET_LOCAL_NED with position, velocity and
+# acceleration feed-forward from the analytic derivatives of eqs 27-29), each setpoint stamped with
+# the simulation time it is meant for; reference time counts from the first setpoint after arming.
+# The spiral ends at z = 0 at t = 140 s, where the vehicle lands and disarms.
+name: trajectory
+description: "Paper scenario 2b: the spiral of eqs 27-29 with disturbances and Table 1 noise"
+kind: trajectory
+duration_s: 140.0
+disturbance:
+  roll:
+    - {type: step, value: 8.0e-5, start: 15.0, end: 125.0}
+    - {type: sine, amplitude: 3.0e-5, frequency_hz: 0.2, start: 60.0, end: 100.0}
+  pitch:
+    - {type: step, value: -6.0e-5, start: 30.0, end: 110.0}
+  yaw:
+    - {type: step, value: 4.0e-5, start: 45.0, end: 130.0}
+noise: {enabled: true, var_pos_m2: 0.001, var_vel_m2_s2: 0.001, hold_s: 0.1}   # Table 1
+reference:
+  shape: spiral_eq27_29
+  setpoint_rate_hz: 50.0
+  land: true
