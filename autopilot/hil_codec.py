@@ -1,0 +1,83 @@
+"""A fast MAVLink 2 codec for the two messages of the HIL hot path.
+
+HIL_STATE_QUATERNION (115) and HIL_ACTUATOR_CONTROLS (93) cross the HIL link once per 1 ms step in
+each direction. pymavlink's generic encode and parse cost about 7 and 12 to 17 us a message here;
+this codec builds and reads exactly the same bytes (the tests compare them with pymavlink's) in a
+few microseconds, taking the field layout and CRC_EXTRA from pymavlink's own message classes so
+the wire format has a single source. Anything else, and any frame this fast path does not
+recognise (signed, truncated, other message), goes to pymavlink's parser.
+
+A leaf module shared by the simulator and the autopilot.
+"""
+from __future__ import annotations
+
+import struct
+
+from pymavlink.dialects.v20 import common as mavlink
+
+try:
+    from fastcrc.crc16 import mcrf4xx as _crc
+except ImportError:   # pragma: no cover - fastcrc comes with pymavlink; keep a correct fallback
+    from pymavlink.generator.mavcrc import x25crc_slow
+
+    def _crc(data: bytes) -> int:
+        return x25crc_slow(data).crc
+
+__all__ = ["FastFrame", "STATE", "ACTUATORS"]
+
+_HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
+_CRC = struct.Struct("<H")
+
+
+class FastFrame:
+    """Encoder and decoder of one message type, bit-exact with pymavlink's MAVLink 2 framing.
+
+    Parameters
+    ----------
+    message_class : type
+        The pymavlink message class (its ``unpacker``, ``crc_extra`` and ``id`` are used).
+    """
+
+    def __init__(self, message_class):
+        self.cls = message_class
+        self.msgid = message_class.id
+        self.body = message_class.unpacker
+        self.size = self.body.size
+        self.crc_extra = bytes([message_class.crc_extra])
+        self.seq = 0
+
+    def encode(self, sysid: int, compid: int, *values) -> bytes:
+        """Pack the fields, in wire order (``ordered_fieldnames``, arrays flattened), into a frame."""
+        payload = self.body.pack(*values).rstrip(b"\x00") or b"\x00"
+        header = _HEADER.pack(0xFD, len(payload), 0, 0, self.seq, sysid, compid,
+                              self.msgid & 0xFFFF, self.msgid >> 16)
+        self.seq = (self.seq + 1) & 0xFF
+        frame = header + payload
+        return frame + _CRC.pack(_crc(frame[1:] + self.crc_extra))
+
+    def decode(self, data: bytes):
+        """Return the flat field tuple if ``data`` is exactly one valid unsigned frame of this type.
+
+        Returns ``None`` for anything else (the caller then uses pymavlink's parser), so a
+        malformed datagram is never mistaken for a state or a command.
+        """
+        n = len(data)
+        if n < 12 or data[0] != 0xFD or data[2] != 0:
+            return None
+        plen = data[1]
+        if n != plen + 12 or plen > self.size:
+            return None
+        if data[7] | (data[8] << 8) | (data[9] << 16) != self.msgid:
+            return None
+        if _crc(data[1:10 + plen] + self.crc_extra) != data[10 + plen] | (data[11 + plen] << 8):
+            return None
+        payload = data[10:10 + plen]
+        if plen < self.size:
+            payload = payload + bytes(self.size - plen)
+        return self.body.unpack(payload)
+
+
+STATE = FastFrame(mavlink.MAVLink_hil_state_quaternion_message)
+"""HIL_STATE_QUATERNION: time_usec, q w x y z, rates (3), lat, lon, alt, vx, vy, vz, ias, tas, acc (3)."""
+ACTUATORS = FastFrame(mavlink.MAVLink_hil_actuator_controls_message)
+"""HIL_ACTUATOR_CONTROLS: time_usec, flags, controls (16), mode."""

@@ -1,0 +1,55 @@
+"""The fast HIL codec produces and reads exactly pymavlink's bytes."""
+import random
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.hil_codec import ACTUATORS, STATE, FastFrame
+
+
+def _state_values(rng):
+    return (rng.randrange(2**40), rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(-1, 1),
+            rng.uniform(-1, 1), rng.uniform(-3, 3), rng.uniform(-3, 3), rng.uniform(-3, 3),
+            rng.randrange(-900_000_000, 900_000_000), rng.randrange(-1_800_000_000, 1_800_000_000),
+            rng.randrange(-10**6, 10**6), rng.randrange(-3000, 3000), rng.randrange(-3000, 3000),
+            rng.randrange(-3000, 3000), 0, 0, rng.randrange(-2000, 2000), 0, rng.randrange(-2000, 0))
+
+
+def test_state_frames_identical_to_pymavlink_and_parse_back():
+    rng = random.Random(5)
+    codec = FastFrame(mavlink.MAVLink_hil_state_quaternion_message)
+    reference = mavlink.MAVLink(None, srcSystem=1, srcComponent=51)
+    parser = mavlink.MAVLink(None)
+    for _ in range(200):
+        v = _state_values(rng)
+        ours = codec.encode(1, 51, *v)
+        msg = mavlink.MAVLink_hil_state_quaternion_message(v[0], list(v[1:5]), *v[5:])
+        theirs = msg.pack(reference)
+        reference.seq = (reference.seq + 1) % 256   # as MAVLink.send() does
+        assert ours == theirs
+        parsed = parser.parse_buffer(ours)[0]
+        assert parsed.get_type() == "HIL_STATE_QUATERNION" and parsed.time_usec == v[0]
+        back = codec.decode(ours)
+        assert back[0] == v[0] and back[8:] == v[8:]
+
+
+def test_actuator_frames_and_trailing_zero_truncation():
+    codec = FastFrame(mavlink.MAVLink_hil_actuator_controls_message)
+    reference = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    for controls, mode, flags in (([0.0] * 16, 0, 0), ([0.5, 0.25, 0.125, 1.0] + [0.0] * 12, 128, 1)):
+        ours = codec.encode(1, 1, 1234, flags, *controls, mode)
+        msg = mavlink.MAVLink_hil_actuator_controls_message(1234, controls, mode, flags)
+        assert ours == msg.pack(reference)
+        reference.seq += 1
+        back = codec.decode(ours)
+        assert back[0] == 1234 and back[1] == flags and list(back[2:18]) == controls and back[18] == mode
+
+
+def test_corrupt_or_foreign_frames_are_refused():
+    frame = ACTUATORS.encode(1, 1, 99, 1, *([0.5] * 16), 128)
+    assert ACTUATORS.decode(frame) is not None
+    broken = bytearray(frame)
+    broken[14] ^= 0xFF
+    assert ACTUATORS.decode(bytes(broken)) is None          # CRC catches it
+    assert ACTUATORS.decode(frame[:-3]) is None             # truncated
+    assert STATE.decode(frame) is None                      # another message id
+    assert ACTUATORS.decode(b"") is None and ACTUATORS.decode(b"\xfe" * 30) is None
