@@ -1,0 +1,246 @@
+"""The simulator's side of the HIL link: lockstep exchange with the autopilot over UDP.
+
+Each physics step k the simulator sends HIL_STATE_QUATERNION stamped with t_k and, in lockstep,
+waits for the HIL_ACTUATOR_CONTROLS that echoes t_k; that answer is applied from t_k to t_k+1 (no
+extra sample of delay: the UDE's margin has none to spare, see docs/design.md). A lost datagram in
+either direction is repaired by the watchdog, which resends the state: the autopilot answers a
+repeated state with its cached answer, so a resend never changes the flight.
+
+At start-up the simulator waits for an autopilot (it does not freewheel): time stays at 0 and the
+state is offered every watchdog period until one answers. Whoever sent the last valid datagram is
+the peer, so a restarted autopilot (new port) is picked up at once.
+
+Waiting: the socket is polled without blocking for a short, bounded spin (a polled round trip
+costs a few microseconds, a wake-up from a blocking wait 50 to 70), then the wait blocks in
+select() so an idle simulator does not burn a core.
+"""
+from __future__ import annotations
+
+import select
+import socket
+import sys
+import time
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot import frames
+from autopilot.hil_codec import ACTUATORS, STATE
+
+from .sensors import state_fields, truth_array
+
+__all__ = ["HilBridge", "LinkStats"]
+
+SYSID, COMPID = 1, 51            # the simulator's MAVLink identity (a "sim" component)
+ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+SPIN_S = 0.002                   # bounded busy-poll before blocking
+WATCHDOG_S = 0.05                # resend the state if no answer within this wall time
+TRUTH_EVERY = 20                 # ground truth at 50 Hz of simulation time
+
+
+class LinkStats:
+    """Counters a user (and the tests) can read: steps, resends, bad datagrams."""
+
+    def __init__(self):
+        self.steps = 0
+        self.resends = 0
+        self.bad_datagrams = 0
+        self.peers = 0
+
+
+class HilBridge:
+    """Run plant, disturbances and noise against one autopilot over UDP.
+
+    Parameters
+    ----------
+    plant : simulator.plant.Plant
+    disturbance : callable
+        Scenario time (s) -> (d_phi, d_theta, d_psi, d_z).
+    noise : simulator.noise.MeasurementNoise
+    home : (lat_deg, lon_deg, alt_m)
+    port : int
+        UDP port to listen on (127.0.0.1).
+    lockstep : bool
+        Wait for each answer (default) or run on the wall clock holding the latest command.
+    speed : float or None
+        Pace to this many times real time; None runs as fast as the exchange allows.
+    drop_every : int
+        Test aid: drop every N-th outgoing state datagram (0: none), to prove the watchdog.
+    """
+
+    def __init__(self, plant, disturbance, noise, home, port: int, lockstep: bool = True,
+                 speed: float | None = None, drop_every: int = 0, log=sys.stderr):
+        self.plant = plant
+        self.disturbance = disturbance
+        self.noise = noise
+        self.home = tuple(home)
+        self.lockstep = lockstep
+        # Without lockstep the physics runs on the wall clock, as real hardware would see it.
+        self.speed = speed if lockstep else 1.0
+        self.drop_every = drop_every
+        self.log = log
+        self.stats = LinkStats()
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.bind(("127.0.0.1", port))
+        self.sock.setblocking(False)
+        self.peer = None
+        self.mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)
+        self.parser = mavlink.MAVLink(None)
+        self.parser.robust_parsing = True
+        self.omega_cmd = [0.0, 0.0, 0.0, 0.0]
+        self.armed_at_s = None      # simulation time of the first armed answer: scenario t = 0
+        self.running = True
+
+    # -- helpers -------------------------------------------------------------------------------
+    def _say(self, text: str) -> None:
+        print(f"simulator: t={self.plant.t:9.3f}s {text}", file=self.log, flush=True)
+
+    def _send(self, frame: bytes) -> None:
+        if self.peer is not None:
+            try:
+                self.sock.sendto(frame, self.peer)
+            except OSError:
+                pass   # peer gone (ICMP unreachable): the watchdog keeps offering the state
+
+    def scenario_time(self) -> float:
+        """Seconds since the vehicle was first armed, or -1 before."""
+        return -1.0 if self.armed_at_s is None else self.plant.t - self.armed_at_s
+
+    def _state_frame(self, time_usec: int) -> bytes:
+        ts = self.scenario_time()
+        noise = self.noise.sample(ts) if ts >= 0.0 else (0.0,) * 6
+        s = self.plant.state
+        kf = self.plant.vehicle.k_f
+        thrust = kf * (s[12] * s[12] + s[13] * s[13] + s[14] * s[14] + s[15] * s[15])
+        v = self.plant.vehicle
+        return STATE.encode(SYSID, COMPID, *state_fields(time_usec, s, noise, thrust, v.m, v.g,
+                                                          self.home))
+
+    def _send_truth(self, time_usec: int, dist) -> None:
+        s = self.plant.state
+        data = truth_array(s, dist, self.scenario_time()) + [0.0] * 37
+        self._send(self.mav.debug_float_array_encode(time_usec, b"TRUTH", 1, data).pack(self.mav))
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
+        roll, pitch, yaw = frames.euler_enu_flu_to_ned_frd(s[6], s[7], s[8])
+        q = frames.euler_to_quat(roll, pitch, yaw)
+        n, e, d = frames.enu_to_ned(s[0], s[1], s[2])
+        lat, lon, alt = frames.ned_to_geodetic(n, e, d, *self.home)
+        vn, ve, vd = frames.enu_to_ned(s[3], s[4], s[5])
+        msg = self.mav.sim_state_encode(q[0], q[1], q[2], q[3], roll, pitch, yaw, 0.0, 0.0, 0.0,
+                                        s[9], -s[10], -s[11], lat, lon, alt, 0.0, 0.0, vn, ve, vd,
+                                        int(round(lat * 1e7)), int(round(lon * 1e7)))
+        self._send(msg.pack(self.mav))
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
+
+    def _receive(self, want_usec: int) -> bool:
+        """Drain the socket; True once the answer to ``want_usec`` has been applied."""
+        got = False
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(2048)
+            except BlockingIOError:
+                return got
+            except OSError:
+                return got
+            fields = ACTUATORS.decode(data)
+            if fields is None:
+                msgs = self._parse(data)
+                if msgs is None:
+                    continue
+                self._adopt(addr)
+                for msg in msgs:
+                    if msg.get_type() == "HIL_ACTUATOR_CONTROLS":
+                        fields = (msg.time_usec, msg.flags, *msg.controls, msg.mode)
+                if fields is None:
+                    continue
+            else:
+                self._adopt(addr)
+            if fields[0] != want_usec and self.lockstep:
+                continue       # the answer to an earlier (resent) state
+            omega_max = self.plant.vehicle.omega_max
+            self.omega_cmd = [min(1.0, max(0.0, c)) * omega_max for c in fields[2:6]]
+            if self.armed_at_s is None and fields[18] & ARMED_FLAG:
+                self.armed_at_s = self.plant.t
+                self._say("armed: scenario time starts")
+            got = True
+
+    def _parse(self, data: bytes):
+        try:
+            msgs = self.parser.parse_buffer(data)
+        except Exception:   # pymavlink raises several types on garbage; none may stop the sim
+            msgs = None
+        if not msgs:
+            self.stats.bad_datagrams += 1
+            if self.stats.bad_datagrams in (1, 10, 100, 1000):
+                self._say(f"ignored {self.stats.bad_datagrams} malformed datagram(s)")
+            return None
+        return msgs
+
+    def _adopt(self, addr) -> None:
+        if addr != self.peer:
+            self.peer = addr
+            self.stats.peers += 1
+            self._say(f"autopilot at {addr[0]}:{addr[1]}")
+
+    def _wait_answer(self, frame: bytes, time_usec: int) -> None:
+        """Lockstep: block (bounded spin, then select) until the answer to ``time_usec``."""
+        deadline = time.perf_counter() + WATCHDOG_S
+        spin_until = time.perf_counter() + SPIN_S
+        while self.running:
+            if self._receive(time_usec):
+                return
+            now = time.perf_counter()
+            if now < spin_until:
+                continue
+            if now >= deadline:
+                self.stats.resends += 1
+                if self.peer is not None and self.stats.resends in (1, 10, 100) \
+                        or self.stats.resends % 1000 == 0:
+                    self._say(f"no answer within {WATCHDOG_S * 1000:.0f} ms, resending "
+                              f"({self.stats.resends} resends so far)")
+                self._send(frame)
+                deadline = now + WATCHDOG_S
+                continue
+            select.select([self.sock], [], [], deadline - now)
+
+    # -- the loop ------------------------------------------------------------------------------
+    def run(self, duration_s: float | None = None, status_every_s: float = 5.0) -> LinkStats:
+        """Step until ``duration_s`` of simulation time (None: until stopped)."""
+        plant = self.plant
+        wall0 = time.perf_counter()
+        ref_wall, ref_sim = wall0, plant.t
+        next_status = wall0 + status_every_s
+        dt_us = int(round(plant.dt * 1e6))
+        k = int(round(plant.t / plant.dt))
+        end_k = None if duration_s is None else int(round(duration_s / plant.dt))
+        zero = (0.0, 0.0, 0.0, 0.0)
+        while self.running and (end_k is None or k < end_k):
+            time_usec = k * dt_us
+            frame = self._state_frame(time_usec)
+            ts = self.scenario_time()
+            dist = self.disturbance(ts) if ts >= 0.0 else zero
+            if k % TRUTH_EVERY == 0:
+                self._send_truth(time_usec, dist)
+            if not (self.drop_every and k % self.drop_every == self.drop_every - 1):
+                self._send(frame)
+            if self.lockstep:
+                self._wait_answer(frame, time_usec)
+            else:
+                self._receive(time_usec)
+            plant.step(self.omega_cmd, dist)
+            k += 1
+            self.stats.steps += 1
+            now = time.perf_counter()
+            if self.speed is not None:
+                ahead = (plant.t - ref_sim) / self.speed - (now - ref_wall)
+                if ahead > 0.001:
+                    time.sleep(ahead)
+                elif ahead < -0.1:
+                    ref_wall, ref_sim = now, plant.t   # fell behind (e.g. waited for a peer)
+            if now >= next_status:
+                rtf = plant.t / max(1e-9, now - wall0)
+                self._say(f"{rtf:6.1f}x real time, {self.stats.resends} resends")
+                next_status = now + status_every_s
+        return self.stats
+
+    def close(self) -> None:
+        self.sock.close()

@@ -1,0 +1,58 @@
+"""What the simulator tells the autopilot: the measured state in HIL_STATE_QUATERNION units, and
+the ground truth for logs.
+
+Measured state: the true state plus the scenario's position and velocity noise (Table 1), turned
+into MAVLink's frames (NED world, FRD body) and units (quaternion, rad/s, degE7, mm, cm/s, mG)
+with their integer quantisation. The accelerometer reading is the specific force of the rotor
+thrust along body z (the model has no drag, so that is all an accelerometer would feel), or 1 g
+up while resting on the ground.
+"""
+from __future__ import annotations
+
+import math
+
+from autopilot import frames
+
+__all__ = ["state_fields", "truth_array"]
+
+
+def _i16(value: float) -> int:
+    return max(-32767, min(32767, int(round(value))))
+
+
+def state_fields(time_usec: int, s, noise, thrust_n: float, mass_kg: float, g: float,
+                 home: tuple[float, float, float]) -> tuple:
+    """HIL_STATE_QUATERNION fields in wire order (see autopilot/hil_codec.py).
+
+    Parameters
+    ----------
+    time_usec : int
+        Simulation time, us.
+    s : sequence of floats
+        The plant state (ENU / FLU, see simulator/dynamics.py).
+    noise : sequence of 6 floats
+        Position (m) and velocity (m/s) noise, ENU.
+    thrust_n : float
+        Total rotor thrust U_z, N.
+    home : (lat_deg, lon_deg, alt_m)
+        Geodetic origin of the local frame.
+    """
+    roll, pitch, yaw = frames.euler_enu_flu_to_ned_frd(s[6], s[7], s[8])
+    qw, qx, qy, qz = frames.euler_to_quat(roll, pitch, yaw)
+    north, east, down = frames.enu_to_ned(s[0] + noise[0], s[1] + noise[1], s[2] + noise[2])
+    lat, lon, alt = frames.ned_to_geodetic(north, east, down, *home)
+    vn, ve, vd = frames.enu_to_ned(s[3] + noise[3], s[4] + noise[4], s[5] + noise[5])
+    on_ground = s[2] <= 0.0 and thrust_n < mass_kg * g
+    zacc = -1000.0 if on_ground else -1000.0 * thrust_n / (mass_kg * g)
+    speed = min(65535, int(round(100.0 * math.sqrt(vn * vn + ve * ve + vd * vd))))
+    return (time_usec, qw, qx, qy, qz, s[9], -s[10], -s[11],
+            int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000.0)),
+            _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0), speed, speed,
+            0, 0, _i16(zacc))
+
+
+def truth_array(s, dist, scenario_time_s: float) -> list[float]:
+    """The DEBUG_FLOAT_ARRAY 'TRUTH' payload (docs/contracts.md): paper frames, SI units."""
+    return [dist[0], dist[1], dist[2], dist[3], s[12], s[13], s[14], s[15],
+            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11],
+            scenario_time_s]
