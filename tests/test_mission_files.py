@@ -1,0 +1,189 @@
+"""Mission files: exact round trips through both formats and MISSION_ITEM_INT."""
+
+import json
+import math
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from gcs_tools.mission_files import (
+    Mission,
+    MissionFileError,
+    MissionItem,
+    item_from_message,
+    item_to_message,
+    read_mission,
+    read_plan,
+    read_wpl,
+    write_mission,
+    write_plan,
+    write_wpl,
+)
+
+HOME = MissionItem(seq=0, frame=0, command=16, x=47.3977419, y=8.5455939, z=488.25)
+
+
+def sample_items():
+    """Items on the wire grid (float32 params, degE7 / 1e-4 m x/y), NaN included."""
+    return [
+        MissionItem(0, 3, 22, 0, 1, 15.0, 0.0, 0.0, math.nan, 47.3977419, 8.5455939, 10.0),
+        MissionItem(1, 6, 16, 0, 1, 0.5, 2.0, 0.0, 90.0, -33.8688197, 151.2092955, 12.5),
+        MissionItem(2, 1, 16, 0, 0, 0.0, 0.0, 0.0, 0.0, 1.2345, -2.5, -3.0),
+        MissionItem(3, 4, 16, 0, 1, 0.0, 0.0, 0.0, 0.0, -1000.0001, 0.0, 2.0),
+        MissionItem(4, 2, 177, 0, 1, 1.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0),
+        MissionItem(5, 3, 21, 0, 1, 0.0, 0.0, 0.0, math.nan, math.nan, math.nan, 0.0),
+    ]
+
+
+def wire_round_trip(item):
+    """Pack an item's message, parse the bytes with pymavlink, convert back."""
+    mav = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
+    frame = item_to_message(item, 1, 1).pack(mav)
+    return item_from_message(mav.parse_char(bytes(frame)))
+
+
+@pytest.mark.parametrize("writer,reader,name", [(write_wpl, read_wpl, "m.waypoints"), (write_plan, read_plan, "m.plan")])
+def test_file_round_trip_is_exact(tmp_path, writer, reader, name):
+    mission = Mission(sample_items(), HOME)
+    path = tmp_path / name
+    writer(mission, path)
+    back = reader(path)
+    assert back.items == mission.items
+    assert back.home == mission.home
+    # And the text is stable: writing what was read gives the same bytes.
+    again = tmp_path / ("again_" + name)
+    writer(back, again)
+    assert again.read_bytes() == path.read_bytes()
+
+
+def test_wpl_line_zero_is_home_and_items_start_at_zero(tmp_path):
+    path = tmp_path / "m.waypoints"
+    write_wpl(Mission(sample_items(), HOME), path)
+    lines = path.read_text().splitlines()
+    assert lines[0] == "QGC WPL 110"
+    home_fields = lines[1].split("\t")
+    assert home_fields[0] == "0" and float(home_fields[8]) == HOME.x and float(home_fields[10]) == HOME.z
+    first = lines[2].split("\t")
+    assert (first[0], first[3]) == ("1", "22")  # line 1 is item seq 0, the takeoff
+    assert read_wpl(path).items[0].seq == 0
+
+
+def test_no_home_round_trips_as_zero_line(tmp_path):
+    for writer, reader, name in ((write_wpl, read_wpl, "a.txt"), (write_plan, read_plan, "a.plan")):
+        writer(Mission(sample_items()[:2]), tmp_path / name)
+        assert reader(tmp_path / name).home is None
+
+
+def test_read_mission_picks_format_by_content(tmp_path):
+    mission = Mission(sample_items(), HOME)
+    write_mission(mission, tmp_path / "x.plan")
+    write_mission(mission, tmp_path / "x.waypoints")
+    assert json.loads((tmp_path / "x.plan").read_text())["mission"]["items"][0]["doJumpId"] == 1
+    assert read_mission(tmp_path / "x.plan").items == read_mission(tmp_path / "x.waypoints").items
+
+
+def test_wire_round_trip_is_exact_for_items():
+    for item in sample_items():
+        assert wire_round_trip(item) == item
+
+
+def test_wire_scaling_and_nan_encoding():
+    items = sample_items()
+    global_msg = item_to_message(items[0])
+    assert (global_msg.x, global_msg.y) == (473977419, 85455939)
+    local_msg = item_to_message(items[2])
+    assert (local_msg.x, local_msg.y) == (12345, -25000)
+    assert item_to_message(items[5]).x == 2**31 - 1  # NaN travels as INT32_MAX
+
+
+def test_message_round_trip_is_exact_for_messages():
+    """A message from any sender converts to an item and back to the same bytes."""
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    original = mavlink.MAVLink_mission_item_int_message(
+        1, 1, 7, 6, 16, 1, 1, 0.1, -2.7, 3.3, math.nan, -899999999, 1799999999, 123.456, 0
+    )
+    frame = bytes(original.pack(mav))
+    parsed = mavlink.MAVLink(None).parse_char(frame)
+    again = item_to_message(item_from_message(parsed), 1, 1)
+    mav.seq = 0
+    assert bytes(again.pack(mav)) == frame
+
+
+def test_file_to_wire_to_file_is_exact(tmp_path):
+    write_wpl(Mission(sample_items(), HOME), tmp_path / "in.waypoints")
+    mission = read_wpl(tmp_path / "in.waypoints")
+    downloaded = Mission([wire_round_trip(i) for i in mission.items], mission.home)
+    write_wpl(downloaded, tmp_path / "out.waypoints")
+    assert (tmp_path / "out.waypoints").read_bytes() == (tmp_path / "in.waypoints").read_bytes()
+
+
+def test_wire_refuses_values_it_cannot_carry():
+    with pytest.raises(ValueError, match="item 4"):
+        item_to_message(MissionItem(4, 2, 177, x=1.5))
+    with pytest.raises(ValueError, match="does not fit"):
+        item_to_message(MissionItem(0, 1, 16, x=300000.0))  # 3e9 > INT32_MAX at 1e-4 m
+
+
+def write(tmp_path, name, text):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+GOOD_WPL = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.1\t8.1\t400\t1\n1\t0\t3\t22\t0\t0\t0\t0\t47.1\t8.1\t10\t1\n"
+
+
+@pytest.mark.parametrize(
+    "text,where",
+    [
+        ("QGC WPL 100\n", "line 1"),
+        (GOOD_WPL + "2\t0\t3\t16\t0\t0\t0\t0\t47.1\t8.1\n", "line 4"),
+        (GOOD_WPL + "2\t0\t3\tsixteen\t0\t0\t0\t0\t47.1\t8.1\t10\t1\n", "line 4, field 'command'"),
+        (GOOD_WPL + "2\t0\t3\t16\t0\t0\t0\t0\t47.1\tlon\t10\t1\n", "line 4, field 'y'"),
+        (GOOD_WPL + "\n5\t0\t3\t16\t0\t0\t0\t0\t47.1\t8.1\t10\t1\n", "line 5, field 'seq'"),
+    ],
+)
+def test_bad_wpl_names_file_and_line(tmp_path, text, where):
+    path = write(tmp_path, "bad.waypoints", text)
+    with pytest.raises(MissionFileError) as err:
+        read_wpl(path)
+    assert str(err.value).startswith(f"{path}: {where}:")
+
+
+def plan_with(item_changes=None, **mission_changes):
+    item = {"autoContinue": True, "command": 16, "doJumpId": 1, "frame": 3,
+            "params": [0, 0, 0, None, 47.1, 8.1, 10], "type": "SimpleItem"}  # fmt: skip
+    item.update(item_changes or {})
+    mission = {"items": [item], "plannedHomePosition": [47.1, 8.1, 400], "version": 2}
+    mission.update(mission_changes)
+    return json.dumps({"fileType": "Plan", "mission": mission, "version": 1}, indent=2)
+
+
+@pytest.mark.parametrize(
+    "text,where",
+    [
+        ('{"fileType": "Plan", "mission": {"items": [}', "line 1"),
+        (plan_with({"command": "16"}), "mission.items[0].command"),
+        (plan_with({"params": [0, 0, 0]}), "mission.items[0].params"),
+        (plan_with({"params": [0, 0, 0, 0, "47", 8, 10]}), "mission.items[0].params[4]"),
+        (plan_with({"type": "ComplexItem"}), "mission.items[0].type"),
+        (plan_with({"doJumpId": 5}), "mission.items[0].doJumpId"),
+        (plan_with(plannedHomePosition=[47.1, 8.1]), "mission.plannedHomePosition"),
+        (plan_with(items=None), "mission.items"),
+    ],
+)
+def test_bad_plan_names_file_and_field(tmp_path, text, where):
+    path = write(tmp_path, "bad.plan", text)
+    with pytest.raises(MissionFileError) as err:
+        read_plan(path)
+    assert str(err.value).startswith(f"{path}: {where}:")
+
+
+def test_missing_file_is_a_mission_file_error(tmp_path):
+    with pytest.raises(MissionFileError, match="No such file"):
+        read_mission(tmp_path / "nope.plan")
+
+
+def test_items_must_be_numbered_to_be_written(tmp_path):
+    with pytest.raises(MissionFileError, match="item 0"):
+        write_wpl(Mission([MissionItem(3, 3, 16)]), tmp_path / "x.waypoints")
