@@ -1,0 +1,238 @@
+"""Mission items as the navigator flies them: validated, converted to local ENU about home.
+
+A :class:`MissionItem` keeps the MAVLink fields it came from (so a download returns what was
+uploaded) and adds the position in the paper's world frame, ENU metres about home.
+:func:`item_from_wire` is the one place that checks an item and converts it; it is pure (home is
+an argument) and raises :class:`MissionItemError` with the ``MAV_MISSION_RESULT`` code that the
+mission protocol answers with.
+
+Semantics (PX4-like; see ``docs/protocol.md``)
+-----------------------------------------------
+* Item 0 is the first real item, never home (ArduPilot's and MAVProxy's convention differs).
+* Frames: global ``GLOBAL`` (0, altitude AMSL) and ``GLOBAL_RELATIVE_ALT`` (3, altitude above
+  home) and their ``_INT`` twins (5, 6); ``LOCAL_NED`` (1) about home (the local origin), x North,
+  y East, z Down, metres. ``MISSION`` (2) only for items without a position (RTL, DO_CHANGE_SPEED).
+  ``LOCAL_OFFSET_NED`` (7) is refused: an offset from "the current position" has no fixed meaning
+  when the mission is stored, and the navigator would fly a different path on every run.
+* Commands: NAV_WAYPOINT 16, NAV_LOITER_TIME 19, NAV_RETURN_TO_LAUNCH 20, NAV_LAND 21,
+  NAV_TAKEOFF 22, DO_CHANGE_SPEED 178.
+* x/y unset (NaN in MISSION_ITEM, INT32_MAX in MISSION_ITEM_INT, decoded to NaN by the caller)
+  means "at the current horizontal position" for TAKEOFF, LAND and LOITER_TIME; the ENU x/y are
+  then NaN. LAND ignores z (it descends to touchdown), so its ENU z is NaN.
+* Global positions go through the exact tangent plane of ``autopilot/frames.py``; a relative
+  altitude is a height above home's altitude, so its ENU z includes the Earth's curvature
+  (7.8 cm at 1 km), consistently with the vehicle's reported altitude.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.frames import geodetic_to_ned, ned_to_enu
+
+__all__ = [
+    "MissionItem",
+    "MissionItemError",
+    "item_from_wire",
+    "SUPPORTED_COMMANDS",
+    "GLOBAL_FRAMES",
+    "SUPPORTED_FRAMES",
+    "MAX_DISTANCE_FROM_HOME_M",
+]
+
+NAV_WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
+NAV_LOITER_TIME = mavlink.MAV_CMD_NAV_LOITER_TIME
+NAV_RETURN_TO_LAUNCH = mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
+NAV_LAND = mavlink.MAV_CMD_NAV_LAND
+NAV_TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF
+DO_CHANGE_SPEED = mavlink.MAV_CMD_DO_CHANGE_SPEED
+
+SUPPORTED_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND,
+                                NAV_TAKEOFF, DO_CHANGE_SPEED})
+"""MAV_CMD values accepted in a mission."""
+
+_POSITION_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF})
+_HERE_ALLOWED = frozenset({NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF})   # x/y may be unset
+
+GLOBAL_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT,
+                           mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                           mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
+"""Frames whose x/y are latitude/longitude (degE7 in MISSION_ITEM_INT)."""
+_RELATIVE_ALT_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                                  mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
+SUPPORTED_FRAMES = GLOBAL_FRAMES | {mavlink.MAV_FRAME_LOCAL_NED, mavlink.MAV_FRAME_MISSION}
+"""Frames accepted in a mission (MISSION only for items without a position)."""
+
+MAX_DISTANCE_FROM_HOME_M = 10_000.0
+"""Horizontal distance beyond which an item is refused: a typo (or a home line sent as item 0 on
+Null Island) rather than a plan for a 30 g quadrotor."""
+
+_NAN3 = (math.nan, math.nan, math.nan)
+
+
+@dataclass(frozen=True, slots=True)
+class MissionItem:
+    """One accepted mission item.
+
+    Attributes
+    ----------
+    seq : int
+        Index in the mission, 0 = first item.
+    command : int
+        ``MAV_CMD`` (one of :data:`SUPPORTED_COMMANDS`).
+    frame : int
+        ``MAV_FRAME`` as uploaded.
+    param1, param2, param3, param4 : float
+        As uploaded, MAVLink units (seconds, metres, degrees... per command); NaN where unset.
+    autocontinue : bool
+        Continue to the next item when this one is reached.
+    x, y, z : float
+        Position fields as uploaded, MAVLink units: degrees (global frames) or metres (LOCAL_NED,
+        MISSION); z in metres. NaN where unset.
+    pos_enu_m : tuple of 3 float
+        Target position, ENU about home, m; NaN components: "current" (see the module docstring)
+        or no position at all (RTL, DO_CHANGE_SPEED).
+    """
+
+    seq: int
+    command: int
+    frame: int
+    param1: float
+    param2: float
+    param3: float
+    param4: float
+    autocontinue: bool
+    x: float
+    y: float
+    z: float
+    pos_enu_m: tuple[float, float, float]
+
+
+class MissionItemError(ValueError):
+    """An item the vehicle cannot fly.
+
+    Parameters
+    ----------
+    result : int
+        ``MAV_MISSION_RESULT`` to answer with (``MAV_MISSION_UNSUPPORTED``,
+        ``MAV_MISSION_UNSUPPORTED_FRAME``, ``MAV_MISSION_INVALID_PARAMn``, ...).
+    reason : str
+        Short explanation for a STATUSTEXT.
+    """
+
+    def __init__(self, result: int, reason: str):
+        super().__init__(reason)
+        self.result = result
+        self.reason = reason
+
+
+def _check_param(value: float, index: int, name: str, minimum: float | None = None,
+                 allow_nan: bool = True) -> None:
+    """Refuse an infinite, NaN (unless allowed) or too small param ``index`` (1-based)."""
+    result = mavlink.MAV_MISSION_INVALID_PARAM1 + index - 1
+    if math.isnan(value):
+        if not allow_nan:
+            raise MissionItemError(result, f"{name} (param{index}) is NaN")
+        return
+    if math.isinf(value) or (minimum is not None and value < minimum):
+        raise MissionItemError(result, f"{name} (param{index}) = {value:g} out of range")
+
+
+def _check_params(command: int, params: tuple[float, float, float, float]) -> None:
+    p1, p2, _, p4 = params
+    if command in (NAV_WAYPOINT, NAV_LOITER_TIME):
+        _check_param(p1, 1, "hold time", minimum=0.0)
+    if command == NAV_WAYPOINT:
+        _check_param(p2, 2, "acceptance radius", minimum=0.0)
+    if command in (NAV_WAYPOINT, NAV_LAND, NAV_TAKEOFF):
+        _check_param(p4, 4, "yaw")
+    if command == DO_CHANGE_SPEED:
+        _check_param(p1, 1, "speed type", allow_nan=False)
+        if p1 not in (0.0, 1.0, 2.0, 3.0):
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM1, f"speed type {p1:g} unknown")
+        _check_param(p2, 2, "speed", allow_nan=False)
+        if p2 < 0.0 and p2 not in (-1.0, -2.0):   # -1 no change, -2 back to default
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM2, f"speed {p2:g} m/s invalid")
+
+
+def _position_enu(command: int, frame: int, x: float, y: float, z: float,
+                  home: tuple[float, float, float] | None) -> tuple[float, float, float]:
+    """ENU position of a positional item, m, with NaN for "current" components."""
+    here = math.isnan(x) and math.isnan(y)
+    if not here:
+        if math.isnan(x) or math.isinf(x):
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM5_X, "x (param5) not finite")
+        if math.isnan(y) or math.isinf(y):
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM6_Y, "y (param6) not finite")
+    elif command not in _HERE_ALLOWED:
+        raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM5_X, "x/y unset")
+    z_used = command != NAV_LAND
+    if z_used and not math.isfinite(z):
+        raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM7, "z (param7) not finite")
+
+    if frame == mavlink.MAV_FRAME_LOCAL_NED:
+        east, north, up = ned_to_enu(x, y, z)
+    else:
+        if home is None:
+            raise MissionItemError(mavlink.MAV_MISSION_DENIED, "no home position yet")
+        if not here and not (-90.0 <= x <= 90.0):
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM5_X, f"latitude {x:g} invalid")
+        if not here and not (-180.0 <= y <= 180.0):
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM6_Y, f"longitude {y:g} invalid")
+        alt_m = home[2] + z if frame in _RELATIVE_ALT_FRAMES else z
+        if here:
+            east, north, up = math.nan, math.nan, alt_m - home[2]
+        else:
+            north, east, down = geodetic_to_ned(x, y, alt_m if z_used else home[2], *home)
+            up = -down
+    if not here and math.hypot(east, north) > MAX_DISTANCE_FROM_HOME_M:
+        raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM5_X,
+                               f"{math.hypot(east, north) / 1e3:.1f} km from home")
+    return (east, north, up if z_used else math.nan)
+
+
+def item_from_wire(seq: int, frame: int, command: int, autocontinue: int,
+                   params: tuple[float, float, float, float], x: float, y: float, z: float,
+                   home: tuple[float, float, float] | None) -> MissionItem:
+    """Validate one mission item and convert its position to local ENU about home.
+
+    Parameters
+    ----------
+    seq : int
+        Index of the item in the mission.
+    frame, command, autocontinue : int
+        The MAVLink fields of MISSION_ITEM(_INT).
+    params : tuple of 4 float
+        param1..param4.
+    x, y : float
+        Degrees for global frames, metres for LOCAL_NED, raw for MISSION; NaN when unset (the
+        caller decodes MISSION_ITEM_INT's degE7, metres x 1e4 and INT32_MAX).
+    z : float
+        Altitude (global frames, m) or Down (LOCAL_NED, m).
+    home : tuple of 3 float or None
+        Home ``(lat_deg, lon_deg, alt_m AMSL)``; needed for global frames only.
+
+    Returns
+    -------
+    MissionItem
+
+    Raises
+    ------
+    MissionItemError
+        With the ``MAV_MISSION_RESULT`` to answer: UNSUPPORTED for other commands,
+        UNSUPPORTED_FRAME for other frames, INVALID_PARAMn for bad values, DENIED for a global
+        item before home is known.
+    """
+    if command not in SUPPORTED_COMMANDS:
+        raise MissionItemError(mavlink.MAV_MISSION_UNSUPPORTED, f"command {command} unsupported")
+    positional = command in _POSITION_COMMANDS
+    if frame not in SUPPORTED_FRAMES or (positional and frame == mavlink.MAV_FRAME_MISSION):
+        raise MissionItemError(mavlink.MAV_MISSION_UNSUPPORTED_FRAME,
+                               f"frame {frame} unsupported for command {command}")
+    p1, p2, p3, p4 = (float(p) for p in params)
+    _check_params(command, (p1, p2, p3, p4))
+    pos = _position_enu(command, frame, x, y, z, home) if positional else _NAN3
+    return MissionItem(seq=seq, command=command, frame=frame, param1=p1, param2=p2, param3=p3,
+                       param4=p4, autocontinue=bool(autocontinue), x=x, y=y, z=z, pos_enu_m=pos)

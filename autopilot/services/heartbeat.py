@@ -1,0 +1,105 @@
+"""HEARTBEAT at 1 Hz of wall time, PX4 style.
+
+Why wall time: ground stations declare a link lost after a few seconds without a heartbeat
+(MAVSDK 3 s, QGroundControl and MAVProxy similar), and they count those seconds on their own
+wall clock. A heartbeat paced in simulation time would arrive too rarely when the simulation runs
+slower than real time and flood the link when it runs faster; in wall time the link check means
+what it says: the autopilot process is alive.
+
+Why PX4: ``autopilot = MAV_AUTOPILOT_PX4`` makes MAVSDK and QGroundControl use PX4's custom mode
+numbering (``custom_mode = main << 16 | sub << 24``), which is the numbering our vehicle speaks,
+and PX4's parameter encoding (bytewise integers) and mission conventions (item 0 is a real item),
+which are ours too. MAVProxy then shows PX4 mode names.
+"""
+from __future__ import annotations
+
+from typing import Callable
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.services.vehicle_api import AutoSubMode, MainMode, Vehicle
+
+__all__ = ["Heartbeat", "px4_custom_mode", "base_mode", "system_status", "HEARTBEAT_PERIOD_S"]
+
+HEARTBEAT_PERIOD_S = 1.0
+"""Interval between heartbeats, wall seconds."""
+
+_F = mavlink
+# The standard base_mode flags PX4 reports per main mode, for ground stations that read them
+# instead of custom_mode.
+_MODE_FLAGS = {
+    MainMode.MANUAL: _F.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
+    MainMode.ACRO: _F.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED,
+    MainMode.STABILIZED: _F.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    MainMode.ALTCTL: _F.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED,
+    MainMode.POSCTL: (_F.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED
+                      | _F.MAV_MODE_FLAG_GUIDED_ENABLED),
+    MainMode.AUTO: (_F.MAV_MODE_FLAG_AUTO_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED
+                    | _F.MAV_MODE_FLAG_GUIDED_ENABLED),
+    MainMode.OFFBOARD: (_F.MAV_MODE_FLAG_AUTO_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED
+                        | _F.MAV_MODE_FLAG_GUIDED_ENABLED),
+}
+
+
+def px4_custom_mode(main: int, sub: int) -> int:
+    """PX4's ``custom_mode``: main mode in bits 16-23, sub mode in bits 24-31.
+
+    Examples
+    --------
+    >>> hex(px4_custom_mode(MainMode.AUTO, AutoSubMode.MISSION))
+    '0x4040000'
+    """
+    return (main & 0xFF) << 16 | (sub & 0xFF) << 24
+
+
+def base_mode(vehicle: Vehicle) -> int:
+    """HEARTBEAT.base_mode: custom mode enabled, armed flag, and the mode's standard flags."""
+    flags = _F.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | _MODE_FLAGS.get(vehicle.main_mode, 0)
+    if vehicle.armed:
+        flags |= _F.MAV_MODE_FLAG_SAFETY_ARMED
+    return flags
+
+
+def system_status(vehicle: Vehicle) -> int:
+    """HEARTBEAT.system_status from what the vehicle can and cannot do now.
+
+    BOOT while disarmed without HIL data (waiting for the simulator), STANDBY disarmed and ready
+    to be armed or configured, ACTIVE armed, CRITICAL armed without HIL data (flying blind).
+    """
+    if vehicle.armed:
+        return _F.MAV_STATE_ACTIVE if vehicle.has_hil_data else _F.MAV_STATE_CRITICAL
+    return _F.MAV_STATE_STANDBY if vehicle.has_hil_data else _F.MAV_STATE_BOOT
+
+
+class Heartbeat:
+    """Sends HEARTBEAT every :data:`HEARTBEAT_PERIOD_S` of wall time, the first at the first poll.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        Source of armed state, mode and health.
+    send : callable
+        ``send(msg)`` with a pymavlink message object.
+    """
+
+    def __init__(self, vehicle: Vehicle, send: Callable[[mavlink.MAVLink_message], None]):
+        self._vehicle = vehicle
+        self._send = send
+        self._next_s = -float("inf")
+
+    def message(self) -> mavlink.MAVLink_heartbeat_message:
+        """The HEARTBEAT describing the vehicle now."""
+        v = self._vehicle
+        return mavlink.MAVLink_heartbeat_message(
+            mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, base_mode(v),
+            px4_custom_mode(v.main_mode, v.sub_mode), system_status(v), 3)
+
+    def poll(self, now_wall_s: float) -> None:
+        """Send a heartbeat if one is due at wall time ``now_wall_s``, s."""
+        if now_wall_s < self._next_s:
+            return
+        self._send(self.message())
+        # Keep the 1 Hz grid; after a stall longer than a period, restart it rather than burst.
+        self._next_s += HEARTBEAT_PERIOD_S
+        if self._next_s <= now_wall_s:
+            self._next_s = now_wall_s + HEARTBEAT_PERIOD_S
