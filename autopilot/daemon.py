@@ -1,0 +1,234 @@
+"""The autopilot's event loop: HIL state in, one control step, actuators out; then the GCS links.
+
+Sockets (all UDP on 127.0.0.1, ports shifted by ``--instance``):
+- HIL: our own ephemeral port, talking to the simulator's 4560. We greet it with a HEARTBEAT once
+  a second of wall time so it learns our address (a restarted autopilot is picked up at once).
+- GCS: PX4 SITL's pair of links, 18570 -> 14550 (QGroundControl) and 14580 -> 14540 (MAVSDK and
+  offboard APIs). We send to those defaults and also answer whoever has sent to us.
+
+Waiting: after each answer the loop polls the HIL socket without blocking for a short bounded
+spin (the next state usually arrives within tens of microseconds), then blocks in select() on all
+sockets, so an idle autopilot does not burn a core.
+
+The hot path is short on purpose: decode, step, answer. Telemetry, the ground-station services
+and logging run after the answer has gone, while the simulator integrates the next step.
+"""
+from __future__ import annotations
+
+import select
+import socket
+import sys
+import time
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from .services.hil import HilLink, decode_state
+
+__all__ = ["Daemon", "GcsLink"]
+
+SPIN_S = 0.002
+GREETING_S = 1.0
+
+
+class GcsLink:
+    """One ground-station UDP link: sends to a default port and to every peer that wrote to us."""
+
+    def __init__(self, name: str, local_port: int, remote_port: int):
+        self.name = name
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.sock.bind(("127.0.0.1", local_port))
+        self.sock.setblocking(False)
+        self.default = ("127.0.0.1", remote_port)
+        self.peers = {self.default}
+        self.parser = mavlink.MAVLink(None)
+        self.parser.robust_parsing = True
+        self.bad = 0
+
+    def send(self, data: bytes) -> None:
+        for peer in self.peers:
+            try:
+                self.sock.sendto(data, peer)
+            except OSError:
+                pass   # nobody listening there (yet): UDP, as a ground station expects
+
+    def receive(self):
+        """Yield the MAVLink messages that arrived (malformed bytes are counted and dropped)."""
+        while True:
+            try:
+                data, addr = self.sock.recvfrom(4096)
+            except (BlockingIOError, OSError):
+                return
+            try:
+                msgs = self.parser.parse_buffer(data) or []
+            except Exception:   # pymavlink raises several types on garbage; none may stop us
+                msgs = []
+            msgs = [m for m in msgs if m.get_type() != "BAD_DATA"]
+            if not msgs:
+                self.bad += 1
+                continue
+            self.peers.add(addr)
+            yield from msgs
+
+    def close(self) -> None:
+        self.sock.close()
+
+
+class Daemon:
+    """Run the vehicle against a simulator and serve ground stations.
+
+    Parameters
+    ----------
+    vehicle : SimVehicle
+    router : object
+        ``handle(msg, now_sim_us, now_wall_s)`` and ``poll(now_sim_us, now_wall_s)``: the services.
+    hil_port : int
+        The simulator's UDP port.
+    links : list of GcsLink
+    recorder : object, optional
+        ``record(link, direction, data, log_time_us)``: every datagram of both links.
+    """
+
+    def __init__(self, vehicle, router, hil_port: int, links, recorder=None, log=sys.stderr,
+                 sysid: int = 1, compid: int = 1):
+        self.vehicle = vehicle
+        self.router = router
+        self.links = links
+        self.recorder = recorder
+        self.log = log
+        self.hil = HilLink(vehicle.fc.vehicle.omega_max, sysid, compid)
+        self.hil_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        self.hil_sock.bind(("127.0.0.1", 0))
+        self.hil_sock.setblocking(False)
+        self.sim_addr = ("127.0.0.1", hil_port)
+        self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
+        self.hil_parser = mavlink.MAVLink(None)
+        self.hil_parser.robust_parsing = True
+        self.next_greeting = 0.0
+        self.now_sim_us = 0
+        self.running = True
+        self.steps = 0
+        self.bad_hil = 0
+
+    def say(self, text: str) -> None:
+        print(f"autopilot: {text}", file=self.log, flush=True)
+
+    def send_gcs(self, msg) -> None:
+        """Pack ``msg`` once and send it on every ground-station link."""
+        data = msg.pack(self.mav)
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
+        for link in self.links:
+            link.send(data)
+        if self.recorder is not None:
+            self.recorder.record("gcs", "out", data, self.now_sim_us)
+
+    # -- HIL ----------------------------------------------------------------------------------
+    def _greet(self, wall: float) -> None:
+        msg = self.mav.heartbeat_encode(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4,
+                                        0, 0, mavlink.MAV_STATE_ACTIVE)
+        try:
+            self.hil_sock.sendto(msg.pack(self.mav), self.sim_addr)
+        except OSError:
+            pass
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
+        self.next_greeting = wall + GREETING_S
+
+    def _on_hil(self, data: bytes, wall: float) -> bool:
+        """Handle one HIL datagram; True if it was a state (answered)."""
+        fields = self.hil.parse(data)
+        if fields is None:
+            self._on_hil_other(data)
+            return False
+        t_us = fields[0]
+        hil, vehicle = self.hil, self.vehicle
+        if hil.is_repeat(t_us):
+            self.hil_sock.sendto(hil.answer, self.sim_addr)
+            return True
+        if t_us < hil.last_usec:
+            self.say(f"simulator time went back ({hil.last_usec} -> {t_us} us): it restarted; "
+                     "resetting the vehicle")
+            vehicle.reset()
+            vehicle.home = None
+        if vehicle.home is None:
+            vehicle.set_home(fields[8] * 1e-7, fields[9] * 1e-7, fields[10] * 1e-3)
+        meas, snapshot = decode_state(fields, vehicle.home)
+        omega = vehicle.step(meas, snapshot, wall)
+        answer = hil.encode(t_us, omega, vehicle.armed)
+        self.hil_sock.sendto(answer, self.sim_addr)
+        # Everything below runs while the simulator integrates the next step.
+        self.now_sim_us = t_us
+        self.steps += 1
+        if self.recorder is not None:
+            self.recorder.record("hil", "in", data, t_us)
+            self.recorder.record("hil", "out", answer, t_us)
+        self.router.poll(t_us, wall)
+        return True
+
+    def _on_hil_other(self, data: bytes) -> None:
+        """Ground truth and anything else from the simulator: relayed for logs, never used."""
+        try:
+            msgs = self.hil_parser.parse_buffer(data) or []
+        except Exception:
+            msgs = []
+        msgs = [m for m in msgs if m.get_type() != "BAD_DATA"]
+        if not msgs:
+            self.bad_hil += 1
+            if self.bad_hil in (1, 10, 100, 1000):
+                self.say(f"ignored {self.bad_hil} malformed HIL datagram(s)")
+            return
+        for link in self.links:
+            link.send(data)
+        if self.recorder is not None:
+            self.recorder.record("hil", "in", data, self.now_sim_us)
+
+    # -- loop ---------------------------------------------------------------------------------
+    def run(self) -> None:
+        hil_sock = self.hil_sock
+        sockets = [hil_sock] + [link.sock for link in self.links]
+        clock = time.monotonic
+        while self.running:
+            wall = clock()
+            if wall >= self.next_greeting:
+                self._greet(wall)
+            got_state = False
+            try:
+                while True:
+                    data = hil_sock.recv(2048)
+                    got_state |= self._on_hil(data, clock())
+            except (BlockingIOError, ConnectionRefusedError):
+                pass
+            except OSError:
+                pass
+            if got_state:
+                spin_until = clock() + SPIN_S
+                while clock() < spin_until:
+                    try:
+                        data = hil_sock.recv(2048)
+                    except (BlockingIOError, OSError):
+                        continue
+                    self._on_hil(data, clock())
+                    spin_until = clock() + SPIN_S
+                    self._serve_gcs_if_ready()
+            self._serve_gcs(clock())
+            if not got_state:
+                self.vehicle.wall_now = clock()
+                self.router.poll(self.now_sim_us, clock())
+                select.select(sockets, [], [], 0.05)
+
+    def _serve_gcs_if_ready(self) -> None:
+        # Cheap check every spin round: ground-station messages are rare next to HIL states.
+        r, _, _ = select.select([link.sock for link in self.links], [], [], 0)
+        if r:
+            self._serve_gcs(time.monotonic())
+
+    def _serve_gcs(self, wall: float) -> None:
+        for link in self.links:
+            for msg in link.receive():
+                if self.recorder is not None:
+                    self.recorder.record("gcs", "in", msg.get_msgbuf(), self.now_sim_us)
+                self.router.handle(msg, self.now_sim_us, wall)
+
+    def close(self) -> None:
+        self.hil_sock.close()
+        for link in self.links:
+            link.close()

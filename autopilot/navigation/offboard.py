@@ -1,0 +1,72 @@
+"""Offboard setpoints, held and extrapolated in simulation time.
+
+A ground station streams setpoints on its wall clock while the simulation may run many times
+faster. Each setpoint carries the simulation time it is meant for (``time_boot_ms``; 0 means "on
+arrival"); between setpoints the reference is extrapolated from that stamp with the setpoint's own
+feed-forward terms: p(t) = p0 + v0 (t - t0) + a0 (t - t0)^2 / 2. A flight flown at any speed-up
+thus sees (nearly) the same reference. Components a setpoint leaves out are anchored to the
+measured state at arrival (velocity-only setpoints integrate from where the vehicle is).
+Extrapolation is capped at ``MAX_EXTRAPOLATION_S``; a stream that stops for ``timeout_s`` of wall
+time is lost, and the vehicle falls back to holding position (the Vehicle decides).
+
+Frames: everything here is the paper's ENU, SI units.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+__all__ = ["PositionTarget", "AttitudeTarget", "MAX_EXTRAPOLATION_S"]
+
+MAX_EXTRAPOLATION_S = 1.0
+
+
+def _finite(v) -> bool:
+    return v is not None and all(math.isfinite(c) for c in v)
+
+
+@dataclass
+class PositionTarget:
+    """An offboard position/velocity/acceleration/yaw setpoint, anchored and stamped (ENU, s)."""
+
+    t0: float
+    pos: tuple
+    vel: tuple
+    acc: tuple
+    yaw: float
+    yaw_rate: float
+    wall_received: float
+
+    @classmethod
+    def anchored(cls, t0, pos, vel, acc, yaw, yaw_rate, meas, wall_now):
+        """Fill the components a setpoint ignores (NaN) from the measured state ``meas``."""
+        has_pos, has_vel, has_acc = _finite(pos), _finite(vel), _finite(acc)
+        p0 = tuple(pos) if has_pos else tuple(meas.pos_m)
+        if has_vel:
+            v0 = tuple(vel)
+        else:
+            v0 = (0.0, 0.0, 0.0) if has_pos else tuple(meas.vel_m_s)
+        a0 = tuple(acc) if has_acc else (0.0, 0.0, 0.0)
+        rate = yaw_rate if math.isfinite(yaw_rate) else 0.0
+        heading = yaw if math.isfinite(yaw) else meas.euler_rad[2]
+        return cls(t0, p0, v0, a0, heading, rate, wall_now)
+
+    def at(self, t: float):
+        """(pos, vel, acc, yaw, yaw_rate) at simulation time ``t`` s."""
+        dt = max(-MAX_EXTRAPOLATION_S, min(MAX_EXTRAPOLATION_S, t - self.t0))
+        p, v, a = self.pos, self.vel, self.acc
+        h = 0.5 * dt * dt
+        pos = (p[0] + v[0] * dt + a[0] * h, p[1] + v[1] * dt + a[1] * h, p[2] + v[2] * dt + a[2] * h)
+        vel = (v[0] + a[0] * dt, v[1] + a[1] * dt, v[2] + a[2] * dt)
+        return pos, vel, a, self.yaw + self.yaw_rate * dt, self.yaw_rate
+
+
+@dataclass
+class AttitudeTarget:
+    """An offboard attitude setpoint (paper's Euler angles, rad) with optional thrust (N)."""
+
+    t0: float
+    euler: tuple
+    thrust_n: float | None
+    hold_z: float
+    wall_received: float

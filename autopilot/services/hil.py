@@ -1,0 +1,81 @@
+"""The autopilot's side of the HIL link: MAVLink state in, paper-frame state out, and back.
+
+Decodes HIL_STATE_QUATERNION (NED / FRD, MAVLink units) into the controller's MeasuredState (ENU /
+FLU, SI) and encodes the answer, HIL_ACTUATOR_CONTROLS: time_usec echoed, controls[0..3] =
+Omega_d / Omega_max in [0, 1] in the paper's rotor order, zeros while disarmed, ``mode`` with the
+armed flag, ``flags`` bit 0 (lockstep). A repeated state (the simulator's watchdog resent it) is
+answered from a cache without running the controller again, so a resend never changes the flight.
+"""
+from __future__ import annotations
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from .. import frames
+from ..flight_controller import MeasuredState
+from ..hil_codec import ACTUATORS, STATE
+
+__all__ = ["HilLink", "decode_state"]
+
+LOCKSTEP_FLAG = 1
+ARMED_MODE = mavlink.MAV_MODE_FLAG_SAFETY_ARMED | mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+DISARMED_MODE = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+_ZEROS = (0.0,) * 12
+
+
+def decode_state(fields, home) -> tuple[MeasuredState, tuple]:
+    """HIL_STATE_QUATERNION fields (wire order) -> (MeasuredState, NED snapshot).
+
+    The snapshot keeps what telemetry needs in MAVLink frames: (time_usec, q (4), rates FRD (3),
+    lat degE7, lon degE7, alt mm, vn, ve, vd m/s, north, east, down m).
+    """
+    t_us = fields[0]
+    qw, qx, qy, qz = fields[1:5]
+    roll, pitch, yaw = frames.quat_to_euler(qw, qx, qy, qz)
+    phi, theta, psi = frames.euler_ned_frd_to_enu_flu(roll, pitch, yaw)
+    lat, lon, alt_mm = fields[8], fields[9], fields[10]
+    north, east, down = frames.geodetic_to_ned(lat * 1e-7, lon * 1e-7, alt_mm * 1e-3, *home)
+    vn, ve, vd = fields[11] * 0.01, fields[12] * 0.01, fields[13] * 0.01
+    state = MeasuredState(t=t_us * 1e-6, pos_m=frames.ned_to_enu(north, east, down),
+                          vel_m_s=frames.ned_to_enu(vn, ve, vd), euler_rad=(phi, theta, psi),
+                          rates_rad_s=frames.frd_to_flu(*fields[5:8]))
+    snapshot = (t_us, qw, qx, qy, qz, fields[5], fields[6], fields[7], lat, lon, alt_mm,
+                vn, ve, vd, north, east, down)
+    return state, snapshot
+
+
+class HilLink:
+    """Answers each state exactly once; repeats the cached answer for a repeated state.
+
+    Parameters
+    ----------
+    omega_max : float
+        Rotor speed (rad/s) that maps to control 1.0.
+    """
+
+    def __init__(self, omega_max: float, sysid: int = 1, compid: int = 1):
+        self.scale = 1.0 / omega_max
+        self.sysid, self.compid = sysid, compid
+        self.last_usec = -1
+        self.answer = b""
+
+    @staticmethod
+    def parse(data: bytes):
+        """Fields of a HIL_STATE_QUATERNION datagram, or None (then try pymavlink)."""
+        return STATE.decode(data)
+
+    def is_repeat(self, time_usec: int) -> bool:
+        return time_usec == self.last_usec
+
+    def encode(self, time_usec: int, omega_cmd, armed: bool) -> bytes:
+        """Build and cache the answer to the state stamped ``time_usec``."""
+        if armed:
+            s = self.scale
+            controls = (min(1.0, max(0.0, omega_cmd[0] * s)), min(1.0, max(0.0, omega_cmd[1] * s)),
+                        min(1.0, max(0.0, omega_cmd[2] * s)), min(1.0, max(0.0, omega_cmd[3] * s)))
+            mode = ARMED_MODE
+        else:
+            controls, mode = (0.0, 0.0, 0.0, 0.0), DISARMED_MODE
+        self.answer = ACTUATORS.encode(self.sysid, self.compid, time_usec, LOCKSTEP_FLAG,
+                                       *controls, *_ZEROS, mode)
+        self.last_usec = time_usec
+        return self.answer
