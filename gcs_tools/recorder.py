@@ -1,0 +1,373 @@
+"""Record pymavlink messages to an MCAP file that Foxglove opens as it is.
+
+Layout (also in ``docs/logs.md``):
+
+* one channel per (message type, link), topic ``/mavlink/<MESSAGE_NAME>``, channel
+  metadata ``{"link": <link>, "msgid": <id>}``;
+* JSON message encoding, one ``jsonschema`` schema per message type, built from
+  pymavlink's field definitions (types, array lengths, units, enum names);
+* each message's JSON carries its MAVLink frame, exactly as received or sent, base64
+  in ``_raw``: keeping it in the same record as the decoded fields means the two
+  can never drift apart, and ``.tlog`` export is byte-exact;
+* log time is simulation time in ns (given by the caller, else the message's
+  ``time_usec`` / ``time_boot_ms``, else the latest simulation time this recorder
+  saw); publish time is wall-clock Unix time in ns at recording;
+* NaN and infinities are written as ``null`` (JSON has no NaN; Foxglove parses
+  strict JSON); the exact value is still in ``_raw``;
+* zstd-compressed chunks of at most ``chunk_size`` bytes, flushed by a background
+  thread every ``flush_interval_s`` of wall time, so a killed recorder loses at most
+  that much (the file is then read with a streaming reader up to the cut), and a
+  finished one (``finish()``, also on SIGINT/SIGTERM through
+  :func:`finish_on_signals`, or at interpreter exit) loses nothing.
+"""
+
+from __future__ import annotations
+
+import atexit
+import base64
+import json
+import math
+import os
+import signal
+import sys
+import threading
+import time
+from dataclasses import dataclass
+from operator import attrgetter
+from typing import Any, Callable
+
+from mcap.writer import CompressionType, Writer
+
+__all__ = [
+    "TOPIC_PREFIX",
+    "SCHEMA_ENCODING",
+    "RecorderClosedError",
+    "Recorder",
+    "message_schema",
+    "finish_on_signals",
+]
+
+TOPIC_PREFIX = "/mavlink/"
+SCHEMA_ENCODING = "jsonschema"
+_LIBRARY = "dobc-sitl gcs_tools.recorder"
+_MESSAGE_ENCODING = "json"
+# Enums with more members than this are named but not listed in a field's
+# description: MAV_CMD alone would add tens of kilobytes to one schema.
+_MAX_LISTED_ENUM_VALUES = 32
+_INTEGER_TYPES = frozenset(
+    {"uint8_t", "int8_t", "uint16_t", "int16_t", "uint32_t", "int32_t", "uint64_t", "int64_t", "uint8_t_mavlink_version"}
+)
+# Time fields in order of preference, with their factor to nanoseconds.
+_TIME_FIELDS = (("time_usec", 1_000), ("time_boot_ms", 1_000_000))
+_SIGNAL_LOCK_WAIT_S = 0.2
+# One encoder for every message: json.dumps with options builds a new one per call.
+_to_json = json.JSONEncoder(separators=(",", ":")).encode
+
+
+class RecorderClosedError(RuntimeError):
+    """A message was given to a recorder that has already finished."""
+
+
+def _field_schema(msg_class: type, name: str, mav_type: str, array_length: int, enums: dict) -> dict:
+    if mav_type == "char":
+        prop: dict[str, Any] = {"type": "string"}
+        if array_length:
+            prop["maxLength"] = array_length
+    else:
+        scalar = {"type": "integer"} if mav_type in _INTEGER_TYPES else {"type": ["number", "null"]}
+        prop = scalar if not array_length else {
+            "type": "array", "items": scalar, "minItems": array_length, "maxItems": array_length,
+        }  # fmt: skip
+    notes = [mav_type + (f"[{array_length}]" if array_length else "")]
+    unit = msg_class.fieldunits_by_name.get(name)
+    if unit:
+        notes.append(f"unit {unit}")
+    enum_name = msg_class.fieldenums_by_name.get(name)
+    if enum_name:
+        bitmask = msg_class.fielddisplays_by_name.get(name) == "bitmask"
+        notes.append(f"{'bitmask' if bitmask else 'enum'} {enum_name}")
+        members = enums.get(enum_name, {})
+        real = {v: e.name for v, e in members.items() if not e.name.endswith("_ENUM_END")}
+        if 0 < len(real) <= _MAX_LISTED_ENUM_VALUES:
+            notes.append(", ".join(f"{v}={n}" for v, n in sorted(real.items())))
+    prop["description"] = "; ".join(notes)
+    prop["mavlinkType"] = mav_type  # lets readers choose exact dtypes (uint64)
+    return prop
+
+
+def message_schema(msg_class: type) -> dict:
+    """The jsonschema of one MAVLink message type, as stored in the MCAP file.
+
+    Parameters
+    ----------
+    msg_class : type
+        A pymavlink message class (``type(msg)``).
+
+    Returns
+    -------
+    dict
+        A jsonschema object with one property per MAVLink field, in pymavlink's
+        ``fieldnames`` order, plus ``_raw`` (the frame, base64).
+    """
+    # array_lengths follows the wire order (ordered_fieldnames), fieldtypes the
+    # declaration order (fieldnames): pair each by its own order.
+    lengths = dict(zip(msg_class.ordered_fieldnames, msg_class.array_lengths))
+    enums = getattr(sys.modules.get(msg_class.__module__), "enums", {})
+    properties = {
+        name: _field_schema(msg_class, name, mav_type, lengths.get(name, 0), enums)
+        for name, mav_type in zip(msg_class.fieldnames, msg_class.fieldtypes)
+    }
+    properties["_raw"] = {
+        "type": "string",
+        "contentEncoding": "base64",
+        "description": "the MAVLink frame as received or sent (header, payload, CRC, signature)",
+    }
+    return {
+        "title": f"mavlink.{msg_class.msgname}",
+        "description": (msg_class.__doc__ or "").strip().split("\n\n")[0].replace("\n", " "),
+        "type": "object",
+        "properties": properties,
+        "required": list(properties),
+    }
+
+
+def _finite_or_none(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, list):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+@dataclass
+class _Channel:
+    """What recording one (message type, link) needs, computed once."""
+
+    channel_id: int
+    names: tuple[str, ...]
+    values: Callable[[Any], tuple]
+    time_field: str | None
+    time_factor_ns: int
+
+
+class Recorder:
+    """Record pymavlink messages to an MCAP file.
+
+    Parameters
+    ----------
+    path : path-like
+        Output file, overwritten.
+    metadata : dict of str to str, optional
+        Written as an MCAP metadata record named ``"flight"`` (scenario, observer,
+        seed, ...), read back by :func:`gcs_tools.logreader.read_log`.
+    chunk_size : int
+        Uncompressed bytes after which a chunk is closed. Small chunks bound the
+        memory held and the loss when killed; 64 KiB still compresses JSON about 10x.
+    flush_interval_s : float
+        Wall time between background flushes; the most a SIGKILL loses.
+
+    Notes
+    -----
+    :meth:`record` may be called from several threads (one lock serialises them).
+    Use as a context manager, or call :meth:`finish`.
+    """
+
+    def __init__(
+        self,
+        path: str | os.PathLike,
+        metadata: dict[str, str] | None = None,
+        chunk_size: int = 64 * 1024,
+        flush_interval_s: float = 0.5,
+    ) -> None:
+        self.path = os.fspath(path)
+        self._file = open(self.path, "wb")
+        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._writer.start(library=_LIBRARY)
+        if metadata:
+            self._writer.add_metadata("flight", {str(k): str(v) for k, v in metadata.items()})
+        self._schemas: dict[type, int] = {}
+        self._channels: dict[tuple[type, str], _Channel] = {}
+        self._last_time_ns = 0
+        self._count = 0
+        self._flushed_count = 0
+        self._finished = False
+        self._lock = threading.Lock()
+        self._pending_signal: tuple[int, Any] | None = None
+        self._on_pending_signal: Callable[[int, Any], None] | None = None
+        self._stop = threading.Event()
+        self._flusher = threading.Thread(
+            target=self._flush_periodically, args=(flush_interval_s,), name="mcap-flush", daemon=True
+        )
+        self._flusher.start()
+        atexit.register(self.finish)
+
+    # ---------------------------------------------------------------- recording
+
+    @property
+    def message_count(self) -> int:
+        """Messages recorded so far."""
+        return self._count
+
+    def record(self, msg: Any, link: str = "gcs", log_time_ns: int | None = None) -> None:
+        """Record one message.
+
+        Parameters
+        ----------
+        msg : pymavlink message
+            Parsed, or packed (``mav.send`` packs it): its frame must exist.
+        link : str
+            Which link it travelled on (``"gcs"``, ``"hil"``, ...); becomes the
+            channel's metadata.
+        log_time_ns : int, optional
+            Simulation time in ns. Default: the message's ``time_usec`` or
+            ``time_boot_ms``, else the latest log time recorded.
+
+        Raises
+        ------
+        RecorderClosedError
+            After :meth:`finish`.
+        ValueError
+            A message without a frame (never packed) or BAD_DATA.
+        """
+        channel = self._channels.get((type(msg), link)) or self._new_channel(msg, link)
+        if log_time_ns is None:
+            if channel.time_field is None:
+                log_time_ns = self._last_time_ns
+            else:
+                log_time_ns = getattr(msg, channel.time_field) * channel.time_factor_ns
+        self._last_time_ns = log_time_ns
+        raw = msg.get_msgbuf()
+        if not raw:
+            raise ValueError(f"{msg.get_type()} has no MAVLink frame: pack it (mav.send does) before recording")
+        fields = dict(zip(channel.names, channel.values(msg)))
+        fields["_raw"] = base64.b64encode(raw).decode("ascii")
+        text = _to_json(fields)
+        # Cheap test first: only messages that print a non-finite float (or a string
+        # that happens to contain the word) pay for the exact replacement.
+        if "NaN" in text or "Infinity" in text:
+            text = _to_json({k: _finite_or_none(v) for k, v in fields.items()})
+        self._write(channel.channel_id, log_time_ns, text.encode())
+
+    def _write(self, channel_id: int, log_time_ns: int, data: bytes) -> None:
+        with self._lock:
+            if self._finished:
+                raise RecorderClosedError(f"{self.path}: recorder already finished")
+            self._writer.add_message(channel_id, log_time_ns, data, time.time_ns())
+            self._count += 1
+        if self._pending_signal is not None:
+            self._run_pending_signal()
+
+    def _new_channel(self, msg: Any, link: str) -> _Channel:
+        msg_class = type(msg)
+        if msg.get_type() == "BAD_DATA":
+            raise ValueError("BAD_DATA is not a MAVLink message and is not recorded")
+        with self._lock:
+            schema_id = self._schemas.get(msg_class)
+            if schema_id is None:
+                data = json.dumps(message_schema(msg_class)).encode()
+                schema_id = self._writer.register_schema(f"mavlink.{msg_class.msgname}", SCHEMA_ENCODING, data)
+                self._schemas[msg_class] = schema_id
+            channel_id = self._writer.register_channel(
+                TOPIC_PREFIX + msg_class.msgname,
+                _MESSAGE_ENCODING,
+                schema_id,
+                {"link": link, "msgid": str(msg_class.id)},
+            )
+        names = tuple(msg_class.fieldnames)
+        getter = attrgetter(*names)
+        values = getter if len(names) > 1 else (lambda m: (getter(m),))
+        time_field, factor = next(((f, k) for f, k in _TIME_FIELDS if f in names), (None, 0))
+        channel = _Channel(channel_id, names, values, time_field, factor)
+        self._channels[(msg_class, link)] = channel
+        return channel
+
+    # ----------------------------------------------------------- flush / finish
+
+    def flush(self) -> None:
+        """Close the current chunk and write it to the file now."""
+        with self._lock:
+            if not self._finished and self._count != self._flushed_count:
+                self._writer.flush()
+                self._flushed_count = self._count
+        if self._pending_signal is not None:
+            self._run_pending_signal()
+
+    def _flush_periodically(self, interval_s: float) -> None:
+        while not self._stop.wait(interval_s):
+            self.flush()
+
+    def finish(self) -> None:
+        """Write the summary and close the file; later calls do nothing."""
+        self._stop.set()
+        with self._lock:
+            done_before, self._finished = self._finished, True
+            if not done_before:
+                self._writer.finish()
+                self._file.close()
+        if done_before:
+            return
+        atexit.unregister(self.finish)
+        if threading.current_thread() is not self._flusher:
+            self._flusher.join(timeout=5.0)
+        if self._pending_signal is not None:
+            self._run_pending_signal()
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, *exc_info: object) -> None:
+        self.finish()
+
+    # ---------------------------------------------------------------- signals
+
+    def _finish_from_signal(self, signum: int, frame: Any, then: Callable[[int, Any], None]) -> None:
+        # A handler runs in the main thread between two bytecodes, possibly while
+        # that thread holds the lock in the middle of add_message: finishing then
+        # would corrupt the chunk, and waiting for the lock would never end. Another
+        # thread (the flusher) holds it for milliseconds at most, so a lock not
+        # free soon is ours: defer to the end of the interrupted locked section.
+        if not self._lock.acquire(timeout=_SIGNAL_LOCK_WAIT_S):
+            self._pending_signal = (signum, frame)
+            self._on_pending_signal = then
+            return
+        self._lock.release()
+        self.finish()
+        then(signum, frame)
+
+    def _run_pending_signal(self) -> None:
+        (signum, frame), then = self._pending_signal, self._on_pending_signal
+        self._pending_signal = self._on_pending_signal = None
+        self.finish()
+        then(signum, frame)
+
+
+def _chain(previous: Any) -> Callable[[int, Any], None]:
+    """What to do after finishing: what would have happened without us."""
+
+    def proceed(signum: int, frame: Any) -> None:
+        if callable(previous):
+            previous(signum, frame)  # e.g. Python's SIGINT handler: KeyboardInterrupt
+        elif previous != signal.SIG_IGN:
+            # Default action: die of the same signal, so the exit status says so.
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
+
+    return proceed
+
+
+def finish_on_signals(recorder: Recorder, signums: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM)) -> None:
+    """Finish ``recorder`` when one of ``signums`` arrives, then act as before.
+
+    The previously installed handler still runs afterwards (SIGINT still raises
+    KeyboardInterrupt; SIGTERM with the default action still terminates the process),
+    so several recorders can each install their own. Call from the main thread.
+
+    Parameters
+    ----------
+    recorder : Recorder
+    signums : tuple of int
+        Signals to handle.
+    """
+    for signum in signums:
+        then = _chain(signal.getsignal(signum))
+        signal.signal(signum, lambda s, f, then=then: recorder._finish_from_signal(s, f, then))
