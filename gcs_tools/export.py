@@ -156,7 +156,7 @@ def export_csv(mcap_path: str | os.PathLike, out_dir: str | os.PathLike) -> Expo
                 writers[key] = (f, writer, columns)
                 summary.paths.append(path)
             _, writer, columns = writers[key]
-            row = [repr(msg.log_time_ns * 1e-9), repr(msg.publish_time_ns * 1e-9)]
+            row = [repr(msg.log_time_ns / 1e9), repr(msg.publish_time_ns / 1e9)]
             for name, length in columns:
                 value = msg.fields.get(name)
                 if length:

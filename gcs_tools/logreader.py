@@ -45,7 +45,7 @@ __all__ = [
 
 Table = dict[str, np.ndarray]
 
-_NS = 1e-9
+_NS_PER_S = 1e9
 _DTYPES = {"uint64_t": np.uint64, "float": np.float64, "double": np.float64, "char": np.str_}
 
 
@@ -275,8 +275,9 @@ def read_log(path: str | os.PathLike, names: Iterable[str] | None = None) -> Fli
 
 def _columns(messages: list[RecordedMessage], schema: dict) -> Table:
     table: Table = {
-        "t_s": np.array([m.log_time_ns for m in messages], dtype=np.float64) * _NS,
-        "wall_time_s": np.array([m.publish_time_ns for m in messages], dtype=np.float64) * _NS,
+        # Division, not * 1e-9: correctly rounded, so 21_000_000 ns is exactly 0.021 s.
+        "t_s": np.array([m.log_time_ns for m in messages], dtype=np.float64) / _NS_PER_S,
+        "wall_time_s": np.array([m.publish_time_ns for m in messages], dtype=np.float64) / _NS_PER_S,
     }
     properties = schema.get("properties") or {k: {} for k in messages[0].fields}
     for name, prop in properties.items():

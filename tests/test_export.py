@@ -93,6 +93,6 @@ def test_csv_one_file_per_link_and_type(log_path, tmp_path):
     assert header[5:] == [f"data[{i}]" for i in range(58)]
     truth = [m for m in msgs if m.get_type() == "DEBUG_FLOAT_ARRAY"]
     assert len(rows) - 1 == len(truth)
-    assert float(rows[2][0]) == truth[1].time_usec * 1e-6
+    assert float(rows[2][0]) == truth[1].time_usec / 1e6
     assert rows[2][3] == "TRUTH"
     assert [float(v) for v in rows[2][5:]] == truth[1].data
