@@ -1,0 +1,119 @@
+"""``autopilot``: the DOBC autopilot daemon for the SITL.
+
+Receives the simulator's HIL state (UDP 4560+N), runs the position loop (eqs 24-26), the
+backstepping attitude/altitude controller (eqs 20-23) and the selected disturbance observer at the
+simulator's 1 kHz, answers with rotor commands, and serves ground stations over MAVLink as PX4 SITL
+does: UDP 14550+N (QGroundControl) and 14540+N (MAVSDK, offboard APIs), system 1, component 1.
+"""
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+
+from .config import ConfigError, configs_dir, load_controller, load_vehicle, load_yaml, require
+
+__all__ = ["main", "build_parser"]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .observers.base import REGISTRY
+    parser = argparse.ArgumentParser(
+        prog="autopilot", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="Example: autopilot --observer cdobc   (with 'simulator' running; then connect "
+               "QGroundControl, or run 'gcs fly waypoint')")
+    parser.add_argument("--observer", default="cdobc", choices=sorted(REGISTRY),
+                        help="disturbance observer at start (parameter DOB_OBSERVER; default cdobc)")
+    parser.add_argument("--instance", type=int, default=0,
+                        help="SITL instance N: every default port + N (default 0)")
+    parser.add_argument("--sim-port", type=int, help="the simulator's UDP port (default 4560 + N)")
+    parser.add_argument("--vehicle", help="vehicle YAML (default configs/vehicle/crazyflie2.yaml)")
+    parser.add_argument("--controller", help="controller YAML file or folder "
+                                             "(default configs/controllers)")
+    parser.add_argument("--config", help="autopilot settings YAML (default configs/autopilot.yaml)")
+    parser.add_argument("--log", metavar="FILE.mcap",
+                        help="record both links, both directions, at full rate to an MCAP file")
+    parser.add_argument("--quiet", action="store_true", help="no status lines on stderr")
+    return parser
+
+
+def _settings(path):
+    path = path or configs_dir() / "autopilot.yaml"
+    data = load_yaml(path)
+    nav = require(data, "navigation", path, dict)
+    links = require(data, "links", path, dict)
+    keys = ("takeoff_alt_m", "climb_m_s", "cruise_m_s", "land_m_s", "acceptance_m", "rtl_alt_m",
+            "land_detect_s", "hil_timeout_s", "offboard_timeout_s", "preflight_disarm_s")
+    settings = {k: require(nav, k, path, float, "navigation") for k in keys}
+    for key, value in settings.items():
+        if value <= 0:
+            raise ConfigError(path, f"navigation.{key}", "must be positive")
+    ports = {"hil_port": require(links, "hil_port", path, int, "links"),
+             "gcs_ports": require(links, "gcs_ports", path, list, "links"),
+             "local_ports": require(links, "local_ports", path, list, "links")}
+    if len(ports["gcs_ports"]) != len(ports["local_ports"]):
+        raise ConfigError(path, "links.local_ports", "needs one entry per gcs_ports entry")
+    return settings, ports
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    from .daemon import Daemon, GcsLink
+    from .flight_controller import FlightController
+    from .services.router import build_router
+    from .vehicle import SimVehicle
+    try:
+        vehicle_params = load_vehicle(args.vehicle)
+        controller_config = load_controller(args.controller)
+        settings, ports = _settings(args.config)
+        controller = FlightController(vehicle_params, controller_config, observer=args.observer)
+    except ConfigError as exc:
+        print(f"autopilot: {exc}", file=sys.stderr)
+        return 2
+    n = args.instance
+    log = open("/dev/null", "w") if args.quiet else sys.stderr
+    try:
+        links = [GcsLink(name, local + n, remote + n) for name, local, remote in
+                 zip(("qgc", "api"), ports["local_ports"], ports["gcs_ports"])]
+    except OSError as exc:
+        print(f"autopilot: cannot bind the ground-station ports: {exc.strerror}; is another "
+              f"autopilot running? Use --instance N", file=sys.stderr)
+        return 2
+    recorder = None
+    if args.log:
+        from .link_log import LinkRecorder
+        try:
+            recorder = LinkRecorder(args.log)
+        except OSError as exc:
+            print(f"autopilot: cannot write {args.log}: {exc.strerror}", file=sys.stderr)
+            return 2
+    vehicle = SimVehicle(controller, settings)
+    daemon = None
+
+    def send(msg):
+        daemon.send_gcs(msg)
+
+    router = build_router(vehicle, controller.params, send)
+    vehicle.notify = router.notify
+    hil_port = args.sim_port if args.sim_port is not None else ports["hil_port"] + n
+    daemon = Daemon(vehicle, router, hil_port, links, recorder=recorder, log=log)
+
+    def stop(*_):
+        daemon.running = False
+
+    signal.signal(signal.SIGINT, stop)
+    signal.signal(signal.SIGTERM, stop)
+    daemon.say(f"observer {args.observer}; simulator at 127.0.0.1:{hil_port}; ground stations "
+               f"on {', '.join(str(p + n) for p in ports['gcs_ports'])}")
+    try:
+        daemon.run()
+    finally:
+        daemon.close()
+        if recorder is not None:
+            recorder.close()
+    daemon.say(f"stopped after {daemon.steps} control steps")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,339 @@
+"""The ground station's MAVLink connection: pymavlink underneath, the protocols a GCS runs on top.
+
+Everything that arrives passes through :meth:`GcsLink.recv`, which keeps the vehicle's latest
+state (heartbeat, simulation time, mission progress, status texts) and, when a recorder is
+attached, logs the message. Requests follow the MAVLink guide's client side: commands are resent
+with an incremented ``confirmation`` until acknowledged; mission transfers re-request or resend
+on timeout; parameters are fetched with PARAM_REQUEST_LIST and read back by index where missing.
+Timeouts here are wall time: this program runs on the wall clock, whatever the simulation speed.
+"""
+from __future__ import annotations
+
+import math
+import time
+
+from pymavlink import mavutil
+from pymavlink.dialects.v20 import common as mavlink
+
+__all__ = ["GcsLink", "LinkError", "connect_url"]
+
+GCS_SYSID, GCS_COMPID = 255, 190
+ITEM_TIMEOUT_S = 0.25 * 4
+RETRIES = 5
+
+
+class LinkError(RuntimeError):
+    """A request failed: no answer, or a refusal; the message says which and what to do."""
+
+
+def connect_url(url: str | None, instance: int) -> str:
+    """The connection URL: ``url`` or the autopilot's default GCS port of ``instance``."""
+    return url or f"udpin:127.0.0.1:{14550 + instance}"
+
+
+class GcsLink:
+    """A ground-station connection to one autopilot (system 1, component 1).
+
+    Parameters
+    ----------
+    url : str
+        pymavlink connection string, e.g. ``udpin:127.0.0.1:14550``.
+    recorder : gcs_tools.recorder.Recorder, optional
+        Records every received message.
+    """
+
+    def __init__(self, url: str, recorder=None):
+        try:
+            self.conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID,
+                                                   source_component=GCS_COMPID, dialect="common")
+        except OSError as exc:
+            raise LinkError(f"cannot open {url}: {exc.strerror or exc}; is the port in use?") from None
+        self.conn.mav.robust_parsing = True
+        self.url = url
+        self.recorder = recorder
+        self.target = (1, 1)
+        self.heartbeat = None
+        self.sim_time_us = 0
+        self.texts: list[str] = []
+        self.reached: list[int] = []
+        self.mission_current = None
+        self.listeners = []
+
+    # -- receiving ----------------------------------------------------------------------------
+    def recv(self, timeout: float = 0.1):
+        """One message (or None after ``timeout`` s), with the bookkeeping every message gets."""
+        msg = self.conn.recv_match(blocking=True, timeout=timeout)
+        if msg is None or msg.get_type() == "BAD_DATA":
+            return None
+        self._track(msg)
+        if self.recorder is not None:
+            try:
+                self.recorder.record(msg, link="gcs", log_time_ns=self.sim_time_us * 1000)
+            except ValueError:
+                pass
+        for listener in self.listeners:
+            listener(msg)
+        return msg
+
+    def _track(self, msg) -> None:
+        kind = msg.get_type()
+        if kind == "HEARTBEAT" and msg.get_srcSystem() == self.target[0] \
+                and msg.get_srcComponent() == self.target[1]:
+            self.heartbeat = msg
+        # Simulation time: the newest stamp the autopilot has sent (all its stamps are sim time).
+        if kind == "DEBUG_FLOAT_ARRAY":
+            stamp = msg.time_usec
+        else:
+            ms = getattr(msg, "time_boot_ms", None)
+            stamp = None if ms is None else ms * 1000
+        if stamp is not None and stamp > self.sim_time_us:
+            self.sim_time_us = stamp
+        if kind == "STATUSTEXT":
+            self.texts.append(msg.text)
+        elif kind == "MISSION_ITEM_REACHED":
+            if not self.reached or self.reached[-1] != msg.seq:
+                self.reached.append(msg.seq)
+        elif kind == "MISSION_CURRENT":
+            self.mission_current = msg
+
+    def sim_time_s(self) -> float:
+        """The autopilot's simulation time as last seen in its telemetry, s."""
+        return self.sim_time_us * 1e-6
+
+    def wait_for(self, predicate, timeout: float, what: str):
+        """Receive until ``predicate(msg)`` is true; raise LinkError naming ``what`` on timeout."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            msg = self.recv(timeout=min(0.1, max(0.0, deadline - time.monotonic())))
+            if msg is not None and predicate(msg):
+                return msg
+        raise LinkError(f"timed out after {timeout:.1f} s waiting for {what}")
+
+    def wait_heartbeat(self, timeout: float = 10.0):
+        """Wait for the autopilot's heartbeat."""
+        try:
+            return self.wait_for(lambda m: m.get_type() == "HEARTBEAT"
+                                 and m.get_srcSystem() == 1 and m.get_srcComponent() == 1,
+                                 timeout, f"a heartbeat on {self.url}")
+        except LinkError:
+            raise LinkError(f"no autopilot heartbeat on {self.url} within {timeout:.0f} s; is the "
+                            "autopilot running (and on this --instance)?") from None
+
+    @property
+    def armed(self) -> bool:
+        return bool(self.heartbeat and self.heartbeat.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+
+    @property
+    def mode(self) -> tuple[int, int]:
+        """(main, sub) of the PX4 custom mode in the last heartbeat."""
+        if self.heartbeat is None:
+            return (0, 0)
+        cm = self.heartbeat.custom_mode
+        return ((cm >> 16) & 0xFF, (cm >> 24) & 0xFF)
+
+    # -- commands -----------------------------------------------------------------------------
+    def command(self, command: int, *params: float, timeout: float = 1.0, retries: int = 3):
+        """COMMAND_LONG with retries; returns the COMMAND_ACK, raises LinkError unless accepted."""
+        p = list(params) + [0.0] * (7 - len(params))
+        for confirmation in range(retries + 1):
+            self.conn.mav.command_long_send(self.target[0], self.target[1], command, confirmation,
+                                            *p)
+            try:
+                ack = self.wait_for(lambda m: m.get_type() == "COMMAND_ACK" and m.command == command,
+                                    timeout, f"COMMAND_ACK of command {command}")
+            except LinkError:
+                continue
+            if ack.result in (mavlink.MAV_RESULT_ACCEPTED, mavlink.MAV_RESULT_IN_PROGRESS):
+                return ack
+            name = mavlink.enums["MAV_RESULT"][ack.result].name if ack.result in \
+                mavlink.enums["MAV_RESULT"] else str(ack.result)
+            reason = self._last_text()
+            raise LinkError(f"command {_command_name(command)} refused: {name}"
+                            + (f" ({reason})" if reason else ""))
+        raise LinkError(f"command {_command_name(command)} not acknowledged after {retries + 1} "
+                        "tries")
+
+    def _last_text(self) -> str:
+        # Give a refusal's STATUSTEXT a moment to arrive: it is sent right before the ACK.
+        return self.texts[-1] if self.texts else ""
+
+    def arm(self, force: bool = False):
+        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196 if force else 0)
+
+    def disarm(self, force: bool = False):
+        return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0, 21196 if force else 0)
+
+    def set_mode(self, main: int, sub: int = 0):
+        return self.command(mavlink.MAV_CMD_DO_SET_MODE,
+                            mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, main, sub)
+
+    def set_message_interval(self, msgid: int, interval_us: float):
+        return self.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msgid, interval_us)
+
+    # -- parameters ---------------------------------------------------------------------------
+    def params_list(self, timeout: float = 10.0) -> dict[str, float]:
+        """All parameters by name (PARAM_REQUEST_LIST, then reads of any index missed)."""
+        values, count = {}, None
+        seen = set()
+        self.conn.mav.param_request_list_send(*self.target)
+        deadline = time.monotonic() + timeout
+        quiet_until = time.monotonic() + 1.0
+        while time.monotonic() < deadline:
+            msg = self.recv(0.1)
+            if msg is not None and msg.get_type() == "PARAM_VALUE":
+                count = msg.param_count
+                seen.add(msg.param_index)
+                values[_param_name(msg)] = msg.param_value
+                quiet_until = time.monotonic() + 0.5
+            if count is not None and len(seen) >= count:
+                return values
+            if time.monotonic() > quiet_until and count is not None:
+                for index in sorted(set(range(count)) - seen)[:10]:
+                    self.conn.mav.param_request_read_send(*self.target, b"", index)
+                quiet_until = time.monotonic() + 0.5
+        raise LinkError(f"parameter list incomplete after {timeout:.0f} s "
+                        f"({len(seen)} of {count if count is not None else '?'})")
+
+    def param_get(self, name: str, timeout: float = 1.0) -> float:
+        for _ in range(RETRIES):
+            self.conn.mav.param_request_read_send(*self.target, name.encode(), -1)
+            try:
+                msg = self.wait_for(lambda m: m.get_type() == "PARAM_VALUE" and _param_name(m) == name,
+                                    timeout, f"PARAM_VALUE {name}")
+                return msg.param_value
+            except LinkError:
+                if any("unknown parameter" in t.lower() and name in t for t in self.texts[-3:]):
+                    break
+        raise LinkError(f"no parameter {name!r} (or no answer); 'gcs params list' shows the names")
+
+    def param_set(self, name: str, value: float, timeout: float = 1.0) -> float:
+        """Set a parameter; returns the value the autopilot echoed; raises if it kept another."""
+        n_texts = len(self.texts)
+        for _ in range(RETRIES):
+            self.conn.mav.param_set_send(*self.target, name.encode(), float(value),
+                                         mavlink.MAV_PARAM_TYPE_REAL32)
+            try:
+                msg = self.wait_for(lambda m: m.get_type() == "PARAM_VALUE" and _param_name(m) == name,
+                                    timeout, f"PARAM_VALUE {name}")
+            except LinkError:
+                continue
+            if _close(msg.param_value, value):
+                return msg.param_value
+            time.sleep(0.05)
+            self._drain(0.1)
+            reason = " ".join(self.texts[n_texts:]) or "no reason given"
+            raise LinkError(f"{name} = {value} refused, kept {msg.param_value:g}: {reason}")
+        raise LinkError(f"no answer to PARAM_SET {name}; is the name right? "
+                        "('gcs params list' shows them)")
+
+    def _drain(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.recv(0.02)
+
+    # -- missions -----------------------------------------------------------------------------
+    def mission_upload(self, messages, timeout: float = 10.0) -> None:
+        """Upload MISSION_ITEM_INT messages (the client side of the mission protocol)."""
+        count = len(messages)
+        mav = self.conn.mav
+        mav.mission_count_send(*self.target, count, mavlink.MAV_MISSION_TYPE_MISSION)
+        deadline = time.monotonic() + timeout
+        last_request = time.monotonic()
+        sent_count_retries = 0
+        while time.monotonic() < deadline:
+            msg = self.recv(0.1)
+            if msg is None:
+                if time.monotonic() - last_request > 1.5 and sent_count_retries < RETRIES:
+                    mav.mission_count_send(*self.target, count, mavlink.MAV_MISSION_TYPE_MISSION)
+                    sent_count_retries += 1
+                    last_request = time.monotonic()
+                continue
+            kind = msg.get_type()
+            if kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
+                if msg.seq >= count:
+                    continue
+                last_request = time.monotonic()
+                item = messages[msg.seq]
+                if kind == "MISSION_REQUEST_INT":
+                    mav.send(item)
+                else:
+                    mav.send(_legacy_item(item))
+            elif kind == "MISSION_ACK":
+                if msg.type == mavlink.MAV_MISSION_ACCEPTED:
+                    return
+                name = mavlink.enums["MAV_MISSION_RESULT"][msg.type].name
+                reason = self.texts[-1] if self.texts else ""
+                raise LinkError(f"mission refused: {name}" + (f" ({reason})" if reason else ""))
+        raise LinkError(f"mission upload timed out after {timeout:.0f} s")
+
+    def mission_download(self, timeout: float = 10.0) -> list:
+        """Download the mission as MISSION_ITEM_INT messages."""
+        mav = self.conn.mav
+        for _ in range(RETRIES):
+            mav.mission_request_list_send(*self.target, mavlink.MAV_MISSION_TYPE_MISSION)
+            try:
+                msg = self.wait_for(lambda m: m.get_type() == "MISSION_COUNT", 1.5, "MISSION_COUNT")
+                break
+            except LinkError:
+                continue
+        else:
+            raise LinkError("no MISSION_COUNT from the autopilot")
+        count = msg.count
+        items = [None] * count
+        deadline = time.monotonic() + timeout
+        for seq in range(count):
+            for _ in range(RETRIES + 1):
+                mav.mission_request_int_send(*self.target, seq, mavlink.MAV_MISSION_TYPE_MISSION)
+                try:
+                    items[seq] = self.wait_for(lambda m: m.get_type() == "MISSION_ITEM_INT"
+                                               and m.seq == seq, ITEM_TIMEOUT_S, f"item {seq}")
+                    break
+                except LinkError:
+                    if time.monotonic() > deadline:
+                        raise
+            else:
+                raise LinkError(f"mission item {seq} never came")
+        mav.mission_ack_send(*self.target, mavlink.MAV_MISSION_ACCEPTED,
+                             mavlink.MAV_MISSION_TYPE_MISSION)
+        return items
+
+    def mission_clear(self, timeout: float = 3.0) -> None:
+        for _ in range(RETRIES):
+            self.conn.mav.mission_clear_all_send(*self.target, mavlink.MAV_MISSION_TYPE_MISSION)
+            try:
+                ack = self.wait_for(lambda m: m.get_type() == "MISSION_ACK", timeout / RETRIES,
+                                    "MISSION_ACK")
+            except LinkError:
+                continue
+            if ack.type == mavlink.MAV_MISSION_ACCEPTED:
+                return
+            raise LinkError(f"clear refused: {mavlink.enums['MAV_MISSION_RESULT'][ack.type].name}")
+        raise LinkError("no answer to MISSION_CLEAR_ALL")
+
+    def close(self) -> None:
+        self.conn.close()
+
+
+def _param_name(msg) -> str:
+    name = msg.param_id
+    if isinstance(name, bytes):
+        name = name.decode("ascii", "replace")
+    return name.rstrip("\x00")
+
+
+def _close(a: float, b: float) -> bool:
+    return a == b or math.isclose(a, b, rel_tol=1e-6, abs_tol=1e-12)
+
+
+def _command_name(command: int) -> str:
+    entry = mavlink.enums["MAV_CMD"].get(command)
+    return entry.name if entry is not None else str(command)
+
+
+def _legacy_item(item):
+    """MISSION_ITEM for a MISSION_ITEM_INT (for autopilots that ask with MISSION_REQUEST)."""
+    scale = 1e-7 if item.frame in (0, 3, 5, 6, 10, 11) else 1e-4
+    return mavlink.MAVLink_mission_item_message(
+        item.target_system, item.target_component, item.seq, item.frame, item.command,
+        item.current, item.autocontinue, item.param1, item.param2, item.param3, item.param4,
+        item.x * scale, item.y * scale, item.z, item.mission_type)
