@@ -134,10 +134,10 @@ def _check_param(value: float, index: int, name: str, minimum: float | None = No
     result = mavlink.MAV_MISSION_INVALID_PARAM1 + index - 1
     if math.isnan(value):
         if not allow_nan:
-            raise MissionItemError(result, f"{name} (param{index}) is NaN")
+            raise MissionItemError(result, f"{name} (p{index}) is NaN")
         return
     if math.isinf(value) or (minimum is not None and value < minimum):
-        raise MissionItemError(result, f"{name} (param{index}) = {value:g} out of range")
+        raise MissionItemError(result, f"{name} (p{index}) {value:g} out of range")
 
 
 def _check_params(command: int, params: tuple[float, float, float, float]) -> None:
@@ -145,7 +145,7 @@ def _check_params(command: int, params: tuple[float, float, float, float]) -> No
     if command in (NAV_WAYPOINT, NAV_LOITER_TIME):
         _check_param(p1, 1, "hold time", minimum=0.0)
     if command == NAV_WAYPOINT:
-        _check_param(p2, 2, "acceptance radius", minimum=0.0)
+        _check_param(p2, 2, "radius", minimum=0.0)
     if command in (NAV_WAYPOINT, NAV_LAND, NAV_TAKEOFF):
         _check_param(p4, 4, "yaw")
     if command == DO_CHANGE_SPEED:
@@ -163,14 +163,14 @@ def _position_enu(command: int, frame: int, x: float, y: float, z: float,
     here = math.isnan(x) and math.isnan(y)
     if not here:
         if math.isnan(x) or math.isinf(x):
-            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM5_X, "x (param5) not finite")
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM5_X, "x (p5) not finite")
         if math.isnan(y) or math.isinf(y):
-            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM6_Y, "y (param6) not finite")
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM6_Y, "y (p6) not finite")
     elif command not in _HERE_ALLOWED:
         raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM5_X, "x/y unset")
     z_used = command != NAV_LAND
     if z_used and not math.isfinite(z):
-        raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM7, "z (param7) not finite")
+        raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM7, "z (p7) not finite")
 
     if frame == mavlink.MAV_FRAME_LOCAL_NED:
         east, north, up = ned_to_enu(x, y, z)
@@ -230,7 +230,7 @@ def item_from_wire(seq: int, frame: int, command: int, autocontinue: int,
     positional = command in _POSITION_COMMANDS
     if frame not in SUPPORTED_FRAMES or (positional and frame == mavlink.MAV_FRAME_MISSION):
         raise MissionItemError(mavlink.MAV_MISSION_UNSUPPORTED_FRAME,
-                               f"frame {frame} unsupported for command {command}")
+                               f"frame {frame} unsupported")
     p1, p2, p3, p4 = (float(p) for p in params)
     _check_params(command, (p1, p2, p3, p4))
     pos = _position_enu(command, frame, x, y, z, home) if positional else _NAN3
