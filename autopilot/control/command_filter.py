@@ -1,0 +1,60 @@
+"""Filtered differentiation of a computed reference: a second-order command filter.
+
+The backstepping laws (eqs 21, 22) need ``r_d``, ``r_d_dot`` and ``r_d_ddot``. When phi_d and
+theta_d come from the position loop (eq. 24) they have no analytic derivatives, and
+differencing a signal built from noisy position and velocity (Table 1) amplifies the noise by
+1/dt per derivative. Instead the raw command ``u`` drives
+
+    r_ddot = wn^2 (u - r) - 2 zeta wn r_dot
+
+and the filter's own ``r``, ``r_dot``, ``r_ddot`` are used together as the reference, so they are
+consistent with each other (the attitude tracks ``r`` exactly, and ``r`` follows ``u`` with the
+filter's lag, about ``2 zeta / wn``). Defaults (``configs/controllers/position.yaml``): wn = 20
+rad/s, zeta = 1: a 0.1 s lag, several times faster than the K_v = 3 1/s velocity loop, while
+the noise reaching ``r_d_ddot`` is limited to wn^2 times the command's.
+
+The filter is discretised once (zero-order hold: ``u`` is computed once per step and constant in
+between).
+"""
+from __future__ import annotations
+
+from ..observers.discrete import discretise
+
+__all__ = ["CommandFilter"]
+
+
+class CommandFilter:
+    """A critically damped (by default) second-order reference filter.
+
+    Parameters
+    ----------
+    wn : float
+        Natural frequency, rad/s.
+    zeta : float
+        Damping ratio.
+    dt : float
+        Step, s.
+    """
+
+    def __init__(self, wn: float, zeta: float, dt: float):
+        w2, damp = wn * wn, 2.0 * zeta * wn
+        a = [[0.0, 1.0], [-w2, -damp]]
+        c = [[1.0, 0.0], [0.0, 1.0], [-w2, -damp]]
+        self._ss = discretise(a, [[0.0], [w2]], c, [[0.0], [0.0], [w2]], dt, ["zoh"])
+
+    def step(self, u: float) -> tuple[float, float, float]:
+        """Feed the raw command ``u``; return ``(r, r_dot, r_ddot)`` at this step."""
+        w = (u,)
+        r, r_dot, r_ddot = self._ss.output(w)
+        self._ss.advance(w)
+        return r, r_dot, r_ddot
+
+    @property
+    def state(self) -> tuple[float, float]:
+        """``(r, r_dot)`` now."""
+        r, r_dot = self._ss.x
+        return r, r_dot
+
+    def hold(self, r: float, r_dot: float) -> None:
+        """Set the state to a reference given elsewhere, so a later :meth:`step` continues it."""
+        self._ss.x = [r, r_dot]

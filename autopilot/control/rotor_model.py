@@ -1,0 +1,79 @@
+"""The autopilot's internal model of the rotors: eq. (7) driven by its own commands.
+
+Why it exists: the observers of section 2.2 must be fed the torque the rotors actually produce,
+not the torque the controller asked for. The rotors lag their commands by T_rot = 50 ms (eq. 7);
+with the commanded torque that lag sits inside the observer's loop, whose characteristic
+polynomial becomes ``T_rot I s^3 + I s^2 + K_d s + K_p``, stable only if ``K_d > T_rot K_p``.
+Tables A3 and A4 (0.005 < 0.01) violate it, and CDOBC and OEBDOBC limit-cycle. The autopilot has
+no rotor-speed sensor, so it runs eq. (7) itself on the speeds it commands (after every
+saturation, so the model also sees what the limits took away).
+
+Timing: the command computed at step k is held by the plant from t_k to t_k+1 (ZOH), and each
+rotor then follows ``Omega(tau) = c + (Omega_k - c) exp(-tau / T_rot)`` exactly. The model
+reports the *mean* of the resulting torques over that step, which is what a zero-order-hold
+discretisation of the observers' torque input needs (``autopilot/observers/discrete.py``). The
+mean of Omega^2 has a closed form, so no sub-stepping is needed.
+"""
+from __future__ import annotations
+
+import math
+
+from ..config import VehicleParams
+from .allocation import Allocator
+
+__all__ = ["RotorModel"]
+
+
+class RotorModel:
+    """Four first-order rotor lags (eq. 7), exact over a held step.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        Table A1 (``t_rot``).
+    allocator : Allocator
+        Supplies the forward map of eq. (5) from squared speeds to torques.
+    dt : float
+        Control period, s.
+
+    Attributes
+    ----------
+    omega : list of 4 floats
+        Modelled rotor speeds at the current step, rad/s.
+    torque : tuple of 3 floats
+        Mean (U_phi, U_theta, U_psi) over the last step, N m: the applied torque.
+    """
+
+    def __init__(self, vehicle: VehicleParams, allocator: Allocator, dt: float):
+        self._wrench = allocator.wrench
+        a = math.exp(-dt / vehicle.t_rot)
+        self._a = a
+        # Means over one step of exp(-tau/T) and exp(-2 tau/T), for the mean of Omega^2.
+        ratio = vehicle.t_rot / dt
+        self._m1 = ratio * (1.0 - a)
+        self._m2 = 0.5 * ratio * (1.0 - a * a)
+        self.reset()
+
+    def reset(self, omega=(0.0, 0.0, 0.0, 0.0)) -> None:
+        """Set the modelled speeds (rad/s); rotors are at rest when the vehicle is armed."""
+        self.omega = [float(w) for w in omega]
+        self.torque = (0.0, 0.0, 0.0)
+
+    @property
+    def omega_s(self) -> float:
+        """Omega_S = Omega_2 + Omega_4 - Omega_1 - Omega_3 of eq. (2), rad/s."""
+        w = self.omega
+        return w[1] + w[3] - w[0] - w[2]
+
+    def advance(self, omega_cmd) -> tuple[float, float, float]:
+        """Hold ``omega_cmd`` (rad/s) for one step; return and store the mean applied torques."""
+        a, m1, m2 = self._a, self._m1, self._m2
+        mean_sq = []
+        new = []
+        for w, c in zip(self.omega, omega_cmd):
+            gap = w - c
+            mean_sq.append(c * c + 2.0 * c * gap * m1 + gap * gap * m2)
+            new.append(c + gap * a)
+        self.omega = new
+        self.torque = self._wrench(mean_sq)[1:]
+        return self.torque

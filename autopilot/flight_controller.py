@@ -1,0 +1,324 @@
+"""The flight controller: position loop -> backstepping -> disturbance observer -> allocation.
+
+One :meth:`FlightController.step` per control period (1 ms) turns a measured state and a setpoint
+into four rotor-speed commands. It knows nothing about sockets or clocks: the state's ``t`` is
+simulation time, and the step is fixed (``dt``). Frames are the paper's: world ENU, body FLU,
+ZYX Euler angles, SI units (``docs/contracts.md``).
+
+Per step:
+
+1. Euler rates from the measured body rates (eq. 3).
+2. References. Position mode: eqs (24) to (26) give phi_d, theta_d, differentiated by a command
+   filter (``control/command_filter.py``); yaw, z and their derivatives come from the setpoint
+   (analytic feed-forward). Attitude mode: every reference and its derivatives come from the
+   setpoint; the command filter is held on it, so switching to position mode is smooth.
+3. Backstepping thrust (eq. 20) and torques (eqs 21 to 23).
+4. The observer's estimate ``d_hat`` and ``U_corr = U_nominal - d_hat`` (``observers/base.py``).
+5. Allocation with saturations (eq. 6, ``control/allocation.py``), then the internal rotor model
+   (eq. 7) that gives the observers the torque actually applied.
+
+Switching observers in flight is bumpless: the new observer is started (``start_from``) so that
+its command at the switching step equals the old one's; whatever it cannot represent (switching
+to ``none`` drops the estimate) is faded out with the time constant ``DOB_BUMP_TAU``. Changing an
+observer's parameter builds a new instance (re-discretising its filters) and switches to it the
+same way.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .config import ConfigError, VehicleParams
+from .control import backstepping, position
+from .control.allocation import Allocator
+from .control.backstepping import Backstepping
+from .control.command_filter import CommandFilter
+from .control.position import PositionController
+from .control.rotor_model import RotorModel
+from .observers.base import REGISTRY, ZERO3, AttitudeSignals, Observer
+from .parameters import ParamError, ParameterTable, ParamSpec, spec_from_config
+
+__all__ = ["MeasuredState", "Setpoint", "FlightController"]
+
+_TWO_PI = 2.0 * math.pi
+_V3 = (0.0, 0.0, 0.0)
+
+
+def _wrap(angle: float) -> float:
+    """Angle in [-pi, pi), rad."""
+    return (angle + math.pi) % _TWO_PI - math.pi
+
+
+@dataclass(frozen=True, slots=True)
+class MeasuredState:
+    """What the controller is told at one step (ENU world, FLU body, SI units).
+
+    Attributes
+    ----------
+    t : float
+        Simulation time, s.
+    pos_m, vel_m_s : tuple of 3 floats
+        Position (m) and velocity (m/s), ENU.
+    euler_rad : tuple of 3 floats
+        phi, theta, psi (ZYX, eq. 4), rad.
+    rates_rad_s : tuple of 3 floats
+        Body rates p, q, r (FLU), rad/s.
+    """
+
+    t: float
+    pos_m: tuple = _V3
+    vel_m_s: tuple = _V3
+    euler_rad: tuple = _V3
+    rates_rad_s: tuple = _V3
+
+
+@dataclass(frozen=True, slots=True)
+class Setpoint:
+    """The reference for one step.
+
+    Attributes
+    ----------
+    mode : {"position", "attitude"}
+        ``position``: track ``pos_m`` (ENU) with feed-forward ``vel_m_s``, ``acc_m_s2`` and yaw
+        ``yaw_rad``, ``yaw_rate_rad_s``. ``attitude``: track ``euler_rad`` with feed-forward
+        ``euler_rate_rad_s``, ``euler_acc_rad_s2``; altitude from ``pos_m[2]``, ``vel_m_s[2]``,
+        ``acc_m_s2[2]`` in both modes.
+    """
+
+    mode: str = "position"
+    pos_m: tuple = _V3
+    vel_m_s: tuple = _V3
+    acc_m_s2: tuple = _V3
+    yaw_rad: float = 0.0
+    yaw_rate_rad_s: float = 0.0
+    euler_rad: tuple = _V3
+    euler_rate_rad_s: tuple = _V3
+    euler_acc_rad_s2: tuple = _V3
+
+
+def _controller_specs(observers: dict) -> list[ParamSpec]:
+    """``DOB_OBSERVER`` and ``DOB_BUMP_TAU`` from ``observers.yaml``."""
+    path = observers.get("__file__", "<controller config>")
+    names = list(REGISTRY)
+    default = observers.get("default", "cdobc")
+    if default not in REGISTRY:
+        raise ConfigError(path, "default", f"unknown observer {default!r}; one of {names}")
+    choice = ", ".join(f"{i} {name}" for i, name in enumerate(names))
+    return [
+        ParamSpec("DOB_OBSERVER", names.index(default), 0, len(names) - 1, "int",
+                  f"disturbance observer: {choice}", "section 2.2"),
+        spec_from_config(observers, "bumpless_tau_s", path, "observers", name="DOB_BUMP_TAU",
+                         min=1e-3, max=10.0, source="design",
+                         description="time constant fading out an observer switch, s"),
+    ]
+
+
+def _observer_section(observers: dict, name: str) -> dict:
+    return dict(observers.get(name) or {}, __file__=observers.get("__file__", "<controller config>"))
+
+
+class FlightController:
+    """Position loop, backstepping, disturbance observer and allocation at a fixed rate.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        Table A1.
+    controller_config : dict
+        ``autopilot.config.load_controller()``: sections ``backstepping``, ``position`` and
+        ``observers`` (one file each in ``configs/controllers``, or one file with the three).
+    observer : str, optional
+        Registry name of the observer to start with; default ``observers.default`` of the YAML.
+    dt : float
+        Control period, s.
+
+    Attributes
+    ----------
+    params : ParameterTable
+        Every gain, as named, range-checked parameters.
+    dist_estimate : tuple of 3 floats
+        Last ``d_hat`` (N m) for phi, theta, psi; zeros for ``none``.
+    attitude_target : tuple of 3 floats
+        Last (phi_d, theta_d, psi_d) the attitude law tracked, rad.
+    thrust_n : float
+        Last total thrust commanded after the limits, N.
+    """
+
+    def __init__(self, vehicle: VehicleParams, controller_config: dict,
+                 observer: str | None = None, dt: float = 0.001):
+        self.vehicle = vehicle
+        self.dt = dt
+        observers = controller_config.get("observers", {})
+        self._sections = {name: _observer_section(observers, name) for name in REGISTRY}
+        specs = (backstepping.param_specs(controller_config.get("backstepping", {}))
+                 + position.param_specs(controller_config.get("position", {}))
+                 + _controller_specs(observers))
+        self._owner: dict[str, type[Observer]] = {}
+        for cls in REGISTRY.values():
+            own = cls.param_specs(self._sections[cls.name])
+            specs += own
+            for spec in own:
+                self._owner[spec.name] = cls
+        self.params = ParameterTable(specs)
+        if observer is not None:
+            self._check_name(observer)
+            self.params.set("DOB_OBSERVER", list(REGISTRY).index(observer))
+        self._allocator = Allocator(vehicle)
+        self._rotors = RotorModel(vehicle, self._allocator, dt)
+        self._backstepping = Backstepping(vehicle, self.params)
+        self._position = PositionController(self.params, vehicle.g)
+        self._filters = self._command_filters()
+        self._observer = self._build(self.observer_name)
+        self._pending: Observer | None = None
+        self._sig = AttitudeSignals()
+        self._bump_decay = math.exp(-dt / self.params.get("DOB_BUMP_TAU"))
+        self.params.subscribe(self._on_param)
+        self.reset()
+
+    # ------------------------------------------------------------------ public interface
+    @property
+    def observer_name(self) -> str:
+        """Registry name of the observer selected by ``DOB_OBSERVER``."""
+        return list(REGISTRY)[self.params.get("DOB_OBSERVER")]
+
+    def reset(self, omega_rad_s=(0.0, 0.0, 0.0, 0.0)) -> None:
+        """Start afresh (on arming), with the rotors at ``omega_rad_s`` (at rest by default)."""
+        if self._pending is not None:
+            self._observer, self._pending = self._pending, None
+        self._observer.reset()
+        self._rotors.reset(omega_rad_s)
+        self._fade = [0.0, 0.0, 0.0]
+        self._fresh = True
+        self._psi_prev = self._psi_unwrapped = 0.0
+        self.dist_estimate = ZERO3
+        self.attitude_target = ZERO3
+        self.thrust_n = 0.0
+
+    def set_observer(self, name: str) -> None:
+        """Switch to the observer ``name`` of the registry, bumplessly at the next step.
+
+        Raises
+        ------
+        ParamError
+            If ``name`` is not in the registry.
+        """
+        self._check_name(name)
+        self.params.set("DOB_OBSERVER", list(REGISTRY).index(name))
+
+    def step(self, state: MeasuredState, sp: Setpoint) -> list[float]:
+        """One control step: rotor-speed commands (rad/s) within [Omega_min, Omega_max]."""
+        phi, theta, psi = state.euler_rad
+        p, q, r = state.rates_rad_s
+        sphi, cphi = math.sin(phi), math.cos(phi)
+        cth = math.cos(theta)
+        # Eq. (3): Euler rates of the measured body rates.
+        qr = sphi * q + cphi * r
+        y_dot = (p + qr * math.tan(theta), cphi * q - sphi * r, qr / cth)
+        cos_tilt = cphi * cth
+        pos, vel = state.pos_m, state.vel_m_s
+        if self._fresh:
+            self._psi_prev = self._psi_unwrapped = psi
+        # The observers integrate the angle, so they get yaw without its 2 pi jumps.
+        self._psi_unwrapped += _wrap(psi - self._psi_prev)
+        self._psi_prev = psi
+        cf_phi, cf_theta = self._filters
+        if sp.mode == "position":
+            phi_c, theta_c = self._position.attitude(pos, vel, sp.pos_m, sp.vel_m_s,
+                                                     sp.acc_m_s2, cos_tilt, psi)
+            if self._fresh:
+                cf_phi.hold(phi_c, 0.0)
+                cf_theta.hold(theta_c, 0.0)
+            r_phi, rd_phi, rdd_phi = cf_phi.step(phi_c)
+            r_theta, rd_theta, rdd_theta = cf_theta.step(theta_c)
+            rd = (rd_phi, rd_theta, sp.yaw_rate_rad_s)
+            rdd = (rdd_phi, rdd_theta, 0.0)
+            target = (r_phi, r_theta, sp.yaw_rad)
+        elif sp.mode == "attitude":
+            target, rd, rdd = sp.euler_rad, sp.euler_rate_rad_s, sp.euler_acc_rad_s2
+            cf_phi.hold(target[0], rd[0])
+            cf_theta.hold(target[1], rd[1])
+        else:
+            raise ValueError(f"unknown setpoint mode {sp.mode!r}")
+        self._fresh = False
+        bs = self._backstepping
+        u_z = bs.thrust(sp.pos_m[2] - pos[2], vel[2], sp.vel_m_s[2], sp.acc_m_s2[2], cos_tilt)
+        e = (target[0] - phi, target[1] - theta, _wrap(target[2] - psi))
+        rotors = self._rotors
+        u_bs = bs.torques(e, y_dot, rd, rdd, rotors.omega_s)
+        sig = self._sig
+        sig.y = (phi, theta, self._psi_unwrapped)
+        sig.y_dot = y_dot
+        sig.u_applied = rotors.torque
+        sig.e = e
+        sig.e_dot = (rd[0] - y_dot[0], rd[1] - y_dot[1], rd[2] - y_dot[2])
+        sig.rd_ddot = rdd
+        obs = self._observer
+        d_hat = obs.update(sig)
+        u_nom = obs.nominal_torque(sig, u_bs)
+        if self._pending is not None:
+            d_hat, u_nom = self._take_over(sig, u_bs, d_hat, u_nom)
+        fade = self._fade
+        omega = self._allocator.speeds(u_z, u_nom[0] - d_hat[0] + fade[0],
+                                       u_nom[1] - d_hat[1] + fade[1],
+                                       u_nom[2] - d_hat[2] + fade[2])
+        decay = self._bump_decay
+        self._fade = [fade[0] * decay, fade[1] * decay, fade[2] * decay]
+        rotors.advance(omega)
+        self.dist_estimate = d_hat
+        self.attitude_target = target
+        self.thrust_n = self._allocator.thrust_n
+        return omega
+
+    # ------------------------------------------------------------------ internals
+    @staticmethod
+    def _check_name(name: str) -> None:
+        if name not in REGISTRY:
+            raise ParamError(f"unknown observer {name!r}; one of {', '.join(REGISTRY)}")
+
+    def _build(self, name: str) -> Observer:
+        return REGISTRY[name](self.vehicle, self.params, self.dt)
+
+    def _command_filters(self) -> tuple[CommandFilter, CommandFilter]:
+        wn, zeta = self.params.get("POS_CF_WN"), self.params.get("POS_CF_ZETA")
+        return CommandFilter(wn, zeta, self.dt), CommandFilter(wn, zeta, self.dt)
+
+    def _take_over(self, sig, u_bs, d_old, u_nom_old):
+        """Start the pending observer so that this step's command is the old observer's."""
+        new, self._pending = self._pending, None
+        u_nom = new.nominal_torque(sig, u_bs)
+        # Old command: u_nom_old - d_old. The new one gives u_nom - d_new: ask for d_new so they
+        # agree, and fade out what the new observer could not take (e.g. 'none').
+        wanted = tuple(n - (o - d) for n, o, d in zip(u_nom, u_nom_old, d_old))
+        reached = new.start_from(sig, wanted)
+        self._fade = [f + r - w for f, r, w in zip(self._fade, reached, wanted)]
+        self._observer = new
+        return reached, u_nom
+
+    def _switch(self, observer: Observer) -> None:
+        if self._fresh:
+            # Not flying yet (no step since reset): nothing to be bumpless about.
+            self._observer = observer
+            self._pending = None
+        else:
+            self._pending = observer
+
+    def _on_param(self, name: str, value) -> None:
+        """Re-derive whatever depends on a changed parameter (ParameterTable listener)."""
+        if name == "DOB_OBSERVER":
+            self._switch(self._build(list(REGISTRY)[value]))
+        elif name == "DOB_BUMP_TAU":
+            self._bump_decay = math.exp(-self.dt / value)
+        elif name in ("POS_CF_WN", "POS_CF_ZETA"):
+            states = [f.state for f in self._filters]
+            self._filters = self._command_filters()
+            for f, state in zip(self._filters, states):
+                f.hold(*state)
+        elif name.startswith("POS_"):
+            self._position.configure(self.params)
+        elif name.startswith("BS_"):
+            self._backstepping.configure(self.params)
+        elif name in self._owner:
+            # Building validates the gains (ParamError if unstable) even for an inactive observer.
+            observer = self._owner[name](self.vehicle, self.params, self.dt)
+            if observer.name == self.observer_name:
+                self._switch(observer)

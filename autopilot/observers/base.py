@@ -1,0 +1,127 @@
+"""The disturbance-observer interface, the trivial ``none`` observer, and the registry.
+
+An observer estimates, per attitude axis, the matched disturbance torque ``d`` of eq. (2) (N m)
+from the measured attitude and the torque the rotors apply (``autopilot/control/rotor_model.py``).
+The flight controller then commands
+
+    U_corr = U_nominal - d_hat
+
+where ``U_nominal`` is the backstepping torque of eqs (21) to (23), except for observers that
+bring their own attitude law (the UDE of eq. 19 replaces backstepping rather than adding to it:
+:meth:`Observer.nominal_torque`). The altitude channel of every observer is zero, as in the
+paper (section 2.2: only rotational disturbances are considered).
+
+Adding an observer: write one module with a subclass of :class:`Observer` (usually of
+``autopilot.observers.linear.LinearObserver``, which only needs the continuous design) and add
+one line to :data:`REGISTRY`. Its index in the registry is its ``DOB_OBSERVER`` value.
+"""
+from __future__ import annotations
+
+from typing import ClassVar
+
+from ..config import VehicleParams
+from ..parameters import ParamSpec, ParameterTable
+
+__all__ = ["AttitudeSignals", "Observer", "NoObserver", "REGISTRY", "ZERO3"]
+
+ZERO3 = (0.0, 0.0, 0.0)
+
+
+class AttitudeSignals:
+    """What an observer may use at one control step, per axis (phi, theta, psi).
+
+    The flight controller fills one instance each step with fresh tuples (never mutates them, so
+    an observer may keep a reference to last step's values).
+
+    Attributes
+    ----------
+    y : tuple of 3 floats
+        Measured Euler angles, rad; yaw unwrapped (continuous across +/- pi).
+    y_dot : tuple of 3 floats
+        Euler rates from eq. (3) of the measured body rates, rad/s.
+    u_applied : tuple of 3 floats
+        Mean torque the rotors applied over the last step (rotor model), N m.
+    e, e_dot : tuple of 3 floats
+        Tracking error r_d - y (yaw wrapped) and its rate r_d_dot - y_dot (eq. 8).
+    rd_ddot : tuple of 3 floats
+        Reference acceleration, rad/s^2.
+    """
+
+    __slots__ = ("y", "y_dot", "u_applied", "e", "e_dot", "rd_ddot")
+
+    def __init__(self):
+        self.y = self.y_dot = self.u_applied = self.e = self.e_dot = self.rd_ddot = ZERO3
+
+
+class Observer:
+    """Interface of a disturbance observer (one instance covers the three attitude axes).
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        Table A1 (inertias, torque limits).
+    params : ParameterTable
+        Holds this observer's parameters (see :meth:`param_specs`); read at construction, so a
+        changed parameter means a new instance (the flight controller does this bumplessly).
+    dt : float
+        Control period, s.
+    """
+
+    name: ClassVar[str] = ""
+
+    def __init__(self, vehicle: VehicleParams, params: ParameterTable, dt: float):
+        self.vehicle = vehicle
+        self.dt = dt
+
+    @classmethod
+    def param_specs(cls, section: dict) -> list[ParamSpec]:
+        """This observer's parameters, defaults from its section of ``observers.yaml``."""
+        return []
+
+    @classmethod
+    def param_names(cls, section: dict) -> list[str]:
+        """Names of :meth:`param_specs`."""
+        return [spec.name for spec in cls.param_specs(section)]
+
+    def reset(self) -> None:
+        """Forget everything (on arming)."""
+
+    def start_from(self, sig: AttitudeSignals, estimate) -> tuple[float, float, float]:
+        """Take over in flight: set the state so that the estimate now is ``estimate`` (N m).
+
+        Returns the estimate actually reached (an observer that cannot represent it, such as
+        ``none``, returns its own), so the caller can fade out the difference.
+        """
+        return ZERO3
+
+    def update(self, sig: AttitudeSignals) -> tuple[float, float, float]:
+        """Advance one step and return ``d_hat`` (N m) for (phi, theta, psi)."""
+        return ZERO3
+
+    def nominal_torque(self, sig: AttitudeSignals, u_bs) -> tuple[float, float, float]:
+        """The attitude law the estimate corrects: backstepping's ``u_bs`` unless overridden."""
+        return u_bs
+
+
+class NoObserver(Observer):
+    """Backstepping alone (section 2.2.6): no estimate, ``d_hat = 0``."""
+
+    name = "none"
+
+
+# The observer modules import this one for Observer, so they are imported after it is defined.
+from .cdobc import Cdobc  # noqa: E402
+from .eidbc import Eidbc  # noqa: E402
+from .oebdobc import Oebdobc  # noqa: E402
+from .tddobc import Tddobc  # noqa: E402
+from .udebc import Udebc  # noqa: E402
+
+REGISTRY: dict[str, type[Observer]] = {
+    "none": NoObserver,
+    "cdobc": Cdobc,
+    "oebdobc": Oebdobc,
+    "eidbc": Eidbc,
+    "tddobc": Tddobc,
+    "udebc": Udebc,
+}
+"""Observer classes by name; the order is the ``DOB_OBSERVER`` parameter's numbering."""

@@ -1,0 +1,168 @@
+"""Discretise a continuous linear design once, then step it with plain Python floats.
+
+Every filter of the control stack (the observers of section 2.2, the command filter of the
+position loop) is designed in continuous time, as the paper does, and turned into
+
+    xi[k+1] = Phi xi[k] + Gamma w[k],    z[k] = C xi[k] + D w[k]
+
+once, at the control rate, when it is built or a parameter changes. Each input gets the hold
+that describes how it really varies between samples:
+
+- ``"zoh"``: held constant over the step. Exact for the rotor torque fed to the observers (we
+  feed its mean over the step, see ``autopilot/control/rotor_model.py``) and for commands the
+  controller itself computes once per step.
+- ``"foh"``: linear between samples (triangle hold). Right for measured angles and rates of a
+  rigid body: they are integrals of the (nearly piecewise-constant) torque, hence nearly
+  piecewise linear over 1 ms. A zero-order hold would treat them as half a sample late.
+
+The state transition is exact for both (the matrix exponential, ``scipy.signal.cont2discrete``),
+so the discrete poles are exactly ``exp(s dt)`` of the continuous ones and the DC gains are kept.
+At 1 ms this matters: the observers' poles reach 250 rad/s, where Tustin's frequency warping
+and the half-sample lag of an all-ZOH design are each several percent of the transient.
+
+Mixing holds: ``cont2discrete(..., "foh")`` changes the state to ``xi = x - M1 w`` with ``M1``
+built from the first-order-hold columns only, so the columns of zero-order-hold inputs keep their
+ZOH ``Gamma`` and ``D``; the columns can therefore be taken from the two discretisations.
+
+Stepping uses tuples of floats and ``sum(map(mul, ...))``: at these sizes (1 to 3 states) it is
+several times faster than numpy, whose per-call overhead alone exceeds the arithmetic
+(measured in ``benchmarks/controller_step.py``).
+"""
+from __future__ import annotations
+
+from operator import mul
+
+import numpy as np
+from scipy.signal import cont2discrete, tf2ss
+
+__all__ = ["DiscreteStateSpace", "discretise", "miso_from_tf"]
+
+HOLDS = ("zoh", "foh")
+
+
+class DiscreteStateSpace:
+    """A discrete linear system stepped with plain floats.
+
+    Build it with :func:`discretise`. The state is ``x`` (a list of floats); inputs ``w`` are
+    sequences of floats in the order of the continuous design's ``B`` columns.
+
+    Parameters
+    ----------
+    phi, gamma, c, d : array_like
+        Discrete matrices, shapes (n, n), (n, m), (p, n), (p, m).
+    """
+
+    __slots__ = ("x", "_adv", "_out", "_settle", "spectral_radius")
+
+    def __init__(self, phi, gamma, c, d):
+        phi, gamma = np.atleast_2d(phi), np.atleast_2d(gamma)
+        c, d = np.atleast_2d(c), np.atleast_2d(d)
+        n = phi.shape[0]
+        # Each row multiplies the concatenation (x, w): one dot product per state or output.
+        self._adv = tuple(tuple(map(float, row)) for row in np.hstack([phi, gamma]))
+        self._out = tuple(tuple(map(float, row)) for row in np.hstack([c, d]))
+        self.spectral_radius = float(max(abs(np.linalg.eigvals(phi)))) if n else 0.0
+        # Equilibrium for constant inputs, x* = (I - Phi)^-1 Gamma w (see settle()).
+        if self.spectral_radius < 1.0:
+            eq = np.linalg.solve(np.eye(n) - phi, gamma)
+            self._settle = tuple(tuple(map(float, row)) for row in eq)
+        else:
+            self._settle = None
+        self.x = [0.0] * n
+
+    def output(self, w) -> list[float]:
+        """Outputs ``C x + D w`` at the current state for inputs ``w``."""
+        v = (*self.x, *w)
+        return [sum(map(mul, row, v)) for row in self._out]
+
+    def advance(self, w) -> None:
+        """Move the state one step with inputs ``w`` held as designed."""
+        v = (*self.x, *w)
+        self.x = [sum(map(mul, row, v)) for row in self._adv]
+
+    def settle(self, w, target: float | None = None) -> None:
+        """Put the state where constant inputs ``w`` would leave it (its equilibrium).
+
+        Parameters
+        ----------
+        w : sequence of floats
+            The inputs.
+        target : float, optional
+            If given, then move the state by the smallest step (along the first output row of
+            ``C``) that makes the first output equal ``target`` for the inputs ``w``.
+
+        Raises
+        ------
+        ValueError
+            If the system is not asymptotically stable (it has no unique equilibrium).
+        """
+        if self._settle is None:
+            raise ValueError("an unstable or marginally stable system has no equilibrium")
+        self.x = [sum(map(mul, row, w)) for row in self._settle]
+        if target is not None:
+            row = self._out[0][:len(self.x)]
+            norm = sum(map(mul, row, row))
+            if norm > 0.0:
+                gap = (target - self.output(w)[0]) / norm
+                self.x = [xi + gap * ci for xi, ci in zip(self.x, row)]
+
+
+def discretise(a, b, c, d, dt: float, holds) -> DiscreteStateSpace:
+    """Discretise a continuous state-space design with one hold per input.
+
+    Parameters
+    ----------
+    a, b, c, d : array_like
+        Continuous matrices, shapes (n, n), (n, m), (p, n), (p, m).
+    dt : float
+        Sample time, s.
+    holds : sequence of {"zoh", "foh"}
+        How each of the ``m`` inputs varies between samples (see the module docstring).
+
+    Returns
+    -------
+    DiscreteStateSpace
+
+    Examples
+    --------
+    A first-order lag 1/(s + 1) sampled at 0.1 s: after one step of a unit input it has reached
+    1 - e^-0.1, its pole is e^-0.1, and its equilibrium is its DC gain:
+
+    >>> lag = discretise([[-1.0]], [[1.0]], [[1.0]], [[0.0]], 0.1, ["zoh"])
+    >>> lag.advance([1.0]); round(lag.output([1.0])[0], 6), round(lag.spectral_radius, 6)
+    (0.095163, 0.904837)
+    >>> lag.settle([1.0]); round(lag.output([1.0])[0], 12)
+    1.0
+    """
+    a, b = np.atleast_2d(np.asarray(a, float)), np.atleast_2d(np.asarray(b, float))
+    c, d = np.atleast_2d(np.asarray(c, float)), np.atleast_2d(np.asarray(d, float))
+    holds = list(holds)
+    if len(holds) != b.shape[1] or any(h not in HOLDS for h in holds):
+        raise ValueError(f"need one hold from {HOLDS} per input, got {holds}")
+    results = {h: cont2discrete((a, b, c, d), dt, method=h)[:4] for h in set(holds)}
+    phi, _, cd, _ = results[holds[0]]
+    gamma = np.column_stack([results[h][1][:, j] for j, h in enumerate(holds)])
+    dd = np.column_stack([results[h][3][:, j] for j, h in enumerate(holds)])
+    return DiscreteStateSpace(phi, gamma, cd, dd)
+
+
+def miso_from_tf(numerators, denominator):
+    """State space of ``z = sum_j N_j(s) / den(s) w_j``: several inputs, one output.
+
+    Parameters
+    ----------
+    numerators : sequence of array_like
+        One polynomial per input, highest power first, degree at most that of ``denominator``.
+    denominator : array_like
+        The common denominator, highest power first.
+
+    Returns
+    -------
+    a, b, c, d : ndarray
+        A minimal realisation (observable canonical form): the dual of the controllable form
+        that ``scipy.signal.tf2ss`` gives for the transposed, single-input system.
+    """
+    width = len(denominator)
+    num = np.array([np.pad(np.asarray(n, float), (width - len(n), 0)) for n in numerators])
+    a, b, c, d = tf2ss(num, denominator)
+    return a.T, c.T, b.T, d.T

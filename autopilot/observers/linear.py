@@ -1,0 +1,120 @@
+"""Observers that are one linear filter per axis: d_hat from (y, y_dot, u_applied).
+
+CDOBC, OEBDOBC, EIDBC and TDDOBC differ only in their continuous design; this class does the
+rest once for all of them: discretise each axis at the control rate (measured ``y`` and
+``y_dot`` with a first-order hold, the applied torque with a zero-order hold; see
+``discrete.py``), step it with floats, start it bumplessly, and refuse unstable designs.
+
+Timing. The torque input is the mean torque over a step, known only once the rotor model has
+advanced, i.e. at the next step. So at step k the state is first advanced over [k-1, k] with the
+measurement of k-1 and the torque of [k-1, k], then the output is formed with the measurement of
+k. Every design must therefore be strictly proper in the torque (no direct feed-through of u).
+
+All four designs estimate ``d = I y_ddot - u`` (the nominal plant 1/(I s^2) of eq. 9), so their
+DC gains are 0 from ``y`` and ``y_dot`` and -1 from ``u``; ``tests/test_observers.py`` checks it.
+"""
+from __future__ import annotations
+
+from ..parameters import ParamError, ParamSpec, spec_from_config
+from .base import ZERO3, AttitudeSignals, Observer
+from .discrete import discretise
+
+__all__ = ["LinearObserver", "AXES", "axis_param", "axis_specs"]
+
+AXES = ("phi", "theta", "psi")
+_TAGS = {"phi": "PHI", "theta": "THE", "psi": "PSI"}
+
+# Input order of every design's B and D columns, and how each input varies within a step.
+INPUTS = ("y", "y_dot", "u_applied")
+HOLDS = ("foh", "foh", "zoh")
+
+
+def axis_param(prefix: str, axis: str, suffix: str) -> str:
+    """Name of a per-axis parameter: ``axis_param("EID", "theta", "L1") == "EID_THE_L1"``."""
+    return f"{prefix}_{_TAGS[axis]}_{suffix}"
+
+
+def axis_specs(section: dict, observer: str, prefix: str, fields, source: str) -> list[ParamSpec]:
+    """Per-axis parameters ``<prefix>_<AXIS>_<suffix>`` with defaults ``section[axis][key]``.
+
+    Parameters
+    ----------
+    section : dict
+        The observer's section of ``observers.yaml`` (with the file's ``__file__``).
+    observer : str
+        Registry name, for error messages.
+    prefix : str
+        Parameter name prefix (``EID``).
+    fields : sequence of (suffix, key, min, max, description)
+        One entry per parameter of an axis.
+    source : str
+        The paper's table.
+    """
+    path = section.get("__file__", "<controller config>")
+    return [spec_from_config(section.get(axis, {}), key, path, f"observers.{observer}.{axis}",
+                             name=axis_param(prefix, axis, suffix), min=low, max=high,
+                             description=f"{text} ({axis})", source=source)
+            for axis in AXES for suffix, key, low, high, text in fields]
+
+
+class LinearObserver(Observer):
+    """Base of the observers realised as one discretised linear system per axis.
+
+    Subclasses implement :meth:`design`.
+    """
+
+    def __init__(self, vehicle, params, dt):
+        super().__init__(vehicle, params, dt)
+        systems = []
+        for axis, inertia in zip(AXES, (vehicle.ix, vehicle.iy, vehicle.iz)):
+            a, b, c, d = self.design(params, axis, inertia)
+            if d[0][2] != 0.0:
+                raise ValueError(f"{self.name}: the design must not feed the torque through")
+            system = discretise(a, b, c, d, dt, HOLDS)
+            if not system.spectral_radius < 1.0:
+                raise ParamError(f"{self.name}: these gains make the {axis} observer unstable "
+                                 f"(discrete spectral radius {system.spectral_radius:.4f})")
+            systems.append(system)
+        self._systems = tuple(systems)
+        self._prev = None
+
+    def design(self, params, axis: str, inertia: float):
+        """Continuous design ``(A, B, C, D)`` of one axis, inputs ordered as :data:`INPUTS`.
+
+        Parameters
+        ----------
+        params : ParameterTable
+            Current parameter values.
+        axis : {"phi", "theta", "psi"}
+        inertia : float
+            I_x, I_y or I_z, kg m^2.
+        """
+        raise NotImplementedError
+
+    def reset(self) -> None:
+        """Forget the state; the next :meth:`update` starts from a zero estimate."""
+        self._prev = None
+
+    def start_from(self, sig: AttitudeSignals, estimate) -> tuple[float, float, float]:
+        """Equilibrium of each axis for the current measurement and ``u = -estimate``.
+
+        That is the state the observer would have reached had it seen ``d = estimate`` for a long
+        time; the state is then nudged so the estimate now is exactly ``estimate``.
+        """
+        for system, y, y_dot, d in zip(self._systems, sig.y, sig.y_dot, estimate):
+            system.settle((y, y_dot, -d), target=d)
+        self._prev = (sig.y, sig.y_dot)
+        return tuple(estimate)
+
+    def update(self, sig: AttitudeSignals) -> tuple[float, float, float]:
+        """Advance over the last step and return ``d_hat`` (N m) for (phi, theta, psi)."""
+        prev = self._prev
+        if prev is None:
+            return self.start_from(sig, ZERO3)
+        out = []
+        for system, y0, yd0, u, y1, yd1 in zip(self._systems, prev[0], prev[1], sig.u_applied,
+                                               sig.y, sig.y_dot):
+            system.advance((y0, yd0, u))
+            out.append(system.output((y1, yd1, 0.0))[0])
+        self._prev = (sig.y, sig.y_dot)
+        return out[0], out[1], out[2]
