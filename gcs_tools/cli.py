@@ -1,0 +1,342 @@
+"""``gcs``: a command-line ground station for the DOBC SITL.
+
+Scripts the paper's missions against a running autopilot (or one it spawns), uploads and downloads
+missions in QGroundControl's formats, reads and sets parameters, records MAVLink to MCAP, and turns
+logs into metrics, figures and a side-by-side comparison of the disturbance observers.
+
+Every command that talks to an autopilot takes --connect URL (default udpin:127.0.0.1:14550, the
+autopilot's QGroundControl link) or --instance N (the N-th SITL: port 14550+N). Failures exit
+non-zero with a one-line reason.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+import time
+
+__all__ = ["main", "build_parser"]
+
+MODES = {"POSCTL": (3, 0), "HOLD": (4, 3), "LOITER": (4, 3), "TAKEOFF": (4, 2), "MISSION": (4, 4),
+         "RTL": (4, 5), "LAND": (4, 6), "OFFBOARD": (6, 0)}
+
+
+class CliError(Exception):
+    """A one-line failure reason for the user."""
+
+
+def _link_args(p) -> None:
+    p.add_argument("--connect", metavar="URL",
+                   help="pymavlink URL of the autopilot (default udpin:127.0.0.1:14550+instance)")
+    p.add_argument("--instance", type=int, default=0, help="SITL instance N (default 0)")
+    p.add_argument("--timeout", type=float, default=10.0,
+                   help="seconds to wait for the autopilot's heartbeat (default 10)")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="gcs", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("params", help="list, get or set parameters")
+    _link_args(p)
+    psub = p.add_subparsers(dest="action", required=True)
+    psub.add_parser("list", help="print every parameter")
+    g = psub.add_parser("get", help="print one parameter")
+    g.add_argument("name")
+    s = psub.add_parser("set", help="set one parameter (refusals print the autopilot's reason)")
+    s.add_argument("name")
+    s.add_argument("value", type=float)
+
+    for name, helptext in (("arm", "arm the motors"), ("disarm", "disarm the motors"),
+                           ("land", "land where the vehicle is")):
+        p = sub.add_parser(name, help=helptext)
+        _link_args(p)
+        if name in ("arm", "disarm"):
+            p.add_argument("--force", action="store_true", help="skip the checks (p2 = 21196)")
+    p = sub.add_parser("mode", help=f"switch flight mode: {', '.join(MODES)}")
+    _link_args(p)
+    p.add_argument("name", type=str.upper, choices=sorted(MODES))
+    p = sub.add_parser("takeoff", help="take off to ALT metres above home")
+    _link_args(p)
+    p.add_argument("alt", type=float)
+
+    p = sub.add_parser("mission", help="upload, download or clear the mission")
+    _link_args(p)
+    msub = p.add_subparsers(dest="action", required=True)
+    u = msub.add_parser("upload", help="upload a QGroundControl .plan or QGC WPL 110 file")
+    u.add_argument("file")
+    d = msub.add_parser("download", help="download to FILE (.plan or .waypoints/.txt), or print")
+    d.add_argument("file", nargs="?")
+    msub.add_parser("clear", help="clear the mission")
+
+    p = sub.add_parser("fly", help="fly one of the paper's missions to its end",
+                       description="Fly a scenario: arm, take off, mission or setpoint stream, "
+                                   "land; show progress; print a summary of the metrics.")
+    _link_args(p)
+    p.add_argument("scenario", help="attitude, waypoint, trajectory or a scenario YAML path")
+    p.add_argument("--spawn", action="store_true",
+                   help="start a simulator and an autopilot of our own on free ports, stop them after")
+    p.add_argument("--observer", default="cdobc",
+                   help="observer for --spawn (cdobc, oebdobc, eidbc, tddobc, udebc, none)")
+    p.add_argument("--seed", type=int, default=0, help="noise seed for --spawn (default 0)")
+    p.add_argument("--speed", default="max", help="simulation speed for --spawn: max or a factor")
+    p.add_argument("--log", metavar="FILE.mcap", help="record the flight (default: a temporary file)")
+    p.add_argument("--json", action="store_true", help="print the metrics object as the last line")
+    p.add_argument("--quiet", action="store_true", help="no progress display")
+
+    p = sub.add_parser("log", help="record, analyse, plot and export MCAP logs")
+    lsub = p.add_subparsers(dest="action", required=True)
+    r = lsub.add_parser("record", help="record whatever MAVLink arrives until stopped")
+    _link_args(r)
+    r.add_argument("out")
+    r.add_argument("--duration", type=float, help="stop after this many seconds of wall time")
+    m = lsub.add_parser("metrics", help="metrics of a flight log")
+    m.add_argument("file")
+    m.add_argument("--json", action="store_true", help="print JSON only")
+    pl = lsub.add_parser("plot", help="the paper's figures from a flight log")
+    pl.add_argument("file")
+    pl.add_argument("--out", required=True, help="output directory")
+    e = lsub.add_parser("export", help="export a log to .tlog or CSV")
+    e.add_argument("file")
+    e.add_argument("--to", required=True, choices=("tlog", "csv"))
+    e.add_argument("--out", help="output path (default beside the input)")
+
+    p = sub.add_parser("compare", help="fly every observer x scenario combination and report",
+                       description="Fly each combination through spawned SITLs (several at once), "
+                                   "write DIR/report.md, the figures, every log and metrics.json.")
+    p.add_argument("--observers", default="all", help="all or a comma-separated list")
+    p.add_argument("--scenarios", default="all", help="all or a comma-separated list")
+    p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per combination (default 1)")
+    p.add_argument("--jobs", type=int, default=1, help="flights at once (default 1)")
+    p.add_argument("--speed", default="max", help="simulation speed (default max)")
+    p.add_argument("--out", required=True, help="output directory")
+    p.add_argument("--json", action="store_true", help="print the list of metrics as the last line")
+    return parser
+
+
+def _connect(args, recorder=None):
+    from .link import GcsLink, connect_url
+    link = GcsLink(connect_url(args.connect, args.instance), recorder=recorder)
+    link.wait_heartbeat(args.timeout)
+    return link
+
+
+def _cmd_params(args) -> int:
+    link = _connect(args)
+    if args.action == "list":
+        for name, value in sorted(link.params_list().items()):
+            print(f"{name:16s} {value:g}")
+    elif args.action == "get":
+        print(f"{args.name} {link.param_get(args.name):g}")
+    else:
+        print(f"{args.name} {link.param_set(args.name, args.value):g}")
+    return 0
+
+
+def _cmd_simple(args) -> int:
+    link = _connect(args)
+    if args.command == "arm":
+        link.arm(args.force)
+    elif args.command == "disarm":
+        link.disarm(args.force)
+    elif args.command == "land":
+        link.set_mode(*MODES["LAND"])
+    elif args.command == "mode":
+        link.set_mode(*MODES[args.name])
+    elif args.command == "takeoff":
+        from pymavlink.dialects.v20 import common as mavlink
+        link.command(mavlink.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, float("nan"), float("nan"),
+                     float("nan"), args.alt)
+    print(f"{args.command}: accepted")
+    return 0
+
+
+def _cmd_mission(args) -> int:
+    from .mission_files import Mission, item_from_message, item_to_message, read_mission, write_mission
+    link = _connect(args)
+    if args.action == "upload":
+        mission = read_mission(args.file)
+        link.mission_upload([item_to_message(item) for item in mission.items])
+        print(f"uploaded {len(mission.items)} items from {args.file}")
+    elif args.action == "download":
+        items = [item_from_message(m) for m in link.mission_download()]
+        mission = Mission(items=items)
+        if args.file:
+            write_mission(mission, args.file)
+            print(f"saved {len(items)} items to {args.file}")
+        else:
+            for item in items:
+                print(f"{item.seq:3d} cmd {item.command:4d} frame {item.frame} "
+                      f"p1 {item.param1:g} p2 {item.param2:g} x {item.x:.7f} y {item.y:.7f} z {item.z:g}")
+    else:
+        link.mission_clear()
+        print("mission cleared")
+    return 0
+
+
+def _print_summary(metrics: dict, stream=sys.stdout) -> None:
+    def fmt(v, unit=""):
+        return "n/a" if v is None else f"{v:.4g}{unit}"
+    att = metrics.get("rms_attitude_error_deg") or {}
+    pos = metrics.get("rms_position_error_m") or {}
+    est = metrics.get("disturbance_estimate_rms_error") or {}
+    print(f"{metrics['scenario']} with {metrics['observer']} (seed {metrics['seed']}): "
+          f"{'completed' if metrics['completed'] else 'NOT completed'} in "
+          f"{fmt(metrics.get('sim_time_s'), ' s')} simulated, {fmt(metrics.get('wall_time_s'), ' s')} wall",
+          file=stream)
+    print(f"  rms attitude error   roll {fmt(att.get('roll'))}  pitch {fmt(att.get('pitch'))}  "
+          f"yaw {fmt(att.get('yaw'))} deg", file=stream)
+    print(f"  rms position error   x {fmt(pos.get('x'))}  y {fmt(pos.get('y'))}  z {fmt(pos.get('z'))}"
+          f"  norm {fmt(pos.get('norm'))} m   max {fmt(metrics.get('max_position_error_m'), ' m')}",
+          file=stream)
+    print(f"  disturbance estimate rms error  roll {fmt(est.get('roll'))}  pitch {fmt(est.get('pitch'))}"
+          f"  yaw {fmt(est.get('yaw'))} N m", file=stream)
+    print(f"  actuator high-frequency rms  {fmt(metrics.get('actuator_hf_rms'), ' rad/s')}",
+          file=stream)
+
+
+def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
+             spawn: bool = True, connect: str | None = None, instance: int | None = None,
+             quiet: bool = False, timeout: float = 10.0, taken=()) -> dict:
+    """Fly one scenario (spawning a SITL if asked) and return its metrics object."""
+    from autopilot.config import load_scenario
+
+    from .analysis.metrics import flight_metrics
+    from .fly import fly_scenario
+    from .link import GcsLink, connect_url
+    from .logreader import read_log
+    from .recorder import Recorder
+    from .spawn import Sitl, free_instance
+
+    scenario = load_scenario(scenario_name)
+    sitl = None
+    if spawn:
+        instance = free_instance(taken=taken)
+        sitl = Sitl(scenario.path, observer, seed, speed, instance)
+    try:
+        meta = {"scenario": scenario.name, "observer": observer, "seed": str(seed),
+                "speed": speed}
+        with Recorder(log_path, metadata=meta) as recorder:
+            link = GcsLink(connect_url(connect, instance or 0), recorder=recorder)
+            try:
+                result = fly_scenario(link, scenario, quiet=quiet, ready_timeout=max(timeout, 30.0))
+            finally:
+                link.close()
+    finally:
+        if sitl is not None:
+            sitl.stop()
+    tables = read_log(log_path).tables_for("gcs")
+    metrics = flight_metrics(tables, scenario=scenario.name, observer=observer, seed=seed,
+                             completed=result.completed, wall_time_s=result.wall_time_s)
+    metrics["sim_time_s"] = result.sim_time_s
+    if result.reason:
+        metrics["reason"] = result.reason
+    metrics["log"] = log_path
+    return metrics
+
+
+def _cmd_fly(args) -> int:
+    log_path = args.log
+    if log_path is None:
+        fd, log_path = tempfile.mkstemp(suffix=".mcap", prefix="gcs-fly-")
+        os.close(fd)
+    metrics = fly_once(args.scenario, args.observer, args.seed, args.speed, log_path,
+                       spawn=args.spawn, connect=args.connect, instance=args.instance,
+                       quiet=args.quiet, timeout=args.timeout)
+    _print_summary(metrics, sys.stderr if args.json else sys.stdout)
+    if args.log is None:
+        os.remove(log_path)
+        metrics["log"] = None
+    else:
+        print(f"log: {log_path}", file=sys.stderr if args.json else sys.stdout)
+    if args.json:
+        print(json.dumps(metrics))
+    return 0 if metrics["completed"] else 1
+
+
+def _cmd_log(args) -> int:
+    if args.action == "record":
+        from .recorder import Recorder, finish_on_signals
+        recorder = Recorder(args.out)
+        finish_on_signals(recorder)
+        link = _connect(args, recorder)
+        end = None if args.duration is None else time.monotonic() + args.duration
+        print(f"recording to {args.out}; Ctrl-C stops", file=sys.stderr)
+        try:
+            while end is None or time.monotonic() < end:
+                link.recv(0.1)
+        except KeyboardInterrupt:
+            pass
+        recorder.finish()
+        print(f"recorded {recorder.message_count} messages", file=sys.stderr)
+        return 0
+    if args.action == "metrics":
+        from .analysis.metrics import flight_metrics
+        from .logreader import read_log
+        log = read_log(args.file)
+        meta = log.metadata.get("flight", {})
+        seed = meta.get("seed")
+        metrics = flight_metrics(log.tables_for("gcs" if "gcs" in log.tables else None),
+                                 scenario=meta.get("scenario", "?"),
+                                 observer=meta.get("observer", "?"),
+                                 seed=int(seed) if seed not in (None, "") else None, completed=True)
+        if args.json:
+            print(json.dumps(metrics))
+        else:
+            _print_summary(metrics)
+        return 0
+    if args.action == "plot":
+        from .analysis.plots import plot_flights
+        from .logreader import read_log
+        log = read_log(args.file)
+        label = log.metadata.get("flight", {}).get("observer", os.path.basename(args.file))
+        paths = plot_flights({label: log.tables_for("gcs" if "gcs" in log.tables else None)},
+                             args.out)
+        for path in paths:
+            print(path)
+        return 0
+    from .export import export_csv, export_tlog
+    if args.to == "tlog":
+        out = args.out or os.path.splitext(args.file)[0] + ".tlog"
+        export_tlog(args.file, out)
+    else:
+        out = args.out or os.path.splitext(args.file)[0] + "-csv"
+        export_csv(args.file, out)
+    print(out)
+    return 0
+
+
+def _cmd_compare(args) -> int:
+    from .analysis.compare import run_comparison
+    metrics = run_comparison(args.observers, args.scenarios, args.seeds, args.jobs, args.speed,
+                             args.out)
+    print(f"report: {os.path.join(args.out, 'report.md')}")
+    if args.json:
+        print(json.dumps(metrics))
+    return 0
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    from autopilot.config import ConfigError
+
+    from .link import LinkError
+    handlers = {"params": _cmd_params, "arm": _cmd_simple, "disarm": _cmd_simple,
+                "land": _cmd_simple, "mode": _cmd_simple, "takeoff": _cmd_simple,
+                "mission": _cmd_mission, "fly": _cmd_fly, "log": _cmd_log,
+                "compare": _cmd_compare}
+    try:
+        return handlers[args.command](args)
+    except (LinkError, ConfigError, CliError, OSError, ValueError, RuntimeError) as exc:
+        print(f"gcs: {exc}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt:
+        print("gcs: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,270 @@
+"""Flying the paper's missions from the ground station: arm, take off, mission or setpoints, land.
+
+- ``waypoint``: the scenario's way-points become a MAVLink mission (take-off, way-points with hold
+  times, land), uploaded in GLOBAL_RELATIVE_ALT about the scenario's home as QGroundControl does,
+  then started with DO_SET_MODE AUTO.MISSION (as MAVSDK does). The flight ends when the vehicle
+  has landed and disarmed after the last item.
+- ``trajectory``: the spiral of eqs (27)-(29) streamed as SET_POSITION_TARGET_LOCAL_NED with
+  velocity and acceleration feed-forward, in OFFBOARD mode; then AUTO.LAND.
+- ``attitude``: climb with position setpoints, then SET_ATTITUDE_TARGET with thrust ignored (the
+  autopilot holds the altitude) following the scenario's roll/pitch/yaw profiles; then AUTO.LAND.
+
+Setpoints carry the simulation time they are meant for (the newest stamp seen in telemetry) and
+values computed for exactly that time, so the autopilot's extrapolation between them is exact up
+to the feed-forward's order, whatever the simulation speed. A new setpoint goes out whenever the
+simulation has advanced by one setpoint period, and at least every 0.1 s of wall time.
+"""
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot import frames
+from autopilot.signals import Profile
+
+from .link import GcsLink, LinkError
+from .mission_files import MissionItem, item_to_message
+from .references import spiral
+
+__all__ = ["fly_scenario", "mission_for", "FlightResult"]
+
+AUTO, LOITER, MISSION, LAND = 4, 3, 4, 6
+OFFBOARD = 6
+POSITION_MASK = 0        # position, velocity, acceleration, yaw all used; yaw rate ignored below
+YAW_RATE_IGNORE = 2048
+ATT_THRUST_IGNORE = 64
+ATT_RATES_IGNORE = 1 | 2 | 4
+
+
+class FlightResult:
+    """What a flight did: whether it finished, its sim and wall time, and what it said."""
+
+    def __init__(self):
+        self.completed = False
+        self.reason = ""
+        self.sim_time_s = 0.0
+        self.wall_time_s = 0.0
+        self.reached = []
+        self.t0_sim_s = 0.0
+
+
+def mission_for(scenario) -> list[MissionItem]:
+    """The way-point scenario as mission items (global relative altitude about its home)."""
+    ref = scenario.reference
+    home = (scenario.home["lat_deg"], scenario.home["lon_deg"], scenario.home["alt_m"])
+    frame = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT
+    items = [MissionItem(seq=0, frame=frame, command=mavlink.MAV_CMD_NAV_TAKEOFF,
+                         x=home[0], y=home[1], z=float(ref["takeoff_alt_m"]), current=1)]
+    for wp in ref["waypoints"]:
+        e, n, u = wp["enu_m"]
+        lat, lon, _ = frames.ned_to_geodetic(n, e, 0.0, *home)
+        items.append(MissionItem(seq=len(items), frame=frame, command=mavlink.MAV_CMD_NAV_WAYPOINT,
+                                 param1=float(wp.get("hold_s", 0.0)),
+                                 param2=float(wp.get("acceptance_m", 0.5)),
+                                 x=lat, y=lon, z=float(u)))
+    if ref.get("land", True):
+        last = items[-1]
+        items.append(MissionItem(seq=len(items), frame=frame, command=mavlink.MAV_CMD_NAV_LAND,
+                                 x=last.x, y=last.y, z=0.0))
+    return items
+
+
+class _Progress:
+    """One status line: a carriage-return line on a terminal, a line every 10 s otherwise."""
+
+    def __init__(self, total_s: float, label: str, stream=sys.stderr, quiet: bool = False):
+        self.total, self.label, self.stream, self.quiet = total_s, label, stream, quiet
+        self.tty = stream.isatty()
+        self.next_wall = 0.0
+        self.wall0 = time.monotonic()
+
+    def show(self, t_s: float, extra: str = "") -> None:
+        if self.quiet:
+            return
+        now = time.monotonic()
+        if now < self.next_wall:
+            return
+        self.next_wall = now + (0.2 if self.tty else 10.0)
+        frac = min(1.0, max(0.0, t_s / self.total))
+        bar = "#" * int(frac * 30)
+        rtf = t_s / max(1e-6, now - self.wall0)
+        line = f"{self.label} [{bar:<30}] {t_s:6.1f}/{self.total:.0f} s {rtf:5.1f}x {extra}"
+        if self.tty:
+            self.stream.write("\r" + line[:120].ljust(120))
+        else:
+            self.stream.write(line + "\n")
+        self.stream.flush()
+
+    def done(self) -> None:
+        if self.tty and not self.quiet:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _wait_ready(link: GcsLink, timeout: float) -> None:
+    """Wait for a heartbeat and for the pre-arm checks to pass (SYS_STATUS pre-arm bit)."""
+    link.wait_heartbeat(timeout)
+    prearm = mavlink.MAV_SYS_STATUS_PREARM_CHECK
+    link.wait_for(lambda m: m.get_type() == "SYS_STATUS" and m.onboard_control_sensors_health
+                  & prearm, timeout, "the pre-arm checks to pass (SYS_STATUS)")
+
+
+def _stream_until(link, stop, send, period_s, progress, label_fn, wall_timeout):
+    """Send setpoints as simulation time advances until ``stop(t_sim)``; pump messages meanwhile."""
+    last_sent_sim = -math.inf
+    last_sent_wall = 0.0
+    deadline = time.monotonic() + wall_timeout
+    while True:
+        link.recv(timeout=0.005)
+        t = link.sim_time_s()
+        if stop(t):
+            return
+        now = time.monotonic()
+        if t - last_sent_sim >= period_s or now - last_sent_wall > 0.1:
+            send(t)
+            last_sent_sim, last_sent_wall = t, now
+        progress.show(t, label_fn(t))
+        if now > deadline:
+            raise LinkError(f"flight did not finish within {wall_timeout:.0f} s of wall time")
+
+
+def _land_and_wait(link, progress, total_s, wall_timeout) -> None:
+    link.set_mode(AUTO, LAND)
+    deadline = time.monotonic() + wall_timeout
+    while link.armed:
+        link.recv(timeout=0.05)
+        progress.show(link.sim_time_s(), "landing")
+        if time.monotonic() > deadline:
+            raise LinkError("the vehicle did not land and disarm in time")
+
+
+def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: float = 1800.0,
+                 ready_timeout: float = 30.0) -> FlightResult:
+    """Fly ``scenario`` (a loaded :class:`autopilot.config.Scenario`) to its end."""
+    result = FlightResult()
+    wall0 = time.monotonic()
+    _wait_ready(link, ready_timeout)
+    progress = _Progress(scenario.duration_s, scenario.name, quiet=quiet)
+    kind = scenario.kind
+    if kind == "waypoint":
+        _fly_mission(link, scenario, progress, result, wall_timeout)
+    elif kind == "trajectory":
+        _fly_trajectory(link, scenario, progress, result, wall_timeout)
+    else:
+        _fly_attitude(link, scenario, progress, result, wall_timeout)
+    progress.done()
+    result.sim_time_s = link.sim_time_s() - result.t0_sim_s
+    result.wall_time_s = time.monotonic() - wall0
+    result.reached = list(link.reached)
+    return result
+
+
+def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
+    items = mission_for(scenario)
+    link.mission_upload([item_to_message(i) for i in items])
+    link.reached.clear()
+    link.arm()
+    result.t0_sim_s = link.sim_time_s()
+    link.set_mode(AUTO, MISSION)
+    deadline = time.monotonic() + wall_timeout
+    n = len(items)
+    while True:
+        link.recv(timeout=0.05)
+        done_items = len(link.reached)
+        t = link.sim_time_s() - result.t0_sim_s
+        progress.show(t, f"item {min(done_items + 1, n)}/{n}")
+        if done_items >= n and not link.armed:
+            result.completed = link.reached == list(range(n))
+            result.reason = "" if result.completed else f"items reached out of order: {link.reached}"
+            return
+        if link.heartbeat is not None and not link.armed and done_items < n and t > 5.0:
+            result.reason = f"disarmed after {done_items} of {n} items"
+            return
+        if t > 3.0 * scenario.duration_s + 60.0 or time.monotonic() > deadline:
+            result.reason = f"mission not finished after {t:.0f} s of simulation time"
+            return
+
+
+def _position_sender(link, t0_ref, fn):
+    mav = link.conn.mav
+
+    def send(t_sim):
+        tau = max(0.0, t_sim - t0_ref[0]) if t0_ref[0] is not None else 0.0
+        (x, y, z), (vx, vy, vz), (ax, ay, az) = fn(tau)
+        n, e, d = frames.enu_to_ned(x, y, z)
+        vn, ve, vd = frames.enu_to_ned(vx, vy, vz)
+        an, ae, ad = frames.enu_to_ned(ax, ay, az)
+        mav.set_position_target_local_ned_send(int(round(t_sim * 1000)), 1, 1,
+                                               mavlink.MAV_FRAME_LOCAL_NED,
+                                               POSITION_MASK | YAW_RATE_IGNORE,
+                                               n, e, d, vn, ve, vd, an, ae, ad, math.pi / 2, 0.0)
+    return send
+
+
+def _start_offboard(link, send) -> None:
+    """Stream first (PX4 needs setpoints before OFFBOARD), then switch, then arm."""
+    for _ in range(5):
+        send(link.sim_time_s())
+        link.recv(timeout=0.02)
+    link.set_mode(OFFBOARD)
+    link.arm()
+
+
+def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
+    period = 1.0 / float(scenario.reference.get("setpoint_rate_hz", 50.0))
+    t0 = [None]
+    send = _position_sender(link, t0, spiral)
+    _start_offboard(link, send)
+    t0[0] = result.t0_sim_s = link.sim_time_s()
+    duration = scenario.duration_s
+
+    def label(t):
+        return f"spiral r={abs((t - t0[0] - 20) / 2) if 20 < t - t0[0] < 140 else 0:4.1f} m"
+
+    _stream_until(link, lambda t: t - t0[0] >= duration, send, period,
+                  _Shifted(progress, t0), label, wall_timeout)
+    _land_and_wait(link, _Shifted(progress, t0), duration, wall_timeout)
+    result.completed = True
+
+
+class _Shifted:
+    """Progress in reference time (from the start of the flight)."""
+
+    def __init__(self, progress, t0):
+        self.progress, self.t0 = progress, t0
+
+    def show(self, t, extra=""):
+        self.progress.show(t - (self.t0[0] or 0.0), extra)
+
+
+def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
+    ref = scenario.reference
+    path = scenario.path
+    profiles = [Profile.from_config(ref.get(axis, []), path, f"reference.{axis}")
+                for axis in ("roll", "pitch", "yaw")]
+    climb_alt, climb_s = float(ref["climb_alt_m"]), float(ref["climb_s"])
+    t0 = [None]
+    climb = _position_sender(link, t0, lambda tau: ((0.0, 0.0, climb_alt * min(1.0, tau / 3.0)),
+                                                    (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+    mav = link.conn.mav
+
+    def attitude(t_sim):
+        tau = t_sim - t0[0]
+        roll_e, pitch_e, yaw_e = (p(tau) for p in profiles)
+        q = frames.euler_to_quat(*frames.euler_enu_flu_to_ned_frd(roll_e, pitch_e, yaw_e))
+        mav.set_attitude_target_send(int(round(t_sim * 1000)), 1, 1,
+                                     ATT_THRUST_IGNORE | ATT_RATES_IGNORE, list(q), 0.0, 0.0, 0.0,
+                                     math.nan)
+
+    _start_offboard(link, climb)
+    t0[0] = result.t0_sim_s = link.sim_time_s()
+    shifted = _Shifted(progress, t0)
+    _stream_until(link, lambda t: t - t0[0] >= climb_s, climb, 0.02, shifted,
+                  lambda t: "climb", wall_timeout)
+    _stream_until(link, lambda t: t - t0[0] >= scenario.duration_s, attitude, 0.02, shifted,
+                  lambda t: "attitude", wall_timeout)
+    _land_and_wait(link, shifted, scenario.duration_s, wall_timeout)
+    result.completed = True
