@@ -12,6 +12,9 @@ Layout (also in ``docs/logs.md``):
 * log time is simulation time in ns (given by the caller, else the message's
   ``time_usec`` / ``time_boot_ms``, else the latest simulation time this recorder
   saw); publish time is wall-clock Unix time in ns at recording;
+* the decoded fields are the message object's attribute values: for a parsed
+  message exactly what was on the wire; for one built and packed locally, the
+  sender's values before the wire rounded floats to float32 (``_raw`` has those);
 * NaN and infinities are written as ``null`` (JSON has no NaN; Foxglove parses
   strict JSON); the exact value is still in ``_raw``;
 * zstd-compressed chunks of at most ``chunk_size`` bytes, flushed by a background

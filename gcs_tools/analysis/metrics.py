@@ -1,0 +1,344 @@
+"""One JSON-able dict of metrics per flight, from the log reader's tables.
+
+Definitions, units and the reasons for each choice are in ``docs/metrics.md``. In
+short: every tracking error is evaluated at the truth's sample times (50 Hz), with
+the reference linearly interpolated onto them, inside the analysis window (by
+default the span where the autopilot published references). A metric whose signals
+are missing from the log is ``None``.
+
+Example
+-------
+>>> from gcs_tools.logreader import read_log                    # doctest: +SKIP
+>>> tables = read_log("flight.mcap").tables_for("gcs")            # doctest: +SKIP
+>>> flight_metrics(tables, scenario="attitude", observer="cdobc",
+...                seed=1, completed=True)["rms_attitude_error_deg"]  # doctest: +SKIP
+{'roll': 0.41, 'pitch': 0.39, 'yaw': 0.12}
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from scipy import signal as sps
+
+from autopilot import frames
+from gcs_tools.analysis import flight_data as fd
+from gcs_tools.logreader import Table
+
+__all__ = [
+    "DEFAULTS",
+    "flight_metrics",
+    "attitude_errors",
+    "position_errors",
+    "estimate_errors",
+    "actuator_hf_rms",
+    "envelope_violations",
+]
+
+#: Choices behind the metrics (docs/metrics.md says why each value).
+DEFAULTS = {
+    "hf_cutoff_hz": 5.0,  # above the control band (~1 Hz) and the rotor corner (3.2 Hz)
+    "hf_filter_order": 4,  # Butterworth, run forwards and backwards (zero phase)
+    "min_altitude_m": -0.5,  # envelope: truth z (ENU) never below
+    "max_tilt_deg": 60.0,  # envelope: |roll| and |pitch| never above
+    "max_position_error_m": 5.0,  # envelope: no position component off by more
+}
+_AXES_ATT = ("roll", "pitch", "yaw")
+_AXES_POS = ("x", "y", "z")
+
+
+def _rms(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(np.sqrt(np.mean(x * x))) if x.size else None
+
+
+def _in_window(t_s: np.ndarray, window_s: tuple[float, float] | None) -> np.ndarray:
+    if window_s is None:
+        return np.ones(len(t_s), dtype=bool)
+    return (t_s >= window_s[0]) & (t_s <= window_s[1])
+
+
+def _optional(compute: Callable[[], Any]) -> Any:
+    # A metric whose messages are not in the log is None, not an exception: a log of
+    # the baseline controller has no disturbance estimate worth scoring, and so on.
+    try:
+        return compute()
+    except fd.MissingSignalError:
+        return None
+
+
+def attitude_errors(
+    tables: dict[str, Table], window_s: tuple[float, float] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Truth minus reference attitude at the truth's sample times.
+
+    Parameters
+    ----------
+    tables : dict of str to Table
+        One link's tables (:meth:`gcs_tools.logreader.FlightLog.tables_for`).
+    window_s : (float, float), optional
+        Only samples in this simulation-time window, s.
+
+    Returns
+    -------
+    t_s : ndarray, shape (n,)
+    error_rad : ndarray, shape (n, 3)
+        (roll, pitch, yaw) error, rad, yaw wrapped to [-pi, pi); NaN where there is
+        no reference.
+    """
+    truth = fd.truth_attitude(tables)
+    reference = fd.interpolate(fd.attitude_reference(tables), truth.t_s)
+    error = truth.values - reference
+    error[:, 2] = frames.wrap_pi(error[:, 2])
+    keep = _in_window(truth.t_s, window_s)
+    return truth.t_s[keep], error[keep]
+
+
+def position_errors(
+    tables: dict[str, Table], window_s: tuple[float, float] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Truth minus reference position (ENU) at the truth's sample times.
+
+    Parameters
+    ----------
+    tables : dict of str to Table
+    window_s : (float, float), optional
+
+    Returns
+    -------
+    t_s : ndarray, shape (n,)
+    error_m : ndarray, shape (n, 3)
+        (x East, y North, z Up) error, m; NaN where that component has no reference.
+    """
+    truth = fd.truth_position(tables)
+    error = truth.values - fd.interpolate(fd.position_reference(tables), truth.t_s)
+    keep = _in_window(truth.t_s, window_s)
+    return truth.t_s[keep], error[keep]
+
+
+def estimate_errors(
+    tables: dict[str, Table], window_s: tuple[float, float] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Disturbance estimate minus true disturbance at the truth's sample times.
+
+    Parameters
+    ----------
+    tables : dict of str to Table
+    window_s : (float, float), optional
+
+    Returns
+    -------
+    t_s : ndarray, shape (n,)
+    error_n_m : ndarray, shape (n, 3)
+        (d_phi, d_theta, d_psi) estimate error, N m.
+    """
+    truth = fd.true_disturbance(tables)
+    error = fd.interpolate(fd.disturbance_estimate(tables), truth.t_s) - truth.values
+    keep = _in_window(truth.t_s, window_s)
+    return truth.t_s[keep], error[keep]
+
+
+def actuator_hf_rms(
+    tables: dict[str, Table],
+    window_s: tuple[float, float] | None = None,
+    cutoff_hz: float = DEFAULTS["hf_cutoff_hz"],
+    order: int = DEFAULTS["hf_filter_order"],
+) -> tuple[float, list[float]]:
+    """RMS of the high-passed rotor-speed commands, rad/s.
+
+    The commands are resampled onto a uniform grid at their median interval (a lost
+    UDP packet must not bend the filter), high-passed with a zero-phase Butterworth
+    (``sosfiltfilt``: the -6 dB point is at ``cutoff_hz``), and the RMS is taken
+    inside the window; filtering the whole record first keeps the filter's start-up
+    transient out of a window that starts later.
+
+    Parameters
+    ----------
+    tables : dict of str to Table
+    window_s : (float, float), optional
+    cutoff_hz : float
+        High-pass cut-off, Hz.
+    order : int
+        Butterworth order (each pass).
+
+    Returns
+    -------
+    all_rotors : float
+        sqrt of the mean square over the four rotors and all samples, rad/s (a sine
+        of amplitude A on every rotor gives A / sqrt(2)).
+    per_rotor : list of float
+        The same per rotor 1..4, rad/s.
+
+    Raises
+    ------
+    MissingSignalError
+        No commands, or too few samples to filter (less than the filter's padding).
+    ValueError
+        ``cutoff_hz`` at or above the Nyquist frequency of the commands.
+    """
+    commands = fd.rotor_commands(tables)
+    if len(commands.t_s) < 2:
+        raise fd.MissingSignalError("too few ACTUATOR_OUTPUT_STATUS messages to filter")
+    dt_s = float(np.median(np.diff(commands.t_s)))
+    fs_hz = 1.0 / dt_s
+    if cutoff_hz >= fs_hz / 2:
+        raise ValueError(f"cut-off {cutoff_hz} Hz is not below the Nyquist frequency {fs_hz / 2:.1f} Hz")
+    t_uniform = np.arange(commands.t_s[0], commands.t_s[-1] + dt_s / 2, dt_s)
+    uniform = fd.interpolate(commands, t_uniform)
+    sos = sps.butter(order, cutoff_hz, btype="highpass", fs=fs_hz, output="sos")
+    pad = 3 * (2 * len(sos) + 1)  # sosfiltfilt's default padding
+    if len(t_uniform) <= pad:
+        raise fd.MissingSignalError(f"{len(t_uniform)} rotor-command samples are too few to filter")
+    high = sps.sosfiltfilt(sos, uniform, axis=0)[_in_window(t_uniform, window_s)]
+    if high.size == 0:
+        raise fd.MissingSignalError("no rotor commands inside the analysis window")
+    per_rotor = [float(np.sqrt(np.mean(high[:, k] ** 2))) for k in range(high.shape[1])]
+    return float(np.sqrt(np.mean(high**2))), per_rotor
+
+
+def envelope_violations(
+    tables: dict[str, Table],
+    window_s: tuple[float, float] | None = None,
+    limits: dict[str, float] | None = None,
+) -> list[str]:
+    """Sanity-envelope breaches of a flight, empty when it looks like a flight.
+
+    Checks over the whole log: truth altitude never below ``min_altitude_m``, truth
+    roll and pitch never beyond ``max_tilt_deg``; inside the window: no position
+    component off its reference by more than ``max_position_error_m``. A log without
+    truth fails (nothing says it did not crash).
+
+    Parameters
+    ----------
+    tables : dict of str to Table
+    window_s : (float, float), optional
+    limits : dict, optional
+        Keys as in :data:`DEFAULTS`; default :data:`DEFAULTS`.
+
+    Returns
+    -------
+    list of str
+        One sentence per breach.
+    """
+    limits = DEFAULTS if limits is None else {**DEFAULTS, **limits}
+    out = []
+    try:
+        z_min = float(np.nanmin(fd.truth_position(tables).values[:, 2]))
+        if z_min < limits["min_altitude_m"]:
+            out.append(f"altitude {z_min:.2f} m is below {limits['min_altitude_m']} m")
+        tilt = np.degrees(np.nanmax(np.abs(fd.truth_attitude(tables).values[:, :2])))
+        if tilt > limits["max_tilt_deg"]:
+            out.append(f"tilt {tilt:.1f} deg is beyond {limits['max_tilt_deg']} deg")
+    except fd.MissingSignalError as exc:
+        return [f"no ground truth: {exc}"]
+    position_error = _optional(lambda: position_errors(tables, window_s)[1])
+    if position_error is not None and np.isfinite(position_error).any():
+        worst = float(np.nanmax(np.abs(position_error)))
+        if worst > limits["max_position_error_m"]:
+            out.append(f"position error {worst:.2f} m is beyond {limits['max_position_error_m']} m")
+    return out
+
+
+def _reference_window(tables: dict[str, Table]) -> tuple[float, float] | None:
+    """Where the autopilot published a reference: the span that tracking is scored on."""
+    times = [
+        tables[name]["t_s"]
+        for name in ("ATTITUDE_TARGET", "POSITION_TARGET_LOCAL_NED")
+        if name in tables and len(tables[name]["t_s"])
+    ]
+    if not times:
+        return None
+    return float(min(t.min() for t in times)), float(max(t.max() for t in times))
+
+
+def _span_s(tables: dict[str, Table], column: str) -> float:
+    values = [t[column] for t in tables.values() if len(t[column])]
+    return float(max(v.max() for v in values) - min(v.min() for v in values)) if values else 0.0
+
+
+def _by_axis(values: list[float | None] | None, axes: tuple[str, ...]) -> dict[str, float | None] | None:
+    return None if values is None else dict(zip(axes, values))
+
+
+def flight_metrics(
+    tables: dict[str, Table],
+    *,
+    scenario: str,
+    observer: str,
+    seed: int | None,
+    completed: bool,
+    wall_time_s: float | None = None,
+    window_s: tuple[float, float] | None = None,
+    hf_cutoff_hz: float = DEFAULTS["hf_cutoff_hz"],
+) -> dict[str, Any]:
+    """All metrics of one flight.
+
+    Parameters
+    ----------
+    tables : dict of str to Table
+        One link's tables (the GCS link carries every signal used).
+    scenario, observer : str
+        Copied into the result.
+    seed : int or None
+        Noise seed, copied.
+    completed : bool
+        The caller's verdict (mission finished, no timeout); the result's
+        ``completed`` is this and an empty envelope check.
+    wall_time_s : float, optional
+        Wall-clock duration; default the span of the recording's wall times.
+    window_s : (float, float), optional
+        Simulation-time window for tracking, estimate and actuator metrics, s.
+        Default: from the first to the last published reference.
+    hf_cutoff_hz : float
+        High-pass cut-off for ``actuator_hf_rms``, Hz.
+
+    Returns
+    -------
+    dict
+        JSON-able: numbers are floats, unavailable metrics are None. Keys:
+        ``scenario, observer, seed, completed, envelope_violations, sim_time_s,
+        wall_time_s, window_s, rms_attitude_error_deg {roll, pitch, yaw},
+        rms_position_error_m {x, y, z, norm}, max_position_error_m,
+        disturbance_estimate_rms_error {roll, pitch, yaw} (N m),
+        actuator_hf_rms (rad/s), actuator_hf_rms_per_rotor, actuator_hf_cutoff_hz``.
+    """
+    window = window_s if window_s is not None else _reference_window(tables)
+
+    def attitude() -> list[float | None]:
+        error = attitude_errors(tables, window)[1]
+        return [None if (r := _rms(error[:, k])) is None else math.degrees(r) for k in range(3)]
+
+    def position() -> tuple[list[float | None], float | None, float | None]:
+        error = position_errors(tables, window)[1]
+        complete_rows = np.isfinite(error).all(axis=1)
+        distance = np.linalg.norm(error[complete_rows], axis=1)
+        worst = float(distance.max()) if distance.size else None
+        return [_rms(error[:, k]) for k in range(3)], _rms(distance), worst
+
+    def estimate() -> list[float | None]:
+        error = estimate_errors(tables, window)[1]
+        return [_rms(error[:, k]) for k in range(3)]
+
+    violations = envelope_violations(tables, window)
+    pos = _optional(position)
+    hf = _optional(lambda: actuator_hf_rms(tables, window, hf_cutoff_hz))
+    return {
+        "scenario": scenario,
+        "observer": observer,
+        "seed": seed,
+        "completed": bool(completed) and not violations,
+        "envelope_violations": violations,
+        "sim_time_s": _span_s(tables, "t_s"),
+        "wall_time_s": float(wall_time_s) if wall_time_s is not None else _span_s(tables, "wall_time_s"),
+        "window_s": None if window is None else list(window),
+        "rms_attitude_error_deg": _by_axis(_optional(attitude), _AXES_ATT),
+        "rms_position_error_m": None if pos is None else {**dict(zip(_AXES_POS, pos[0])), "norm": pos[1]},
+        "max_position_error_m": None if pos is None else pos[2],
+        "disturbance_estimate_rms_error": _by_axis(_optional(estimate), _AXES_ATT),
+        "actuator_hf_rms": None if hf is None else hf[0],
+        "actuator_hf_rms_per_rotor": None if hf is None else hf[1],
+        "actuator_hf_cutoff_hz": float(hf_cutoff_hz),
+    }
