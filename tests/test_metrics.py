@@ -53,8 +53,8 @@ def test_estimate_error(offsets):
 def test_actuator_hf_rms_is_amplitude_over_sqrt2(offsets):
     # 20 rad/s at 30 Hz rides on a 200 rad/s control action at 0.5 Hz, which the
     # 5 Hz high-pass must remove.
-    assert offsets["actuator_hf_rms"] == pytest.approx(20.0 / math.sqrt(2.0), rel=0.02)
-    assert offsets["actuator_hf_rms_per_rotor"] == pytest.approx([20.0 / math.sqrt(2.0)] * 4, rel=0.02)
+    assert offsets["actuator_hf_rms"] == pytest.approx(20.0 / math.sqrt(2.0), rel=0.005)
+    assert offsets["actuator_hf_rms_per_rotor"] == pytest.approx([20.0 / math.sqrt(2.0)] * 4, rel=0.005)
 
 
 def test_metadata_times_and_json(offsets):
@@ -69,7 +69,7 @@ def test_metadata_times_and_json(offsets):
 def test_slow_control_action_alone_is_not_high_frequency(tmp_path):
     tables = write_flight(tmp_path / "f.mcap", Flight(rotor_sine=(0.0, 30.0), rotor_slow=(300.0, 0.5)))
     all_rotors, _ = actuator_hf_rms(tables)
-    assert all_rotors < 0.5  # of 300 rad/s at 0.5 Hz, < 0.2 % leaks through
+    assert all_rotors < 0.01  # of 300 rad/s at 0.5 Hz, less than 0.005 % leaks through
 
 
 def test_sine_below_cutoff_is_rejected_above_is_kept(tmp_path):

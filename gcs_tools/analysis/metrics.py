@@ -36,6 +36,7 @@ __all__ = [
     "estimate_errors",
     "actuator_hf_rms",
     "envelope_violations",
+    "reference_window",
 ]
 
 #: Choices behind the metrics (docs/metrics.md says why each value).
@@ -151,9 +152,8 @@ def actuator_hf_rms(
 
     The commands are resampled onto a uniform grid at their median interval (a lost
     UDP packet must not bend the filter), high-passed with a zero-phase Butterworth
-    (``sosfiltfilt``: the -6 dB point is at ``cutoff_hz``), and the RMS is taken
-    inside the window; filtering the whole record first keeps the filter's start-up
-    transient out of a window that starts later.
+    (``sosfiltfilt``: the -6 dB point is at ``cutoff_hz``) over the whole record,
+    padded by three cut-off periods, and the RMS is taken inside the window.
 
     Parameters
     ----------
@@ -189,10 +189,12 @@ def actuator_hf_rms(
     t_uniform = np.arange(commands.t_s[0], commands.t_s[-1] + dt_s / 2, dt_s)
     uniform = fd.interpolate(commands, t_uniform)
     sos = sps.butter(order, cutoff_hz, btype="highpass", fs=fs_hz, output="sos")
-    pad = 3 * (2 * len(sos) + 1)  # sosfiltfilt's default padding
-    if len(t_uniform) <= pad:
+    if len(t_uniform) <= 3 * (2 * len(sos) + 1):  # below sosfiltfilt's own minimum padding
         raise fd.MissingSignalError(f"{len(t_uniform)} rotor-command samples are too few to filter")
-    high = sps.sosfiltfilt(sos, uniform, axis=0)[_in_window(t_uniform, window_s)]
+    # Pad (odd extension) by three periods of the cut-off, not scipy's 27 samples: the
+    # filter's start-up transient then dies out in the padding instead of the record.
+    pad = min(len(t_uniform) - 1, math.ceil(3 * fs_hz / cutoff_hz))
+    high = sps.sosfiltfilt(sos, uniform, axis=0, padlen=pad)[_in_window(t_uniform, window_s)]
     if high.size == 0:
         raise fd.MissingSignalError("no rotor commands inside the analysis window")
     per_rotor = [float(np.sqrt(np.mean(high[:, k] ** 2))) for k in range(high.shape[1])]
@@ -242,8 +244,19 @@ def envelope_violations(
     return out
 
 
-def _reference_window(tables: dict[str, Table]) -> tuple[float, float] | None:
-    """Where the autopilot published a reference: the span that tracking is scored on."""
+def reference_window(tables: dict[str, Table]) -> tuple[float, float] | None:
+    """Where the autopilot published references: the default analysis window.
+
+    Parameters
+    ----------
+    tables : dict of str to Table
+
+    Returns
+    -------
+    (float, float) or None
+        First and last simulation time of ATTITUDE_TARGET or
+        POSITION_TARGET_LOCAL_NED, s; None without either.
+    """
     times = [
         tables[name]["t_s"]
         for name in ("ATTITUDE_TARGET", "POSITION_TARGET_LOCAL_NED")
@@ -305,7 +318,7 @@ def flight_metrics(
         disturbance_estimate_rms_error {roll, pitch, yaw} (N m),
         actuator_hf_rms (rad/s), actuator_hf_rms_per_rotor, actuator_hf_cutoff_hz``.
     """
-    window = window_s if window_s is not None else _reference_window(tables)
+    window = window_s if window_s is not None else reference_window(tables)
 
     def attitude() -> list[float | None]:
         error = attitude_errors(tables, window)[1]

@@ -1,0 +1,116 @@
+"""Write ``report.md`` (metrics table, figures) and ``metrics.json`` for a set of flights.
+
+The table has one row per flight, sorted by scenario, observer and seed, so the
+observers of one scenario sit together; ``metrics.json`` is the list of metrics dicts
+exactly as :func:`gcs_tools.analysis.metrics.flight_metrics` made them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+__all__ = ["COLUMNS", "write_report"]
+
+#: (header, path into the metrics dict, scale) of the report table's columns.
+COLUMNS: tuple[tuple[str, tuple[str, ...], float], ...] = (
+    ("RMS roll err [deg]", ("rms_attitude_error_deg", "roll"), 1.0),
+    ("RMS pitch err [deg]", ("rms_attitude_error_deg", "pitch"), 1.0),
+    ("RMS yaw err [deg]", ("rms_attitude_error_deg", "yaw"), 1.0),
+    ("RMS pos err [m]", ("rms_position_error_m", "norm"), 1.0),
+    ("RMS z err [m]", ("rms_position_error_m", "z"), 1.0),
+    ("max pos err [m]", ("max_position_error_m",), 1.0),
+    ("RMS d̂_φ err [µN m]", ("disturbance_estimate_rms_error", "roll"), 1e6),
+    ("RMS d̂_θ err [µN m]", ("disturbance_estimate_rms_error", "pitch"), 1e6),
+    ("RMS d̂_ψ err [µN m]", ("disturbance_estimate_rms_error", "yaw"), 1e6),
+    ("rotor HF RMS [rad/s]", ("actuator_hf_rms",), 1.0),
+)
+_MISSING = "–"
+
+
+def _lookup(metrics: Mapping[str, Any], path: tuple[str, ...]) -> Any:
+    value: Any = metrics
+    for key in path:
+        value = value.get(key) if isinstance(value, Mapping) else None
+    return value
+
+
+def _cell(value: Any, scale: float) -> str:
+    return _MISSING if value is None else f"{value * scale:.4g}"
+
+
+def _table(metrics: Sequence[Mapping[str, Any]]) -> list[str]:
+    headers = ["scenario", "observer", "seed", "completed", "sim time [s]"] + [c[0] for c in COLUMNS]
+    lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
+    order = sorted(metrics, key=lambda m: (str(m.get("scenario")), str(m.get("observer")), str(m.get("seed"))))
+    for m in order:
+        cells = [
+            str(m.get("scenario")),
+            str(m.get("observer")),
+            _MISSING if m.get("seed") is None else str(m["seed"]),
+            "yes" if m.get("completed") else "**no**",
+            _cell(m.get("sim_time_s"), 1.0),
+        ] + [_cell(_lookup(m, path), scale) for _, path, scale in COLUMNS]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def _violations(metrics: Sequence[Mapping[str, Any]]) -> list[str]:
+    lines = []
+    for m in metrics:
+        for text in m.get("envelope_violations") or []:
+            lines.append(f"- {m.get('scenario')} / {m.get('observer')} / seed {m.get('seed')}: {text}")
+    return ["", "## Envelope violations", "", *lines] if lines else []
+
+
+def write_report(
+    metrics: Sequence[Mapping[str, Any]],
+    figures: Sequence[str | os.PathLike] | Mapping[str, Sequence[str | os.PathLike]],
+    out_dir: str | os.PathLike,
+    title: str = "Flight report",
+) -> tuple[Path, Path]:
+    """Write ``report.md`` and ``metrics.json`` into ``out_dir``.
+
+    Parameters
+    ----------
+    metrics : sequence of dict
+        One :func:`~gcs_tools.analysis.metrics.flight_metrics` dict per flight.
+    figures : sequence of path, or mapping of section title to paths
+        PNGs to embed (linked relative to ``out_dir``), e.g. ``{"attitude
+        scenario": [...], "waypoint scenario": [...]}``.
+    out_dir : path-like
+        Created if missing.
+    title : str
+        The report's heading.
+
+    Returns
+    -------
+    report_md, metrics_json : Path
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    sections = {"Figures": figures} if not isinstance(figures, Mapping) else figures
+    cutoffs = sorted({m["actuator_hf_cutoff_hz"] for m in metrics if m.get("actuator_hf_cutoff_hz") is not None})
+    lines = [
+        f"# {title}",
+        "",
+        f"{len(metrics)} flights. Definitions, frames and units: `docs/metrics.md`. "
+        f"Rotor HF RMS: rotor-speed commands high-passed at {', '.join(f'{c:g}' for c in cutoffs) or '–'} Hz. "
+        f"{_MISSING}: not available in that log.",
+        "",
+        *_table(metrics),
+        *_violations(metrics),
+    ]
+    for section, paths in sections.items():
+        lines += ["", f"## {section}", ""]
+        for path in paths:
+            rel = Path(os.path.relpath(Path(path).resolve(), out.resolve())).as_posix()
+            lines += [f"![{Path(path).stem}]({rel})", ""]
+    report_md = out / "report.md"
+    report_md.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
+    metrics_json = out / "metrics.json"
+    metrics_json.write_text(json.dumps(list(metrics), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    return report_md, metrics_json
