@@ -17,8 +17,11 @@ that describes how it really varies between samples:
 
 The state transition is exact for both (the matrix exponential, ``scipy.signal.cont2discrete``),
 so the discrete poles are exactly ``exp(s dt)`` of the continuous ones and the DC gains are kept.
-At 1 ms this matters: the observers' poles reach 250 rad/s, where Tustin's frequency warping
-and the half-sample lag of an all-ZOH design are each several percent of the transient.
+At 1 ms this matters: the observers' poles reach 250 to 480 rad/s. In closed loop on the plant,
+the estimate of a torque step follows the continuous design's step response to within 0.1 % of
+the step with these holds, but errs by up to 13 % (CDOBC), 22 % (OEBDOBC) and 23 % (TDDOBC)
+with an all-ZOH design, and by up to 16 % and 23 % with Tustin (``tests/test_observers.py``
+checks the first figure).
 
 Mixing holds: ``cont2discrete(..., "foh")`` changes the state to ``xi = x - M1 w`` with ``M1``
 built from the first-order-hold columns only, so the columns of zero-order-hold inputs keep their
