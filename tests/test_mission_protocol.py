@@ -40,11 +40,11 @@ MISSION = [  # takeoff here, a global waypoint 100 m North, a local one, land he
 def upload(wire, mission, items, t=0.0, sysid=255):
     """Run a complete, lossless upload; return the final ACK."""
     mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, len(items), 0),
-                                 sysid), t)
+                                 sysid), 0, t)
     for seq, kw in enumerate(items):
         (req,) = wire.take("MISSION_REQUEST_INT")
         assert req.seq == seq and req.target_system == sysid
-        mission.handle(wire.from_gcs(item_int(seq, **kw), sysid), t)
+        mission.handle(wire.from_gcs(item_int(seq, **kw), sysid), 0, t)
     acks = wire.take("MISSION_ACK")
     assert len(acks) == 1
     return acks[0]
@@ -75,11 +75,11 @@ def test_download_returns_what_was_uploaded(link):
     wire, vehicle, mission = link
     upload(wire, mission, MISSION)
     wire.take()
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 1.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 0, 1.0)
     (count,) = wire.take()
     assert count.get_type() == "MISSION_COUNT" and count.count == 4 and count.target_system == 255
     for seq, kw in enumerate(MISSION):
-        mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_int_message(AP_SYS, AP_COMP, seq, 0)), 1.1)
+        mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_int_message(AP_SYS, AP_COMP, seq, 0)), 0, 1.1)
         (got,) = wire.take()
         want = item_int(seq, **kw)
         assert got.get_type() == "MISSION_ITEM_INT"
@@ -88,13 +88,13 @@ def test_download_returns_what_was_uploaded(link):
         assert [got.param1, got.param2, got.param3] == [want.param1, want.param2, want.param3]
         assert got.current == (1 if seq == 0 else 0)
     assert mission.busy
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_ack_message(AP_SYS, AP_COMP, 0, 0)), 1.2)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_ack_message(AP_SYS, AP_COMP, 0, 0)), 0, 1.2)
     assert not mission.busy
 
 
 def test_empty_download_is_just_a_count(link):
     wire, _, mission = link
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 0, 0.0)
     (count,) = wire.take()
     assert count.count == 0 and not mission.busy
 
@@ -104,7 +104,7 @@ def test_lost_requests_are_retried_every_250_ms_then_upload_cancelled_keeping_ol
     upload(wire, mission, MISSION[:2])
     old = vehicle.mission
     wire.take()
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 3, 0)), 10.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 3, 0)), 0, 10.0)
     assert [m.seq for m in wire.take("MISSION_REQUEST_INT")] == [0]
     mission.poll(10.2)
     assert wire.take() == []                         # not yet 250 ms
@@ -124,30 +124,30 @@ def test_lost_requests_are_retried_every_250_ms_then_upload_cancelled_keeping_ol
 
 def test_a_late_item_after_a_retry_continues_the_upload(link):
     wire, vehicle, mission = link
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 0, 0.0)
     wire.take()
     mission.poll(0.3)                                # request 0 again
     assert [m.seq for m in wire.take("MISSION_REQUEST_INT")] == [0]
-    mission.handle(wire.from_gcs(item_int(0)), 0.4)
+    mission.handle(wire.from_gcs(item_int(0)), 0, 0.4)
     assert [m.seq for m in wire.take("MISSION_REQUEST_INT")] == [1]
     mission.poll(0.6)                                # 200 ms after the request: nothing
     assert wire.take() == []
-    mission.handle(wire.from_gcs(item_int(1)), 0.7)
+    mission.handle(wire.from_gcs(item_int(1)), 0, 0.7)
     assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_ACCEPTED
     assert len(vehicle.mission) == 2
 
 
 def test_out_of_sequence_item_is_re_requested_at_once(link):
     wire, vehicle, mission = link
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 3, 0)), 0.0)
-    mission.handle(wire.from_gcs(item_int(0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 3, 0)), 0, 0.0)
+    mission.handle(wire.from_gcs(item_int(0)), 0, 0.0)
     wire.take()
-    mission.handle(wire.from_gcs(item_int(2)), 0.01)        # skipped 1
+    mission.handle(wire.from_gcs(item_int(2)), 0, 0.01)        # skipped 1
     assert [(m.get_type(), m.seq) for m in wire.take()] == [("MISSION_REQUEST_INT", 1)]
-    mission.handle(wire.from_gcs(item_int(0)), 0.02)        # duplicate of 0
+    mission.handle(wire.from_gcs(item_int(0)), 0, 0.02)        # duplicate of 0
     assert [(m.get_type(), m.seq) for m in wire.take()] == [("MISSION_REQUEST_INT", 1)]
-    mission.handle(wire.from_gcs(item_int(1)), 0.03)
-    mission.handle(wire.from_gcs(item_int(2)), 0.04)
+    mission.handle(wire.from_gcs(item_int(1)), 0, 0.03)
+    mission.handle(wire.from_gcs(item_int(2)), 0, 0.04)
     assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_ACCEPTED
     assert [i.seq for i in vehicle.mission] == [0, 1, 2]
 
@@ -156,10 +156,10 @@ def test_error_ack_from_gcs_cancels_and_keeps_old_mission(link):
     wire, vehicle, mission = link
     upload(wire, mission, MISSION)
     old = vehicle.mission
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 5.0)
-    mission.handle(wire.from_gcs(item_int(0, z=50.0)), 5.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 0, 5.0)
+    mission.handle(wire.from_gcs(item_int(0, z=50.0)), 0, 5.0)
     mission.handle(wire.from_gcs(mavlink.MAVLink_mission_ack_message(
-        AP_SYS, AP_COMP, mavlink.MAV_MISSION_OPERATION_CANCELLED, 0)), 5.1)
+        AP_SYS, AP_COMP, mavlink.MAV_MISSION_OPERATION_CANCELLED, 0)), 0, 5.1)
     assert not mission.busy and vehicle.mission == old and mission.items == old
     wire.take()
     mission.poll(9.0)
@@ -186,10 +186,10 @@ def test_invalid_item_refused_with_its_code_and_old_mission_kept(link, kw, resul
     upload(wire, mission, MISSION[:1])
     old = vehicle.mission
     wire.take()
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 0.0)
-    mission.handle(wire.from_gcs(item_int(0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 0, 0.0)
+    mission.handle(wire.from_gcs(item_int(0)), 0, 0.0)
     wire.take()
-    mission.handle(wire.from_gcs(item_int(1, **kw)), 0.0)
+    mission.handle(wire.from_gcs(item_int(1, **kw)), 0, 0.0)
     msgs = wire.take()
     assert [m.get_type() for m in msgs] == ["MISSION_ACK", "STATUSTEXT"]
     assert msgs[0].type == result
@@ -211,8 +211,8 @@ def test_items_without_position_accept_mission_frame_and_round_trip(link):
 def test_global_item_without_home_is_denied(link):
     wire, vehicle, mission = link
     vehicle.home = None
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 1, 0)), 0.0)
-    mission.handle(wire.from_gcs(item_int(0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 1, 0)), 0, 0.0)
+    mission.handle(wire.from_gcs(item_int(0)), 0, 0.0)
     assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_DENIED
     wire.take()
     # A local item needs no home.
@@ -233,35 +233,35 @@ def test_vehicle_refusal_denies_and_keeps_old_mission(link):
 def test_legacy_mission_item_upload_and_download(link):
     wire, vehicle, mission = link
     lat, lon = HOME[0] + 1e-4, HOME[1]
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 0, 0.0)
     assert wire.take()[0].get_type() == "MISSION_REQUEST_INT"
     for seq in range(2):
         legacy = mavlink.MAVLink_mission_item_message(
             AP_SYS, AP_COMP, seq, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_CMD_NAV_WAYPOINT,
             0, 1, 0.0, 0.0, 0.0, 0.0, lat, lon, 7.0 + seq, 0)
-        mission.handle(wire.from_gcs(legacy), 0.0)
+        mission.handle(wire.from_gcs(legacy), 0, 0.0)
         reply = wire.take()[0]
         # After a legacy item the vehicle asks in the legacy dialect.
         assert reply.get_type() == ("MISSION_REQUEST" if seq == 0 else "MISSION_ACK")
     assert reply.type == mavlink.MAV_MISSION_ACCEPTED
     assert vehicle.mission[1].pos_enu_m[1] == pytest.approx(11.1, abs=0.1)
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 1.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 0, 1.0)
     wire.take()
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_message(AP_SYS, AP_COMP, 1, 0)), 1.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_message(AP_SYS, AP_COMP, 1, 0)), 0, 1.0)
     (got,) = wire.take()
     assert got.get_type() == "MISSION_ITEM"
     assert (got.x, got.y, got.z) == pytest.approx((lat, lon, 8.0), abs=1e-6)
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_int_message(AP_SYS, AP_COMP, 1, 0)), 1.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_int_message(AP_SYS, AP_COMP, 1, 0)), 0, 1.0)
     (got,) = wire.take()
     assert got.get_type() == "MISSION_ITEM_INT" and got.x == round(vehicle.mission[1].x * 1e7)
 
 
 def test_ack_unsupported_switches_requests_to_legacy(link):
     wire, _, mission = link
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 1, 0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 1, 0)), 0, 0.0)
     wire.take()
     mission.handle(wire.from_gcs(mavlink.MAVLink_mission_ack_message(
-        AP_SYS, AP_COMP, mavlink.MAV_MISSION_UNSUPPORTED, 0)), 0.0)
+        AP_SYS, AP_COMP, mavlink.MAV_MISSION_UNSUPPORTED, 0)), 0, 0.0)
     assert [(m.get_type(), m.seq) for m in wire.take()] == [("MISSION_REQUEST", 0)]
     assert mission.busy
 
@@ -270,24 +270,24 @@ def test_clear_all_and_count_zero_clear(link):
     wire, vehicle, mission = link
     upload(wire, mission, MISSION)
     wire.take()
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_clear_all_message(AP_SYS, AP_COMP, 0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_clear_all_message(AP_SYS, AP_COMP, 0)), 0, 0.0)
     assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_ACCEPTED
     assert vehicle.mission == () and mission.items == ()
     upload(wire, mission, MISSION)
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 0, 0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 0, 0)), 0, 0.0)
     assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_ACCEPTED
     assert vehicle.mission == ()
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_clear_all_message(AP_SYS, AP_COMP, 255)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_clear_all_message(AP_SYS, AP_COMP, 255)), 0, 0.0)
     ack = wire.take("MISSION_ACK")[0]
     assert ack.type == mavlink.MAV_MISSION_ACCEPTED and ack.mission_type == 255
 
 
 def test_fence_and_rally(link):
     wire, vehicle, mission = link
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 3, 1)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 3, 1)), 0, 0.0)
     ack = wire.take()[0]
     assert (ack.get_type(), ack.type, ack.mission_type) == ("MISSION_ACK", mavlink.MAV_MISSION_UNSUPPORTED, 1)
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 2)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 2)), 0, 0.0)
     count = wire.take()[0]
     assert (count.get_type(), count.count, count.mission_type) == ("MISSION_COUNT", 0, 2)
     assert not mission.busy and "set_mission" not in [c[0] for c in vehicle.calls]
@@ -295,15 +295,15 @@ def test_fence_and_rally(link):
 
 def test_second_gcs_is_refused_while_first_uploads(link):
     wire, vehicle, mission = link
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 0, 0.0)
     wire.take()
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 5, 0), sysid=254), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 5, 0), sysid=254), 0, 0.0)
     ack = wire.take("MISSION_ACK")[0]
     assert ack.type == mavlink.MAV_MISSION_ERROR and ack.target_system == 254
-    mission.handle(wire.from_gcs(item_int(0), sysid=254), 0.0)      # its item is refused too
+    mission.handle(wire.from_gcs(item_int(0), sysid=254), 0, 0.0)      # its item is refused too
     assert wire.take("MISSION_ACK")[0].target_system == 254
-    mission.handle(wire.from_gcs(item_int(0)), 0.0)
-    mission.handle(wire.from_gcs(item_int(1)), 0.0)
+    mission.handle(wire.from_gcs(item_int(0)), 0, 0.0)
+    mission.handle(wire.from_gcs(item_int(1)), 0, 0.0)
     ack = wire.take("MISSION_ACK")[0]
     assert ack.type == mavlink.MAV_MISSION_ACCEPTED and ack.target_system == 255
     assert len(vehicle.mission) == 2
@@ -311,8 +311,8 @@ def test_second_gcs_is_refused_while_first_uploads(link):
 
 def test_same_gcs_restarts_upload_with_new_count(link):
     wire, vehicle, mission = link
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 5, 0)), 0.0)
-    mission.handle(wire.from_gcs(item_int(0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 5, 0)), 0, 0.0)
+    mission.handle(wire.from_gcs(item_int(0)), 0, 0.0)
     wire.take()
     assert upload(wire, mission, MISSION[:2], t=0.1).type == mavlink.MAV_MISSION_ACCEPTED
     assert len(vehicle.mission) == 2
@@ -322,16 +322,16 @@ def test_final_ack_lost_last_item_resent_gets_ack_again(link):
     wire, vehicle, mission = link
     upload(wire, mission, MISSION[:2])
     wire.take()
-    mission.handle(wire.from_gcs(item_int(1)), 1.0)
+    mission.handle(wire.from_gcs(item_int(1)), 0, 1.0)
     assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_ACCEPTED
-    mission.handle(wire.from_gcs(item_int(0)), 1.0)                # any other stray item: error
+    mission.handle(wire.from_gcs(item_int(0)), 0, 1.0)                # any other stray item: error
     assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_ERROR
     assert vehicle.calls.count(("set_mission", vehicle.mission)) == 1
 
 
 def test_too_many_items(link):
     wire, _, mission = link
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 1001, 0)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 1001, 0)), 0, 0.0)
     assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_NO_SPACE and not mission.busy
 
 
@@ -339,10 +339,10 @@ def test_download_request_out_of_range_and_timeout(link):
     wire, _, mission = link
     upload(wire, mission, MISSION[:2])
     wire.take()
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 0.0)
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_int_message(AP_SYS, AP_COMP, 2, 0)), 0.1)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 0, 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_int_message(AP_SYS, AP_COMP, 2, 0)), 0, 0.1)
     assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_INVALID_SEQUENCE
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 1.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 0, 1.0)
     mission.poll(2.4)
     assert mission.busy
     mission.poll(2.5)                                                # 1.5 s without a request
@@ -353,11 +353,11 @@ def test_set_current_message_and_command_path(link):
     wire, vehicle, mission = link
     upload(wire, mission, MISSION)
     wire.take()
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_set_current_message(AP_SYS, AP_COMP, 2)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_set_current_message(AP_SYS, AP_COMP, 2)), 0, 0.0)
     (current,) = wire.take()
     assert current.get_type() == "MISSION_CURRENT" and current.seq == 2
     assert vehicle.calls[-1] == ("set_current_mission_item", 2)
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_set_current_message(AP_SYS, AP_COMP, 9)), 0.0)
+    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_set_current_message(AP_SYS, AP_COMP, 9)), 0, 0.0)
     msgs = wire.take()
     assert [m.get_type() for m in msgs] == ["MISSION_CURRENT", "STATUSTEXT"] and msgs[0].seq == 2
     vehicle.refuse["set_current_mission_item"] = "busy landing"

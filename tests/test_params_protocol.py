@@ -37,7 +37,7 @@ def as_int(pv):
 
 def test_request_list_streams_all_paced(link):
     wire, table, service = link
-    service.handle(wire.from_gcs(mavlink.MAVLink_param_request_list_message(AP_SYS, AP_COMP)), 0.0)
+    service.handle(wire.from_gcs(mavlink.MAVLink_param_request_list_message(AP_SYS, AP_COMP)), 0, 0.0)
     assert wire.take() == []                           # nothing until polled
     service.poll(0.0)
     assert [m.param_index for m in wire.take()] == [0, 1]
@@ -58,39 +58,39 @@ def test_request_list_streams_all_paced(link):
 def test_new_list_request_restarts_stream(link):
     wire, _, service = link
     req = wire.from_gcs(mavlink.MAVLink_param_request_list_message(AP_SYS, AP_COMP))
-    service.handle(req, 0.0)
+    service.handle(req, 0, 0.0)
     service.poll(0.0)
-    service.handle(req, 0.0)
+    service.handle(req, 0, 0.0)
     service.poll(1.0)
     assert [m.param_index for m in wire.take()] == [0, 1, 0, 1]
 
 
 def test_read_by_index_and_by_id(link):
     wire, _, service = link
-    service.handle(wire.from_gcs(mavlink.MAVLink_param_request_read_message(AP_SYS, AP_COMP, b"", 1)), 0.0)
+    service.handle(wire.from_gcs(mavlink.MAVLink_param_request_read_message(AP_SYS, AP_COMP, b"", 1)), 0, 0.0)
     (pv,) = wire.take()
     assert (pv.param_id, pv.param_index, as_int(pv)) == ("DOB_OBSERVER", 1, 1)
     service.handle(wire.from_gcs(mavlink.MAVLink_param_request_read_message(
-        AP_SYS, AP_COMP, LONG.encode(), -1)), 0.0)
+        AP_SYS, AP_COMP, LONG.encode(), -1)), 0, 0.0)
     (pv,) = wire.take()
     assert (pv.param_id, pv.param_index) == (LONG, 2)
     # Index wins over a wrong name, as the guide says.
     service.handle(wire.from_gcs(mavlink.MAVLink_param_request_read_message(
-        AP_SYS, AP_COMP, b"NONSENSE", 0)), 0.0)
+        AP_SYS, AP_COMP, b"NONSENSE", 0)), 0, 0.0)
     assert wire.take()[0].param_id == "BS_PHI_A1"
 
 
 @pytest.mark.parametrize("param_id, index", [(b"NOPE", -1), (b"", 5), (b"", 300)])
 def test_read_unknown_is_explained(link, param_id, index):
     wire, _, service = link
-    service.handle(wire.from_gcs(mavlink.MAVLink_param_request_read_message(AP_SYS, AP_COMP, param_id, index)), 0.0)
+    service.handle(wire.from_gcs(mavlink.MAVLink_param_request_read_message(AP_SYS, AP_COMP, param_id, index)), 0, 0.0)
     assert wire.types() == ["STATUSTEXT"]
 
 
 def test_set_float_accepted(link):
     wire, table, service = link
     service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(
-        AP_SYS, AP_COMP, b"BS_PHI_A1", 2.5, mavlink.MAV_PARAM_TYPE_REAL32)), 0.0)
+        AP_SYS, AP_COMP, b"BS_PHI_A1", 2.5, mavlink.MAV_PARAM_TYPE_REAL32)), 0, 0.0)
     (pv,) = wire.take()
     assert (pv.param_id, pv.param_value, pv.param_index, pv.param_count) == ("BS_PHI_A1", 2.5, 0, 5)
     assert table.get("BS_PHI_A1") == 2.5
@@ -99,7 +99,7 @@ def test_set_float_accepted(link):
 def test_set_int_bytewise(link):
     wire, table, service = link
     value, ptype = encode_value(4, True)
-    service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(AP_SYS, AP_COMP, b"DOB_OBSERVER", value, ptype)), 0.0)
+    service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(AP_SYS, AP_COMP, b"DOB_OBSERVER", value, ptype)), 0, 0.0)
     (pv,) = wire.take()
     assert pv.param_type == mavlink.MAV_PARAM_TYPE_INT32 and as_int(pv) == 4
     assert table.get("DOB_OBSERVER") == 4 and isinstance(table.get("DOB_OBSERVER"), int)
@@ -110,7 +110,7 @@ def test_set_int_bytewise(link):
 def test_set_int_with_16_char_name_and_negative_value(link):
     wire, table, service = link
     value, ptype = encode_value(-42, True)
-    service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(AP_SYS, AP_COMP, LONG.encode(), value, ptype)), 0.0)
+    service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(AP_SYS, AP_COMP, LONG.encode(), value, ptype)), 0, 0.0)
     (pv,) = wire.take()
     assert pv.param_id == LONG and as_int(pv) == -42 and table.get(LONG) == -42
 
@@ -118,7 +118,7 @@ def test_set_int_with_16_char_name_and_negative_value(link):
 def test_set_int_param_with_integral_real32(link):
     wire, table, service = link
     service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(
-        AP_SYS, AP_COMP, b"DOB_OBSERVER", 3.0, mavlink.MAV_PARAM_TYPE_REAL32)), 0.0)
+        AP_SYS, AP_COMP, b"DOB_OBSERVER", 3.0, mavlink.MAV_PARAM_TYPE_REAL32)), 0, 0.0)
     assert as_int(wire.take()[0]) == 3 and table.get("DOB_OBSERVER") == 3
 
 
@@ -131,7 +131,7 @@ def test_set_int_param_with_integral_real32(link):
 ])
 def test_refused_set_answers_old_value_and_reason(link, name, value, ptype, old):
     wire, table, service = link
-    service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(AP_SYS, AP_COMP, name, value, ptype)), 0.0)
+    service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(AP_SYS, AP_COMP, name, value, ptype)), 0, 0.0)
     text, pv = wire.take("STATUSTEXT"), wire.take("PARAM_VALUE")
     assert len(text) == 1 and text[0].text.startswith(name.decode())
     assert len(pv) == 1 and pv[0].param_id == name.decode()
@@ -147,7 +147,7 @@ def test_listener_refusal_restores_and_reports(link):
             raise ParamError("unstable filter")
     table.subscribe(listener)
     service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(
-        AP_SYS, AP_COMP, b"K5", 9.0, mavlink.MAV_PARAM_TYPE_REAL32)), 0.0)
+        AP_SYS, AP_COMP, b"K5", 9.0, mavlink.MAV_PARAM_TYPE_REAL32)), 0, 0.0)
     assert wire.take("STATUSTEXT")[0].text == "K5: unstable filter"
     assert wire.take("PARAM_VALUE")[0].param_value == 5.0 and table.get("K5") == 5.0
 
@@ -155,7 +155,7 @@ def test_listener_refusal_restores_and_reports(link):
 def test_set_unknown_name_explained_without_param_value(link):
     wire, _, service = link
     service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(
-        AP_SYS, AP_COMP, b"MIS_TAKEOFF_ALT", 2.0, mavlink.MAV_PARAM_TYPE_REAL32)), 0.0)
+        AP_SYS, AP_COMP, b"MIS_TAKEOFF_ALT", 2.0, mavlink.MAV_PARAM_TYPE_REAL32)), 0, 0.0)
     assert wire.types() == ["STATUSTEXT"]
 
 

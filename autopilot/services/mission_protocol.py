@@ -152,7 +152,7 @@ class MissionProtocol:
         return self._state is not _IDLE
 
     # -- incoming messages ----------------------------------------------------------------------
-    def handle(self, msg: mavlink.MAVLink_message, now_wall_s: float) -> None:
+    def handle(self, msg: mavlink.MAVLink_message, now_sim_us: int, now_wall_s: float) -> None:
         """Process one mission message addressed to us (the router checked the target ids)."""
         self._handlers[msg.get_type()](msg, (msg.get_srcSystem(), msg.get_srcComponent()), now_wall_s)
 

@@ -117,7 +117,7 @@ class ParamService:
         """True while a PARAM_REQUEST_LIST stream is still being sent."""
         return self._next_index < len(self._names)
 
-    def handle(self, msg: mavlink.MAVLink_message, now_wall_s: float) -> None:
+    def handle(self, msg: mavlink.MAVLink_message, now_sim_us: int, now_wall_s: float) -> None:
         """Process one parameter message addressed to us (the router checked the target ids)."""
         kind = msg.get_type()
         if kind == "PARAM_REQUEST_LIST":
