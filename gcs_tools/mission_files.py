@@ -22,7 +22,8 @@ Conventions (also in ``docs/mission_files.md``):
   Parameters and z are float32 on the wire: a file value that is not a float32
   (0.1) arrives as the nearest float32 (0.10000000149...).
 
-Round trips are exact: ``read(write(m)) == m`` for both formats (floats are written
+Round trips are exact: ``read(write(m)) == m`` for both formats (``.plan`` has no
+``current`` field, the vehicle's progress, so it reads back as 0 there) (floats are written
 with Python's shortest exact representation), and ``item_from_message(
 item_to_message(i)) == i`` for every item that is on the wire grid (float32 params
 and z, x/y on the degE7 or 1e-4 m grid), which includes every item that came from a
@@ -267,11 +268,15 @@ def write_plan(mission: Mission, path: str | os.PathLike) -> None:
     path : path-like
         Destination, overwritten.
 
+    Notes
+    -----
+    ``.plan`` has no ``current`` field: it is the vehicle's progress, not part of the
+    mission, and reads back as 0.
+
     Raises
     ------
     MissionFileError
-        An item of another mission type, or with ``current`` set (``.plan`` has no
-        such field, so it could not be read back).
+        An item of another mission type, or items not numbered 0, 1, 2, ...
     """
     _check_writable(mission, path, "plan")
     items = [
@@ -381,7 +386,7 @@ def write_wpl(mission: Mission, path: str | os.PathLike) -> None:
     Raises
     ------
     MissionFileError
-        An item of another mission type.
+        An item of another mission type, or items not numbered 0, 1, 2, ...
     """
     _check_writable(mission, path, "wpl")
     home = mission.home or MissionItem(seq=0, frame=mavlink.MAV_FRAME_GLOBAL, command=mavlink.MAV_CMD_NAV_WAYPOINT)
@@ -526,8 +531,6 @@ def _check_writable(mission: Mission, path: str | os.PathLike, fmt: str) -> None
             raise MissionFileError(path, f"item {k}", f"mission_type {item.mission_type} cannot be written to a {fmt} file")
         if item.seq != k:
             raise MissionFileError(path, f"item {k}", f"seq is {item.seq}; items must be numbered 0, 1, 2, ...")
-        if fmt == "plan" and item.current:
-            raise MissionFileError(path, f"item {k}", "a .plan file cannot store 'current'")
 
 
 def _get(obj: dict, key: str, kind: type, path: str | os.PathLike, prefix: str) -> Any:
