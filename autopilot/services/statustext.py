@@ -17,7 +17,7 @@ __all__ = ["StatusText", "TEXT_LEN", "MAX_CHUNKS"]
 TEXT_LEN = 50
 """Characters per STATUSTEXT."""
 MAX_CHUNKS = 10
-"""Longest text sent, in chunks (500 characters); longer ones are cut, ending in '...'."""
+"""Longest text sent, in chunks (499 characters and the NUL); longer ones are cut, ending '...'."""
 
 
 class StatusText:
@@ -46,8 +46,8 @@ class StatusText:
         if len(raw) <= TEXT_LEN:
             self._send(mavlink.MAVLink_statustext_message(severity, raw, 0, 0))
             return
-        if len(raw) > TEXT_LEN * MAX_CHUNKS:
-            raw = raw[:TEXT_LEN * MAX_CHUNKS - 3] + b"..."
+        if len(raw) >= TEXT_LEN * MAX_CHUNKS:
+            raw = raw[:TEXT_LEN * MAX_CHUNKS - 4] + b"..."   # one byte left for the NUL
         self._last_id = self._last_id % 0xFFFF + 1          # 1..65535: 0 means "not chunked"
         chunks = [raw[i:i + TEXT_LEN] for i in range(0, len(raw), TEXT_LEN)]
         if len(chunks[-1]) == TEXT_LEN:

@@ -1,0 +1,116 @@
+"""One object that owns the ground-station services and routes messages to them.
+
+The daemon owns the sockets; it calls :meth:`Router.handle` with every decoded message from a
+ground station and :meth:`Router.poll` once per control step, always passing simulation time
+(telemetry rates, timestamps) and wall time (heartbeat, protocol timeouts) explicitly.
+
+Addressing, as the MAVLink guide says: messages from any system other than ours are accepted
+(our own system id is an echo of our own traffic); a message with target fields is for us when
+``target_system`` is ours or 0 (broadcast) and ``target_component`` is ours or 0, and for
+mission messages also MAV_COMP_ID_MISSIONPLANNER (190), which some ground stations address the
+mission manager as (PX4 accepts it too). Anything else is someone else's and is ignored
+silently; answers go to the sender's system and component.
+"""
+from __future__ import annotations
+
+from importlib import metadata
+from typing import Callable
+
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.parameters import ParameterTable
+from autopilot.services.commands import CommandService
+from autopilot.services.heartbeat import Heartbeat
+from autopilot.services.mission_protocol import MissionProtocol
+from autopilot.services.offboard import OffboardService
+from autopilot.services.params import ParamService
+from autopilot.services.statustext import StatusText
+from autopilot.services.telemetry import MessageBuilders, Telemetry
+from autopilot.services.vehicle_api import Vehicle
+
+__all__ = ["Router"]
+
+
+def _package_version() -> tuple[int, int, int]:
+    """``(major, minor, patch)`` of the installed project, (0, 0, 0) when run from a bare tree."""
+    try:
+        parts = metadata.version("dobc-sitl").split(".")[:3]
+        return tuple(int(p) if p.isdigit() else 0 for p in parts + ["0"] * (3 - len(parts)))
+    except metadata.PackageNotFoundError:
+        return (0, 0, 0)
+
+
+class Router:
+    """The ground-station side of the autopilot.
+
+    Parameters
+    ----------
+    vehicle : Vehicle
+        The vehicle the services act on.
+    send : callable
+        ``send(msg)`` with a pymavlink message object: the daemon packs it with our system and
+        component ids and transmits it to every ground-station link.
+    params : ParameterTable
+        The parameters served.
+    sysid, compid : int
+        Our MAVLink system and component ids.
+    uid : int
+        AUTOPILOT_VERSION.uid (tell instances apart, e.g. the instance number).
+
+    Attributes
+    ----------
+    mission : MissionProtocol
+        The navigator reports progress here (``on_current``, ``on_reached``, ``on_complete``).
+    statustext : StatusText
+        For other parts that want to tell the ground station something.
+    heartbeat, params, telemetry, commands, offboard
+        The other services.
+    """
+
+    def __init__(self, vehicle: Vehicle, send: Callable[[mavlink.MAVLink_message], None],
+                 params: ParameterTable, *, sysid: int = 1, compid: int = 1, uid: int = 0):
+        self.sysid, self.compid = sysid, compid
+        self.statustext = StatusText(send)
+        self.heartbeat = Heartbeat(vehicle, send)
+        self.params = ParamService(params, send, self.statustext)
+        self.mission = MissionProtocol(vehicle, send, self.statustext)
+        builders = MessageBuilders(vehicle, _package_version(), uid).builders()
+        builders[mavlink.MAVLINK_MSG_ID_MISSION_CURRENT] = (
+            lambda now_sim_us: self.mission.mission_current_message())
+        self.telemetry = Telemetry(send, builders)
+        self.commands = CommandService(vehicle, send, self.statustext, self.telemetry, self.mission)
+        self.offboard = OffboardService(vehicle, self.statustext)
+        components = frozenset({0, compid})
+        mission_components = components | {mavlink.MAV_COMP_ID_MISSIONPLANNER}
+        self._routes = {}
+        for service in (self.params, self.mission, self.commands, self.offboard):
+            accepted = mission_components if service is self.mission else components
+            for kind in service.HANDLED:
+                self._routes[kind] = (service.handle, accepted)
+
+    def handle(self, msg: mavlink.MAVLink_message, now_sim_us: int, now_wall_s: float) -> None:
+        """Route one decoded message from a ground station to its service (or ignore it).
+
+        Parameters
+        ----------
+        msg : pymavlink message
+            As decoded by pymavlink (bad-CRC frames arrive as BAD_DATA and are ignored).
+        now_sim_us : int
+            Simulation time, us.
+        now_wall_s : float
+            Wall time, s (any monotonic origin).
+        """
+        route = self._routes.get(msg.get_type())
+        if route is None or msg.get_srcSystem() == self.sysid:
+            return
+        handler, components = route
+        if msg.target_system not in (0, self.sysid) or msg.target_component not in components:
+            return
+        handler(msg, now_sim_us, now_wall_s)
+
+    def poll(self, now_sim_us: int, now_wall_s: float) -> None:
+        """Periodic work, once per control step: heartbeat, telemetry, parameter stream, timeouts."""
+        self.heartbeat.poll(now_wall_s)
+        self.telemetry.poll(now_sim_us)
+        self.params.poll(now_wall_s)
+        self.mission.poll(now_wall_s)

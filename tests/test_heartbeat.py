@@ -1,0 +1,57 @@
+"""HEARTBEAT contents (PX4 modes, flags, status) and its 1 Hz wall-time pacing."""
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.services.heartbeat import Heartbeat, px4_custom_mode
+from autopilot.services.vehicle_api import AutoSubMode, MainMode
+from fake_vehicle import FakeVehicle
+from gcs_wire import Wire
+
+M = mavlink
+
+
+def beat(vehicle):
+    wire = Wire()
+    wire.send(Heartbeat(vehicle, wire.send).message())
+    return wire.sent[0]
+
+
+def test_identity_and_custom_mode():
+    vehicle = FakeVehicle()
+    vehicle.main_mode, vehicle.sub_mode = MainMode.AUTO, AutoSubMode.MISSION
+    hb = beat(vehicle)
+    assert (hb.type, hb.autopilot, hb.mavlink_version) == (M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_PX4, 3)
+    assert hb.custom_mode == 4 << 16 | 4 << 24 == 0x04040000
+    assert hb.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED and hb.base_mode & M.MAV_MODE_FLAG_AUTO_ENABLED
+    assert not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+    assert px4_custom_mode(MainMode.OFFBOARD, 0) == 0x00060000
+
+
+@pytest.mark.parametrize("armed, hil, status", [
+    (False, False, M.MAV_STATE_BOOT), (False, True, M.MAV_STATE_STANDBY),
+    (True, True, M.MAV_STATE_ACTIVE), (True, False, M.MAV_STATE_CRITICAL),
+])
+def test_system_status_and_armed_flag(armed, hil, status):
+    vehicle = FakeVehicle(has_hil_data=hil)
+    vehicle.armed = armed
+    hb = beat(vehicle)
+    assert hb.system_status == status
+    assert bool(hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED) == armed
+
+
+def test_one_hertz_wall_time_without_catch_up_burst():
+    wire = Wire()
+    hb = Heartbeat(FakeVehicle(), wire.send)
+    times = [100.0, 100.5, 100.999, 101.0, 101.7, 102.0, 102.01]
+    sent_at = []
+    for t in times:
+        before = len(wire.sent)
+        hb.poll(t)
+        if len(wire.sent) > before:
+            sent_at.append(t)
+    assert sent_at == [100.0, 101.0, 102.0]
+    hb.poll(110.3)                   # after an 8 s stall: one heartbeat, then the grid restarts
+    hb.poll(110.4)
+    hb.poll(111.29)
+    hb.poll(111.3)
+    assert len(wire.sent) == 5

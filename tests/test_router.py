@@ -1,0 +1,100 @@
+"""Router: addressing rules, dispatch to every service, periodic work in the right clocks."""
+from collections import Counter
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.services.router import Router
+from fake_vehicle import FakeVehicle
+from gcs_wire import AP_COMP, AP_SYS, Wire
+from test_params_protocol import make_table
+
+M = mavlink
+
+
+@pytest.fixture
+def setup():
+    wire, vehicle = Wire(), FakeVehicle()
+    return wire, vehicle, Router(vehicle, wire.send, make_table(), sysid=AP_SYS, compid=AP_COMP)
+
+
+def read_param(target_system=AP_SYS, target_component=AP_COMP):
+    return M.MAVLink_param_request_read_message(target_system, target_component, b"", 0)
+
+
+@pytest.mark.parametrize("target_system, target_component, answered", [
+    (AP_SYS, AP_COMP, True), (0, 0, True), (AP_SYS, 0, True), (0, AP_COMP, True),
+    (2, AP_COMP, False), (AP_SYS, 5, False), (AP_SYS, M.MAV_COMP_ID_MISSIONPLANNER, False),
+])
+def test_target_ids(setup, target_system, target_component, answered):
+    wire, _, router = setup
+    router.handle(wire.from_gcs(read_param(target_system, target_component)), 0, 0.0)
+    assert wire.types() == (["PARAM_VALUE"] if answered else [])
+
+
+def test_mission_planner_component_reaches_the_mission_service(setup):
+    wire, _, router = setup
+    msg = M.MAVLink_mission_request_list_message(AP_SYS, M.MAV_COMP_ID_MISSIONPLANNER, 0)
+    router.handle(wire.from_gcs(msg), 0, 0.0)
+    assert wire.types() == ["MISSION_COUNT"]
+
+
+def test_own_system_id_is_ignored_and_any_other_accepted(setup):
+    wire, _, router = setup
+    router.handle(wire.from_gcs(read_param(), sysid=AP_SYS), 0, 0.0)
+    assert wire.types() == []
+    router.handle(wire.from_gcs(read_param(), sysid=42, compid=7), 0, 0.0)
+    assert wire.types() == ["PARAM_VALUE"]
+
+
+def test_unrouted_messages_are_ignored(setup):
+    wire, _, router = setup
+    router.handle(wire.from_gcs(M.MAVLink_heartbeat_message(6, 8, 0, 0, 0, 3)), 0, 0.0)
+    router.handle(wire.from_gcs(M.MAVLink_mission_item_reached_message(3)), 0, 0.0)
+    assert wire.types() == []
+
+
+def test_every_service_is_reachable(setup):
+    wire, vehicle, router = setup
+    router.handle(wire.from_gcs(M.MAVLink_command_long_message(AP_SYS, AP_COMP, 400, 0, 1, 0, 0, 0, 0, 0, 0)), 0, 0.0)
+    router.handle(wire.from_gcs(M.MAVLink_mission_clear_all_message(AP_SYS, AP_COMP, 0)), 0, 0.0)
+    router.handle(wire.from_gcs(M.MAVLink_param_request_list_message(AP_SYS, AP_COMP)), 0, 0.0)
+    router.handle(wire.from_gcs(M.MAVLink_set_position_target_local_ned_message(
+        0, AP_SYS, AP_COMP, 1, 2552, 1, 2, -3, 0, 0, 0, 0, 0, 0, 0, 0)), 0, 0.0)
+    assert "COMMAND_ACK" in wire.types() and "MISSION_ACK" in wire.types()
+    assert [c[0] for c in vehicle.calls] == ["arm", "set_mission", "position_target"]
+    assert router.params.streaming
+
+
+def test_poll_runs_heartbeat_on_wall_time_and_telemetry_on_sim_time(setup):
+    wire, _, router = setup
+    # 3 s of wall time while the simulation stands still (paused at 0).
+    for k in range(3001):
+        router.poll(0, k * 0.001)
+    counts = Counter(wire.types())
+    assert counts["HEARTBEAT"] == 4 and counts["ATTITUDE"] == 1
+    wire.take()
+    # 1 s of simulation in 10 ms of wall time (100x real time).
+    for k in range(1, 1001):
+        router.poll(k * 1000, 3.0 + k * 1e-5)
+    counts = Counter(wire.types())
+    assert counts["HEARTBEAT"] == 0 and counts["ATTITUDE"] == 50
+
+
+def test_poll_streams_params_and_times_out_uploads(setup):
+    wire, _, router = setup
+    router.handle(wire.from_gcs(M.MAVLink_param_request_list_message(AP_SYS, AP_COMP)), 0, 0.0)
+    router.handle(wire.from_gcs(M.MAVLink_mission_count_message(AP_SYS, AP_COMP, 2, 0)), 0, 0.0)
+    for k in range(2000):
+        router.poll(0, k * 0.001)
+    counts = Counter(wire.types())
+    assert counts["PARAM_VALUE"] == 5
+    assert counts["MISSION_REQUEST_INT"] == 6                    # first + 5 retries
+    assert any(m.get_type() == "MISSION_ACK" and m.type == M.MAV_MISSION_OPERATION_CANCELLED
+               for m in wire.sent)
+
+
+def test_navigator_progress_goes_through_router_mission(setup):
+    wire, _, router = setup
+    router.mission.on_reached(0)                                 # no mission: ignored
+    assert wire.types() == []
