@@ -289,7 +289,10 @@ class FlightController:
         # Old command: u_nom_old - d_old. The new one gives u_nom - d_new: ask for d_new so they
         # agree, and fade out what the new observer could not take (e.g. 'none').
         wanted = tuple(n - (o - d) for n, o, d in zip(u_nom, u_nom_old, d_old))
-        reached = new.start_from(sig, wanted)
+        # After 'none' there is no estimate to inherit: start from what the rotors say, -u (the
+        # estimate of a body in steady motion), and let the fade hand the correction over.
+        start = wanted if self._observer.estimates else tuple(-u for u in sig.u_applied)
+        reached = new.start_from(sig, start)
         self._fade = [f + r - w for f, r, w in zip(self._fade, reached, wanted)]
         self._observer = new
         return reached, u_nom

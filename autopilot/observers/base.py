@@ -68,6 +68,9 @@ class Observer:
     """
 
     name: ClassVar[str] = ""
+    estimates: ClassVar[bool] = True
+    """False for an observer whose estimate means nothing (``none``): a successor then starts
+    from the torque the rotors apply instead (see ``FlightController``)."""
 
     def __init__(self, vehicle: VehicleParams, params: ParameterTable, dt: float):
         self.vehicle = vehicle
@@ -107,6 +110,7 @@ class NoObserver(Observer):
     """Backstepping alone (section 2.2.6): no estimate, ``d_hat = 0``."""
 
     name = "none"
+    estimates = False
 
 
 # The observer modules import this one for Observer, so they are imported after it is defined.

@@ -65,10 +65,11 @@ class DiscreteStateSpace:
         self._adv = tuple(tuple(map(float, row)) for row in np.hstack([phi, gamma]))
         self._out = tuple(tuple(map(float, row)) for row in np.hstack([c, d]))
         self.spectral_radius = float(max(abs(np.linalg.eigvals(phi)))) if n else 0.0
-        # Equilibrium for constant inputs, x* = (I - Phi)^-1 Gamma w (see settle()).
+        # Steady states (see settle()): (I - Phi)^-1 Gamma and (I - Phi)^-1.
         if self.spectral_radius < 1.0:
-            eq = np.linalg.solve(np.eye(n) - phi, gamma)
-            self._settle = tuple(tuple(map(float, row)) for row in eq)
+            inverse = np.linalg.inv(np.eye(n) - phi)
+            self._settle = tuple(tuple(tuple(map(float, row)) for row in m)
+                                 for m in (inverse @ gamma, inverse))
         else:
             self._settle = None
         self.x = [0.0] * n
@@ -83,31 +84,41 @@ class DiscreteStateSpace:
         v = (*self.x, *w)
         self.x = [sum(map(mul, row, v)) for row in self._adv]
 
-    def settle(self, w, target: float | None = None) -> None:
-        """Put the state where constant inputs ``w`` would leave it (its equilibrium).
+    def settle(self, w, drift=None, target: float | None = None) -> None:
+        """Put the state where steady inputs would leave it.
 
         Parameters
         ----------
         w : sequence of floats
-            The inputs.
+            The inputs now.
+        drift : sequence of floats, optional
+            Change of each input per step (a ramp, such as an angle at a constant rate); the
+            state is put on the trajectory the system follows for ``w + k drift``, at ``k = 0``.
+            Constant inputs (the equilibrium) if omitted.
         target : float, optional
-            If given, then move the state by the smallest step (along the first output row of
-            ``C``) that makes the first output equal ``target`` for the inputs ``w``.
+            Then move the state by the smallest step (along the first output row of ``C``) that
+            makes the first output equal ``target`` for the inputs ``w``.
 
         Raises
         ------
         ValueError
-            If the system is not asymptotically stable (it has no unique equilibrium).
+            If the system is not asymptotically stable (it has no unique steady state).
         """
         if self._settle is None:
             raise ValueError("an unstable or marginally stable system has no equilibrium")
-        self.x = [sum(map(mul, row, w)) for row in self._settle]
+        gain, inverse = self._settle
+        x = [sum(map(mul, row, w)) for row in gain]
+        if drift is not None:
+            # x_k = a + b k with (I - Phi) b = Gamma drift and (I - Phi) a = Gamma w - b.
+            b = [sum(map(mul, row, drift)) for row in gain]
+            x = [xi - sum(map(mul, row, b)) for xi, row in zip(x, inverse)]
+        self.x = x
         if target is not None:
-            row = self._out[0][:len(self.x)]
+            row = self._out[0][:len(x)]
             norm = sum(map(mul, row, row))
             if norm > 0.0:
                 gap = (target - self.output(w)[0]) / norm
-                self.x = [xi + gap * ci for xi, ci in zip(self.x, row)]
+                self.x = [xi + gap * ci for xi, ci in zip(x, row)]
 
 
 def discretise(a, b, c, d, dt: float, holds) -> DiscreteStateSpace:

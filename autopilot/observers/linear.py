@@ -10,8 +10,10 @@ advanced, i.e. at the next step. So at step k the state is first advanced over [
 measurement of k-1 and the torque of [k-1, k], then the output is formed with the measurement of
 k. Every design must therefore be strictly proper in the torque (no direct feed-through of u).
 
-All four designs estimate ``d = I y_ddot - u`` (the nominal plant 1/(I s^2) of eq. 9), so their
-DC gains are 0 from ``y`` and ``y_dot`` and -1 from ``u``; ``tests/test_observers.py`` checks it.
+All four designs estimate ``d = I y_ddot - u`` (the nominal plant 1/(I s^2) of eq. 9), so with
+the body turning steadily (``y`` a ramp, ``y_dot`` constant) each settles on ``d_hat = -u``
+whatever ``y`` is; ``tests/test_observers.py`` checks it. :meth:`LinearObserver.start_from`
+relies on it.
 """
 from __future__ import annotations
 
@@ -96,13 +98,15 @@ class LinearObserver(Observer):
         self._prev = None
 
     def start_from(self, sig: AttitudeSignals, estimate) -> tuple[float, float, float]:
-        """Equilibrium of each axis for the current measurement and ``u = -estimate``.
+        """Steady state of each axis for the current motion and ``u = -estimate``.
 
-        That is the state the observer would have reached had it seen ``d = estimate`` for a long
-        time; the state is then nudged so the estimate now is exactly ``estimate``.
+        That is the state the observer would be in had it watched the body turn at the current
+        rate (``y`` a ramp of slope ``y_dot``) under ``d = estimate`` for a long time; it is
+        then nudged so the estimate now is exactly ``estimate``.
         """
+        dt = self.dt
         for system, y, y_dot, d in zip(self._systems, sig.y, sig.y_dot, estimate):
-            system.settle((y, y_dot, -d), target=d)
+            system.settle((y, y_dot, -d), drift=(y_dot * dt, 0.0, 0.0), target=d)
         self._prev = (sig.y, sig.y_dot)
         return tuple(estimate)
 
