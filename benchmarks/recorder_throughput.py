@@ -47,26 +47,110 @@ def traffic(sim_seconds: int, seed: int = 0) -> list[tuple[object, str]]:
     for k in range(sim_seconds * 1000):
         t_us = 1000 * k
         r = rng.normal(size=16)
-        out.append((wire(mavlink.MAVLink_hil_state_quaternion_message(
-            t_us, list(r[:4] * 0.01 + [1, 0, 0, 0]), *r[4:7], 473977419 + int(r[7] * 50), 85455939 + int(r[8] * 50),
-            500000 + int(r[9] * 100), int(r[10] * 10), int(r[11] * 10), int(r[12] * 10), 0, 0, 0, 0, -981)), "hil"))  # fmt: skip
-        out.append((wire(mavlink.MAVLink_hil_actuator_controls_message(
-            t_us, list(0.5 + 0.01 * r[:4]) + [0.0] * 12, 128, 1)), "hil"))  # fmt: skip
+        out.append(
+            (
+                wire(
+                    mavlink.MAVLink_hil_state_quaternion_message(
+                        t_us,
+                        list(r[:4] * 0.01 + [1, 0, 0, 0]),
+                        *r[4:7],
+                        473977419 + int(r[7] * 50),
+                        85455939 + int(r[8] * 50),
+                        500000 + int(r[9] * 100),
+                        int(r[10] * 10),
+                        int(r[11] * 10),
+                        int(r[12] * 10),
+                        0,
+                        0,
+                        0,
+                        0,
+                        -981,
+                    )
+                ),
+                "hil",
+            )
+        )
+        out.append(
+            (
+                wire(
+                    mavlink.MAVLink_hil_actuator_controls_message(
+                        t_us, list(0.5 + 0.01 * r[:4]) + [0.0] * 12, 128, 1
+                    )
+                ),
+                "hil",
+            )
+        )
         if k % 5 == 0:
-            out.append((wire(mavlink.MAVLink_actuator_output_status_message(
-                t_us, 15, list(1500 + 30 * r[:4]) + [0.0] * 28)), "gcs"))  # fmt: skip
+            out.append(
+                (
+                    wire(
+                        mavlink.MAVLink_actuator_output_status_message(
+                            t_us, 15, list(1500 + 30 * r[:4]) + [0.0] * 28
+                        )
+                    ),
+                    "gcs",
+                )
+            )
         if k % 20 == 0:
-            out.append((wire(mavlink.MAVLink_sim_state_message(
-                *(r[:4] * 0.01 + [1, 0, 0, 0]), *r[4:13], 47.39774, 8.54559, 500.0 + r[13], 0, 0, *r[13:16],
-                473977419, 85455939)), "gcs"))  # fmt: skip
-            out.append((wire(mavlink.MAVLink_debug_float_array_message(
-                t_us, b"TRUTH", 1, list(r[:14] * 1e-3) + [0.0] * 44)), "gcs"))  # fmt: skip
-            out.append((wire(mavlink.MAVLink_debug_float_array_message(
-                t_us, b"DIST_EST", 2, list(r[:3] * 1e-4) + [0.0] * 55)), "gcs"))  # fmt: skip
-            out.append((wire(mavlink.MAVLink_attitude_target_message(
-                k, 7, list(r[:4] * 0.01 + [1, 0, 0, 0]), 0, 0, 0, 0.5)), "gcs"))  # fmt: skip
-            out.append((wire(mavlink.MAVLink_position_target_local_ned_message(
-                k, 1, 2552, *r[:3], 0, 0, 0, 0, 0, 0, 0, 0)), "gcs"))  # fmt: skip
+            out.append(
+                (
+                    wire(
+                        mavlink.MAVLink_sim_state_message(
+                            *(r[:4] * 0.01 + [1, 0, 0, 0]),
+                            *r[4:13],
+                            47.39774,
+                            8.54559,
+                            500.0 + r[13],
+                            0,
+                            0,
+                            *r[13:16],
+                            473977419,
+                            85455939,
+                        )
+                    ),
+                    "gcs",
+                )
+            )
+            out.append(
+                (
+                    wire(
+                        mavlink.MAVLink_debug_float_array_message(
+                            t_us, b"TRUTH", 1, list(r[:14] * 1e-3) + [0.0] * 44
+                        )
+                    ),
+                    "gcs",
+                )
+            )
+            out.append(
+                (
+                    wire(
+                        mavlink.MAVLink_debug_float_array_message(
+                            t_us, b"DIST_EST", 2, list(r[:3] * 1e-4) + [0.0] * 55
+                        )
+                    ),
+                    "gcs",
+                )
+            )
+            out.append(
+                (
+                    wire(
+                        mavlink.MAVLink_attitude_target_message(
+                            k, 7, list(r[:4] * 0.01 + [1, 0, 0, 0]), 0, 0, 0, 0.5
+                        )
+                    ),
+                    "gcs",
+                )
+            )
+            out.append(
+                (
+                    wire(
+                        mavlink.MAVLink_position_target_local_ned_message(
+                            k, 1, 2552, *r[:3], 0, 0, 0, 0, 0, 0, 0, 0
+                        )
+                    ),
+                    "gcs",
+                )
+            )
     return out
 
 
@@ -85,9 +169,11 @@ def throughput(sim_seconds: int) -> None:
         read_log(path)
         read_s = time.perf_counter() - start
     rate = len(msgs) / elapsed
-    print(f"{len(msgs)} messages ({sim_seconds} s of sim traffic): record {rate:,.0f} msg/s "
-          f"({rate / 2450:.1f}x real time at 2450 msg/s), {size / len(msgs):.1f} B/msg on disk, "
-          f"read_log {len(msgs) / read_s:,.0f} msg/s")  # fmt: skip
+    print(
+        f"{len(msgs)} messages ({sim_seconds} s of sim traffic): record {rate:,.0f} msg/s "
+        f"({rate / 2450:.1f}x real time at 2450 msg/s), {size / len(msgs):.1f} B/msg on disk, "
+        f"read_log {len(msgs) / read_s:,.0f} msg/s"
+    )
 
 
 CHILD = """
@@ -98,7 +184,7 @@ rec = Recorder(sys.argv[1])
 mav = mavlink.MAVLink(None, 1, 1)
 k = 0
 while True:
-    msg = mavlink.MAVLink_hil_state_quaternion_message(k, [1, 0, 0, 0], 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+    msg = mavlink.MAVLink_hil_state_quaternion_message(k, [1, 0, 0, 0], *[0] * 14)
     msg.pack(mav)
     rec.record(msg, "hil", log_time_ns=time.monotonic_ns())
     if k == 0:
@@ -115,7 +201,9 @@ def kill_loss(runs: int, pause_s: float) -> None:
         for run in range(runs):
             path = Path(tmp) / f"killed{run}.mcap"
             child = subprocess.Popen(
-                [sys.executable, "-c", CHILD, str(path), str(pause_s)], stdout=subprocess.PIPE, env=env
+                [sys.executable, "-c", CHILD, str(path), str(pause_s)],
+                stdout=subprocess.PIPE,
+                env=env,
             )
             child.stdout.readline()
             time.sleep(3.0)
@@ -127,9 +215,12 @@ def kill_loss(runs: int, pause_s: float) -> None:
             kept = len(table["t_s"])
             rate = kept / (table["t_s"][-1] - table["t_s"][0])
             lost_s = (kill_ns - table["t_s"][-1] * 1e9) / 1e9
-            print(f"SIGKILL after 3 s: {kept} messages readable, last one {lost_s:.3f} s before the kill "
-                  f"(about {lost_s * rate:.0f} messages lost at {rate:,.0f} msg/s); "
-                  f"{log.bytes_read}/{log.bytes_total} bytes readable")  # fmt: skip
+            print(
+                f"SIGKILL after 3 s: {kept} messages readable, "
+                f"last one {lost_s:.3f} s before the kill "
+                f"(about {lost_s * rate:.0f} messages lost at {rate:,.0f} msg/s); "
+                f"{log.bytes_read}/{log.bytes_total} bytes readable"
+            )
 
 
 if __name__ == "__main__":

@@ -151,7 +151,11 @@ def export_csv(mcap_path: str | os.PathLike, out_dir: str | os.PathLike) -> Expo
                 writer = csv.writer(f)
                 writer.writerow(
                     ["t_s", "wall_time_s"]
-                    + [f"{n}[{i}]" if length else n for n, length in columns for i in range(max(length, 1))]
+                    + [
+                        f"{n}[{i}]" if length else n
+                        for n, length in columns
+                        for i in range(max(length, 1))
+                    ]
                 )
                 writers[key] = (f, writer, columns)
                 summary.paths.append(path)

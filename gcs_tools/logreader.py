@@ -146,7 +146,7 @@ class LogStream:
                 record = next(records)
             except StopIteration:
                 break
-            except Exception:  # noqa: BLE001 - any failure past a good record is a cut
+            except Exception:
                 # A killed recorder leaves a partial record at the end (short read,
                 # a chunk that will not decompress or parse). Everything before it
                 # has been yielded; the caller sees complete=False and bytes_read.
@@ -191,9 +191,12 @@ class LogStream:
             raw = base64.b64decode(fields.pop("_raw"))
         except (ValueError, KeyError, TypeError):
             raise LogError(
-                f"{self.path}: {info.name} message at log time {record.log_time} ns is not a recorder message"
+                f"{self.path}: {info.name} message at log time {record.log_time} ns"
+                " is not a recorder message"
             ) from None
-        return RecordedMessage(info.link, info.name, record.log_time, record.publish_time, fields, raw)
+        return RecordedMessage(
+            info.link, info.name, record.log_time, record.publish_time, fields, raw
+        )
 
 
 @dataclass
@@ -277,7 +280,8 @@ def _columns(messages: list[RecordedMessage], schema: dict) -> Table:
     table: Table = {
         # Division, not * 1e-9: correctly rounded, so 21_000_000 ns is exactly 0.021 s.
         "t_s": np.array([m.log_time_ns for m in messages], dtype=np.float64) / _NS_PER_S,
-        "wall_time_s": np.array([m.publish_time_ns for m in messages], dtype=np.float64) / _NS_PER_S,
+        "wall_time_s": np.array([m.publish_time_ns for m in messages], dtype=np.float64)
+        / _NS_PER_S,
     }
     properties = schema.get("properties") or {k: {} for k in messages[0].fields}
     for name, prop in properties.items():

@@ -74,9 +74,19 @@ _INT32_MIN, _INT32_MAX = -(2**31), 2**31 - 1  # INT32_MAX also means "unset" (Na
 
 _WPL_HEADER = "QGC WPL 110"
 _WPL_FIELDS = (
-    "seq", "current", "frame", "command", "param1", "param2", "param3", "param4",
-    "x", "y", "z", "autocontinue",
-)  # fmt: skip
+    "seq",
+    "current",
+    "frame",
+    "command",
+    "param1",
+    "param2",
+    "param3",
+    "param4",
+    "x",
+    "y",
+    "z",
+    "autocontinue",
+)
 _INT_FIELDS = frozenset({"seq", "current", "frame", "command", "autocontinue", "mission_type"})
 _PX4_AUTOPILOT = 12  # MAV_AUTOPILOT_PX4, what QGroundControl calls firmwareType
 _QUADROTOR = 2  # MAV_TYPE_QUADROTOR, QGroundControl's vehicleType
@@ -218,9 +228,15 @@ def read_plan(path: str | os.PathLike) -> Mission:
         raise MissionFileError(path, f"line {exc.lineno}", f"not valid JSON: {exc.msg}") from None
     if not isinstance(doc, dict) or doc.get("fileType") != "Plan":
         raise MissionFileError(path, "fileType", 'not a QGroundControl plan (fileType != "Plan")')
-    for section, key in (("geoFence", "polygons"), ("geoFence", "circles"), ("rallyPoints", "points")):
+    for section, key in (
+        ("geoFence", "polygons"),
+        ("geoFence", "circles"),
+        ("rallyPoints", "points"),
+    ):
         if doc.get(section, {}).get(key):
-            raise MissionFileError(path, f"{section}.{key}", "geofences and rally points are not supported")
+            raise MissionFileError(
+                path, f"{section}.{key}", "geofences and rally points are not supported"
+            )
     mission = _get(doc, "mission", dict, path, "")
     raw_items = _get(mission, "items", list, path, "mission.")
     items = [_plan_item(raw, index, path) for index, raw in enumerate(raw_items)]
@@ -242,19 +258,29 @@ def _plan_item(raw: Any, index: int, path: str | os.PathLike) -> MissionItem:
     # DO_JUMP targets are doJumpIds; keeping them equal to seq + 1 keeps jumps valid.
     jump_id = _get(raw, "doJumpId", int, path, prefix)
     if jump_id != index + 1:
-        raise MissionFileError(path, prefix + "doJumpId", f"expected {index + 1} (items in order), got {jump_id}")
+        raise MissionFileError(
+            path, prefix + "doJumpId", f"expected {index + 1} (items in order), got {jump_id}"
+        )
     params = _get(raw, "params", list, path, prefix)
     if len(params) != 7:
         raise MissionFileError(path, prefix + "params", f"expected 7 values, got {len(params)}")
-    values = [math.nan if v is None else _number(v, path, f"{prefix}params[{i}]") for i, v in enumerate(params)]
+    values = [
+        math.nan if v is None else _number(v, path, f"{prefix}params[{i}]")
+        for i, v in enumerate(params)
+    ]
     return MissionItem(
         seq=index,
         frame=_get(raw, "frame", int, path, prefix),
         command=_get(raw, "command", int, path, prefix),
         autocontinue=int(_get(raw, "autoContinue", bool, path, prefix)),
-        param1=values[0], param2=values[1], param3=values[2], param4=values[3],
-        x=values[4], y=values[5], z=values[6],
-    )  # fmt: skip
+        param1=values[0],
+        param2=values[1],
+        param3=values[2],
+        param4=values[3],
+        x=values[4],
+        y=values[5],
+        z=values[6],
+    )
 
 
 def write_plan(mission: Mission, path: str | os.PathLike) -> None:
@@ -287,7 +313,15 @@ def write_plan(mission: Mission, path: str | os.PathLike) -> None:
             "frame": item.frame,
             "params": [
                 None if v != v else v
-                for v in (item.param1, item.param2, item.param3, item.param4, item.x, item.y, item.z)
+                for v in (
+                    item.param1,
+                    item.param2,
+                    item.param3,
+                    item.param4,
+                    item.x,
+                    item.y,
+                    item.z,
+                )
             ],
             "type": "SimpleItem",
         }
@@ -311,7 +345,9 @@ def write_plan(mission: Mission, path: str | os.PathLike) -> None:
     try:
         text = json.dumps(doc, indent=4, allow_nan=False)
     except ValueError:
-        raise MissionFileError(path, "mission", "a non-finite value (inf, or NaN in home) cannot be stored in JSON") from None
+        raise MissionFileError(
+            path, "mission", "a non-finite value (inf, or NaN in home) cannot be stored in JSON"
+        ) from None
     _write_text(path, text + "\n")
 
 
@@ -349,7 +385,9 @@ def read_wpl(path: str | os.PathLike) -> Mission:
             continue
         row = _wpl_row(line, lineno, path)
         if row.seq != len(rows):
-            raise MissionFileError(path, f"line {lineno}, field 'seq'", f"expected {len(rows)}, got {row.seq}")
+            raise MissionFileError(
+                path, f"line {lineno}, field 'seq'", f"expected {len(rows)}, got {row.seq}"
+            )
         rows.append(row)
     if not rows:
         return Mission()
@@ -361,7 +399,9 @@ def read_wpl(path: str | os.PathLike) -> Mission:
 def _wpl_row(line: str, lineno: int, path: str | os.PathLike) -> MissionItem:
     fields = line.split()
     if len(fields) != len(_WPL_FIELDS):
-        raise MissionFileError(path, f"line {lineno}", f"expected {len(_WPL_FIELDS)} fields, got {len(fields)}")
+        raise MissionFileError(
+            path, f"line {lineno}", f"expected {len(_WPL_FIELDS)} fields, got {len(fields)}"
+        )
     values = {}
     for name, text in zip(_WPL_FIELDS, fields):
         kind = int if name in _INT_FIELDS else float
@@ -369,7 +409,9 @@ def _wpl_row(line: str, lineno: int, path: str | os.PathLike) -> MissionItem:
             values[name] = kind(text)
         except ValueError:
             what = "an integer" if kind is int else "a number"
-            raise MissionFileError(path, f"line {lineno}, field {name!r}", f"{text!r} is not {what}") from None
+            raise MissionFileError(
+                path, f"line {lineno}, field {name!r}", f"{text!r} is not {what}"
+            ) from None
     return MissionItem(**values)
 
 
@@ -389,7 +431,9 @@ def write_wpl(mission: Mission, path: str | os.PathLike) -> None:
         An item of another mission type, or items not numbered 0, 1, 2, ...
     """
     _check_writable(mission, path, "wpl")
-    home = mission.home or MissionItem(seq=0, frame=mavlink.MAV_FRAME_GLOBAL, command=mavlink.MAV_CMD_NAV_WAYPOINT)
+    home = mission.home or MissionItem(
+        seq=0, frame=mavlink.MAV_FRAME_GLOBAL, command=mavlink.MAV_CMD_NAV_WAYPOINT
+    )
     rows = [dataclasses.replace(home, seq=0)]
     rows += [dataclasses.replace(item, seq=item.seq + 1) for item in mission.items]
     lines = [_WPL_HEADER] + [_wpl_line(row) for row in rows]
@@ -451,7 +495,9 @@ def _to_int32(value: float, scale: float, item: MissionItem, name: str) -> int:
         return _INT32_MAX
     scaled = value * scale
     if scale == 1.0 and scaled != int(scaled):
-        raise ValueError(f"mission item {item.seq}: {name}={value!r} must be an integer in MAV_FRAME_MISSION")
+        raise ValueError(
+            f"mission item {item.seq}: {name}={value!r} must be an integer in MAV_FRAME_MISSION"
+        )
     wire = round(scaled)
     if not _INT32_MIN <= wire <= _INT32_MAX:
         raise ValueError(f"mission item {item.seq}: {name}={value!r} does not fit MISSION_ITEM_INT")
@@ -482,11 +528,22 @@ def item_to_message(
     """
     scale = _wire_scale(item.frame)
     return mavlink.MAVLink_mission_item_int_message(
-        target_system, target_component, item.seq, item.frame, item.command, item.current,
-        item.autocontinue, item.param1, item.param2, item.param3, item.param4,
-        _to_int32(item.x, scale, item, "x"), _to_int32(item.y, scale, item, "y"), item.z,
+        target_system,
+        target_component,
+        item.seq,
+        item.frame,
+        item.command,
+        item.current,
+        item.autocontinue,
+        item.param1,
+        item.param2,
+        item.param3,
+        item.param4,
+        _to_int32(item.x, scale, item, "x"),
+        _to_int32(item.y, scale, item, "y"),
+        item.z,
         item.mission_type,
-    )  # fmt: skip
+    )
 
 
 def item_from_message(msg: Any) -> MissionItem:
@@ -509,11 +566,20 @@ def item_from_message(msg: Any) -> MissionItem:
     else:
         raise ValueError(f"not a mission item message: {msg.get_type()}")
     return MissionItem(
-        seq=msg.seq, frame=msg.frame, command=msg.command, current=msg.current,
-        autocontinue=msg.autocontinue, param1=msg.param1, param2=msg.param2,
-        param3=msg.param3, param4=msg.param4, x=x, y=y, z=msg.z,
+        seq=msg.seq,
+        frame=msg.frame,
+        command=msg.command,
+        current=msg.current,
+        autocontinue=msg.autocontinue,
+        param1=msg.param1,
+        param2=msg.param2,
+        param3=msg.param3,
+        param4=msg.param4,
+        x=x,
+        y=y,
+        z=msg.z,
         mission_type=msg.mission_type,
-    )  # fmt: skip
+    )
 
 
 # --------------------------------------------------------------------- helpers
@@ -522,15 +588,28 @@ def item_from_message(msg: Any) -> MissionItem:
 def _home(lat: float, lon: float, alt: float) -> MissionItem | None:
     if lat == lon == alt == 0:
         return None
-    return MissionItem(seq=0, frame=mavlink.MAV_FRAME_GLOBAL, command=mavlink.MAV_CMD_NAV_WAYPOINT, x=lat, y=lon, z=alt)
+    return MissionItem(
+        seq=0,
+        frame=mavlink.MAV_FRAME_GLOBAL,
+        command=mavlink.MAV_CMD_NAV_WAYPOINT,
+        x=lat,
+        y=lon,
+        z=alt,
+    )
 
 
 def _check_writable(mission: Mission, path: str | os.PathLike, fmt: str) -> None:
     for k, item in enumerate(mission.items):
         if item.mission_type != mavlink.MAV_MISSION_TYPE_MISSION:
-            raise MissionFileError(path, f"item {k}", f"mission_type {item.mission_type} cannot be written to a {fmt} file")
+            raise MissionFileError(
+                path,
+                f"item {k}",
+                f"mission_type {item.mission_type} cannot be written to a {fmt} file",
+            )
         if item.seq != k:
-            raise MissionFileError(path, f"item {k}", f"seq is {item.seq}; items must be numbered 0, 1, 2, ...")
+            raise MissionFileError(
+                path, f"item {k}", f"seq is {item.seq}; items must be numbered 0, 1, 2, ..."
+            )
 
 
 def _get(obj: dict, key: str, kind: type, path: str | os.PathLike, prefix: str) -> Any:

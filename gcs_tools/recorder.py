@@ -35,9 +35,10 @@ import signal
 import sys
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from operator import attrgetter
-from typing import Any, Callable
+from typing import Any
 
 from mcap.writer import CompressionType, Writer
 
@@ -57,9 +58,7 @@ _MESSAGE_ENCODING = "json"
 # Enums with more members than this are named but not listed in a field's
 # description: MAV_CMD alone would add tens of kilobytes to one schema.
 _MAX_LISTED_ENUM_VALUES = 32
-_INTEGER_TYPES = frozenset(
-    {"uint8_t", "int8_t", "uint16_t", "int16_t", "uint32_t", "int32_t", "uint64_t", "int64_t", "uint8_t_mavlink_version"}
-)
+_FLOAT_TYPES = frozenset({"float", "double"})  # every other non-char MAVLink type is an integer
 # Time fields in order of preference, with their factor to nanoseconds.
 _TIME_FIELDS = (("time_usec", 1_000), ("time_boot_ms", 1_000_000))
 _SIGNAL_LOCK_WAIT_S = 0.2
@@ -71,16 +70,25 @@ class RecorderClosedError(RuntimeError):
     """A message was given to a recorder that has already finished."""
 
 
-def _field_schema(msg_class: type, name: str, mav_type: str, array_length: int, enums: dict) -> dict:
+def _field_schema(
+    msg_class: type, name: str, mav_type: str, array_length: int, enums: dict
+) -> dict:
     if mav_type == "char":
         prop: dict[str, Any] = {"type": "string"}
         if array_length:
             prop["maxLength"] = array_length
     else:
-        scalar = {"type": "integer"} if mav_type in _INTEGER_TYPES else {"type": ["number", "null"]}
-        prop = scalar if not array_length else {
-            "type": "array", "items": scalar, "minItems": array_length, "maxItems": array_length,
-        }  # fmt: skip
+        # Floats may be null: NaN and infinities are written so (JSON has neither).
+        scalar = {"type": ["number", "null"]} if mav_type in _FLOAT_TYPES else {"type": "integer"}
+        if array_length:
+            prop = {
+                "type": "array",
+                "items": scalar,
+                "minItems": array_length,
+                "maxItems": array_length,
+            }
+        else:
+            prop = scalar
     notes = [mav_type + (f"[{array_length}]" if array_length else "")]
     unit = msg_class.fieldunits_by_name.get(name)
     if unit:
@@ -199,7 +207,10 @@ class Recorder:
         self._on_pending_signal: Callable[[int, Any], None] | None = None
         self._stop = threading.Event()
         self._flusher = threading.Thread(
-            target=self._flush_periodically, args=(flush_interval_s,), name="mcap-flush", daemon=True
+            target=self._flush_periodically,
+            args=(flush_interval_s,),
+            name="mcap-flush",
+            daemon=True,
         )
         self._flusher.start()
         atexit.register(self.finish)
@@ -241,7 +252,9 @@ class Recorder:
         self._last_time_ns = log_time_ns
         raw = msg.get_msgbuf()
         if not raw:
-            raise ValueError(f"{msg.get_type()} has no MAVLink frame: pack it (mav.send does) before recording")
+            raise ValueError(
+                f"{msg.get_type()} has no MAVLink frame: pack it (mav.send does) before recording"
+            )
         fields = dict(zip(channel.names, channel.values(msg)))
         fields["_raw"] = base64.b64encode(raw).decode("ascii")
         text = _to_json(fields)
@@ -258,17 +271,21 @@ class Recorder:
             self._writer.add_message(channel_id, log_time_ns, data, time.time_ns())
             self._count += 1
         if self._pending_signal is not None:
-            self._run_pending_signal()
+            self._run_pending_signal()  # a signal arrived inside the locked section above
 
     def _new_channel(self, msg: Any, link: str) -> _Channel:
         msg_class = type(msg)
         if msg.get_type() == "BAD_DATA":
             raise ValueError("BAD_DATA is not a MAVLink message and is not recorded")
         with self._lock:
+            if self._finished:
+                raise RecorderClosedError(f"{self.path}: recorder already finished")
             schema_id = self._schemas.get(msg_class)
             if schema_id is None:
                 data = json.dumps(message_schema(msg_class)).encode()
-                schema_id = self._writer.register_schema(f"mavlink.{msg_class.msgname}", SCHEMA_ENCODING, data)
+                schema_id = self._writer.register_schema(
+                    f"mavlink.{msg_class.msgname}", SCHEMA_ENCODING, data
+                )
                 self._schemas[msg_class] = schema_id
             channel_id = self._writer.register_channel(
                 TOPIC_PREFIX + msg_class.msgname,
@@ -323,7 +340,9 @@ class Recorder:
 
     # ---------------------------------------------------------------- signals
 
-    def _finish_from_signal(self, signum: int, frame: Any, then: Callable[[int, Any], None]) -> None:
+    def _finish_from_signal(
+        self, signum: int, frame: Any, then: Callable[[int, Any], None]
+    ) -> None:
         # A handler runs in the main thread between two bytecodes, possibly while
         # that thread holds the lock in the middle of add_message: finishing then
         # would corrupt the chunk, and waiting for the lock would never end. Another
@@ -338,6 +357,8 @@ class Recorder:
         then(signum, frame)
 
     def _run_pending_signal(self) -> None:
+        if threading.current_thread() is not threading.main_thread():
+            return  # handlers' follow-ups (KeyboardInterrupt) belong to the main thread
         (signum, frame), then = self._pending_signal, self._on_pending_signal
         self._pending_signal = self._on_pending_signal = None
         self.finish()
@@ -358,7 +379,9 @@ def _chain(previous: Any) -> Callable[[int, Any], None]:
     return proceed
 
 
-def finish_on_signals(recorder: Recorder, signums: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM)) -> None:
+def finish_on_signals(
+    recorder: Recorder, signums: tuple[int, ...] = (signal.SIGINT, signal.SIGTERM)
+) -> None:
     """Finish ``recorder`` when one of ``signums`` arrives, then act as before.
 
     The previously installed handler still runs afterwards (SIGINT still raises

@@ -64,28 +64,88 @@ def write_flight(path, flight: Flight, metadata=None):
         q = _quat_ned(att)
         lat, lon, alt = frames.ned_to_geodetic(*frames.enu_to_ned(*pos), 47.0, 8.0, 500.0)
         n, e, d = frames.euler_enu_flu_to_ned_frd(*att)
-        events.append((t, mavlink.MAVLink_sim_state_message(
-            *q, n, e, d, 0, 0, -9.8, 0, 0, 0, lat, lon, alt, 0, 0, 0, 0, 0,
-            int(lat * 1e7), int(lon * 1e7))))  # fmt: skip
+        events.append(
+            (
+                t,
+                mavlink.MAVLink_sim_state_message(
+                    *q,
+                    n,
+                    e,
+                    d,
+                    0,
+                    0,
+                    -9.8,
+                    0,
+                    0,
+                    0,
+                    lat,
+                    lon,
+                    alt,
+                    0,
+                    0,
+                    0,
+                    0,
+                    0,
+                    int(lat * 1e7),
+                    int(lon * 1e7),
+                ),
+            )
+        )
         truth = list(dist) + [0.0] + rotor + list(pos) + [0.0] * 3
-        events.append((t, mavlink.MAVLink_debug_float_array_message(int(t * 1e6), b"TRUTH", 1, truth + [0.0] * 44)))
+        events.append(
+            (
+                t,
+                mavlink.MAVLink_debug_float_array_message(
+                    int(t * 1e6), b"TRUTH", 1, truth + [0.0] * 44
+                ),
+            )
+        )
         if flight.with_estimate:
             est = list(dist + np.array(flight.estimate_bias_n_m))
-            events.append((t, mavlink.MAVLink_debug_float_array_message(int(t * 1e6), b"DIST_EST", 2, est + [0.0] * 55)))
+            events.append(
+                (
+                    t,
+                    mavlink.MAVLink_debug_float_array_message(
+                        int(t * 1e6), b"DIST_EST", 2, est + [0.0] * 55
+                    ),
+                )
+            )
     for t in np.arange(0.003, flight.duration_s, 0.01):  # references at 100 Hz, 3 ms late
-        ms = int(round(t * 1000))
-        events.append((t, mavlink.MAVLink_attitude_target_message(ms, 7, _quat_ned(reference_attitude(t)), 0, 0, 0, 0.5)))
+        ms = round(t * 1000)
+        events.append(
+            (
+                t,
+                mavlink.MAVLink_attitude_target_message(
+                    ms, 7, _quat_ned(reference_attitude(t)), 0, 0, 0, 0.5
+                ),
+            )
+        )
         n, e, d = frames.enu_to_ned(*reference_position(t))
-        events.append((t, mavlink.MAVLink_position_target_local_ned_message(
-            ms, 1, flight.position_mask, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0)))  # fmt: skip
+        events.append(
+            (
+                t,
+                mavlink.MAVLink_position_target_local_ned_message(
+                    ms, 1, flight.position_mask, n, e, d, 0, 0, 0, 0, 0, 0, 0, 0
+                ),
+            )
+        )
     for t in np.arange(0.0, flight.duration_s, 0.005):  # rotor commands at 200 Hz
         a, f = flight.rotor_sine
         slow_a, slow_f = flight.rotor_slow
-        omega = HOVER_RAD_S + slow_a * np.sin(2 * np.pi * slow_f * t) + a * np.sin(2 * np.pi * f * t)
-        events.append((t, mavlink.MAVLink_actuator_output_status_message(int(t * 1e6), 15, [omega] * 4 + [0.0] * 28)))
+        omega = (
+            HOVER_RAD_S + slow_a * np.sin(2 * np.pi * slow_f * t) + a * np.sin(2 * np.pi * f * t)
+        )
+        events.append(
+            (
+                t,
+                mavlink.MAVLink_actuator_output_status_message(
+                    int(t * 1e6), 15, [omega] * 4 + [0.0] * 28
+                ),
+            )
+        )
     events.sort(key=lambda e: e[0])
     with Recorder(path, metadata=metadata) as rec:
         for t, msg in events:
             msg.pack(mav)
-            rec.record(msg, "gcs", log_time_ns=int(round(t * 1e9)))
+            rec.record(msg, "gcs", log_time_ns=round(t * 1e9))
     return read_log(path).tables_for("gcs")

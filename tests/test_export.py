@@ -6,12 +6,12 @@ import subprocess
 import sys
 
 import pytest
+from mavlink_samples import sample_messages
 from pymavlink import mavutil
 
 from gcs_tools.export import export_csv, export_tlog
 from gcs_tools.logreader import LogError
 from gcs_tools.recorder import Recorder
-from mavlink_samples import sample_messages
 
 
 @pytest.fixture(scope="module")
@@ -68,10 +68,21 @@ def test_mavlogdump_reads_the_tlog(log_path, tmp_path):
     path, msgs = log_path
     export_tlog(path, tmp_path / "hil.tlog", link="hil")
     out = subprocess.run(
-        [sys.executable, "-m", "pymavlink.tools.mavlogdump", "--dialect", "common", "--types", "SIM_STATE",
-         str(tmp_path / "hil.tlog")],
-        capture_output=True, text=True, check=True, timeout=60,
-    ).stdout  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "pymavlink.tools.mavlogdump",
+            "--dialect",
+            "common",
+            "--types",
+            "SIM_STATE",
+            str(tmp_path / "hil.tlog"),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=60,
+    ).stdout
     assert out.count("SIM_STATE {") == sum(m.get_type() == "SIM_STATE" for m in msgs)
 
 

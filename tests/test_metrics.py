@@ -4,14 +4,16 @@ import json
 import math
 
 import pytest
+from flight_synth import Flight, write_flight
 
 from gcs_tools.analysis.metrics import actuator_hf_rms, flight_metrics
-from flight_synth import Flight, write_flight
 
 
 def metrics_of(tmp_path, completed=True, **flight):
     tables = write_flight(tmp_path / "f.mcap", Flight(**flight))
-    return flight_metrics(tables, scenario="synthetic", observer="cdobc", seed=3, completed=completed)
+    return flight_metrics(
+        tables, scenario="synthetic", observer="cdobc", seed=3, completed=completed
+    )
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +56,9 @@ def test_actuator_hf_rms_is_amplitude_over_sqrt2(offsets):
     # 20 rad/s at 30 Hz rides on a 200 rad/s control action at 0.5 Hz, which the
     # 5 Hz high-pass must remove.
     assert offsets["actuator_hf_rms"] == pytest.approx(20.0 / math.sqrt(2.0), rel=0.005)
-    assert offsets["actuator_hf_rms_per_rotor"] == pytest.approx([20.0 / math.sqrt(2.0)] * 4, rel=0.005)
+    assert offsets["actuator_hf_rms_per_rotor"] == pytest.approx(
+        [20.0 / math.sqrt(2.0)] * 4, rel=0.005
+    )
 
 
 def test_metadata_times_and_json(offsets):
@@ -67,15 +71,21 @@ def test_metadata_times_and_json(offsets):
 
 
 def test_slow_control_action_alone_is_not_high_frequency(tmp_path):
-    tables = write_flight(tmp_path / "f.mcap", Flight(rotor_sine=(0.0, 30.0), rotor_slow=(300.0, 0.5)))
+    tables = write_flight(
+        tmp_path / "f.mcap", Flight(rotor_sine=(0.0, 30.0), rotor_slow=(300.0, 0.5))
+    )
     all_rotors, _ = actuator_hf_rms(tables)
     assert all_rotors < 0.01  # of 300 rad/s at 0.5 Hz, less than 0.005 % leaks through
 
 
 def test_sine_below_cutoff_is_rejected_above_is_kept(tmp_path):
-    tables = write_flight(tmp_path / "f.mcap", Flight(rotor_sine=(10.0, 1.0), rotor_slow=(0.0, 0.5)))
+    tables = write_flight(
+        tmp_path / "f.mcap", Flight(rotor_sine=(10.0, 1.0), rotor_slow=(0.0, 0.5))
+    )
     assert actuator_hf_rms(tables)[0] < 0.1
-    assert actuator_hf_rms(tables, cutoff_hz=0.3)[0] == pytest.approx(10.0 / math.sqrt(2.0), rel=0.03)
+    assert actuator_hf_rms(tables, cutoff_hz=0.3)[0] == pytest.approx(
+        10.0 / math.sqrt(2.0), rel=0.03
+    )
 
 
 def test_crash_fails_the_envelope(tmp_path):
@@ -88,12 +98,16 @@ def test_tilt_and_caller_verdict(tmp_path):
     tilted = metrics_of(tmp_path, attitude_offset_rad=(math.radians(65.0), 0.0, 0.0))
     assert any("tilt" in v for v in tilted["envelope_violations"])
     fine_but_timed_out = metrics_of(tmp_path, completed=False)
-    assert fine_but_timed_out["completed"] is False and fine_but_timed_out["envelope_violations"] == []
+    assert (
+        fine_but_timed_out["completed"] is False and fine_but_timed_out["envelope_violations"] == []
+    )
 
 
 def test_missing_estimate_and_ignored_axes_are_none(tmp_path):
     # An attitude scenario: only the altitude is a position reference (X and Y ignored).
-    metrics = metrics_of(tmp_path, with_estimate=False, position_mask=1 | 2, position_offset_enu_m=(5.0, 5.0, 0.2))
+    metrics = metrics_of(
+        tmp_path, with_estimate=False, position_mask=1 | 2, position_offset_enu_m=(5.0, 5.0, 0.2)
+    )
     assert metrics["disturbance_estimate_rms_error"] is None
     rms = metrics["rms_position_error_m"]
     assert rms["x"] is None and rms["y"] is None and rms["norm"] is None

@@ -42,7 +42,9 @@ def wire_round_trip(item):
     return item_from_message(mav.parse_char(bytes(frame)))
 
 
-@pytest.mark.parametrize("writer,reader,name", [(write_wpl, read_wpl, "m.waypoints"), (write_plan, read_plan, "m.plan")])
+@pytest.mark.parametrize(
+    "writer,reader,name", [(write_wpl, read_wpl, "m.waypoints"), (write_plan, read_plan, "m.plan")]
+)
 def test_file_round_trip_is_exact(tmp_path, writer, reader, name):
     mission = Mission(sample_items(), HOME)
     path = tmp_path / name
@@ -62,7 +64,11 @@ def test_wpl_line_zero_is_home_and_items_start_at_zero(tmp_path):
     lines = path.read_text().splitlines()
     assert lines[0] == "QGC WPL 110"
     home_fields = lines[1].split("\t")
-    assert home_fields[0] == "0" and float(home_fields[8]) == HOME.x and float(home_fields[10]) == HOME.z
+    assert (
+        home_fields[0] == "0"
+        and float(home_fields[8]) == HOME.x
+        and float(home_fields[10]) == HOME.z
+    )
     first = lines[2].split("\t")
     assert (first[0], first[3]) == ("1", "22")  # line 1 is item seq 0, the takeoff
     assert read_wpl(path).items[0].seq == 0
@@ -130,7 +136,11 @@ def write(tmp_path, name, text):
     return path
 
 
-GOOD_WPL = "QGC WPL 110\n0\t1\t0\t16\t0\t0\t0\t0\t47.1\t8.1\t400\t1\n1\t0\t3\t22\t0\t0\t0\t0\t47.1\t8.1\t10\t1\n"
+GOOD_WPL = (
+    "QGC WPL 110\n"
+    "0\t1\t0\t16\t0\t0\t0\t0\t47.1\t8.1\t400\t1\n"
+    "1\t0\t3\t22\t0\t0\t0\t0\t47.1\t8.1\t10\t1\n"
+)
 
 
 @pytest.mark.parametrize(
@@ -151,8 +161,14 @@ def test_bad_wpl_names_file_and_line(tmp_path, text, where):
 
 
 def plan_with(item_changes=None, **mission_changes):
-    item = {"autoContinue": True, "command": 16, "doJumpId": 1, "frame": 3,
-            "params": [0, 0, 0, None, 47.1, 8.1, 10], "type": "SimpleItem"}  # fmt: skip
+    item = {
+        "autoContinue": True,
+        "command": 16,
+        "doJumpId": 1,
+        "frame": 3,
+        "params": [0, 0, 0, None, 47.1, 8.1, 10],
+        "type": "SimpleItem",
+    }
     item.update(item_changes or {})
     mission = {"items": [item], "plannedHomePosition": [47.1, 8.1, 400], "version": 2}
     mission.update(mission_changes)

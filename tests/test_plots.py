@@ -4,12 +4,12 @@ import json
 import math
 
 import pytest
-
 from flight_synth import Flight, write_flight
+
+from gcs_tools.analysis.flight_data import MissingSignalError
 from gcs_tools.analysis.metrics import flight_metrics
 from gcs_tools.analysis.plots import plot_all, plot_disturbance, plot_roll_zoom
 from gcs_tools.analysis.report import write_report
-from gcs_tools.analysis.flight_data import MissingSignalError
 
 pytest.importorskip("matplotlib")
 
@@ -20,8 +20,12 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 def logs(tmp_path_factory):
     d = tmp_path_factory.mktemp("plots")
     return {
-        "cdobc": write_flight(d / "a.mcap", Flight(duration_s=4.0, attitude_offset_rad=(0.02, 0.0, 0.0))),
-        "udebc": write_flight(d / "b.mcap", Flight(duration_s=4.0, rotor_sine=(30.0, 25.0), with_estimate=False)),
+        "cdobc": write_flight(
+            d / "a.mcap", Flight(duration_s=4.0, attitude_offset_rad=(0.02, 0.0, 0.0))
+        ),
+        "udebc": write_flight(
+            d / "b.mcap", Flight(duration_s=4.0, rotor_sine=(30.0, 25.0), with_estimate=False)
+        ),
     }
 
 
@@ -33,9 +37,13 @@ def figures(logs, tmp_path_factory):
 def test_all_figures_are_written_as_pngs(figures):
     names = [p.name for p in figures]
     assert names == [
-        "attitude_altitude.png", "roll_zoom.png", "rotor_speeds.png",
-        "position.png", "position_3d.png", "disturbance.png",
-    ]  # fmt: skip
+        "attitude_altitude.png",
+        "roll_zoom.png",
+        "rotor_speeds.png",
+        "position.png",
+        "position_3d.png",
+        "disturbance.png",
+    ]
     for path in figures:
         data = path.read_bytes()
         assert data.startswith(PNG_MAGIC) and len(data) > 20_000  # drawn, not an empty canvas

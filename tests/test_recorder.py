@@ -11,12 +11,12 @@ from collections import Counter
 from pathlib import Path
 
 import pytest
+from mavlink_samples import parsed, sample_messages
 from mcap.reader import make_reader
 from pymavlink.dialects.v20 import common as mavlink
 
 from gcs_tools.logreader import read_log
 from gcs_tools.recorder import Recorder, RecorderClosedError
-from mavlink_samples import parsed, sample_messages
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -45,7 +45,7 @@ def test_channels_topics_schemas_and_counts(recorded):
         reader = make_reader(f)
         summary = reader.get_summary()
         got = Counter()
-        for schema, channel, message in reader.iter_messages():
+        for _, channel, _ in reader.iter_messages():
             got[(channel.topic.removeprefix("/mavlink/"), channel.metadata["link"])] += 1
     assert got == sent
     assert summary.statistics.message_count == sum(sent.values())
@@ -59,8 +59,11 @@ def test_channels_topics_schemas_and_counts(recorded):
     assert list(truth["properties"]) == ["time_usec", "name", "array_id", "data", "_raw"]
     assert truth["properties"]["data"]["maxItems"] == 58
     assert truth["properties"]["name"] == {
-        "type": "string", "maxLength": 10, "description": "char[10]", "mavlinkType": "char"
-    }  # fmt: skip
+        "type": "string",
+        "maxLength": 10,
+        "description": "char[10]",
+        "mavlinkType": "char",
+    }
     hsq = json.loads(schemas["mavlink.HIL_STATE_QUATERNION"].data)["properties"]
     assert hsq["lat"]["type"] == "integer" and "unit degE7" in hsq["lat"]["description"]
     heartbeat = json.loads(schemas["mavlink.HEARTBEAT"].data)["properties"]
@@ -90,14 +93,18 @@ def test_messages_keep_fields_raw_bytes_and_times(recorded):
 
 def test_metadata_and_nan_become_null(tmp_path):
     mav = mavlink.MAVLink(None, 1, 1)
-    target = parsed(mavlink.MAVLink_position_target_local_ned_message(
-        40, 1, 2552, float("nan"), 2.0, -3.0, 0, 0, 0, 0, 0, 0, float("inf"), 0), mav)  # fmt: skip
+    target = parsed(
+        mavlink.MAVLink_position_target_local_ned_message(
+            40, 1, 2552, float("nan"), 2.0, -3.0, 0, 0, 0, 0, 0, 0, float("inf"), 0
+        ),
+        mav,
+    )
     with Recorder(tmp_path / "n.mcap", metadata={"observer": "cdobc"}) as rec:
         rec.record(target)
     with open(tmp_path / "n.mcap", "rb") as f:
         reader = make_reader(f)
         meta = {m.name: m.metadata for m in reader.iter_metadata()}
-        (_, channel, message), = reader.iter_messages()
+        ((_, channel, message),) = reader.iter_messages()
     fields = json.loads(message.data)  # strict JSON: no NaN token
     assert (fields["x"], fields["yaw"], fields["y"]) == (None, None, 2.0)
     assert message.log_time == 40_000_000  # time_boot_ms -> ns
@@ -124,22 +131,27 @@ mav = mavlink.MAVLink(None, 1, 1)
 k = 0
 try:
     while True:
-        msg = mavlink.MAVLink_hil_state_quaternion_message(k, [1, 0, 0, 0], 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0)
+        msg = mavlink.MAVLink_hil_state_quaternion_message(k, [1, 0, 0, 0], *[0] * 14)
         msg.pack(mav)
         rec.record(msg, "hil", log_time_ns=time.monotonic_ns())  # system-wide clock
         if k == 0:
             print("ready", flush=True)
         k += 1
-        time.sleep(0.0005)
+        time.sleep(float(sys.argv[3]))
 except KeyboardInterrupt:
     print(rec.message_count, flush=True)
 """
 
 
-def spawn(path, mode):
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]))
+def spawn(path, mode, pause_s=0.0005):
+    env = dict(
+        os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])
+    )
     child = subprocess.Popen(
-        [sys.executable, "-c", CHILD, str(path), mode], stdout=subprocess.PIPE, text=True, env=env
+        [sys.executable, "-c", CHILD, str(path), mode, str(pause_s)],
+        stdout=subprocess.PIPE,
+        text=True,
+        env=env,
     )
     assert child.stdout.readline().strip() == "ready"
     return child
@@ -165,10 +177,20 @@ def test_sigkill_loses_at_most_the_last_second(tmp_path):
     assert kill_ns - t_ns[-1] < 1e9
 
 
-@pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
-def test_signals_finish_the_file(tmp_path, signum):
+@pytest.mark.parametrize(
+    "signum,pause_s",
+    # Without a pause the child spends most of its time inside the writer, so the
+    # handler mostly has to defer the finish to the end of the interrupted write.
+    [
+        (signal.SIGTERM, 0.0005),
+        (signal.SIGINT, 0.0005),
+        (signal.SIGTERM, 0.0),
+        (signal.SIGINT, 0.0),
+    ],
+)
+def test_signals_finish_the_file(tmp_path, signum, pause_s):
     path = tmp_path / "stopped.mcap"
-    child = spawn(path, "handlers")
+    child = spawn(path, "handlers", pause_s)
     time.sleep(1.0)
     signal_ns = time.monotonic_ns()
     child.send_signal(signum)

@@ -88,7 +88,10 @@ def _sorted(t_s: np.ndarray, values: np.ndarray) -> Signal:
 def _paper_euler(quats_ned_frd: np.ndarray) -> np.ndarray:
     """Rows of MAVLink quaternions (w, x, y, z) -> rows of paper Euler angles, rad."""
     return np.array(
-        [frames.euler_ned_frd_to_enu_flu(*frames.quat_to_euler(*q)) for q in quats_ned_frd.tolist()],
+        [
+            frames.euler_ned_frd_to_enu_flu(*frames.quat_to_euler(*q))
+            for q in quats_ned_frd.tolist()
+        ],
         dtype=np.float64,
     ).reshape(-1, 3)
 

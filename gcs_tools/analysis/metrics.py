@@ -185,7 +185,9 @@ def actuator_hf_rms(
     dt_s = float(np.median(np.diff(commands.t_s)))
     fs_hz = 1.0 / dt_s
     if cutoff_hz >= fs_hz / 2:
-        raise ValueError(f"cut-off {cutoff_hz} Hz is not below the Nyquist frequency {fs_hz / 2:.1f} Hz")
+        raise ValueError(
+            f"cut-off {cutoff_hz} Hz is not below the Nyquist frequency {fs_hz / 2:.1f} Hz"
+        )
     t_uniform = np.arange(commands.t_s[0], commands.t_s[-1] + dt_s / 2, dt_s)
     uniform = fd.interpolate(commands, t_uniform)
     sos = sps.butter(order, cutoff_hz, btype="highpass", fs=fs_hz, output="sos")
@@ -272,7 +274,9 @@ def _span_s(tables: dict[str, Table], column: str) -> float:
     return float(max(v.max() for v in values) - min(v.min() for v in values)) if values else 0.0
 
 
-def _by_axis(values: list[float | None] | None, axes: tuple[str, ...]) -> dict[str, float | None] | None:
+def _by_axis(
+    values: list[float | None] | None, axes: tuple[str, ...]
+) -> dict[str, float | None] | None:
     return None if values is None else dict(zip(axes, values))
 
 
@@ -345,10 +349,14 @@ def flight_metrics(
         "completed": bool(completed) and not violations,
         "envelope_violations": violations,
         "sim_time_s": _span_s(tables, "t_s"),
-        "wall_time_s": float(wall_time_s) if wall_time_s is not None else _span_s(tables, "wall_time_s"),
+        "wall_time_s": float(wall_time_s)
+        if wall_time_s is not None
+        else _span_s(tables, "wall_time_s"),
         "window_s": None if window is None else list(window),
         "rms_attitude_error_deg": _by_axis(_optional(attitude), _AXES_ATT),
-        "rms_position_error_m": None if pos is None else {**dict(zip(_AXES_POS, pos[0])), "norm": pos[1]},
+        "rms_position_error_m": None
+        if pos is None
+        else {**dict(zip(_AXES_POS, pos[0])), "norm": pos[1]},
         "max_position_error_m": None if pos is None else pos[2],
         "disturbance_estimate_rms_error": _by_axis(_optional(estimate), _AXES_ATT),
         "actuator_hf_rms": None if hf is None else hf[0],

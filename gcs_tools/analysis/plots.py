@@ -42,7 +42,9 @@ _REFERENCE_STYLE = {"color": "black", "linestyle": "--", "linewidth": 1.0, "labe
 _DPI = 120
 
 
-def _figure(rows: int, cols: int = 1, height_per_row: float = 2.2, **subplot_kw: Any) -> tuple[Any, Any]:
+def _figure(
+    rows: int, cols: int = 1, height_per_row: float = 2.2, **subplot_kw: Any
+) -> tuple[Any, Any]:
     from matplotlib.figure import Figure  # lazy: matplotlib is an optional dependency
 
     fig = Figure(figsize=(9.0, 1.0 + height_per_row * rows), layout="constrained")
@@ -130,14 +132,26 @@ def plot_attitude_altitude(logs: Logs, out_dir: str | os.PathLike) -> Path:
     def reference(tables: dict[str, Table]) -> fd.Signal:
         return with_altitude(fd.attitude_reference(tables), lambda: fd.position_reference(tables))
 
-    rows = [(0, "roll φ [deg]", deg), (1, "pitch θ [deg]", deg), (2, "yaw ψ [deg]", deg), (3, "altitude z [m]", 1.0)]
+    rows = [
+        (0, "roll φ [deg]", deg),
+        (1, "pitch θ [deg]", deg),
+        (2, "yaw ψ [deg]", deg),
+        (3, "altitude z [m]", 1.0),
+    ]
     return _time_plot(
-        logs, out_dir, "attitude_altitude.png", "Attitude and altitude (paper Figs 10, 15, 19)",
-        truth, rows, reference,
-    )  # fmt: skip
+        logs,
+        out_dir,
+        "attitude_altitude.png",
+        "Attitude and altitude (paper Figs 10, 15, 19)",
+        truth,
+        rows,
+        reference,
+    )
 
 
-def plot_roll_zoom(logs: Logs, out_dir: str | os.PathLike, window_s: tuple[float, float] | None = None) -> Path:
+def plot_roll_zoom(
+    logs: Logs, out_dir: str | os.PathLike, window_s: tuple[float, float] | None = None
+) -> Path:
     """Roll against its reference over a short window (paper Fig. 11).
 
     Parameters
@@ -161,16 +175,27 @@ def plot_roll_zoom(logs: Logs, out_dir: str | os.PathLike, window_s: tuple[float
         window_s = (worst_t - 2.0, worst_t + 2.0)
     rows = [(0, "roll φ [deg]", 180.0 / np.pi)]
     return _time_plot(
-        logs, out_dir, "roll_zoom.png", "Roll, zoomed (paper Fig. 11)",
-        fd.truth_attitude, rows, fd.attitude_reference, window_s,
-    )  # fmt: skip
+        logs,
+        out_dir,
+        "roll_zoom.png",
+        "Roll, zoomed (paper Fig. 11)",
+        fd.truth_attitude,
+        rows,
+        fd.attitude_reference,
+        window_s,
+    )
 
 
 def plot_rotor_speeds(logs: Logs, out_dir: str | os.PathLike) -> Path:
     """Commanded rotor speeds 1..4 (paper Figs 12, 16, 20)."""
     rows = [(k, f"Ω_d{k + 1} [rad/s]", 1.0) for k in range(4)]
     return _time_plot(
-        logs, out_dir, "rotor_speeds.png", "Rotor speed commands (paper Figs 12, 16, 20)", fd.rotor_commands, rows
+        logs,
+        out_dir,
+        "rotor_speeds.png",
+        "Rotor speed commands (paper Figs 12, 16, 20)",
+        fd.rotor_commands,
+        rows,
     )
 
 
@@ -178,9 +203,14 @@ def plot_position(logs: Logs, out_dir: str | os.PathLike) -> Path:
     """x, y, z against their references in time (paper Figs 17, 21)."""
     rows = [(0, "x (East) [m]", 1.0), (1, "y (North) [m]", 1.0), (2, "z (Up) [m]", 1.0)]
     return _time_plot(
-        logs, out_dir, "position.png", "Position (paper Figs 17, 21)",
-        fd.truth_position, rows, fd.position_reference,
-    )  # fmt: skip
+        logs,
+        out_dir,
+        "position.png",
+        "Position (paper Figs 17, 21)",
+        fd.truth_position,
+        rows,
+        fd.position_reference,
+    )
 
 
 def plot_disturbance(logs: Logs, out_dir: str | os.PathLike) -> Path:
@@ -194,7 +224,11 @@ def plot_disturbance(logs: Logs, out_dir: str | os.PathLike) -> Path:
         for label, sig in series.items():
             ax.plot(sig.t_s, sig.values[:, k] * milli, linewidth=1.0, label=f"{label} estimate")
         if truth is not None:
-            ax.plot(truth.t_s, truth.values[:, k] * milli, **{**_REFERENCE_STYLE, "label": "true disturbance"})
+            ax.plot(
+                truth.t_s,
+                truth.values[:, k] * milli,
+                **{**_REFERENCE_STYLE, "label": "true disturbance"},
+            )
         ax.set_ylabel(f"d_{symbol} [mN m]")
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel(_TIME_LABEL)
@@ -241,8 +275,13 @@ def plot_all(logs: Logs, out_dir: str | os.PathLike) -> list[Path]:
     """
     paths = []
     for plot in (
-        plot_attitude_altitude, plot_roll_zoom, plot_rotor_speeds, plot_position, plot_position_3d, plot_disturbance,
-    ):  # fmt: skip
+        plot_attitude_altitude,
+        plot_roll_zoom,
+        plot_rotor_speeds,
+        plot_position,
+        plot_position_3d,
+        plot_disturbance,
+    ):
         try:
             paths.append(plot(logs, out_dir))
         except fd.MissingSignalError:

@@ -43,9 +43,13 @@ def _cell(value: Any, scale: float) -> str:
 
 
 def _table(metrics: Sequence[Mapping[str, Any]]) -> list[str]:
-    headers = ["scenario", "observer", "seed", "completed", "sim time [s]"] + [c[0] for c in COLUMNS]
+    headers = ["scenario", "observer", "seed", "completed", "sim time [s]"] + [
+        c[0] for c in COLUMNS
+    ]
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
-    order = sorted(metrics, key=lambda m: (str(m.get("scenario")), str(m.get("observer")), str(m.get("seed"))))
+    order = sorted(
+        metrics, key=lambda m: (str(m.get("scenario")), str(m.get("observer")), str(m.get("seed")))
+    )
     for m in order:
         cells = [
             str(m.get("scenario")),
@@ -62,7 +66,9 @@ def _violations(metrics: Sequence[Mapping[str, Any]]) -> list[str]:
     lines = []
     for m in metrics:
         for text in m.get("envelope_violations") or []:
-            lines.append(f"- {m.get('scenario')} / {m.get('observer')} / seed {m.get('seed')}: {text}")
+            lines.append(
+                f"- {m.get('scenario')} / {m.get('observer')} / seed {m.get('seed')}: {text}"
+            )
     return ["", "## Envelope violations", "", *lines] if lines else []
 
 
@@ -93,12 +99,15 @@ def write_report(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     sections = {"Figures": figures} if not isinstance(figures, Mapping) else figures
-    cutoffs = sorted({m["actuator_hf_cutoff_hz"] for m in metrics if m.get("actuator_hf_cutoff_hz") is not None})
+    cutoffs = sorted(
+        {m["actuator_hf_cutoff_hz"] for m in metrics if m.get("actuator_hf_cutoff_hz") is not None}
+    )
+    cutoff_text = ", ".join(f"{c:g}" for c in cutoffs) or _MISSING
     lines = [
         f"# {title}",
         "",
         f"{len(metrics)} flights. Definitions, frames and units: `docs/metrics.md`. "
-        f"Rotor HF RMS: rotor-speed commands high-passed at {', '.join(f'{c:g}' for c in cutoffs) or '–'} Hz. "
+        f"Rotor HF RMS: rotor-speed commands high-passed at {cutoff_text} Hz. "
         f"{_MISSING}: not available in that log.",
         "",
         *_table(metrics),
@@ -112,5 +121,7 @@ def write_report(
     report_md = out / "report.md"
     report_md.write_text("\n".join(lines).rstrip() + "\n", encoding="utf-8")
     metrics_json = out / "metrics.json"
-    metrics_json.write_text(json.dumps(list(metrics), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+    metrics_json.write_text(
+        json.dumps(list(metrics), indent=2, allow_nan=False) + "\n", encoding="utf-8"
+    )
     return report_md, metrics_json
