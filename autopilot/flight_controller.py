@@ -28,7 +28,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .config import ConfigError, VehicleParams
+from .config import ConfigError, VehicleParams, require
 from .control import backstepping, position
 from .control.allocation import Allocator
 from .control.backstepping import Backstepping
@@ -100,7 +100,7 @@ def _controller_specs(observers: dict) -> list[ParamSpec]:
     """``DOB_OBSERVER`` and ``DOB_BUMP_TAU`` from ``observers.yaml``."""
     path = observers.get("__file__", "<controller config>")
     names = list(REGISTRY)
-    default = observers.get("default", "cdobc")
+    default = require(observers, "default", path, str, "observers")
     if default not in REGISTRY:
         raise ConfigError(path, "default", f"unknown observer {default!r}; one of {names}")
     choice = ", ".join(f"{i} {name}" for i, name in enumerate(names))
@@ -149,13 +149,12 @@ class FlightController:
         self.vehicle = vehicle
         self.dt = dt
         observers = controller_config.get("observers", {})
-        self._sections = {name: _observer_section(observers, name) for name in REGISTRY}
         specs = (backstepping.param_specs(controller_config.get("backstepping", {}))
                  + position.param_specs(controller_config.get("position", {}))
                  + _controller_specs(observers))
         self._owner: dict[str, type[Observer]] = {}
         for cls in REGISTRY.values():
-            own = cls.param_specs(self._sections[cls.name])
+            own = cls.param_specs(_observer_section(observers, cls.name))
             specs += own
             for spec in own:
                 self._owner[spec.name] = cls

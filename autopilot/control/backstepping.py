@@ -95,11 +95,6 @@ class Backstepping:
         self._a5 = (v.ix - v.iy) / v.iz
         self.configure(params)
 
-    @staticmethod
-    def param_names() -> list[str]:
-        """Names of the parameters this law reads."""
-        return [_name(axis, k) for axis in AXES for k in (1, 2)]
-
     def configure(self, params: ParameterTable) -> None:
         """Read the gains (again, after a parameter change)."""
         self._gains = [(params.get(_name(axis, 1)), params.get(_name(axis, 2))) for axis in AXES]

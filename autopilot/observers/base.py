@@ -81,11 +81,6 @@ class Observer:
         """This observer's parameters, defaults from its section of ``observers.yaml``."""
         return []
 
-    @classmethod
-    def param_names(cls, section: dict) -> list[str]:
-        """Names of :meth:`param_specs`."""
-        return [spec.name for spec in cls.param_specs(section)]
-
     def reset(self) -> None:
         """Forget everything (on arming)."""
 
