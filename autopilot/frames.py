@@ -260,7 +260,8 @@ def euler_ned_frd_to_enu_flu(roll: float, pitch: float, yaw: float) -> tuple[flo
     return (roll, -pitch, wrap_pi(_HALF_PI - yaw))
 
 
-def quat_enu_flu_to_ned_frd(w: float, x: float, y: float, z: float) -> tuple[float, float, float, float]:
+def quat_enu_flu_to_ned_frd(w: float, x: float, y: float, z: float
+                            ) -> tuple[float, float, float, float]:
     """Paper attitude quaternion (ENU world, FLU body) -> MAVLink one (NED world, FRD body).
 
     ``q_ned_frd = q_T * q_enu_flu * q_B`` with ``q_T`` the half-turn about (1, 1, 0)/sqrt(2)
@@ -285,7 +286,8 @@ def quat_enu_flu_to_ned_frd(w: float, x: float, y: float, z: float) -> tuple[flo
     return (s * (w + z), s * (x + y), s * (x - y), s * (w - z))
 
 
-def quat_ned_frd_to_enu_flu(w: float, x: float, y: float, z: float) -> tuple[float, float, float, float]:
+def quat_ned_frd_to_enu_flu(w: float, x: float, y: float, z: float
+                            ) -> tuple[float, float, float, float]:
     """MAVLink attitude quaternion (NED world, FRD body) -> paper one (ENU world, FLU body).
 
     The inverse of :func:`quat_enu_flu_to_ned_frd`; both half-turns are their own inverses, so

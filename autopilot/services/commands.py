@@ -11,9 +11,9 @@ DO_SET_MODE (176)               p1 must carry MAV_MODE_FLAG_CUSTOM_MODE_ENABLED 
                                 bits are ignored, as PX4 does), p2 PX4 main mode, p3 sub mode
                                 (AUTO only; 0 for the others). What MAVSDK and QGroundControl send.
 NAV_TAKEOFF (22)                p7 altitude: AMSL in COMMAND_LONG (PX4's meaning; NaN = the
-                                vehicle's default); in COMMAND_INT z in its frame (GLOBAL(_INT) AMSL,
-                                GLOBAL_RELATIVE_ALT(_INT) above home). Must end above home. Yaw and
-                                position params are ignored: the vehicle climbs where it is.
+                                vehicle's default); in COMMAND_INT z in its frame (GLOBAL(_INT)
+                                AMSL, GLOBAL_RELATIVE_ALT(_INT) above home). Must end above home.
+                                Yaw and position params are ignored: it climbs where it is.
 NAV_LAND (21)                   Land where the vehicle is (position params ignored).
 NAV_RETURN_TO_LAUNCH (20)       Return home and land.
 MISSION_START (300)             p1 first item (integer); p2 (last item) is ignored: run to the end.
@@ -54,7 +54,8 @@ _M = mavlink
 _QUERIES = frozenset({_M.MAV_CMD_SET_MESSAGE_INTERVAL, _M.MAV_CMD_REQUEST_MESSAGE,
                       _M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES, _M.MAV_CMD_GET_HOME_POSITION})
 _AMSL_FRAMES = frozenset({_M.MAV_FRAME_GLOBAL, _M.MAV_FRAME_GLOBAL_INT})
-_RELATIVE_FRAMES = frozenset({_M.MAV_FRAME_GLOBAL_RELATIVE_ALT, _M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
+_RELATIVE_FRAMES = frozenset({_M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                              _M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
 _PARAMS = struct.Struct("<7d")
 _MAIN_MODES = frozenset(int(m) for m in MainMode)
 _AUTO_SUB_MODES = frozenset(int(m) for m in AutoSubMode)
@@ -138,7 +139,8 @@ class CommandService:
                                          float(msg.x), float(msg.y), msg.z), msg.frame, 0)
         else:
             cmd = _Command(msg.command, (msg.param1, msg.param2, msg.param3, msg.param4,
-                                         msg.param5, msg.param6, msg.param7), None, msg.confirmation)
+                                         msg.param5, msg.param6, msg.param7),
+                           None, msg.confirmation)
         sender = (msg.get_srcSystem(), msg.get_srcComponent())
         key = (*sender, cmd.command)
         # Compared as bytes: a repeat's NaN parameters must match too (NaN != NaN as floats).

@@ -17,7 +17,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.services.vehicle_api import AutoSubMode, MainMode, Vehicle
+from autopilot.services.vehicle_api import MainMode, Vehicle
 
 __all__ = ["Heartbeat", "px4_custom_mode", "base_mode", "system_status", "HEARTBEAT_PERIOD_S"]
 
@@ -46,7 +46,7 @@ def px4_custom_mode(main: int, sub: int) -> int:
 
     Examples
     --------
-    >>> hex(px4_custom_mode(MainMode.AUTO, AutoSubMode.MISSION))
+    >>> hex(px4_custom_mode(MainMode.AUTO, 4))      # AUTO.MISSION
     '0x4040000'
     """
     return (main & 0xFF) << 16 | (sub & 0xFF) << 24

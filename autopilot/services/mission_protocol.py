@@ -27,8 +27,9 @@ Set current
     MISSION_SET_CURRENT -> MISSION_CURRENT (the resulting current item, unchanged on failure,
     with the reason as STATUSTEXT); the command DO_SET_MISSION_CURRENT uses :meth:`set_current`.
 Mission types
-    Only MAV_MISSION_TYPE_MISSION (0) is stored. Fence and rally uploads get MAV_MISSION_UNSUPPORTED;
-    their downloads get MISSION_COUNT 0 (we have none, truthfully); clearing them is accepted.
+    Only MAV_MISSION_TYPE_MISSION (0) is stored. Fence and rally uploads get
+    MAV_MISSION_UNSUPPORTED; their downloads get MISSION_COUNT 0 (we have none, truthfully);
+    clearing them is accepted.
 Progress
     The navigator calls :meth:`on_current`, :meth:`on_reached` and :meth:`on_complete`; they send
     MISSION_CURRENT (with ``mission_state``) and MISSION_ITEM_REACHED. MISSION_CURRENT also
@@ -43,7 +44,8 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.navigation.mission import GLOBAL_FRAMES, MissionItem, MissionItemError, item_from_wire
+from autopilot.navigation.mission import (GLOBAL_FRAMES, MissionItem, MissionItemError,
+                                          item_from_wire)
 from autopilot.services.statustext import StatusText
 from autopilot.services.vehicle_api import AutoSubMode, MainMode, Vehicle
 
@@ -59,7 +61,7 @@ _IDLE, _RECEIVING, _SENDING = "idle", "receiving", "sending"
 
 
 def _int_scale(frame: int) -> float:
-    """Scale of MISSION_ITEM_INT's integer x/y: degE7, metres x 1e4 for local frames, 1 otherwise."""
+    """Scale of MISSION_ITEM_INT's integer x/y: degE7, metres x 1e4 for local frames, else 1."""
     if frame in GLOBAL_FRAMES:
         return 1e-7
     if frame == mavlink.MAV_FRAME_MISSION:
@@ -97,9 +99,9 @@ class MissionProtocol:
         Largest mission accepted.
     """
 
-    HANDLED = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM", "MISSION_REQUEST_LIST",
-                         "MISSION_REQUEST_INT", "MISSION_REQUEST", "MISSION_ACK", "MISSION_CLEAR_ALL",
-                         "MISSION_SET_CURRENT"})
+    HANDLED = frozenset({"MISSION_COUNT", "MISSION_ITEM_INT", "MISSION_ITEM",
+                         "MISSION_REQUEST_LIST", "MISSION_REQUEST_INT", "MISSION_REQUEST",
+                         "MISSION_ACK", "MISSION_CLEAR_ALL", "MISSION_SET_CURRENT"})
     """Message types :meth:`handle` takes."""
 
     def __init__(self, vehicle: Vehicle, send: Callable[[mavlink.MAVLink_message], None],
@@ -154,7 +156,8 @@ class MissionProtocol:
     # -- incoming messages ----------------------------------------------------------------------
     def handle(self, msg: mavlink.MAVLink_message, now_sim_us: int, now_wall_s: float) -> None:
         """Process one mission message addressed to us (the router checked the target ids)."""
-        self._handlers[msg.get_type()](msg, (msg.get_srcSystem(), msg.get_srcComponent()), now_wall_s)
+        sender = (msg.get_srcSystem(), msg.get_srcComponent())
+        self._handlers[msg.get_type()](msg, sender, now_wall_s)
 
     def poll(self, now_wall_s: float) -> None:
         """Re-request lost items and abandon stalled transfers."""
@@ -186,7 +189,8 @@ class MissionProtocol:
         if msg.count > self._max_items:
             self._state = _IDLE
             self._ack(partner, mavlink.MAV_MISSION_NO_SPACE)
-            self._text(mavlink.MAV_SEVERITY_WARNING, f"Mission of {msg.count} items: max {self._max_items}")
+            self._text(mavlink.MAV_SEVERITY_WARNING,
+                       f"Mission of {msg.count} items: max {self._max_items}")
             return
         # A new upload, or the same GCS restarting one (for example after losing our request).
         self._state, self._partner, self._count = _RECEIVING, partner, msg.count
@@ -239,7 +243,8 @@ class MissionProtocol:
 
     def _on_request_list(self, msg, partner, now):
         if msg.mission_type in _OTHER_TYPES:
-            self._send(mavlink.MAVLink_mission_count_message(partner[0], partner[1], 0, msg.mission_type))
+            self._send(mavlink.MAVLink_mission_count_message(partner[0], partner[1], 0,
+                                                             msg.mission_type))
             return
         if msg.mission_type != _TYPE_MISSION:
             self._ack(partner, mavlink.MAV_MISSION_UNSUPPORTED, msg.mission_type)
@@ -344,7 +349,7 @@ class MissionProtocol:
             self._send(self.mission_current_message())
 
     def mission_current_message(self) -> mavlink.MAVLink_mission_current_message:
-        """MISSION_CURRENT now: seq (``total`` once complete), total (UINT16_MAX: no mission), state."""
+        """MISSION_CURRENT now: seq (``total`` once complete), total (UINT16_MAX: none), state."""
         n = len(self._items)
         flying = (self._vehicle.main_mode == MainMode.AUTO
                   and self._vehicle.sub_mode == AutoSubMode.MISSION)
@@ -388,8 +393,10 @@ class MissionProtocol:
         self._ack(partner, mavlink.MAV_MISSION_ERROR)
         self._text(mavlink.MAV_SEVERITY_WARNING, "Mission transfer busy with another GCS")
 
-    def _ack(self, partner: tuple[int, int], result: int, mission_type: int = _TYPE_MISSION) -> None:
-        self._send(mavlink.MAVLink_mission_ack_message(partner[0], partner[1], result, mission_type))
+    def _ack(self, partner: tuple[int, int], result: int,
+             mission_type: int = _TYPE_MISSION) -> None:
+        self._send(mavlink.MAVLink_mission_ack_message(partner[0], partner[1], result,
+                                                       mission_type))
 
     def _request(self, seq: int, now: float) -> None:
         cls = (mavlink.MAVLink_mission_request_int_message if self._use_int

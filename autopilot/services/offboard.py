@@ -32,7 +32,6 @@ same reason, since setpoints stream at 20-50 Hz.
 from __future__ import annotations
 
 import math
-from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -167,14 +166,16 @@ class OffboardService:
                 pos, vel, acc = (_heading_to_ned(v, c, s) for v in (pos, vel, acc))
                 yaw = wrap_pi(heading + yaw)          # NaN stays NaN: hold heading
             pos = tuple(p + o for p, o in zip(state.pos_ned_m, pos))
-        return self._vehicle.position_target(msg.time_boot_ms, _mask_of(pos, vel, acc, yaw, yaw_rate),
+        return self._vehicle.position_target(msg.time_boot_ms,
+                                             _mask_of(pos, vel, acc, yaw, yaw_rate),
                                              pos, vel, acc, yaw, yaw_rate)
 
     def _attitude(self, msg) -> tuple[bool, str]:
         mask = msg.type_mask
         if mask & ~_KNOWN_ATTITUDE_BITS:
             raise _Refused(f"Setpoint refused: type_mask {mask} has unknown bits")
-        rates = _fields((msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate), _RATE_BITS, mask)
+        rates = _fields((msg.body_roll_rate, msg.body_pitch_rate, msg.body_yaw_rate),
+                        _RATE_BITS, mask)
         q = None
         if not mask & _ATTITUDE_BIT:
             if not all(math.isfinite(c) for c in msg.q):

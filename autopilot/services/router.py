@@ -109,7 +109,7 @@ class Router:
         handler(msg, now_sim_us, now_wall_s)
 
     def poll(self, now_sim_us: int, now_wall_s: float) -> None:
-        """Periodic work, once per control step: heartbeat, telemetry, parameter stream, timeouts."""
+        """Periodic work, once per control step: heartbeat, telemetry, param stream, timeouts."""
         self.heartbeat.poll(now_wall_s)
         self.telemetry.poll(now_sim_us)
         self.params.poll(now_wall_s)

@@ -63,9 +63,11 @@ FTP, terrain, global position targets)."""
 # and enabled always, healthy while it arrives. The control functions are present always and
 # enabled while armed. MAVSDK reads GPS for position health and PREARM_CHECK for "armable".
 _SENSORS = (_M.MAV_SYS_STATUS_SENSOR_3D_GYRO | _M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
-            | _M.MAV_SYS_STATUS_SENSOR_3D_MAG | _M.MAV_SYS_STATUS_SENSOR_GPS | _M.MAV_SYS_STATUS_AHRS)
+            | _M.MAV_SYS_STATUS_SENSOR_3D_MAG | _M.MAV_SYS_STATUS_SENSOR_GPS
+            | _M.MAV_SYS_STATUS_AHRS)
 _CONTROL = (_M.MAV_SYS_STATUS_SENSOR_ANGULAR_RATE_CONTROL
-            | _M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION | _M.MAV_SYS_STATUS_SENSOR_YAW_POSITION
+            | _M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION
+            | _M.MAV_SYS_STATUS_SENSOR_YAW_POSITION
             | _M.MAV_SYS_STATUS_SENSOR_Z_ALTITUDE_CONTROL
             | _M.MAV_SYS_STATUS_SENSOR_XY_POSITION_CONTROL | _M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS)
 _PREARM = _M.MAV_SYS_STATUS_PREARM_CHECK
@@ -137,7 +139,8 @@ class MessageBuilders:
         s = self._v.state()
         if s is None:
             return None
-        return _M.MAVLink_attitude_message(_ms(s.time_usec), *s.euler_ned_frd_rad, *s.rates_frd_rad_s)
+        return _M.MAVLink_attitude_message(_ms(s.time_usec), *s.euler_ned_frd_rad,
+                                           *s.rates_frd_rad_s)
 
     def attitude_quaternion(self, now_sim_us: int):
         """ATTITUDE_QUATERNION: q = (w, x, y, z) of FRD in NED; body rates, rad/s."""
@@ -211,7 +214,8 @@ class MessageBuilders:
 
     def extended_sys_state(self, now_sim_us: int):
         """EXTENDED_SYS_STATE: not a VTOL; the vehicle's landed state."""
-        return _M.MAVLink_extended_sys_state_message(_M.MAV_VTOL_STATE_UNDEFINED, self._v.landed_state)
+        return _M.MAVLink_extended_sys_state_message(_M.MAV_VTOL_STATE_UNDEFINED,
+                                                     self._v.landed_state)
 
     def home_position(self, now_sim_us: int):
         """HOME_POSITION: home is the local origin, so its local x, y, z are 0."""
@@ -229,7 +233,8 @@ class MessageBuilders:
     def dist_est(self, now_sim_us: int):
         """DEBUG_FLOAT_ARRAY 'DIST_EST' (array_id 2): [d_phi, d_theta, d_psi] estimates, N m."""
         data = [*self._v.dist_estimate(), *([0.0] * (_DEBUG_ARRAY_LEN - 3))]
-        return _M.MAVLink_debug_float_array_message(now_sim_us, _DIST_EST_NAME, _DIST_EST_ARRAY_ID, data)
+        return _M.MAVLink_debug_float_array_message(now_sim_us, _DIST_EST_NAME,
+                                                    _DIST_EST_ARRAY_ID, data)
 
     def actuator_output_status(self, now_sim_us: int):
         """ACTUATOR_OUTPUT_STATUS: commanded rotor speeds 1..4, rad/s."""
@@ -264,10 +269,12 @@ class Telemetry:
         ``{message id: interval}``, us; -1 (or absent): not streamed unless asked.
     """
 
-    def __init__(self, send: Callable[[mavlink.MAVLink_message], None], builders: dict[int, Builder],
+    def __init__(self, send: Callable[[mavlink.MAVLink_message], None],
+                 builders: dict[int, Builder],
                  default_intervals_us: dict[int, int] = DEFAULT_INTERVALS_US):
         self._send = send
-        self._streams = {i: _Stream(i, b, default_intervals_us.get(i, -1)) for i, b in builders.items()}
+        self._streams = {i: _Stream(i, b, default_intervals_us.get(i, -1))
+                         for i, b in builders.items()}
         self._active: list[_Stream] = [s for s in self._streams.values() if s.interval_us > 0]
         self._next_due_us = -math.inf      # first poll sends every stream
         self._floor_us = -math.inf
@@ -328,7 +335,8 @@ class Telemetry:
             if not (math.isfinite(param2) and param2 == int(param2) and 0 <= param2 <= 0xFFFF):
                 return _M.MAV_RESULT_DENIED, None
             asked = int(param2)
-            return _M.MAV_RESULT_ACCEPTED, _M.MAVLink_message_interval_message(asked, self.interval_us(asked))
+            reply = _M.MAVLink_message_interval_message(asked, self.interval_us(asked))
+            return _M.MAV_RESULT_ACCEPTED, reply
         stream = self._streams.get(msg_id)
         if stream is None:
             return _M.MAV_RESULT_DENIED, None

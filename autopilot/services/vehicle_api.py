@@ -165,7 +165,7 @@ class Vehicle(Protocol):
         """The reference of the latest control step, or ``None`` before the first step."""
 
     def dist_estimate(self) -> Vec3:
-        """Disturbance estimate ``(d_phi, d_theta, d_psi)``, N m, paper's axes (zeros without an observer)."""
+        """Disturbance estimate ``(d_phi, d_theta, d_psi)``, N m, paper's axes (0: no observer)."""
 
     def rotor_speed_cmd(self) -> tuple[float, float, float, float]:
         """Commanded rotor speeds 1..4 (paper's numbering), rad/s; zeros while disarmed."""
@@ -174,13 +174,13 @@ class Vehicle(Protocol):
         """Arm. ``force`` skips the pre-arm checks (MAV_CMD_COMPONENT_ARM_DISARM p2 = 21196)."""
 
     def disarm(self, force: bool) -> tuple[bool, str]:
-        """Disarm. Without ``force`` the vehicle may refuse while in the air; with it, it must not."""
+        """Disarm. Without ``force`` the vehicle may refuse in the air; with it, it must not."""
 
     def set_mode(self, main: int, sub: int) -> tuple[bool, str]:
-        """Switch to PX4 mode ``(main, sub)``; the numbers are known modes (checked by the caller)."""
+        """Switch to PX4 mode ``(main, sub)``, a known mode (the caller checked the numbers)."""
 
     def takeoff(self, alt_m: float | None) -> tuple[bool, str]:
-        """Take off to ``alt_m`` above home, m (``None``: the vehicle's default takeoff altitude)."""
+        """Take off to ``alt_m`` above home, m (``None``: the vehicle's default altitude)."""
 
     def land(self) -> tuple[bool, str]:
         """Land at the current horizontal position."""
@@ -196,13 +196,14 @@ class Vehicle(Protocol):
         """
 
     def start_mission(self, first_seq: int) -> tuple[bool, str]:
-        """Fly the mission from item ``first_seq`` (AUTO/MISSION); ``0 <= first_seq < len(items)``."""
+        """Fly the mission from item ``first_seq`` (AUTO.MISSION); ``0 <= first_seq < n``."""
 
     def set_current_mission_item(self, seq: int) -> tuple[bool, str]:
         """Make ``seq`` the current item (fly there next if the mission is running)."""
 
-    def position_target(self, time_boot_ms: int, type_mask: int, pos_ned_m: Vec3, vel_ned_m_s: Vec3,
-                        acc_ned_m_s2: Vec3, yaw_rad: float, yaw_rate_rad_s: float) -> tuple[bool, str]:
+    def position_target(self, time_boot_ms: int, type_mask: int, pos_ned_m: Vec3,
+                        vel_ned_m_s: Vec3, acc_ned_m_s2: Vec3, yaw_rad: float,
+                        yaw_rate_rad_s: float) -> tuple[bool, str]:
         """An offboard position/velocity/acceleration setpoint, already in LOCAL_NED about home.
 
         Parameters
