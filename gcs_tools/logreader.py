@@ -102,7 +102,8 @@ class LogStream:
     Attributes
     ----------
     complete : bool
-        After iteration: the file ended with its footer (the recorder finished).
+        After iteration: the file ended with its footer and closing magic (the
+        recorder finished).
     bytes_read, bytes_total : int
         After iteration: bytes of the file that were read successfully, and its size.
     metadata : dict of str to dict
@@ -141,11 +142,15 @@ class LogStream:
         except (McapError, StopIteration, ValueError, EOFError) as exc:
             raise LogError(f"{self.path}: not an MCAP file ({exc or 'empty'})") from None
         del first  # the header: nothing in it that we need
+        footer_seen = False
         while True:
             try:
                 record = next(records)
             except StopIteration:
-                break
+                # The stream reader stops after the footer and the closing magic.
+                self.complete = footer_seen
+                self.bytes_read = f.tell()
+                return
             except Exception:
                 # A killed recorder leaves a partial record at the end (short read,
                 # a chunk that will not decompress or parse). Everything before it
@@ -164,7 +169,7 @@ class LogStream:
             elif isinstance(record, Metadata):
                 self.metadata[record.name] = dict(record.metadata)
             elif isinstance(record, Footer):
-                self.complete = True
+                footer_seen = True
 
     def _schema(self, record: Schema) -> dict:
         if record.encoding != SCHEMA_ENCODING:

@@ -31,6 +31,7 @@ from autopilot import frames
 from gcs_tools.logreader import LogError, Table, debug_array
 
 __all__ = [
+    "MESSAGES",
     "MissingSignalError",
     "Signal",
     "truth_attitude",
@@ -43,6 +44,16 @@ __all__ = [
     "true_rotor_speeds",
     "interpolate",
 ]
+
+#: The message types every signal here comes from: ``read_log(path, names=MESSAGES)``
+#: skips decoding the rest (the 1 kHz HIL traffic is most of a log).
+MESSAGES = (
+    "SIM_STATE",
+    "ATTITUDE_TARGET",
+    "POSITION_TARGET_LOCAL_NED",
+    "DEBUG_FLOAT_ARRAY",
+    "ACTUATOR_OUTPUT_STATUS",
+)
 
 _TRUTH_DIST = slice(0, 3)
 _TRUTH_OMEGA = slice(4, 8)
