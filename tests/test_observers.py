@@ -208,3 +208,35 @@ def test_discretise_mixes_holds_per_input():
         integ.advance((ramp(0.1 * k), 3.0))
         x_true = (0.1 * (k + 1)) ** 2 + 3.0 * 0.1 * (k + 1)
         assert integ.output((ramp(0.1 * (k + 1)), 0.0))[0] == pytest.approx(x_true, rel=1e-12)
+
+
+def _ude_loop_phase_margin(vehicle, extra_delay_steps=0):
+    """Phase margin (deg) of eq. (19)'s loop on 1/(I s^2 (T_rot s + 1)), sampled with a ZOH.
+
+    The loop is broken at the torque command; the law sees y and y_dot of the sampled plant.
+    """
+    from scipy.signal import cont2discrete
+
+    inertia, t_rot = vehicle.ix, vehicle.t_rot
+    k, t, lam = 4.0, 0.001, 2.0
+    a = np.array([[-1 / t_rot, 0, 0], [1 / inertia, 0, 0], [0, 1, 0]])  # torque, y_dot, y
+    b = np.array([[1 / t_rot], [0], [0]])
+    c = np.array([[0, 0, 1], [0, 1, 0]])
+    ad, bd, cd, _, _ = cont2discrete((a, b, c, np.zeros((2, 1))), DT, "zoh")
+    w = np.linspace(50.0, 400.0, 35001)
+    z = np.exp(1j * w * DT)
+    resolvent = z[:, None, None] * np.eye(3) - ad
+    p_y, p_yd = np.einsum("ij,njk->nik", cd, np.linalg.solve(resolvent, bd))[:, :, 0].T
+    integral = DT * z / (z - 1)            # backward rectangle, as in udebc.py
+    loop = inertia * ((k + 1 / t + k / t * integral) * (lam * p_y + p_yd) + lam * p_yd)
+    loop = loop * z ** -extra_delay_steps
+    i = np.nonzero(np.abs(loop) < 1.0)[0][0]
+    return w[i], (np.degrees(np.angle(loop[i])) + 360.0) % 360.0 - 180.0
+
+
+def test_ude_loop_margin_is_thin(vehicle):
+    # NOTES: with T = dt the UDE is barely damped and one sample more makes it unstable.
+    crossover, margin = _ude_loop_phase_margin(vehicle)
+    assert crossover == pytest.approx(141.0, abs=1.0)      # about 22 Hz
+    assert 1.0 < margin < 2.5
+    assert _ude_loop_phase_margin(vehicle, extra_delay_steps=1)[1] < 0.0
