@@ -1,4 +1,5 @@
 """Router: addressing rules, dispatch to every service, periodic work in the right clocks."""
+import random
 from collections import Counter
 
 import pytest
@@ -98,3 +99,41 @@ def test_navigator_progress_goes_through_router_mission(setup):
     wire, _, router = setup
     router.mission.on_reached(0)                                 # no mission: ignored
     assert wire.types() == []
+
+
+def _random_message(cls, rng):
+    """A ``cls`` message with random field values: any integer in range, odd floats, junk text."""
+    odd = [0.0, -0.0, 1.0, -1.0, 21196.0, 1e30, -1e30, float("nan"), float("inf"), float("-inf")]
+    args = []
+    for name, ftype, length in zip(cls.fieldnames, cls.fieldtypes,
+                                   [cls.array_lengths[cls.ordered_fieldnames.index(n)]
+                                    for n in cls.fieldnames]):
+        if name == "target_system":
+            value = rng.choice([0, AP_SYS])
+        elif name == "target_component":
+            value = rng.choice([0, AP_COMP])
+        elif ftype == "char":
+            value = bytes(rng.randrange(32, 127) for _ in range(rng.randrange(length + 1)))
+        elif ftype == "float":
+            pick = lambda: rng.choice(odd) if rng.random() < 0.5 else rng.uniform(-1e4, 1e4)  # noqa: E731
+            value = [pick() for _ in range(length)] if length else pick()
+        else:
+            bits = int(ftype.strip("uint_t") or 8)
+            lo, hi = (0, 2**bits - 1) if ftype.startswith("u") else (-2**(bits - 1), 2**(bits - 1) - 1)
+            pick = lambda: rng.choice([lo, hi, 0, 1, rng.randint(lo, hi)])  # noqa: E731
+            value = [pick() for _ in range(length)] if length else pick()
+        args.append(value)
+    return cls(*args)
+
+
+def test_random_field_values_never_crash_a_service(setup):
+    wire, vehicle, router = setup
+    rng = random.Random(7)
+    kinds = sorted(router.params.HANDLED | router.mission.HANDLED | router.commands.HANDLED
+                   | router.offboard.HANDLED)
+    classes = [M.mavlink_map[getattr(M, "MAVLINK_MSG_ID_" + kind)] for kind in kinds]
+    for k in range(3000):
+        cls = classes[k % len(classes)]
+        router.handle(wire.from_gcs(_random_message(cls, rng)), k * 1000, k * 0.01)
+        router.poll(k * 1000, k * 0.01)
+    assert wire.sent                              # it answered, and nothing raised
