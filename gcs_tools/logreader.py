@@ -249,6 +249,50 @@ class FlightLog:
             raise LogError(f"{self.path} has no link {link!r} (it has {sorted(self.tables)})")
         return self.tables[link]
 
+    def merged_tables(self) -> dict[str, Table]:
+        """The tables of all links together, relayed copies dropped.
+
+        A log of both links (``autopilot --log``) has the truth on the HIL link and
+        the references and estimates on the GCS link, and a message relayed from one
+        link to the other appears on both. Here every message type gets one table:
+        the rows of all links in time order, less the rows of a later link (in order
+        of appearance) that repeat a row of an earlier one (same log time, same
+        fields).
+
+        Returns
+        -------
+        dict of str to Table
+        """
+        by_name: dict[str, list[Table]] = {}
+        for tables in self.tables.values():
+            for name, table in tables.items():
+                by_name.setdefault(name, []).append(table)
+        return {name: _merge(tables) for name, tables in by_name.items()}
+
+
+def _row_keys(table: Table) -> list[tuple]:
+    columns = [c for name, c in table.items() if name != "wall_time_s"]
+    # Bytes for numbers, so that NaN equals NaN; strings as they are (widths differ).
+    return [
+        tuple(str(c[i]) if c.dtype.kind == "U" else c[i].tobytes() for c in columns)
+        for i in range(len(table["t_s"]))
+    ]
+
+
+def _merge(tables: list[Table]) -> Table:
+    if len(tables) == 1:
+        return tables[0]
+    seen: set[tuple] = set()
+    parts = []
+    for table in tables:
+        keys = _row_keys(table)
+        keep = np.array([k not in seen for k in keys], dtype=bool)
+        seen.update(keys)
+        parts.append({name: column[keep] for name, column in table.items()})
+    merged = {name: np.concatenate([p[name] for p in parts]) for name in parts[0]}
+    order = np.argsort(merged["t_s"], kind="stable")
+    return {name: column[order] for name, column in merged.items()}
+
 
 def read_log(path: str | os.PathLike, names: Iterable[str] | None = None) -> FlightLog:
     """Read a recorder log into column tables.

@@ -2,7 +2,8 @@
 
 import numpy as np
 import pytest
-from mavlink_samples import sample_messages
+from mavlink_samples import parsed, sample_messages
+from pymavlink.dialects.v20 import common as mavlink
 
 from gcs_tools.logreader import LogError, debug_array, read_log
 from gcs_tools.recorder import Recorder
@@ -59,6 +60,25 @@ def test_a_file_cut_anywhere_reads_up_to_the_cut(finished, tmp_path):
         counts.append(sum(len(t["t_s"]) for t in log.tables.get("hil", {}).values()))
     assert counts == sorted(counts) and counts[-1] == 400 + 80 + 20 + 20 + 1
     assert counts[len(counts) // 2] > 0
+
+
+def test_merged_tables_join_links_and_drop_relayed_copies(tmp_path):
+    truth = [m for m in sample_messages(200) if m.get_type() in ("SIM_STATE", "DEBUG_FLOAT_ARRAY")]
+    estimate = parsed(
+        mavlink.MAVLink_debug_float_array_message(10_000, b"DIST_EST", 2, [1e-5] * 3 + [0.0] * 55)
+    )
+    with Recorder(tmp_path / "both.mcap") as rec:
+        for k, msg in enumerate(truth):
+            t_ns = (k // 2) * 20_000_000
+            rec.record(msg, "hil", log_time_ns=t_ns)
+            rec.record(msg, "gcs", log_time_ns=t_ns)  # relayed: the same message again
+        rec.record(estimate, "gcs")
+    merged = read_log(tmp_path / "both.mcap").merged_tables()
+    assert len(merged["SIM_STATE"]["t_s"]) == 10  # not 20
+    names = merged["DEBUG_FLOAT_ARRAY"]["name"]
+    assert list(names).count("TRUTH") == 10 and list(names).count("DIST_EST") == 1
+    assert np.all(np.diff(merged["DEBUG_FLOAT_ARRAY"]["t_s"]) >= 0)
+    assert debug_array(merged, "DIST_EST")[0][0] == 0.01
 
 
 @pytest.mark.parametrize("content", [b"", b"not an mcap file at all", b"\x89MCAP0\r\n"])

@@ -79,7 +79,9 @@ def attitude_errors(
     Parameters
     ----------
     tables : dict of str to Table
-        One link's tables (:meth:`gcs_tools.logreader.FlightLog.tables_for`).
+        The flight's tables: :meth:`~gcs_tools.logreader.FlightLog.merged_tables`
+        for a log of both links, :meth:`~gcs_tools.logreader.FlightLog.tables_for`
+        for one link that carries every signal.
     window_s : (float, float), optional
         Only samples in this simulation-time window, s.
 
@@ -296,7 +298,7 @@ def flight_metrics(
     Parameters
     ----------
     tables : dict of str to Table
-        One link's tables (the GCS link carries every signal used).
+        The flight's tables (see :func:`attitude_errors`).
     scenario, observer : str
         Copied into the result.
     seed : int or None

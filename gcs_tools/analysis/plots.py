@@ -1,8 +1,8 @@
 """The paper's figures from one flight log or several (one line per observer).
 
-Each function takes ``{label: tables}`` (tables of one link, from
-:meth:`gcs_tools.logreader.FlightLog.tables_for`) and an output directory, writes one
-PNG and returns its path. Matplotlib is imported when a figure is drawn, through its
+Each function takes ``{label: tables}`` (each flight's tables, from
+:meth:`gcs_tools.logreader.FlightLog.merged_tables` or ``tables_for``) and an output
+directory, writes one PNG and returns its path. Matplotlib is imported when a figure is drawn, through its
 object API on the Agg canvas (no pyplot, no global backend switch), so the rest of
 ``gcs_tools`` works without it.
 
@@ -76,6 +76,11 @@ def _series(logs: Logs, get: Callable[[dict[str, Table]], fd.Signal]) -> dict[st
     return out
 
 
+def _clip(sig: fd.Signal, window_s: tuple[float, float]) -> fd.Signal:
+    inside = (sig.t_s >= window_s[0]) & (sig.t_s <= window_s[1])
+    return fd.Signal(sig.t_s[inside], sig.values[inside])
+
+
 def _first(series: dict[str, fd.Signal]) -> fd.Signal | None:
     return next(iter(series.values()), None)
 
@@ -99,6 +104,10 @@ def _time_plot(
     series = _series(logs, get)
     _require(series, title.lower())
     ref = _first(_series(logs, reference)) if reference else None
+    if window_s is not None:
+        # Drop what is outside, so that the y axis scales to what is shown.
+        series = {label: _clip(sig, window_s) for label, sig in series.items()}
+        ref = None if ref is None else _clip(ref, window_s)
     fig, axes = _figure(len(rows))
     for ax, (column, ylabel, scale) in zip(axes, rows):
         for label, sig in series.items():
@@ -107,8 +116,6 @@ def _time_plot(
             ax.plot(ref.t_s, ref.values[:, column] * scale, **_REFERENCE_STYLE)
         ax.set_ylabel(ylabel)
         ax.grid(True, alpha=0.3)
-        if window_s is not None:
-            ax.set_xlim(*window_s)
     axes[-1].set_xlabel(_TIME_LABEL)
     axes[0].legend(loc="upper right", fontsize="small", ncols=min(4, len(series) + 1))
     fig.suptitle(title)
