@@ -114,7 +114,8 @@ def _controller_specs(observers: dict) -> list[ParamSpec]:
 
 
 def _observer_section(observers: dict, name: str) -> dict:
-    return dict(observers.get(name) or {}, __file__=observers.get("__file__", "<controller config>"))
+    path = observers.get("__file__", "<controller config>")
+    return dict(observers.get(name) or {}, __file__=path)
 
 
 class FlightController:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Iterable
+from collections.abc import Callable, Iterable
 
 from .config import ConfigError, require
 
@@ -73,7 +73,8 @@ class ParamSpec:
             raise ValueError(f"{self.name}: min {self.min} above max {self.max}")
         # A default outside its own range is a configuration mistake; say which value.
         if not self.min <= self.default <= self.max:
-            raise ValueError(f"{self.name}: default {self.default} outside [{self.min}, {self.max}]")
+            raise ValueError(
+                f"{self.name}: default {self.default} outside [{self.min}, {self.max}]")
 
     def check(self, value) -> float | int:
         """Return ``value`` converted to this parameter's type, or raise :class:`ParamError`."""

@@ -29,7 +29,7 @@ def law(vehicle):
 
 def _settling_time(t, y, target, band, start):
     """Time after ``start`` from which ``|y - target| <= band`` for good (s)."""
-    k0 = int(round(start / DT))
+    k0 = round(start / DT)
     outside = np.nonzero(np.abs(y[k0:] - target) > band)[0]
     return 0.0 if len(outside) == 0 else t[k0 + outside[-1] + 1] - start
 

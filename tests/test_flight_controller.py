@@ -46,7 +46,7 @@ def _wobble(t):
 
 def _fly_and_act(ctrl, duration, at, action, setpoint=_wobble, dist=DIST):
     """Fly with the harness and call ``action(ctrl)`` just before the step at time ``at``."""
-    k_act = int(round(at / 0.001))
+    k_act = round(at / 0.001)
     step = [0]
 
     def sp(t):
@@ -110,7 +110,7 @@ def test_switching_in_flight_is_bumpless(old, new, vehicle, config):
 
 def test_switching_to_none_fades_out(vehicle, config):
     ctrl = _controller(vehicle, config, "cdobc")
-    run, k = _fly_and_act(ctrl, 4.0, 2.0, lambda c: c.set_observer("none"))
+    run, _ = _fly_and_act(ctrl, 4.0, 2.0, lambda c: c.set_observer("none"))
     reference = fly(_wobble, 4.0, controller=_controller(vehicle, config, "none"),
                     dist=lambda t: DIST)
     # Ten time constants later the fade is gone and the roll error is backstepping's alone.

@@ -127,7 +127,7 @@ def test_discrete_estimate_follows_the_continuous_design(name, vehicle, params):
     # A roll torque step from t = 1 s; the estimate at step k has seen it for (k - 1000) dt.
     d, t_on = 1e-4, 1.0
     run = fly(HOLD, 1.25, observer=name, dist=lambda t: (d if t >= t_on else 0.0, 0.0, 0.0, 0.0))
-    k0 = int(round(t_on / DT))
+    k0 = round(t_on / DT)
     est = run.dist_est[k0:, 0]
     elapsed = np.arange(len(est)) * DT
     grid = np.linspace(0.0, elapsed[-1], 50001)

@@ -20,7 +20,8 @@ ZERO = (0.0, 0.0, 0.0)
 
 @pytest.fixture
 def loop():
-    return PositionController(ParameterTable(position.param_specs(load_controller()["position"])), G)
+    specs = position.param_specs(load_controller()["position"])
+    return PositionController(ParameterTable(specs), G)
 
 
 def test_positive_x_error_pitches_forward(loop):
@@ -69,8 +70,8 @@ def test_position_steps_go_the_right_way_and_settle():
     for axis in (0, 1):
         goal = [0.0, 0.0, 1.0]
         goal[axis] = 1.0
-        run = fly(lambda t: Setpoint(pos_m=tuple(goal) if t >= 0.5 else (0.0, 0.0, 1.0)), 5.0,
-                  observer="none")
+        run = fly(lambda t, goal=tuple(goal): Setpoint(pos_m=goal if t >= 0.5 else (0.0, 0.0, 1.0)),
+                  5.0, observer="none")
         p = run.state[:, axis]
         assert p[-1] == pytest.approx(1.0, abs=0.01)
         assert p.min() > -1e-3 and p.max() < 1.02

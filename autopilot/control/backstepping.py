@@ -41,7 +41,7 @@ def _name(axis: str, k: int) -> str:
 
 
 def param_specs(section: dict) -> list[ParamSpec]:
-    """Parameters ``BS_<axis>_A1`` and ``BS_<axis>_A2`` (Table A2) from the ``backstepping`` YAML."""
+    """Parameters ``BS_<axis>_A1``, ``BS_<axis>_A2`` (Table A2) from the ``backstepping`` YAML."""
     path = section.get("__file__", "<controller config>")
     return [spec_from_config(section.get(axis, {}), f"alpha{k}", path, f"backstepping.{axis}",
                              name=_name(axis, k), min=0.01, max=100.0, source="Table A2",

@@ -2,8 +2,8 @@
 
 As implemented (ENU, ``p`` in x, y; setpoint feed-forward ``v_ff``, ``a_ff`` added):
 
-    v_d  = K_p (p_d - p) + v_ff                                    (26, plus velocity feed-forward)
-    a_p  = K_v (v_d - p_dot) + a_ff                                (25, plus acceleration feed-forward)
+    v_d  = K_p (p_d - p) + v_ff            (26, plus velocity feed-forward)
+    a_p  = K_v (v_d - p_dot) + a_ff        (25, plus acceleration feed-forward)
     phi_d   = cos(theta) cos(phi) / g (sin(psi) a_x - cos(psi) a_y)        (24)
     theta_d = cos(theta) cos(phi) / g (cos(psi) a_x + sin(psi) a_y)        (24)
 

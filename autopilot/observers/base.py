@@ -20,11 +20,42 @@ from __future__ import annotations
 from typing import ClassVar
 
 from ..config import VehicleParams
-from ..parameters import ParamSpec, ParameterTable
+from ..parameters import ParamSpec, ParameterTable, spec_from_config
 
-__all__ = ["AttitudeSignals", "Observer", "NoObserver", "REGISTRY", "ZERO3"]
+__all__ = ["AttitudeSignals", "Observer", "NoObserver", "REGISTRY", "ZERO3", "AXES", "axis_param",
+           "axis_specs"]
 
 ZERO3 = (0.0, 0.0, 0.0)
+AXES = ("phi", "theta", "psi")
+_TAGS = {"phi": "PHI", "theta": "THE", "psi": "PSI"}
+
+
+def axis_param(prefix: str, axis: str, suffix: str) -> str:
+    """Name of a per-axis parameter: ``axis_param("EID", "theta", "L1") == "EID_THE_L1"``."""
+    return f"{prefix}_{_TAGS[axis]}_{suffix}"
+
+
+def axis_specs(section: dict, observer: str, prefix: str, fields, source: str) -> list[ParamSpec]:
+    """Per-axis parameters ``<prefix>_<AXIS>_<suffix>`` with defaults ``section[axis][key]``.
+
+    Parameters
+    ----------
+    section : dict
+        The observer's section of ``observers.yaml`` (with the file's ``__file__``).
+    observer : str
+        Registry name, for error messages.
+    prefix : str
+        Parameter name prefix (``EID``).
+    fields : sequence of (suffix, key, min, max, description)
+        One entry per parameter of an axis.
+    source : str
+        The paper's table.
+    """
+    path = section.get("__file__", "<controller config>")
+    return [spec_from_config(section.get(axis, {}), key, path, f"observers.{observer}.{axis}",
+                             name=axis_param(prefix, axis, suffix), min=low, max=high,
+                             description=f"{text} ({axis})", source=source)
+            for axis in AXES for suffix, key, low, high, text in fields]
 
 
 class AttitudeSignals:

@@ -1,4 +1,4 @@
-"""Equivalent-input-disturbance observer (EIDBC), section 2.2.3, eqs (13) to (15), (A2)-(A4), Table A5.
+"""Equivalent-input-disturbance observer (EIDBC), 2.2.3, eqs (13) to (15), (A2) to (A4), Table A5.
 
 Per axis, the nominal plant in controllable canonical form (eqs A2 to A4):
 
@@ -29,7 +29,8 @@ Sign convention: ``d_tilde`` estimates ``d`` of eq. (2), N m; ``U_corr = U_bs - 
 from __future__ import annotations
 
 from ..parameters import ParamSpec, spec_from_config
-from .linear import LinearObserver, axis_param, axis_specs
+from .base import axis_param, axis_specs
+from .linear import LinearObserver
 
 __all__ = ["Eidbc"]
 
@@ -59,7 +60,8 @@ class Eidbc(LinearObserver):
         l2 = params.get(axis_param("EID", axis, "L2"))
         te = params.get("EID_TE")
         c = 1.0 / inertia
-        # x_hat' = (A_n - L C_n) x_hat + B_n u + L y ;  d_tilde' = T_e (L_1 (y - c x_hat_2) - d_tilde)
+        # x_hat' = (A_n - L C_n) x_hat + B_n u + L y
+        # d_tilde' = T_e (L_1 (y - c x_hat_2) - d_tilde)
         a = [[0.0, -l1 * c, 0.0],
              [1.0, -l2 * c, 0.0],
              [0.0, -te * l1 * c, -te]]

@@ -17,46 +17,15 @@ relies on it.
 """
 from __future__ import annotations
 
-from ..parameters import ParamError, ParamSpec, spec_from_config
-from .base import ZERO3, AttitudeSignals, Observer
+from ..parameters import ParamError
+from .base import AXES, ZERO3, AttitudeSignals, Observer
 from .discrete import discretise
 
-__all__ = ["LinearObserver", "AXES", "axis_param", "axis_specs"]
-
-AXES = ("phi", "theta", "psi")
-_TAGS = {"phi": "PHI", "theta": "THE", "psi": "PSI"}
+__all__ = ["LinearObserver", "INPUTS", "HOLDS"]
 
 # Input order of every design's B and D columns, and how each input varies within a step.
 INPUTS = ("y", "y_dot", "u_applied")
 HOLDS = ("foh", "foh", "zoh")
-
-
-def axis_param(prefix: str, axis: str, suffix: str) -> str:
-    """Name of a per-axis parameter: ``axis_param("EID", "theta", "L1") == "EID_THE_L1"``."""
-    return f"{prefix}_{_TAGS[axis]}_{suffix}"
-
-
-def axis_specs(section: dict, observer: str, prefix: str, fields, source: str) -> list[ParamSpec]:
-    """Per-axis parameters ``<prefix>_<AXIS>_<suffix>`` with defaults ``section[axis][key]``.
-
-    Parameters
-    ----------
-    section : dict
-        The observer's section of ``observers.yaml`` (with the file's ``__file__``).
-    observer : str
-        Registry name, for error messages.
-    prefix : str
-        Parameter name prefix (``EID``).
-    fields : sequence of (suffix, key, min, max, description)
-        One entry per parameter of an axis.
-    source : str
-        The paper's table.
-    """
-    path = section.get("__file__", "<controller config>")
-    return [spec_from_config(section.get(axis, {}), key, path, f"observers.{observer}.{axis}",
-                             name=axis_param(prefix, axis, suffix), min=low, max=high,
-                             description=f"{text} ({axis})", source=source)
-            for axis in AXES for suffix, key, low, high, text in fields]
 
 
 class LinearObserver(Observer):
@@ -70,7 +39,7 @@ class LinearObserver(Observer):
         systems = []
         for axis, inertia in zip(AXES, (vehicle.ix, vehicle.iy, vehicle.iz)):
             a, b, c, d = self.design(params, axis, inertia)
-            if d[0][2] != 0.0:
+            if d[0][INPUTS.index("u_applied")] != 0.0:
                 raise ValueError(f"{self.name}: the design must not feed the torque through")
             system = discretise(a, b, c, d, dt, HOLDS)
             if not system.spectral_radius < 1.0:

@@ -22,7 +22,8 @@ Sign convention: ``d_hat`` estimates ``d`` of eq. (2), N m; ``U_corr = U_bs - d_
 from __future__ import annotations
 
 from ..parameters import ParamSpec
-from .linear import LinearObserver, axis_param, axis_specs
+from .base import axis_param, axis_specs
+from .linear import LinearObserver
 
 __all__ = ["Tddobc"]
 

@@ -36,8 +36,7 @@ The integral uses the backward rectangle (this step's ``e_s`` included), which a
 from __future__ import annotations
 
 from ..parameters import ParamSpec
-from .base import AttitudeSignals, Observer
-from .linear import AXES, axis_param, axis_specs
+from .base import AXES, AttitudeSignals, Observer, axis_param, axis_specs
 
 __all__ = ["Udebc"]
 
