@@ -391,7 +391,7 @@ class MissionProtocol:
 
     def _busy(self, partner: tuple[int, int]) -> None:
         self._ack(partner, mavlink.MAV_MISSION_ERROR)
-        self._text(mavlink.MAV_SEVERITY_WARNING, "Mission transfer busy with another GCS")
+        self._text(mavlink.MAV_SEVERITY_WARNING, "Mission transfer already in progress")
 
     def _ack(self, partner: tuple[int, int], result: int,
              mission_type: int = _TYPE_MISSION) -> None:

@@ -192,7 +192,9 @@ class Vehicle(Protocol):
         """Replace the mission (an empty sequence clears it). Refusing keeps the old one.
 
         Items are validated and converted to local ENU about :attr:`home`
-        (:mod:`autopilot.navigation.mission`); ``items[k].seq == k``.
+        (:mod:`autopilot.navigation.mission`); ``items[k].seq == k``. Once accepted, item 0 is
+        current. Progress is reported back through the mission service's ``on_current``,
+        ``on_reached`` and ``on_complete`` (``Router.mission``).
         """
 
     def start_mission(self, first_seq: int) -> tuple[bool, str]:
