@@ -31,6 +31,7 @@ class Flight:
     altitude_dip_m: float | None = None  # truth z at the middle of the flight (a crash)
     with_estimate: bool = True
     position_mask: int = 0  # POSITION_TARGET_LOCAL_NED type_mask (1 X, 2 Y, 4 Z ignore)
+    armed_at_s: float = 0.0  # rotor commands are zero before
 
 
 def reference_attitude(t):
@@ -135,6 +136,8 @@ def write_flight(path, flight: Flight, metadata=None):
         omega = (
             HOVER_RAD_S + slow_a * np.sin(2 * np.pi * slow_f * t) + a * np.sin(2 * np.pi * f * t)
         )
+        if t < flight.armed_at_s:
+            omega = 0.0  # disarmed: rotors commanded zero
         events.append(
             (
                 t,

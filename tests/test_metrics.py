@@ -88,6 +88,13 @@ def test_sine_below_cutoff_is_rejected_above_is_kept(tmp_path):
     )
 
 
+def test_window_starts_at_arming_and_keeps_the_arming_step_out(tmp_path):
+    metrics = metrics_of(tmp_path, armed_at_s=1.5, rotor_sine=(20.0, 30.0))
+    assert metrics["window_s"][0] == pytest.approx(1.5)
+    # A step of 1500 rad/s at arming would swamp the 20 rad/s sine if it were filtered.
+    assert metrics["actuator_hf_rms"] == pytest.approx(20.0 / math.sqrt(2.0), rel=0.005)
+
+
 def test_crash_fails_the_envelope(tmp_path):
     metrics = metrics_of(tmp_path, altitude_dip_m=-1.0)
     assert metrics["completed"] is False

@@ -3,13 +3,14 @@
 Definitions, units and the reasons for each choice are in ``docs/metrics.md``. In
 short: every tracking error is evaluated at the truth's sample times (50 Hz), with
 the reference linearly interpolated onto them, inside the analysis window (by
-default the span where the autopilot published references). A metric whose signals
-are missing from the log is ``None``.
+default from arming to the end of the flight, where references exist). A metric
+whose signals are missing from the log is ``None``.
 
 Example
 -------
+>>> from gcs_tools.analysis.flight_data import MESSAGES         # doctest: +SKIP
 >>> from gcs_tools.logreader import read_log                    # doctest: +SKIP
->>> tables = read_log("flight.mcap").tables_for("gcs")            # doctest: +SKIP
+>>> tables = read_log("flight.mcap", names=MESSAGES).merged_tables()  # doctest: +SKIP
 >>> flight_metrics(tables, scenario="attitude", observer="cdobc",
 ...                seed=1, completed=True)["rms_attitude_error_deg"]  # doctest: +SKIP
 {'roll': 0.41, 'pitch': 0.39, 'yaw': 0.12}
@@ -36,7 +37,7 @@ __all__ = [
     "estimate_errors",
     "actuator_hf_rms",
     "envelope_violations",
-    "reference_window",
+    "analysis_window",
 ]
 
 #: Choices behind the metrics (docs/metrics.md says why each value).
@@ -152,10 +153,12 @@ def actuator_hf_rms(
 ) -> tuple[float, list[float]]:
     """RMS of the high-passed rotor-speed commands, rad/s.
 
-    The commands are resampled onto a uniform grid at their median interval (a lost
-    UDP packet must not bend the filter), high-passed with a zero-phase Butterworth
-    (``sosfiltfilt``: the -6 dB point is at ``cutoff_hz``) over the whole record,
-    padded by three cut-off periods, and the RMS is taken inside the window.
+    The commands inside the window are resampled onto a uniform grid at their median
+    interval (a lost UDP packet must not bend the filter), padded by three cut-off
+    periods (odd extension, so the edges add no step), high-passed with a zero-phase
+    Butterworth (``sosfiltfilt``: the -6 dB point is at ``cutoff_hz``), and the RMS is
+    taken over the grid. Filtering only the window keeps the arming step (zero to
+    hover speed) out when the window starts at arming, as the default one does.
 
     Parameters
     ----------
@@ -182,8 +185,10 @@ def actuator_hf_rms(
         ``cutoff_hz`` at or above the Nyquist frequency of the commands.
     """
     commands = fd.rotor_commands(tables)
+    keep = _in_window(commands.t_s, window_s)
+    commands = fd.Signal(commands.t_s[keep], commands.values[keep])
     if len(commands.t_s) < 2:
-        raise fd.MissingSignalError("too few ACTUATOR_OUTPUT_STATUS messages to filter")
+        raise fd.MissingSignalError("too few rotor commands inside the analysis window to filter")
     dt_s = float(np.median(np.diff(commands.t_s)))
     fs_hz = 1.0 / dt_s
     if cutoff_hz >= fs_hz / 2:
@@ -195,12 +200,10 @@ def actuator_hf_rms(
     sos = sps.butter(order, cutoff_hz, btype="highpass", fs=fs_hz, output="sos")
     if len(t_uniform) <= 3 * (2 * len(sos) + 1):  # below sosfiltfilt's own minimum padding
         raise fd.MissingSignalError(f"{len(t_uniform)} rotor-command samples are too few to filter")
-    # Pad (odd extension) by three periods of the cut-off, not scipy's 27 samples: the
-    # filter's start-up transient then dies out in the padding instead of the record.
+    # Pad by three periods of the cut-off, not scipy's 27 samples: the filter's
+    # start-up transient then dies out in the padding instead of the record.
     pad = min(len(t_uniform) - 1, math.ceil(3 * fs_hz / cutoff_hz))
-    high = sps.sosfiltfilt(sos, uniform, axis=0, padlen=pad)[_in_window(t_uniform, window_s)]
-    if high.size == 0:
-        raise fd.MissingSignalError("no rotor commands inside the analysis window")
+    high = sps.sosfiltfilt(sos, uniform, axis=0, padlen=pad)
     per_rotor = [float(np.sqrt(np.mean(high[:, k] ** 2))) for k in range(high.shape[1])]
     return float(np.sqrt(np.mean(high**2))), per_rotor
 
@@ -248,8 +251,21 @@ def envelope_violations(
     return out
 
 
-def reference_window(tables: dict[str, Table]) -> tuple[float, float] | None:
-    """Where the autopilot published references: the default analysis window.
+def _span(times: list[np.ndarray]) -> tuple[float, float] | None:
+    times = [t for t in times if len(t)]
+    if not times:
+        return None
+    return float(min(t.min() for t in times)), float(max(t.max() for t in times))
+
+
+def analysis_window(tables: dict[str, Table]) -> tuple[float, float] | None:
+    """The default analysis window: references published and rotors commanded.
+
+    The reference span runs from the first to the last ATTITUDE_TARGET or
+    POSITION_TARGET_LOCAL_NED; the autopilot publishes them from start-up, armed or
+    not. The rotors are commanded zero while disarmed, so the span of non-zero
+    ACTUATOR_OUTPUT_STATUS commands is the armed flight: the window is where both
+    hold, and it starts at arming, the origin of scenario time (configs/scenarios).
 
     Parameters
     ----------
@@ -258,17 +274,21 @@ def reference_window(tables: dict[str, Table]) -> tuple[float, float] | None:
     Returns
     -------
     (float, float) or None
-        First and last simulation time of ATTITUDE_TARGET or
-        POSITION_TARGET_LOCAL_NED, s; None without either.
+        Simulation times, s; either span alone where the other is missing, None
+        without both (or where they do not overlap).
     """
-    times = [
-        tables[name]["t_s"]
-        for name in ("ATTITUDE_TARGET", "POSITION_TARGET_LOCAL_NED")
-        if name in tables and len(tables[name]["t_s"])
-    ]
-    if not times:
-        return None
-    return float(min(t.min() for t in times)), float(max(t.max() for t in times))
+    references = _span(
+        [tables[n]["t_s"] for n in ("ATTITUDE_TARGET", "POSITION_TARGET_LOCAL_NED") if n in tables]
+    )
+    try:
+        commands = fd.rotor_commands(tables)
+        flying = _span([commands.t_s[(commands.values > 0).any(axis=1)]])
+    except fd.MissingSignalError:
+        flying = None
+    if references is None or flying is None:
+        return references or flying
+    start, end = max(references[0], flying[0]), min(references[1], flying[1])
+    return (start, end) if start < end else None
 
 
 def _span_s(tables: dict[str, Table], column: str) -> float:
@@ -310,7 +330,7 @@ def flight_metrics(
         Wall-clock duration; default the span of the recording's wall times.
     window_s : (float, float), optional
         Simulation-time window for tracking, estimate and actuator metrics, s.
-        Default: from the first to the last published reference.
+        Default: :func:`analysis_window`.
     hf_cutoff_hz : float
         High-pass cut-off for ``actuator_hf_rms``, Hz.
 
@@ -324,7 +344,7 @@ def flight_metrics(
         disturbance_estimate_rms_error {roll, pitch, yaw} (N m),
         actuator_hf_rms (rad/s), actuator_hf_rms_per_rotor, actuator_hf_cutoff_hz``.
     """
-    window = window_s if window_s is not None else reference_window(tables)
+    window = window_s if window_s is not None else analysis_window(tables)
 
     def attitude() -> list[float | None]:
         error = attitude_errors(tables, window)[1]

@@ -2,15 +2,16 @@
 
 Each function takes ``{label: tables}`` (each flight's tables, from
 :meth:`gcs_tools.logreader.FlightLog.merged_tables` or ``tables_for``) and an output
-directory, writes one PNG and returns its path. Matplotlib is imported when a figure is drawn, through its
-object API on the Agg canvas (no pyplot, no global backend switch), so the rest of
-``gcs_tools`` works without it.
+directory, writes one PNG and returns its path. Matplotlib is imported when a figure
+is drawn, through its object API on the Agg canvas (no pyplot, no global backend
+switch), so the rest of ``gcs_tools`` works without it.
 
 Angles are drawn in degrees in the paper's frames (ZYX Euler of FLU in ENU), positions
-in ENU metres, torques in mN m, rotor speeds in rad/s. Time runs from each flight's
-first published reference, so flights that armed at different simulation times
-overlay. References (dashed black) come from the first log that has them: the
-flights compared share a scenario.
+in ENU metres, torques in mN m, rotor speeds in rad/s. Time runs from the start of
+each flight's analysis window (arming: ``metrics.analysis_window``), which is scenario
+time: flights that armed at different simulation times overlay, and their
+disturbances line up. References (dashed black) come from the first log that has
+them: the flights compared share a scenario.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from gcs_tools.analysis import flight_data as fd
-from gcs_tools.analysis.metrics import attitude_errors, reference_window
+from gcs_tools.analysis.metrics import analysis_window, attitude_errors
 from gcs_tools.logreader import Table
 
 __all__ = [
@@ -37,7 +38,7 @@ __all__ = [
 ]
 
 Logs = dict[str, dict[str, Table]]
-_TIME_LABEL = "time since first reference [s]"
+_TIME_LABEL = "flight time [s] (0: arming)"
 _REFERENCE_STYLE = {"color": "black", "linestyle": "--", "linewidth": 1.0, "label": "reference"}
 _DPI = 120
 
@@ -60,7 +61,7 @@ def _save(fig: Any, out_dir: str | os.PathLike, name: str) -> Path:
 
 
 def _origin(tables: dict[str, Table]) -> float:
-    window = reference_window(tables)
+    window = analysis_window(tables)
     return 0.0 if window is None else window[0]
 
 
@@ -166,7 +167,7 @@ def plot_roll_zoom(
     logs : dict of str to tables
     out_dir : path-like
     window_s : (float, float), optional
-        Window in plot time (s since the first reference). Default: 4 s around the
+        Window in plot time (s since arming). Default: 4 s around the
         largest roll error of any log, where the observers differ most.
     """
     if window_s is None:
