@@ -60,7 +60,7 @@ def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from .daemon import Daemon, GcsLink
     from .flight_controller import FlightController
-    from .services.router import build_router
+    from .services.router import Router
     from .vehicle import SimVehicle
     try:
         vehicle_params = load_vehicle(args.vehicle)
@@ -93,8 +93,9 @@ def main(argv=None) -> int:
     def send(msg):
         daemon.send_gcs(msg)
 
-    router = build_router(vehicle, controller.params, send)
-    vehicle.notify = router.notify
+    router = Router(vehicle, send, controller.params, uid=n)
+    vehicle.notify = router.statustext
+    vehicle.listener = router.mission
     hil_port = args.sim_port if args.sim_port is not None else ports["hil_port"] + n
     daemon = Daemon(vehicle, router, hil_port, links, recorder=recorder, log=log)
 

@@ -19,6 +19,7 @@ import select
 import socket
 import sys
 import time
+import traceback
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -226,7 +227,11 @@ class Daemon:
             for msg in link.receive():
                 if self.recorder is not None:
                     self.recorder.record("gcs", "in", msg.get_msgbuf(), self.now_sim_us)
-                self.router.handle(msg, self.now_sim_us, wall)
+                try:
+                    self.router.handle(msg, self.now_sim_us, wall)
+                except Exception:   # a service bug must not take the vehicle down with it
+                    self.say(f"error handling {msg.get_type()} (ignored):\n"
+                             + traceback.format_exc(limit=4))
 
     def close(self) -> None:
         self.hil_sock.close()

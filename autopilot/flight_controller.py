@@ -82,7 +82,8 @@ class Setpoint:
         ``position``: track ``pos_m`` (ENU) with feed-forward ``vel_m_s``, ``acc_m_s2`` and yaw
         ``yaw_rad``, ``yaw_rate_rad_s``. ``attitude``: track ``euler_rad`` with feed-forward
         ``euler_rate_rad_s``, ``euler_acc_rad_s2``; altitude from ``pos_m[2]``, ``vel_m_s[2]``,
-        ``acc_m_s2[2]`` in both modes.
+        ``acc_m_s2[2]`` in both modes, unless ``thrust_n`` (N) gives the collective thrust
+        directly (an attitude setpoint with thrust; the allocation's limits still apply).
     """
 
     mode: str = "position"
@@ -94,6 +95,7 @@ class Setpoint:
     euler_rad: tuple = _V3
     euler_rate_rad_s: tuple = _V3
     euler_acc_rad_s2: tuple = _V3
+    thrust_n: float | None = None
 
 
 def _controller_specs(observers: dict) -> list[ParamSpec]:
@@ -241,7 +243,10 @@ class FlightController:
             raise ValueError(f"unknown setpoint mode {sp.mode!r}")
         self._fresh = False
         bs = self._backstepping
-        u_z = bs.thrust(sp.pos_m[2] - pos[2], vel[2], sp.vel_m_s[2], sp.acc_m_s2[2], cos_tilt)
+        if sp.thrust_n is None:
+            u_z = bs.thrust(sp.pos_m[2] - pos[2], vel[2], sp.vel_m_s[2], sp.acc_m_s2[2], cos_tilt)
+        else:
+            u_z = sp.thrust_n     # attitude setpoint with thrust (SET_ATTITUDE_TARGET)
         e = (target[0] - phi, target[1] - theta, _wrap(target[2] - psi))
         rotors = self._rotors
         u_bs = bs.torques(e, y_dot, rd, rdd, rotors.omega_s)

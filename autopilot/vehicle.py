@@ -164,14 +164,14 @@ class SimVehicle:
         if not self.armed:
             return ZERO4
         if self.landed_state == ON_GROUND and sp.pos_m[2] < GROUND_IDLE_ALT_M:
-            # Armed on the ground with nothing to climb to: spin at idle, keep filters reset so
-            # the flight starts from the same state however long the vehicle waited.
-            if not self.idle:
-                self.idle = True
-            self.fc.reset()
+            # Armed on the ground with nothing to climb to: spin at idle without running the
+            # controller, so the flight starts from the same state however long the vehicle waited.
+            self.idle = True
             self.omega_cmd = self._idle_cmd
             return self.omega_cmd
-        self.idle = False
+        if self.idle:
+            self.fc.reset()     # leaving the ground: start from clean filters, however long we idled
+            self.idle = False
         self.omega_cmd = self.fc.step(meas, sp)
         return self.omega_cmd
 
@@ -351,7 +351,10 @@ class SimVehicle:
         self.mission_seq = first_seq
         self.main_mode, self.sub_mode = int(MainMode.AUTO), int(AutoSubMode.MISSION)
         self.task = None
-        self.runner = MissionRunner(self.mission_items, first_seq, self.settings, self)
+        start = self._ref_pos() or self.meas.pos_m
+        if self.landed_state == ON_GROUND:
+            start = (start[0], start[1], 0.0)
+        self.runner = MissionRunner(self.mission_items, first_seq, self.settings, self, start)
         return True, ""
 
     def set_current_mission_item(self, seq: int):
@@ -359,8 +362,7 @@ class SimVehicle:
             return False, f"no mission item {seq}"
         self.mission_seq = seq
         if self.runner is not None and self.meas is not None:
-            ref = self._ref_pos() or self.meas.pos_m
-            self.runner.set_current(seq, self.meas.t, self.meas, ref)
+            self.runner.set_current(seq, self.meas.t, self.meas)
         else:
             self.listener.on_current(seq)
         return True, ""

@@ -133,8 +133,9 @@ def _stream_until(link, stop, send, period_s, progress, label_fn, wall_timeout):
 
 def _land_and_wait(link, progress, total_s, wall_timeout) -> None:
     link.set_mode(AUTO, LAND)
-    deadline = time.monotonic() + wall_timeout
-    while link.armed:
+    since = time.monotonic()
+    deadline = since + wall_timeout
+    while not link.disarmed_since(since):
         link.recv(timeout=0.05)
         progress.show(link.sim_time_s(), "landing")
         if time.monotonic() > deadline:
@@ -167,6 +168,7 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
     link.mission_upload([item_to_message(i) for i in items])
     link.reached.clear()
     link.arm()
+    armed_wall = time.monotonic()
     result.t0_sim_s = link.sim_time_s()
     link.set_mode(AUTO, MISSION)
     deadline = time.monotonic() + wall_timeout
@@ -176,11 +178,11 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
         done_items = len(link.reached)
         t = link.sim_time_s() - result.t0_sim_s
         progress.show(t, f"item {min(done_items + 1, n)}/{n}")
-        if done_items >= n and not link.armed:
+        if done_items >= n and link.disarmed_since(armed_wall):
             result.completed = link.reached == list(range(n))
             result.reason = "" if result.completed else f"items reached out of order: {link.reached}"
             return
-        if link.heartbeat is not None and not link.armed and done_items < n and t > 5.0:
+        if link.disarmed_since(armed_wall) and done_items < n:
             result.reason = f"disarmed after {done_items} of {n} items"
             return
         if t > 3.0 * scenario.duration_s + 60.0 or time.monotonic() > deadline:

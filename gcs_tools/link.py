@@ -10,6 +10,7 @@ Timeouts here are wall time: this program runs on the wall clock, whatever the s
 from __future__ import annotations
 
 import math
+import struct
 import time
 
 from pymavlink import mavutil
@@ -53,6 +54,7 @@ class GcsLink:
         self.recorder = recorder
         self.target = (1, 1)
         self.heartbeat = None
+        self.heartbeat_wall = 0.0
         self.sim_time_us = 0
         self.texts: list[str] = []
         self.reached: list[int] = []
@@ -68,7 +70,8 @@ class GcsLink:
         self._track(msg)
         if self.recorder is not None:
             try:
-                self.recorder.record(msg, link="gcs", log_time_ns=self.sim_time_us * 1000)
+                # Log time: the message's own sim-time stamp, else the newest one seen.
+                self.recorder.record(msg, link="gcs")
             except ValueError:
                 pass
         for listener in self.listeners:
@@ -80,6 +83,7 @@ class GcsLink:
         if kind == "HEARTBEAT" and msg.get_srcSystem() == self.target[0] \
                 and msg.get_srcComponent() == self.target[1]:
             self.heartbeat = msg
+            self.heartbeat_wall = time.monotonic()
         # Simulation time: the newest stamp the autopilot has sent (all its stamps are sim time).
         if kind == "DEBUG_FLOAT_ARRAY":
             stamp = msg.time_usec
@@ -118,6 +122,10 @@ class GcsLink:
         except LinkError:
             raise LinkError(f"no autopilot heartbeat on {self.url} within {timeout:.0f} s; is the "
                             "autopilot running (and on this --instance)?") from None
+
+    def disarmed_since(self, wall: float) -> bool:
+        """True if a heartbeat received after wall time ``wall`` says disarmed."""
+        return self.heartbeat_wall > wall and not self.armed
 
     @property
     def armed(self) -> bool:
@@ -183,7 +191,7 @@ class GcsLink:
             if msg is not None and msg.get_type() == "PARAM_VALUE":
                 count = msg.param_count
                 seen.add(msg.param_index)
-                values[_param_name(msg)] = msg.param_value
+                values[_param_name(msg)] = param_value(msg)
                 quiet_until = time.monotonic() + 0.5
             if count is not None and len(seen) >= count:
                 return values
@@ -200,7 +208,7 @@ class GcsLink:
             try:
                 msg = self.wait_for(lambda m: m.get_type() == "PARAM_VALUE" and _param_name(m) == name,
                                     timeout, f"PARAM_VALUE {name}")
-                return msg.param_value
+                return param_value(msg)
             except LinkError:
                 if any("unknown parameter" in t.lower() and name in t for t in self.texts[-3:]):
                     break
@@ -217,12 +225,12 @@ class GcsLink:
                                     timeout, f"PARAM_VALUE {name}")
             except LinkError:
                 continue
-            if _close(msg.param_value, value):
-                return msg.param_value
-            time.sleep(0.05)
+            echoed = param_value(msg)
+            if _close(echoed, value):
+                return echoed
             self._drain(0.1)
             reason = " ".join(self.texts[n_texts:]) or "no reason given"
-            raise LinkError(f"{name} = {value} refused, kept {msg.param_value:g}: {reason}")
+            raise LinkError(f"{name} = {value:g} refused, kept {echoed:g}: {reason}")
         raise LinkError(f"no answer to PARAM_SET {name}; is the name right? "
                         "('gcs params list' shows them)")
 
@@ -319,6 +327,18 @@ def _param_name(msg) -> str:
     if isinstance(name, bytes):
         name = name.decode("ascii", "replace")
     return name.rstrip("\x00")
+
+
+_INT_TYPES = {mavlink.MAV_PARAM_TYPE_INT8, mavlink.MAV_PARAM_TYPE_UINT8, mavlink.MAV_PARAM_TYPE_INT16,
+              mavlink.MAV_PARAM_TYPE_UINT16, mavlink.MAV_PARAM_TYPE_INT32,
+              mavlink.MAV_PARAM_TYPE_UINT32}
+
+
+def param_value(msg) -> float:
+    """A PARAM_VALUE's value; integer types travel bytewise in the float (PX4's encoding)."""
+    if msg.param_type in _INT_TYPES:
+        return float(struct.unpack("<i", struct.pack("<f", msg.param_value))[0])
+    return msg.param_value
 
 
 def _close(a: float, b: float) -> bool:

@@ -218,10 +218,11 @@ class HilBridge:
             frame = self._state_frame(time_usec)
             ts = self.scenario_time()
             dist = self.disturbance(ts) if ts >= 0.0 else zero
-            if k % TRUTH_EVERY == 0:
-                self._send_truth(time_usec, dist)
             if not (self.drop_every and k % self.drop_every == self.drop_every - 1):
                 self._send(frame)
+            if k % TRUTH_EVERY == 0:
+                # After the state, so the autopilot computes its answer meanwhile.
+                self._send_truth(time_usec, dist)
             if self.lockstep:
                 self._wait_answer(frame, time_usec)
             else:

@@ -51,7 +51,7 @@ class MissionRunner:
         ``on_current(seq)``, ``on_reached(seq)``, ``on_complete()``.
     """
 
-    def __init__(self, items, first: int, settings: dict, listener):
+    def __init__(self, items, first: int, settings: dict, listener, start_ref):
         self.items = list(items)
         self.settings = settings
         self.listener = listener
@@ -62,6 +62,7 @@ class MissionRunner:
         self.phase = []           # remaining tasks of a multi-phase item (RTL)
         self.finished = False
         self.landing = False
+        self.ref = tuple(start_ref)   # the last reference position: where the next leg starts
 
     # The vehicle calls this when its land detector fires during a landing item.
     def on_landed(self) -> None:
@@ -74,12 +75,12 @@ class MissionRunner:
         self.finished = True
         self.listener.on_complete()
 
-    def set_current(self, seq: int, t, meas, ref) -> None:
+    def set_current(self, seq: int, t, meas) -> None:
         """Jump to item ``seq`` (MISSION_SET_CURRENT while flying)."""
         self.seq = seq
         self.task = None
         self.finished = False
-        self._start(t, meas, ref)
+        self._start(t, meas, self.ref)
 
     def _start(self, t, meas, ref) -> None:
         """Begin the current item from reference position ``ref`` (ENU m)."""
@@ -114,14 +115,15 @@ class MissionRunner:
         self.task = Hold(ref, yaw)
         self._finish()
 
-    def setpoint(self, t, meas, ref):
-        """The reference for this step; ``ref`` is the last reference position (ENU m)."""
+    def setpoint(self, t, meas):
+        """The reference for this step."""
         if self.task is None:
-            self._start(t, meas, ref)
-        task = self.task
-        if not self.finished and task.done(t, meas):
+            self._start(t, meas, self.ref)
+        if not self.finished and self.task.done(t, meas):
             self._advance(t, meas)
-        return self.task.setpoint(t, meas)
+        sp = self.task.setpoint(t, meas)
+        self.ref = sp.pos_m
+        return sp
 
     def _advance(self, t, meas) -> None:
         item = self.items[self.seq]
@@ -138,6 +140,8 @@ class MissionRunner:
             return
         if self.hold_until is None:
             self.listener.on_reached(self.seq)
+            if item.command == NAV_TAKEOFF:
+                end = (self.ref[0], self.ref[1], end[2])
             hold_s = _num(item.param1, 0.0) if item.command in (NAV_WAYPOINT, NAV_LOITER_TIME) \
                 else 0.0
             if hold_s > 0:

@@ -21,10 +21,6 @@ __all__ = ["PositionTarget", "AttitudeTarget", "MAX_EXTRAPOLATION_S"]
 MAX_EXTRAPOLATION_S = 1.0
 
 
-def _finite(v) -> bool:
-    return v is not None and all(math.isfinite(c) for c in v)
-
-
 @dataclass
 class PositionTarget:
     """An offboard position/velocity/acceleration/yaw setpoint, anchored and stamped (ENU, s)."""
@@ -39,17 +35,21 @@ class PositionTarget:
 
     @classmethod
     def anchored(cls, t0, pos, vel, acc, yaw, yaw_rate, meas, wall_now):
-        """Fill the components a setpoint ignores (NaN) from the measured state ``meas``."""
-        has_pos, has_vel, has_acc = _finite(pos), _finite(vel), _finite(acc)
-        p0 = tuple(pos) if has_pos else tuple(meas.pos_m)
-        if has_vel:
-            v0 = tuple(vel)
-        else:
-            v0 = (0.0, 0.0, 0.0) if has_pos else tuple(meas.vel_m_s)
-        a0 = tuple(acc) if has_acc else (0.0, 0.0, 0.0)
+        """Fill, axis by axis, the components a setpoint ignores (NaN) from the state ``meas``.
+
+        A given position pins the axis (velocity default 0); a velocity alone integrates from
+        the measured position; an acceleration alone from the measured position and velocity.
+        """
+        p0, v0, a0 = [], [], []
+        for i in range(3):
+            has_p, has_v, has_a = (math.isfinite(pos[i]), math.isfinite(vel[i]),
+                                   math.isfinite(acc[i]))
+            p0.append(pos[i] if has_p else meas.pos_m[i])
+            v0.append(vel[i] if has_v else (0.0 if has_p else meas.vel_m_s[i]))
+            a0.append(acc[i] if has_a else 0.0)
         rate = yaw_rate if math.isfinite(yaw_rate) else 0.0
         heading = yaw if math.isfinite(yaw) else meas.euler_rad[2]
-        return cls(t0, p0, v0, a0, heading, rate, wall_now)
+        return cls(t0, tuple(p0), tuple(v0), tuple(a0), heading, rate, wall_now)
 
     def at(self, t: float):
         """(pos, vel, acc, yaw, yaw_rate) at simulation time ``t`` s."""
