@@ -27,8 +27,9 @@ from .services.hil import HilLink, decode_state
 
 __all__ = ["Daemon", "GcsLink"]
 
-SPIN_S = 0.002
+SPIN_S = float(__import__("os").environ.get("DOBC_SPIN_US", "2000")) * 1e-6
 GREETING_S = 1.0
+GCS_CHECK_S = 0.002
 
 
 class GcsLink:
@@ -201,26 +202,27 @@ class Daemon:
             except OSError:
                 pass
             if got_state:
-                spin_until = clock() + SPIN_S
-                while clock() < spin_until:
+                now = clock()
+                spin_until = now + SPIN_S
+                next_gcs = now + GCS_CHECK_S
+                while now < spin_until:
                     try:
                         data = hil_sock.recv(2048)
                     except (BlockingIOError, OSError):
+                        now = clock()
                         continue
-                    self._on_hil(data, clock())
-                    spin_until = clock() + SPIN_S
-                    self._serve_gcs_if_ready()
+                    now = clock()
+                    self._on_hil(data, now)
+                    spin_until = now + SPIN_S
+                    if now >= next_gcs:
+                        # Ground-station messages are rare next to HIL states: look now and then.
+                        self._serve_gcs(now)
+                        next_gcs = now + GCS_CHECK_S
             self._serve_gcs(clock())
             if not got_state:
                 self.vehicle.wall_now = clock()
                 self.router.poll(self.now_sim_us, clock())
                 select.select(sockets, [], [], 0.05)
-
-    def _serve_gcs_if_ready(self) -> None:
-        # Cheap check every spin round: ground-station messages are rare next to HIL states.
-        r, _, _ = select.select([link.sock for link in self.links], [], [], 0)
-        if r:
-            self._serve_gcs(time.monotonic())
 
     def _serve_gcs(self, wall: float) -> None:
         for link in self.links:

@@ -289,11 +289,11 @@ def _cmd_log(args) -> int:
             _print_summary(metrics)
         return 0
     if args.action == "plot":
-        from .analysis.plots import plot_flights
+        from .analysis.plots import plot_all
         from .logreader import read_log
         log = read_log(args.file)
         label = log.metadata.get("flight", {}).get("observer", os.path.basename(args.file))
-        paths = plot_flights({label: log.tables_for("gcs" if "gcs" in log.tables else None)},
+        paths = plot_all({label: log.tables_for("gcs" if "gcs" in log.tables else None)},
                              args.out)
         for path in paths:
             print(path)

@@ -112,6 +112,22 @@ def _wait_ready(link: GcsLink, timeout: float) -> None:
                   & prearm, timeout, "the pre-arm checks to pass (SYS_STATUS)")
 
 
+# What a scripted flight needs at full rate is what the metrics read (targets, truth, estimate,
+# rotor commands); the displays' streams are slowed so that the ground station's share of the two
+# cores stays small at high speed-ups. Intervals in us of simulation time.
+FLIGHT_RATES_US = {
+    mavlink.MAVLINK_MSG_ID_ATTITUDE: 100_000,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: -1,
+    mavlink.MAVLINK_MSG_ID_LOCAL_POSITION_NED: 100_000,
+    mavlink.MAVLINK_MSG_ID_GLOBAL_POSITION_INT: 200_000,
+}
+
+
+def _set_rates(link) -> None:
+    for msgid, interval in FLIGHT_RATES_US.items():
+        link.set_message_interval(msgid, interval)
+
+
 def _stream_until(link, stop, send, period_s, progress, label_fn, wall_timeout):
     """Send setpoints as simulation time advances until ``stop(t_sim)``; pump messages meanwhile."""
     last_sent_sim = -math.inf
@@ -148,6 +164,7 @@ def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: flo
     result = FlightResult()
     wall0 = time.monotonic()
     _wait_ready(link, ready_timeout)
+    _set_rates(link)
     progress = _Progress(scenario.duration_s, scenario.name, quiet=quiet)
     kind = scenario.kind
     if kind == "waypoint":

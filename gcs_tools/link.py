@@ -21,6 +21,7 @@ __all__ = ["GcsLink", "LinkError", "connect_url"]
 GCS_SYSID, GCS_COMPID = 255, 190
 ITEM_TIMEOUT_S = 0.25 * 4
 RETRIES = 5
+BATCH_S = 0.005
 
 
 class LinkError(RuntimeError):
@@ -64,7 +65,12 @@ class GcsLink:
     # -- receiving ----------------------------------------------------------------------------
     def recv(self, timeout: float = 0.1):
         """One message (or None after ``timeout`` s), with the bookkeeping every message gets."""
-        msg = self.conn.recv_match(blocking=True, timeout=timeout)
+        msg = self.conn.recv_match(blocking=False)
+        if msg is None and timeout > 0:
+            # Sleep, then take whatever arrived: one wake-up per batch instead of one per
+            # datagram, so a fast SITL's lockstep pair keeps its two cores.
+            time.sleep(min(timeout, BATCH_S))
+            msg = self.conn.recv_match(blocking=False)
         if msg is None or msg.get_type() == "BAD_DATA":
             return None
         self._track(msg)

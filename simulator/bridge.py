@@ -32,9 +32,10 @@ __all__ = ["HilBridge", "LinkStats"]
 
 SYSID, COMPID = 1, 51            # the simulator's MAVLink identity (a "sim" component)
 ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-SPIN_S = 0.002                   # bounded busy-poll before blocking
+SPIN_S = float(__import__("os").environ.get("DOBC_SPIN_US", "2000")) * 1e-6
 WATCHDOG_S = 0.05                # resend the state if no answer within this wall time
-TRUTH_EVERY = 20                 # ground truth at 50 Hz of simulation time
+TRUTH_EVERY = 20                 # ground truth (TRUTH array) at 50 Hz of simulation time
+SIM_STATE_EVERY = 100            # SIM_STATE (for other tools' displays) at 10 Hz
 
 
 class LinkStats:
@@ -115,11 +116,13 @@ class HilBridge:
         return STATE.encode(SYSID, COMPID, *state_fields(time_usec, s, noise, thrust, v.m, v.g,
                                                           self.home))
 
-    def _send_truth(self, time_usec: int, dist) -> None:
+    def _send_truth(self, time_usec: int, dist, with_sim_state: bool) -> None:
         s = self.plant.state
         data = truth_array(s, dist, self.scenario_time()) + [0.0] * 37
         self._send(self.mav.debug_float_array_encode(time_usec, b"TRUTH", 1, data).pack(self.mav))
         self.mav.seq = (self.mav.seq + 1) & 0xFF
+        if not with_sim_state:
+            return
         roll, pitch, yaw = frames.euler_enu_flu_to_ned_frd(s[6], s[7], s[8])
         q = frames.euler_to_quat(roll, pitch, yaw)
         n, e, d = frames.enu_to_ned(s[0], s[1], s[2])
@@ -222,7 +225,7 @@ class HilBridge:
                 self._send(frame)
             if k % TRUTH_EVERY == 0:
                 # After the state, so the autopilot computes its answer meanwhile.
-                self._send_truth(time_usec, dist)
+                self._send_truth(time_usec, dist, k % SIM_STATE_EVERY == 0)
             if self.lockstep:
                 self._wait_answer(frame, time_usec)
             else:
