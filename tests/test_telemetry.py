@@ -29,10 +29,10 @@ def test_default_rates_over_one_second_of_sim_time(setup):
     wire, _, telemetry = setup
     run(telemetry, 0, 1_000_000)
     counts = Counter(wire.types())
-    assert counts["ATTITUDE"] == 50 and counts["ATTITUDE_QUATERNION"] == 50
+    assert counts["ATTITUDE"] == 50 and counts["ATTITUDE_QUATERNION"] == 10
     assert counts["LOCAL_POSITION_NED"] == 50 and counts["GLOBAL_POSITION_INT"] == 10
     assert counts["POSITION_TARGET_LOCAL_NED"] == 50 and counts["ATTITUDE_TARGET"] == 50
-    assert counts["DEBUG_FLOAT_ARRAY"] == 50 and counts["ACTUATOR_OUTPUT_STATUS"] == 200
+    assert counts["DEBUG_FLOAT_ARRAY"] == 50 and counts["ACTUATOR_OUTPUT_STATUS"] == 100
     assert counts["SYS_STATUS"] == 2 and counts["EXTENDED_SYS_STATE"] == 2
     assert counts["SYSTEM_TIME"] == 1 and counts["MISSION_CURRENT"] == 1 and counts["HOME_POSITION"] == 1
     assert counts["AUTOPILOT_VERSION"] == 0                      # on request only
@@ -66,10 +66,10 @@ def test_nothing_due_sends_nothing(setup):
     wire, _, telemetry = setup
     telemetry.poll(0)
     wire.take()
-    for t in range(1, 5000, 7):
+    for t in range(1, 10_000, 7):
         telemetry.poll(t)
     assert wire.take() == []
-    telemetry.poll(5000)
+    telemetry.poll(10_000)
     assert wire.types() == ["ACTUATOR_OUTPUT_STATUS"]
 
 
