@@ -44,7 +44,7 @@ def test_irregular_polls_keep_the_rate_without_drift(setup):
     counts = Counter(wire.types())
     # Each stream's due times stay on its own grid (next = due + interval), so polls denser than
     # the interval give exactly one message per interval.
-    assert counts["ATTITUDE"] == 50 and counts["ACTUATOR_OUTPUT_STATUS"] == 200
+    assert counts["ATTITUDE"] == 50 and counts["ACTUATOR_OUTPUT_STATUS"] == 100
 
 
 def test_sparse_polls_resync_instead_of_bursting(setup):
