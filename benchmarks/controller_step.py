@@ -5,7 +5,11 @@ step must stay well under 1 ms; the target is 40 us. The states replayed are tho
 closed-loop flight (hover under a roll disturbance, position mode), recorded first with the
 in-process harness, so every branch a flight takes is exercised.
 
-Run: ``python benchmarks/controller_step.py [--steps N]``.
+The machine may be shared, so a run is timed in chunks of ``CHUNK`` steps and each chunk's best
+time over the repeats is kept (:func:`best_time`): a chunk is short enough that most repeats of
+it run undisturbed.
+
+Run: ``python benchmarks/controller_step.py [--steps N] [--repeat N]``.
 """
 from __future__ import annotations
 
@@ -22,40 +26,65 @@ from autopilot.observers.base import REGISTRY  # noqa: E402
 from simulator.plant import Plant  # noqa: E402
 from simulator.rotors import hover_speed  # noqa: E402
 
+CHUNK = 250
+
+
+def best_time(run, items, repeat: int, reset=lambda: None) -> float:
+    """Best time per item, us: ``run(chunk)`` over consecutive chunks of ``items``, ``repeat`` times.
+
+    Each chunk keeps its best time over the repeats; ``reset()`` precedes each repeat, so a
+    stateful ``run`` replays the same sequence every time.
+    """
+    chunks = [items[i:i + CHUNK] for i in range(0, len(items), CHUNK)]
+    best = [float("inf")] * len(chunks)
+    for _ in range(repeat):
+        reset()
+        for i, chunk in enumerate(chunks):
+            start = time.perf_counter()
+            run(chunk)
+            best[i] = min(best[i], time.perf_counter() - start)
+    return sum(best) / len(items) * 1e6
+
 
 def record(vehicle, config, steps: int):
-    """States of a position-mode hover at 1 m with a 1e-4 N m roll torque from 0.5 s."""
+    """A position-mode hover at 1 m with a 1e-4 N m roll torque from 0.5 s.
+
+    Returns the setpoint and, per step, the controller's input, the plant state it came from,
+    and the plant's inputs (rotor commands, disturbance), so ``plant_step.py`` can replay it.
+    """
     ctrl = FlightController(vehicle, config, observer="cdobc")
     plant = Plant(vehicle)
     plant.reset(pos_enu=(0.0, 0.0, 1.0), omega=(hover_speed(vehicle),) * 4)
     sp = Setpoint(mode="position", pos_m=(0.2, -0.1, 1.0), yaw_rad=0.1)
-    states = []
+    steps_taken = []
     for k in range(steps):
         s = plant.state
         meas = MeasuredState(k * 0.001, tuple(s[0:3]), tuple(s[3:6]), tuple(s[6:9]),
                              tuple(s[9:12]))
-        states.append(meas)
-        plant.step(ctrl.step(meas, sp), (1e-4 if k >= 500 else 0.0, 0.0, 0.0, 0.0))
-    return states, sp
+        cmd = ctrl.step(meas, sp)
+        dist = (1e-4 if k >= 500 else 0.0, 0.0, 0.0, 0.0)
+        steps_taken.append((meas, s, cmd, dist))
+        plant.step(cmd, dist)
+    return steps_taken, sp
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=5000)
+    parser.add_argument("--repeat", type=int, default=7)
     args = parser.parse_args()
     vehicle, config = load_vehicle(), load_controller()
-    states, sp = record(vehicle, config, args.steps)
+    flight, sp = record(vehicle, config, args.steps)
+    states = [meas for meas, _, _, _ in flight]
     for name in REGISTRY:
         ctrl = FlightController(vehicle, config, observer=name)
-        best = float("inf")
-        for _ in range(3):
-            ctrl.reset()
-            start = time.perf_counter()
-            for meas in states:
-                ctrl.step(meas, sp)
-            best = min(best, (time.perf_counter() - start) / len(states))
-        print(f"{name:8s} {best * 1e6:6.1f} us per step (best of 3 x {len(states)} steps)")
 
+        def run(chunk, step=ctrl.step):
+            for meas in chunk:
+                step(meas, sp)
+
+        best = best_time(run, states, args.repeat, ctrl.reset)
+        print(f"{name:8s} {best:6.1f} us per step (best of {args.repeat} x {len(states)} steps)")
 
 if __name__ == "__main__":
     main()

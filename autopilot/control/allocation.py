@@ -90,13 +90,16 @@ class Allocator:
                 shift = w2_min - bottom
             w2 = [w + shift for w in w2]
             w2 = [w2_min if w < w2_min else w2_max if w > w2_max else w for w in w2]
-        self.thrust_n = self.vehicle.k_f * sum(w2)
-        return [math.sqrt(w) for w in w2]
+        s1, s2, s3, s4 = w2
+        self.thrust_n = self.vehicle.k_f * (s1 + s2 + s3 + s4)
+        sqrt = math.sqrt
+        return [sqrt(s1), sqrt(s2), sqrt(s3), sqrt(s4)]
 
     def wrench(self, omega_sq) -> tuple[float, float, float, float]:
         """Eq. (5) corrected: Omega_1..4^2 (rad^2/s^2) -> (U_z N, U_phi, U_theta, U_psi N m)."""
         kf = self.vehicle.k_f
-        f1, f2, f3, f4 = (kf * w for w in omega_sq)
+        w1, w2, w3, w4 = omega_sq
+        f1, f2, f3, f4 = kf * w1, kf * w2, kf * w3, kf * w4
         arm = self._arm
         return (f1 + f2 + f3 + f4,
                 arm * (-f1 - f2 + f3 + f4),

@@ -140,12 +140,16 @@ class Backstepping:
         """
         v = self.vehicle
         phid, thed, psid = y_dot
-        couplings = (self._a1 * thed * psid + self._a2 * thed * omega_s,
-                     self._a3 * phid * psid + self._a4 * phid * omega_s,
-                     self._a5 * phid * thed)
-        out = []
-        for (a1, a2), inertia, ei, yd, rd, rdd, c in zip(
-                self._gains[1:], (v.ix, v.iy, v.iz), e, y_dot, rd_dot, rd_ddot, couplings):
-            e_b = yd - rd - a1 * ei
-            out.append(inertia * (rdd + ei - c - a1 * (e_b + a1 * ei) - a2 * e_b))
-        return out[0], out[1], out[2]
+        (_, (a1_phi, a2_phi), (a1_the, a2_the), (a1_psi, a2_psi)) = self._gains
+        return (_law(v.ix, a1_phi, a2_phi, e[0], phid, rd_dot[0], rd_ddot[0],
+                     self._a1 * thed * psid + self._a2 * thed * omega_s),
+                _law(v.iy, a1_the, a2_the, e[1], thed, rd_dot[1], rd_ddot[1],
+                     self._a3 * phid * psid + self._a4 * phid * omega_s),
+                _law(v.iz, a1_psi, a2_psi, e[2], psid, rd_dot[2], rd_ddot[2],
+                     self._a5 * phid * thed))
+
+
+def _law(inertia, alpha1, alpha2, e, y_dot, rd_dot, rd_ddot, coupling) -> float:
+    """One attitude channel of eqs (21) to (23), N m (see the module docstring)."""
+    e_b = y_dot - rd_dot - alpha1 * e
+    return inertia * (rd_ddot + e - coupling - alpha1 * (e_b + alpha1 * e) - alpha2 * e_b)

@@ -44,9 +44,11 @@ class CommandFilter:
 
     def step(self, u: float) -> tuple[float, float, float]:
         """Feed the raw command ``u``; return ``(r, r_dot, r_ddot)`` at this step."""
-        w = (u,)
-        r, r_dot, r_ddot = self._ss.output(w)
-        self._ss.advance(w)
+        ss = self._ss
+        x = ss.x
+        # DiscreteStateSpace.output then .advance, without building the input tuple.
+        r, r_dot, r_ddot = ss.outputs(*x, u)
+        ss.x = ss.next_state(*x, u)
         return r, r_dot, r_ddot
 
     @property
@@ -57,4 +59,4 @@ class CommandFilter:
 
     def hold(self, r: float, r_dot: float) -> None:
         """Set the state to a reference given elsewhere, so a later :meth:`step` continues it."""
-        self._ss.x = [r, r_dot]
+        self._ss.x = (r, r_dot)

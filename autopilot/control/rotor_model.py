@@ -68,12 +68,13 @@ class RotorModel:
     def advance(self, omega_cmd) -> tuple[float, float, float]:
         """Hold ``omega_cmd`` (rad/s) for one step; return and store the mean applied torques."""
         a, m1, m2 = self._a, self._m1, self._m2
-        mean_sq = []
-        new = []
-        for w, c in zip(self.omega, omega_cmd):
-            gap = w - c
-            mean_sq.append(c * c + 2.0 * c * gap * m1 + gap * gap * m2)
-            new.append(c + gap * a)
-        self.omega = new
-        self.torque = self._wrench(mean_sq)[1:]
+        w1, w2, w3, w4 = self.omega
+        c1, c2, c3, c4 = omega_cmd
+        g1, g2, g3, g4 = w1 - c1, w2 - c2, w3 - c3, w4 - c4
+        self.omega = [c1 + g1 * a, c2 + g2 * a, c3 + g3 * a, c4 + g4 * a]
+        # Omega = c + gap exp(-tau/T), so mean(Omega^2) = c^2 + 2 c gap m1 + gap^2 m2.
+        self.torque = self._wrench((c1 * c1 + 2.0 * c1 * g1 * m1 + g1 * g1 * m2,
+                                    c2 * c2 + 2.0 * c2 * g2 * m1 + g2 * g2 * m2,
+                                    c3 * c3 + 2.0 * c3 * g3 * m1 + g3 * g3 * m2,
+                                    c4 * c4 + 2.0 * c4 * g4 * m1 + g4 * g4 * m2))[1:]
         return self.torque

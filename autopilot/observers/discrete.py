@@ -27,12 +27,16 @@ Mixing holds: ``cont2discrete(..., "foh")`` changes the state to ``xi = x - M1 w
 built from the first-order-hold columns only, so the columns of zero-order-hold inputs keep their
 ZOH ``Gamma`` and ``D``; the columns can therefore be taken from the two discretisations.
 
-Stepping uses tuples of floats and ``sum(map(mul, ...))``: at these sizes (1 to 3 states) it is
-several times faster than numpy, whose per-call overhead alone exceeds the arithmetic
-(measured in ``benchmarks/controller_step.py``).
+Stepping: at these sizes (1 to 3 states, 1 to 3 inputs) numpy's per-call overhead alone exceeds
+the arithmetic, and so does a Python loop over the matrix rows. Each system therefore compiles,
+once, its two maps ``(x, w) -> Phi x + Gamma w`` and ``(x, w) -> C x + D w`` into straight-line
+float code with the coefficients as literals (:func:`_linear_map`): a third of the cost of
+``sum(map(mul, row, v))`` per row, with the same products summed in the same order, so the
+results are bit-identical (measured in ``benchmarks/controller_step.py``).
 """
 from __future__ import annotations
 
+import math
 from operator import mul
 
 import numpy as np
@@ -43,27 +47,49 @@ __all__ = ["DiscreteStateSpace", "discretise", "miso_from_tf"]
 HOLDS = ("zoh", "foh")
 
 
+def _linear_map(rows, arity: int):
+    """``f(v_0, ..., v_{arity-1})`` returning the tuple of dot products ``row . v``, one per row.
+
+    Generated as one expression, e.g. ``lambda v0, v1: (0.5 * v0 + -2.0 * v1, )``: no loop, no
+    intermediate tuple. ``repr`` of a finite float reads back exactly, and each dot product is
+    summed left to right as ``sum`` does, so the results are those of the loop it replaces.
+    """
+    if not all(math.isfinite(c) for row in rows for c in row):
+        raise ValueError("a discretised system needs finite coefficients")
+    names = [f"v{j}" for j in range(arity)]
+    dots = "".join(" + ".join(f"{c!r} * {v}" for c, v in zip(row, names)) + ", " for row in rows)
+    return eval(f"lambda {', '.join(names)}: ({dots})")   # noqa: S307 - built from floats only
+
+
 class DiscreteStateSpace:
     """A discrete linear system stepped with plain floats.
 
-    Build it with :func:`discretise`. The state is ``x`` (a list of floats); inputs ``w`` are
+    Build it with :func:`discretise`. The state is ``x`` (a sequence of floats); inputs ``w`` are
     sequences of floats in the order of the continuous design's ``B`` columns.
 
     Parameters
     ----------
     phi, gamma, c, d : array_like
         Discrete matrices, shapes (n, n), (n, m), (p, n), (p, m).
+
+    Attributes
+    ----------
+    next_state, outputs : callable
+        ``next_state(*x, *w)`` is ``Phi x + Gamma w`` and ``outputs(*x, *w)`` is ``C x + D w``,
+        as tuples: what :meth:`advance` and :meth:`output` use, for hot loops that hold the
+        state themselves.
     """
 
-    __slots__ = ("x", "_adv", "_out", "_settle", "spectral_radius")
+    __slots__ = ("x", "next_state", "outputs", "_out", "_settle", "spectral_radius")
 
     def __init__(self, phi, gamma, c, d):
         phi, gamma = np.atleast_2d(phi), np.atleast_2d(gamma)
         c, d = np.atleast_2d(c), np.atleast_2d(d)
-        n = phi.shape[0]
+        n, m = phi.shape[0], gamma.shape[1]
         # Each row multiplies the concatenation (x, w): one dot product per state or output.
-        self._adv = tuple(tuple(map(float, row)) for row in np.hstack([phi, gamma]))
+        self.next_state = _linear_map(np.hstack([phi, gamma]).tolist(), n + m)
         self._out = tuple(tuple(map(float, row)) for row in np.hstack([c, d]))
+        self.outputs = _linear_map(self._out, n + m)
         self.spectral_radius = float(max(abs(np.linalg.eigvals(phi)))) if n else 0.0
         # Steady states (see settle()): (I - Phi)^-1 Gamma and (I - Phi)^-1.
         if self.spectral_radius < 1.0:
@@ -72,17 +98,15 @@ class DiscreteStateSpace:
                                  for m in (inverse @ gamma, inverse))
         else:
             self._settle = None
-        self.x = [0.0] * n
+        self.x = (0.0,) * n
 
-    def output(self, w) -> list[float]:
+    def output(self, w) -> tuple[float, ...]:
         """Outputs ``C x + D w`` at the current state for inputs ``w``."""
-        v = (*self.x, *w)
-        return [sum(map(mul, row, v)) for row in self._out]
+        return self.outputs(*self.x, *w)
 
     def advance(self, w) -> None:
         """Move the state one step with inputs ``w`` held as designed."""
-        v = (*self.x, *w)
-        self.x = [sum(map(mul, row, v)) for row in self._adv]
+        self.x = self.next_state(*self.x, *w)
 
     def settle(self, w, drift=None, target: float | None = None) -> None:
         """Put the state where steady inputs would leave it.
@@ -112,13 +136,13 @@ class DiscreteStateSpace:
             # x_k = a + b k with (I - Phi) b = Gamma drift and (I - Phi) a = Gamma w - b.
             b = [sum(map(mul, row, drift)) for row in gain]
             x = [xi - sum(map(mul, row, b)) for xi, row in zip(x, inverse)]
-        self.x = x
+        self.x = tuple(x)
         if target is not None:
             row = self._out[0][:len(x)]
             norm = sum(map(mul, row, row))
             if norm > 0.0:
                 gap = (target - self.output(w)[0]) / norm
-                self.x = [xi + gap * ci for xi, ci in zip(x, row)]
+                self.x = tuple(xi + gap * ci for xi, ci in zip(x, row))
 
 
 def discretise(a, b, c, d, dt: float, holds) -> DiscreteStateSpace:
