@@ -198,6 +198,21 @@ def _print_summary(metrics: dict, stream=sys.stdout) -> None:
           file=stream)
 
 
+def _metrics_window(scenario, result) -> tuple[float, float]:
+    """The simulation-time window the paper's figures show: the scenario's reference phase.
+
+    Attitude: from the end of the climb to the end of the manoeuvres (its horizontal position is
+    not controlled, so the landing that follows says nothing about the observers). Way-point:
+    from arming to the end of the mission. Trajectory: the 140 s of eqs (27)-(29).
+    """
+    t0 = result.t0_sim_s
+    if scenario.kind == "attitude":
+        return (t0 + float(scenario.reference["climb_s"]), t0 + scenario.duration_s)
+    if scenario.kind == "trajectory":
+        return (t0, t0 + scenario.duration_s)
+    return (t0, t0 + result.sim_time_s)
+
+
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
              spawn: bool = True, connect: str | None = None, instance: int | None = None,
              quiet: bool = False, timeout: float = 10.0, taken=()) -> dict:
@@ -214,7 +229,8 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     scenario = load_scenario(scenario_name)
     sitl = None
     if spawn:
-        instance = free_instance(taken=taken)
+        if instance is None:
+            instance = free_instance(taken=taken)
         sitl = Sitl(scenario.path, observer, seed, speed, instance)
     try:
         meta = {"scenario": scenario.name, "observer": observer, "seed": str(seed),
@@ -230,7 +246,8 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
             sitl.stop()
     tables = read_log(log_path).tables_for("gcs")
     metrics = flight_metrics(tables, scenario=scenario.name, observer=observer, seed=seed,
-                             completed=result.completed, wall_time_s=result.wall_time_s)
+                             completed=result.completed, wall_time_s=result.wall_time_s,
+                             window_s=_metrics_window(scenario, result))
     metrics["sim_time_s"] = result.sim_time_s
     if result.reason:
         metrics["reason"] = result.reason
@@ -244,7 +261,8 @@ def _cmd_fly(args) -> int:
         fd, log_path = tempfile.mkstemp(suffix=".mcap", prefix="gcs-fly-")
         os.close(fd)
     metrics = fly_once(args.scenario, args.observer, args.seed, args.speed, log_path,
-                       spawn=args.spawn, connect=args.connect, instance=args.instance,
+                       spawn=args.spawn, connect=args.connect,
+                       instance=None if args.spawn else args.instance,
                        quiet=args.quiet, timeout=args.timeout)
     _print_summary(metrics, sys.stderr if args.json else sys.stdout)
     if args.log is None:

@@ -1,0 +1,117 @@
+"""``gcs compare``: fly every observer x scenario x seed through spawned SITLs and report.
+
+Each flight runs in its own worker process with its own simulator and autopilot on an instance
+number reserved for it, so ``--jobs N`` flights proceed side by side (on this 2-core machine two
+at once is the useful maximum: each SITL keeps two processes busy in lockstep). Outputs in DIR:
+``logs/<scenario>-<observer>-s<seed>.mcap``, ``figures/<scenario>/*.png`` (one line per observer,
+first seed), ``report.md`` and ``metrics.json``.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+
+__all__ = ["run_comparison", "OBSERVERS", "SCENARIOS"]
+
+OBSERVERS = ("none", "cdobc", "oebdobc", "eidbc", "tddobc", "udebc")
+SCENARIOS = ("attitude", "waypoint", "trajectory")
+
+
+def _choose(text: str, known: tuple[str, ...], what: str) -> list[str]:
+    if text == "all":
+        return list(known)
+    chosen = [t.strip() for t in text.split(",") if t.strip()]
+    unknown = [c for c in chosen if c not in known and not c.endswith((".yaml", ".yml"))]
+    if unknown or not chosen:
+        raise ValueError(f"unknown {what} {', '.join(unknown) or '(none given)'}; "
+                         f"choose from {', '.join(known)} or 'all'")
+    return chosen
+
+
+def _fly(job):
+    """Worker: one flight; returns its metrics (or a failed record with the reason)."""
+    from ..cli import fly_once
+    scenario, observer, seed, speed, log_path, instance = job
+    try:
+        return fly_once(scenario, observer, seed, speed, log_path, spawn=True,
+                        instance=instance, quiet=True)
+    except Exception as exc:   # one failed flight must not lose the others: record it
+        return {"scenario": Path(scenario).stem, "observer": observer, "seed": seed,
+                "completed": False, "reason": f"{type(exc).__name__}: {exc}", "log": log_path}
+
+
+def run_comparison(observers: str, scenarios: str, seeds: int, jobs: int, speed: str,
+                   out_dir: str, stream=sys.stderr) -> list[dict]:
+    """Fly the combinations, write figures, logs, ``report.md`` and ``metrics.json``.
+
+    Returns the list of metrics objects, in a stable order (scenario, observer, seed).
+    """
+    from ..spawn import free_instance
+    chosen_obs = _choose(observers, OBSERVERS, "observer")
+    chosen_sc = _choose(scenarios, SCENARIOS, "scenario")
+    if seeds < 1 or jobs < 1:
+        raise ValueError("--seeds and --jobs must be at least 1")
+    out = Path(out_dir)
+    (out / "logs").mkdir(parents=True, exist_ok=True)
+    combos = [(sc, ob, seed) for sc in chosen_sc for ob in chosen_obs for seed in range(seeds)]
+    instances: list[int] = []
+    for _ in range(min(jobs, len(combos))):
+        instances.append(free_instance(start=(instances[-1] + 1) if instances else 20,
+                                       taken=set(instances)))
+    results: dict[tuple, dict] = {}
+    wall0 = time.monotonic()
+    with ProcessPoolExecutor(max_workers=len(instances)) as pool:
+        pending = {}
+        queue = list(combos)
+
+        def submit(instance):
+            sc, ob, seed = queue.pop(0)
+            log = str(out / "logs" / f"{Path(sc).stem}-{ob}-s{seed}.mcap")
+            future = pool.submit(_fly, (sc, ob, seed, speed, log, instance))
+            pending[future] = ((sc, ob, seed), instance)
+
+        for instance in instances:
+            if queue:
+                submit(instance)
+        while pending:
+            future = next(as_completed(pending))
+            key, instance = pending.pop(future)
+            results[key] = metrics = future.result()
+            done = len(results)
+            pos = (metrics.get("rms_position_error_m") or {}).get("norm")
+            att = (metrics.get("rms_attitude_error_deg") or {}).get("roll")
+            state = "completed" if metrics.get("completed") else \
+                f"NOT completed ({metrics.get('reason', 'see metrics')})"
+            print(f"[{done}/{len(combos)}] {key[0]} / {key[1]} / seed {key[2]}: {state}; "
+                  f"rms roll {att if att is None else round(att, 3)} deg, rms position "
+                  f"{pos if pos is None else round(pos, 3)} m  ({time.monotonic() - wall0:.0f} s)",
+                  file=stream, flush=True)
+            if queue:
+                submit(instance)
+    ordered = [results[k] for k in combos]
+    figures = _figures(ordered, out)
+    from .report import write_report
+    write_report(ordered, figures, out, title="Observer comparison")
+    return ordered
+
+
+def _figures(metrics: list[dict], out: Path) -> dict[str, list]:
+    """Per scenario, the paper's figures with one line per observer (first seed of each)."""
+    from ..logreader import read_log
+    from .plots import plot_all
+    by_scenario: dict[str, dict] = {}
+    for m in metrics:
+        if m.get("log") and os.path.exists(m["log"]) and m["observer"] not in \
+                by_scenario.setdefault(m["scenario"], {}):
+            try:
+                by_scenario[m["scenario"]][m["observer"]] = read_log(m["log"]).tables_for("gcs")
+            except ValueError:
+                continue
+    sections = {}
+    for scenario, logs in by_scenario.items():
+        if logs:
+            sections[f"{scenario} scenario"] = plot_all(logs, out / "figures" / scenario)
+    return sections
