@@ -26,9 +26,9 @@ reference:
   takeoff_alt_m: 5.0
   # ENU metres about home; each changes one axis of the previous one.
   waypoints:
-    - {enu_m: [5.0, 0.0, 5.0], hold_s: 10.0, acceptance_m: 0.3}
-    - {enu_m: [5.0, 5.0, 5.0], hold_s: 10.0, acceptance_m: 0.3}
-    - {enu_m: [0.0, 5.0, 5.0], hold_s: 10.0, acceptance_m: 0.3}
-    - {enu_m: [0.0, 5.0, 8.0], hold_s: 10.0, acceptance_m: 0.3}
-    - {enu_m: [0.0, 0.0, 8.0], hold_s: 10.0, acceptance_m: 0.3}
+    - {enu_m: [5.0, 0.0, 5.0], hold_s: 20.0, acceptance_m: 0.3}
+    - {enu_m: [5.0, 5.0, 5.0], hold_s: 20.0, acceptance_m: 0.3}
+    - {enu_m: [0.0, 5.0, 5.0], hold_s: 20.0, acceptance_m: 0.3}
+    - {enu_m: [0.0, 5.0, 8.0], hold_s: 20.0, acceptance_m: 0.3}
+    - {enu_m: [0.0, 0.0, 8.0], hold_s: 20.0, acceptance_m: 0.3}
   land: true
