@@ -2,10 +2,10 @@
 # disturbance torques, no measurement noise, 80 s.
 #
 # Time base: scenario time t = 0 when the vehicle is armed (the simulator sees the armed flag in
-# HIL_ACTUATOR_CONTROLS); disturbances are functions of scenario time. The ground station climbs
-# to the hold altitude first, then streams the attitude references (SET_ATTITUDE_TARGET with
-# thrust ignored, so the autopilot holds the altitude), with reference times counted from the
-# first setpoint it sends after arming.
+# HIL_ACTUATOR_CONTROLS); disturbances are functions of scenario time. The ground station's
+# reference time also starts at arming: it climbs to the hold altitude with position setpoints
+# for `climb_s`, then streams the attitude references (SET_ATTITUDE_TARGET with thrust ignored, so
+# the autopilot holds the altitude) until `duration_s`, then lands.
 #
 # The paper does not print its reference signals or Figure 9's disturbance values. Ours:
 # - references: doublets (+a then -a for equal times), so the horizontal velocity the tilt
@@ -32,7 +32,7 @@ noise: {enabled: false}
 reference:
   climb_alt_m: 1.0        # altitude held during the attitude manoeuvres
   climb_s: 8.0            # position setpoint at the hold altitude for this long first
-  # Attitude references (rad), in reference time (from the first attitude setpoint).
+  # Attitude references (rad), in reference time (from arming; the climb takes the first 8 s).
   roll:
     - {type: step, value: 0.1745, start: 15.0, end: 17.0}
     - {type: step, value: -0.1745, start: 17.0, end: 19.0}
