@@ -88,7 +88,8 @@ class HilBridge:
         self.parser = mavlink.MAVLink(None)
         self.parser.robust_parsing = True
         self.omega_cmd = [0.0, 0.0, 0.0, 0.0]
-        self.armed_at_s = None      # simulation time of the first armed answer: scenario t = 0
+        self.k = 0                  # the step being exchanged: its state is at k * dt
+        self.armed_k = None         # the step of the first armed answer: scenario t = 0
         self.running = True
 
     # -- helpers -------------------------------------------------------------------------------
@@ -103,8 +104,13 @@ class HilBridge:
                 pass   # peer gone (ICMP unreachable): the watchdog keeps offering the state
 
     def scenario_time(self) -> float:
-        """Seconds since the vehicle was first armed, or -1 before."""
-        return -1.0 if self.armed_at_s is None else self.plant.t - self.armed_at_s
+        """Seconds since the vehicle was first armed, or -1 before.
+
+        Counted in whole steps: a difference of two accumulated float clocks would put the same
+        scenario instant a rounding error apart in two runs armed at different times, and a
+        disturbance step or a noise sample boundary on either side of it.
+        """
+        return -1.0 if self.armed_k is None else (self.k - self.armed_k) * self.plant.dt
 
     def _state_frame(self, time_usec: int) -> bytes:
         ts = self.scenario_time()
@@ -161,8 +167,8 @@ class HilBridge:
                 continue       # the answer to an earlier (resent) state
             omega_max = self.plant.vehicle.omega_max
             self.omega_cmd = [min(1.0, max(0.0, c)) * omega_max for c in fields[2:6]]
-            if self.armed_at_s is None and fields[18] & ARMED_FLAG:
-                self.armed_at_s = self.plant.t
+            if self.armed_k is None and fields[18] & ARMED_FLAG:
+                self.armed_k = self.k
                 self._say("armed: scenario time starts")
             got = True
 
@@ -217,15 +223,18 @@ class HilBridge:
         end_k = None if duration_s is None else int(round(duration_s / plant.dt))
         zero = (0.0, 0.0, 0.0, 0.0)
         while self.running and (end_k is None or k < end_k):
+            self.k = k
             time_usec = k * dt_us
             frame = self._state_frame(time_usec)
             ts = self.scenario_time()
             dist = self.disturbance(ts) if ts >= 0.0 else zero
             if not (self.drop_every and k % self.drop_every == self.drop_every - 1):
                 self._send(frame)
-            if k % TRUTH_EVERY == 0:
+            # Truth on the scenario clock's grid once armed, so two runs sample the same instants.
+            phase = k - (self.armed_k or 0)
+            if phase % TRUTH_EVERY == 0:
                 # After the state, so the autopilot computes its answer meanwhile.
-                self._send_truth(time_usec, dist, k % SIM_STATE_EVERY == 0)
+                self._send_truth(time_usec, dist, phase % SIM_STATE_EVERY == 0)
             if self.lockstep:
                 self._wait_answer(frame, time_usec)
             else:
