@@ -27,55 +27,56 @@ class CliError(Exception):
     """A one-line failure reason for the user."""
 
 
-def _link_args(p) -> None:
+def _link_parent() -> argparse.ArgumentParser:
+    """The options of every command that talks to an autopilot (accepted after the command)."""
+    p = argparse.ArgumentParser(add_help=False)
     p.add_argument("--connect", metavar="URL",
                    help="pymavlink URL of the autopilot (default udpin:127.0.0.1:14550+instance)")
     p.add_argument("--instance", type=int, default=0, help="SITL instance N (default 0)")
     p.add_argument("--timeout", type=float, default=10.0,
                    help="seconds to wait for the autopilot's heartbeat (default 10)")
+    return p
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gcs", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    link = [_link_parent()]
 
     p = sub.add_parser("params", help="list, get or set parameters")
-    _link_args(p)
     psub = p.add_subparsers(dest="action", required=True)
-    psub.add_parser("list", help="print every parameter")
-    g = psub.add_parser("get", help="print one parameter")
+    psub.add_parser("list", help="print every parameter", parents=link)
+    g = psub.add_parser("get", help="print one parameter", parents=link)
     g.add_argument("name")
-    s = psub.add_parser("set", help="set one parameter (refusals print the autopilot's reason)")
+    s = psub.add_parser("set", help="set one parameter (refusals print the autopilot's reason)",
+                        parents=link)
     s.add_argument("name")
     s.add_argument("value", type=float)
 
     for name, helptext in (("arm", "arm the motors"), ("disarm", "disarm the motors"),
                            ("land", "land where the vehicle is")):
-        p = sub.add_parser(name, help=helptext)
-        _link_args(p)
+        p = sub.add_parser(name, help=helptext, parents=link)
         if name in ("arm", "disarm"):
             p.add_argument("--force", action="store_true", help="skip the checks (p2 = 21196)")
-    p = sub.add_parser("mode", help=f"switch flight mode: {', '.join(MODES)}")
-    _link_args(p)
+    p = sub.add_parser("mode", help=f"switch flight mode: {', '.join(MODES)}", parents=link)
     p.add_argument("name", type=str.upper, choices=sorted(MODES))
-    p = sub.add_parser("takeoff", help="take off to ALT metres above home")
-    _link_args(p)
+    p = sub.add_parser("takeoff", help="take off to ALT metres above home", parents=link)
     p.add_argument("alt", type=float)
 
     p = sub.add_parser("mission", help="upload, download or clear the mission")
-    _link_args(p)
     msub = p.add_subparsers(dest="action", required=True)
-    u = msub.add_parser("upload", help="upload a QGroundControl .plan or QGC WPL 110 file")
+    u = msub.add_parser("upload", help="upload a QGroundControl .plan or QGC WPL 110 file",
+                        parents=link)
     u.add_argument("file")
-    d = msub.add_parser("download", help="download to FILE (.plan or .waypoints/.txt), or print")
+    d = msub.add_parser("download", help="download to FILE (.plan or .waypoints/.txt), or print",
+                        parents=link)
     d.add_argument("file", nargs="?")
-    msub.add_parser("clear", help="clear the mission")
+    msub.add_parser("clear", help="clear the mission", parents=link)
 
-    p = sub.add_parser("fly", help="fly one of the paper's missions to its end",
+    p = sub.add_parser("fly", help="fly one of the paper's missions to its end", parents=link,
                        description="Fly a scenario: arm, take off, mission or setpoint stream, "
                                    "land; show progress; print a summary of the metrics.")
-    _link_args(p)
     p.add_argument("scenario", help="attitude, waypoint, trajectory or a scenario YAML path")
     p.add_argument("--spawn", action="store_true",
                    help="start a simulator and an autopilot of our own on free ports, stop them after")
@@ -89,8 +90,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("log", help="record, analyse, plot and export MCAP logs")
     lsub = p.add_subparsers(dest="action", required=True)
-    r = lsub.add_parser("record", help="record whatever MAVLink arrives until stopped")
-    _link_args(r)
+    r = lsub.add_parser("record", help="record whatever MAVLink arrives until stopped",
+                        parents=link)
     r.add_argument("out")
     r.add_argument("--duration", type=float, help="stop after this many seconds of wall time")
     m = lsub.add_parser("metrics", help="metrics of a flight log")

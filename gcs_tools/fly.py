@@ -29,7 +29,7 @@ from .link import GcsLink, LinkError
 from .mission_files import MissionItem, item_to_message
 from .references import spiral
 
-__all__ = ["fly_scenario", "mission_for", "FlightResult"]
+__all__ = ["fly_scenario", "mission_for", "wait_ready", "FlightResult"]
 
 AUTO, LOITER, MISSION, LAND = 4, 3, 4, 6
 OFFBOARD = 6
@@ -104,7 +104,7 @@ class _Progress:
             self.stream.flush()
 
 
-def _wait_ready(link: GcsLink, timeout: float) -> None:
+def wait_ready(link: GcsLink, timeout: float) -> None:
     """Wait for a heartbeat and for the pre-arm checks to pass (SYS_STATUS pre-arm bit)."""
     link.wait_heartbeat(timeout)
     prearm = mavlink.MAV_SYS_STATUS_PREARM_CHECK
@@ -163,7 +163,7 @@ def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: flo
     """Fly ``scenario`` (a loaded :class:`autopilot.config.Scenario`) to its end."""
     result = FlightResult()
     wall0 = time.monotonic()
-    _wait_ready(link, ready_timeout)
+    wait_ready(link, ready_timeout)
     _set_rates(link)
     progress = _Progress(scenario.duration_s, scenario.name, quiet=quiet)
     kind = scenario.kind

@@ -249,6 +249,7 @@ class GcsLink:
     def mission_upload(self, messages, timeout: float = 10.0) -> None:
         """Upload MISSION_ITEM_INT messages (the client side of the mission protocol)."""
         count = len(messages)
+        n_texts = len(self.texts)
         mav = self.conn.mav
         mav.mission_count_send(*self.target, count, mavlink.MAV_MISSION_TYPE_MISSION)
         deadline = time.monotonic() + timeout
@@ -276,7 +277,8 @@ class GcsLink:
                 if msg.type == mavlink.MAV_MISSION_ACCEPTED:
                     return
                 name = mavlink.enums["MAV_MISSION_RESULT"][msg.type].name
-                reason = self.texts[-1] if self.texts else ""
+                self._drain(0.2)    # the reason's STATUSTEXT may follow the ACK
+                reason = " ".join(self.texts[n_texts:])
                 raise LinkError(f"mission refused: {name}" + (f" ({reason})" if reason else ""))
         raise LinkError(f"mission upload timed out after {timeout:.0f} s")
 

@@ -5,7 +5,9 @@ ports (4560+N, 14550+N, 14540+N, 18570+N, 14580+N) are all free, so several run 
 """
 from __future__ import annotations
 
+import ctypes
 import os
+import signal
 import socket
 import subprocess
 import sys
@@ -33,6 +35,18 @@ def free_instance(start: int = 1, taken=()) -> int:
         if n > start + 500:
             raise RuntimeError("no free SITL instance: too many ports in use on 127.0.0.1")
     return n
+
+
+def _die_with_parent() -> None:
+    """In the child, before exec: get SIGTERM when the spawning process dies (Linux prctl).
+
+    So a ground station killed mid-flight (a test timeout, Ctrl-C twice) leaves no orphaned
+    simulator or autopilot behind holding its ports.
+    """
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)   # PR_SET_PDEATHSIG
+    except OSError:
+        pass
 
 
 class Sitl:
@@ -68,7 +82,8 @@ class Sitl:
             self._outputs.append(out)
         else:
             out = subprocess.DEVNULL
-        return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+        return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                preexec_fn=_die_with_parent if sys.platform == "linux" else None)
 
     def check(self) -> None:
         """Raise if a process died."""

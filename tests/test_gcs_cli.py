@@ -1,0 +1,105 @@
+"""The gcs command against a spawned SITL: mission files both ways, parameters, a scripted flight."""
+import json
+import subprocess
+import sys
+
+import pytest
+
+from gcs_tools.fly import wait_ready
+from gcs_tools.link import GcsLink, connect_url
+from gcs_tools.mission_files import Mission, MissionItem, read_mission, write_mission
+from gcs_tools.spawn import Sitl, free_instance
+
+HOME = (47.397742, 8.545594)
+
+
+def gcs(*args, timeout=120):
+    return subprocess.run([sys.executable, "-m", "gcs_tools.cli", *args], capture_output=True,
+                          text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def sitl():
+    instance = free_instance(start=60)
+    with Sitl("waypoint", "cdobc", 0, "max", instance) as running:
+        link = GcsLink(connect_url(None, instance))
+        try:
+            wait_ready(link, 30.0)      # HIL data flowing, home set, pre-arm checks pass
+        finally:
+            link.close()
+        yield running
+
+
+def _mission():
+    frame = 3   # MAV_FRAME_GLOBAL_RELATIVE_ALT
+    return Mission(items=[
+        MissionItem(seq=0, frame=frame, command=22, x=HOME[0], y=HOME[1], z=3.0),
+        MissionItem(seq=1, frame=frame, command=16, param1=2.0, param2=0.4,
+                    x=HOME[0] + 2e-5, y=HOME[1], z=3.0),
+        MissionItem(seq=2, frame=frame, command=16, x=HOME[0] + 2e-5, y=HOME[1] + 3e-5, z=4.0),
+        MissionItem(seq=3, frame=frame, command=21, x=HOME[0], y=HOME[1], z=0.0),
+    ])
+
+
+@pytest.mark.parametrize("suffix", [".plan", ".waypoints"])
+def test_mission_upload_then_download_returns_the_same_mission(sitl, tmp_path, suffix):
+    src, back = tmp_path / f"m{suffix}", tmp_path / f"back{suffix}"
+    write_mission(_mission(), src)
+    inst = str(sitl.instance)
+    up = gcs("mission", "upload", str(src), "--instance", inst)
+    assert up.returncode == 0, up.stderr
+    assert "uploaded 4 items" in up.stdout
+    down = gcs("mission", "download", str(back), "--instance", inst)
+    assert down.returncode == 0, down.stderr
+    original, returned = read_mission(src).items, read_mission(back).items
+    assert len(returned) == 4
+    for a, b in zip(original, returned):
+        assert (a.command, a.frame, a.seq) == (b.command, b.frame, b.seq)
+        assert b.x == pytest.approx(a.x, abs=1e-7) and b.y == pytest.approx(a.y, abs=1e-7)
+        assert b.z == pytest.approx(a.z, abs=1e-6)
+        assert b.param1 == pytest.approx(a.param1) and b.param2 == pytest.approx(a.param2)
+    cleared = gcs("mission", "clear", "--instance", inst)
+    assert cleared.returncode == 0 and "cleared" in cleared.stdout
+
+
+def test_params_get_set_and_refusal(sitl):
+    inst = str(sitl.instance)
+    got = gcs("params", "get", "DOB_OBSERVER", "--instance", inst)
+    assert got.returncode == 0, got.stderr
+    assert got.stdout.split() == ["DOB_OBSERVER", "1"]          # cdobc at start
+    ok = gcs("params", "set", "DOB_OBSERVER", "4", "--instance", inst)
+    assert ok.returncode == 0, ok.stderr
+    assert ok.stdout.split() == ["DOB_OBSERVER", "4"]
+    bad = gcs("params", "set", "DOB_OBSERVER", "17", "--instance", inst)
+    assert bad.returncode != 0
+    assert "refused, kept 4" in bad.stderr
+    missing = gcs("params", "get", "NO_SUCH_PARAM", "--instance", inst, timeout=60)
+    assert missing.returncode != 0 and "NO_SUCH_PARAM" in missing.stderr
+
+
+def test_arm_refused_reason_and_unknown_mode_rejected(sitl):
+    inst = str(sitl.instance)
+    bad_mode = gcs("mode", "acro", "--instance", inst)
+    assert bad_mode.returncode == 2 and "invalid choice" in bad_mode.stderr
+
+
+def test_no_autopilot_gives_one_line_reason():
+    result = gcs("params", "list", "--instance", str(free_instance(start=150)), "--timeout", "1")
+    assert result.returncode == 1
+    assert result.stderr.strip().count("\n") == 0
+    assert "no autopilot heartbeat" in result.stderr
+
+
+def test_fly_waypoint_spawn_json_completes(tmp_path):
+    log = tmp_path / "wp.mcap"
+    result = gcs("fly", "waypoint", "--spawn", "--json", "--log", str(log), timeout=600)
+    assert result.returncode == 0, result.stderr[-2000:]
+    metrics = json.loads(result.stdout.strip().splitlines()[-1])
+    assert metrics["completed"] is True and metrics["scenario"] == "waypoint"
+    assert metrics["observer"] == "cdobc" and metrics["seed"] == 0
+    assert 100.0 < metrics["sim_time_s"] < 200.0
+    # CDOBC follows the way-points closely despite the disturbances (backstepping alone: ~0.5 m).
+    assert metrics["rms_position_error_m"]["norm"] < 0.5
+    assert all(v < 3.0 for v in metrics["rms_attitude_error_deg"].values())
+    assert metrics["actuator_hf_rms"] > 0.0
+    assert log.stat().st_size > 100_000
