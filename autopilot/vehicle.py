@@ -152,12 +152,16 @@ class SimVehicle:
         """One control step for the HIL state ``meas``; returns the rotor commands (rad/s)."""
         self.meas, self._snapshot, self._t_us = meas, snapshot, snapshot[0]
         self.wall_now = self.last_hil_wall = wall_now
-        if self.home is None:
+        if self.home is None or not self.armed:
+            # Navigation waits for arming, as PX4's does: a mission or take-off chosen while
+            # disarmed neither progresses nor runs its clock until then (see arm).
+            self._sp = None
+            self.omega_cmd = ZERO4
             return ZERO4
         t = meas.t
         task = self._current_task(t, meas, wall_now)
         sp = self._sp = task.setpoint(t, meas) if task is not None else None
-        if not self.armed or sp is None:
+        if sp is None:
             self.omega_cmd = ZERO4
             return ZERO4
         self._update_landed_state(t, meas, sp, wall_now)
@@ -239,6 +243,12 @@ class SimVehicle:
         self.armed = True
         self.armed_wall = self.wall_now
         self.fc.reset()
+        # A mission, take-off, landing or return chosen while disarmed starts now, so the
+        # flight does not depend on how long the vehicle waited to be armed.
+        if self.runner is not None:
+            self.start_mission(self.mission_seq)
+        elif isinstance(self.task, Goto):
+            self.task.start_at(self.meas.t)
         self.landed_state = ON_GROUND if self.meas.pos_m[2] < AIRBORNE_ALT_M else IN_AIR
         self.notify(mavlink.MAV_SEVERITY_INFO, "Armed")
         return True, ""

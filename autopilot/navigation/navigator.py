@@ -55,6 +55,11 @@ class Goto:
         pos, vel = self.leg.at(t)
         return _position(pos, vel, ZERO3, self.yaw, 0.0, meas)
 
+    def start_at(self, t0: float) -> None:
+        """Start the leg at time ``t0`` s instead (a task chosen while disarmed starts at arming)."""
+        leg = self.leg
+        self.leg = Leg(leg.start, leg.end, t0, leg.speed)
+
     def done(self, t, meas) -> bool:
         if not self.leg.done(t):
             return False
