@@ -19,6 +19,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from . import frames
 from .flight_controller import MeasuredState
+from .navigation.legs import elapsed_s
 from .navigation.mission_runner import MissionRunner
 from .navigation.navigator import AttitudeStream, Hold, Land, PositionStream, Takeoff, Goto
 from .navigation.offboard import AttitudeTarget, PositionTarget
@@ -213,7 +214,7 @@ class SimVehicle:
             if z < 0.15 and abs(vz) < 0.25:
                 if self._land_since is None:
                     self._land_since = t
-                elif t - self._land_since > self.settings["land_detect_s"]:
+                elif elapsed_s(t, self._land_since) > self.settings["land_detect_s"]:
                     self.landed_state = ON_GROUND
                     self._land_since = None
                     if self.runner is not None:

@@ -9,7 +9,18 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["Leg"]
+__all__ = ["Leg", "elapsed_s"]
+
+
+def elapsed_s(t: float, t0: float) -> float:
+    """``t - t0`` in s, rounded to the microsecond (the HIL clock's resolution).
+
+    Times are HIL stamps converted to seconds, and ``fl(t) - fl(t0)`` depends on ``t0``, not only
+    on the interval: two runs armed at different instants would see the same interval a rounding
+    error apart, and a leg or a hold that ends exactly on a step (2 m at 1 m/s, a 10 s hold)
+    would end on either side of it. Rounded, the interval is the same float in every run.
+    """
+    return round((t - t0) * 1e6) * 1e-6
 
 
 class Leg:
@@ -33,7 +44,7 @@ class Leg:
 
     def at(self, t: float):
         """(pos, vel) of the reference at time ``t``."""
-        s = self.speed * (t - self.t0)
+        s = self.speed * elapsed_s(t, self.t0)
         if s >= self.length:
             return self.end, (0.0, 0.0, 0.0)
         s = max(0.0, s)
@@ -43,4 +54,4 @@ class Leg:
 
     def done(self, t: float) -> bool:
         """True once the reference has reached the end point."""
-        return self.speed * (t - self.t0) >= self.length
+        return self.speed * elapsed_s(t, self.t0) >= self.length

@@ -14,6 +14,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from .legs import elapsed_s
 from .navigator import Goto, Hold, Land, Takeoff
 
 __all__ = ["MissionRunner"]
@@ -146,16 +147,16 @@ class MissionRunner:
                 else 0.0
             if hold_s > 0:
                 self.hold_until = t + hold_s
-                self.task = _TimedHold(end, yaw, self.hold_until)
+                self.task = _TimedHold(end, yaw, t, hold_s)
                 return
         self.seq += 1
         self._start(t, meas, end)
 
 
 class _TimedHold(Hold):
-    def __init__(self, point, yaw, until):
+    def __init__(self, point, yaw, t0, hold_s):
         super().__init__(point, yaw)
-        self.until = until
+        self.t0, self.hold_s = t0, hold_s
 
     def done(self, t, meas) -> bool:
-        return t >= self.until
+        return elapsed_s(t, self.t0) >= self.hold_s
