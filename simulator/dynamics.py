@@ -7,6 +7,7 @@ Plain floats beat numpy at this size (measured in benchmarks/plant_step.py).
 from __future__ import annotations
 
 import math
+from math import cos, sin
 
 from autopilot.config import VehicleParams
 
@@ -23,8 +24,13 @@ class Derivative:
     """
 
     def __init__(self, vehicle: VehicleParams):
+        v = vehicle
         self.v = vehicle
         self.arm = vehicle.l / math.sqrt(2.0)
+        # Everything the call needs, computed once and unpacked into locals per call (RK4 calls
+        # it four times a step); each is the sub-expression the equations below had in its place.
+        self._constants = (v.k_f, self.arm, v.kappa, v.m, v.m * v.g, v.ix, v.iy, v.iz, v.j,
+                           v.iy - v.iz, v.iz - v.ix, v.ix - v.iy, 1.0 / v.t_rot)
 
     def __call__(self, s, cmd, dist):
         """Return the 16 state derivatives.
@@ -38,34 +44,33 @@ class Derivative:
         dist : sequence of 4 floats
             (d_phi, d_theta, d_psi) in N m and d_z in N: the matched disturbances of eqs (1), (2).
         """
-        v = self.v
+        kf, arm, kappa, m, weight, ix, iy, iz, j, iyz, izx, ixy, k = self._constants
         _, _, _, vx, vy, vz, phi, theta, psi, p, q, r, w1, w2, w3, w4 = s
-        kf = v.k_f
         f1, f2, f3, f4 = kf * w1 * w1, kf * w2 * w2, kf * w3 * w3, kf * w4 * w4
         # Eq. (5), with the pitch row's sign corrected (see simulator/rotors.py).
         uz = f1 + f2 + f3 + f4
-        uphi = self.arm * (-f1 - f2 + f3 + f4)
-        utheta = self.arm * (-f1 + f2 + f3 - f4)
-        upsi = v.kappa * (-f1 + f2 - f3 + f4)
+        uphi = arm * (-f1 - f2 + f3 + f4)
+        utheta = arm * (-f1 + f2 + f3 - f4)
+        upsi = kappa * (-f1 + f2 - f3 + f4)
         omega_s = w2 + w4 - w1 - w3
-        cphi, sphi = math.cos(phi), math.sin(phi)
-        cth, sth = math.cos(theta), math.sin(theta)
-        cpsi, spsi = math.cos(psi), math.sin(psi)
-        m = v.m
+        cphi, sphi = cos(phi), sin(phi)
+        cth, sth = cos(theta), sin(theta)
+        cpsi, spsi = cos(psi), sin(psi)
+        d_phi, d_theta, d_psi, d_z = dist
         # Eq. (1): translational dynamics (d_x, d_y are unmatched and out of scope, as in the paper).
         ax = (cpsi * sth * cphi + spsi * sphi) * uz / m
         ay = (spsi * sth * cphi - cpsi * sphi) * uz / m
-        az = (cth * cphi * uz - m * v.g + dist[3]) / m
+        az = (cth * cphi * uz - weight + d_z) / m
         # Eq. (2): rotational dynamics with the gyroscopic term J Omega_S.
-        pd = (uphi + (v.iy - v.iz) * q * r - v.j * q * omega_s + dist[0]) / v.ix
-        qd = (utheta + (v.iz - v.ix) * p * r + v.j * p * omega_s + dist[1]) / v.iy
-        rd = (upsi + (v.ix - v.iy) * p * q + dist[2]) / v.iz
+        pd = (uphi + iyz * q * r - j * q * omega_s + d_phi) / ix
+        qd = (utheta + izx * p * r + j * p * omega_s + d_theta) / iy
+        rd = (upsi + ixy * p * q + d_psi) / iz
         # Eq. (3): body rates to Euler rates.
         tth = sth / cth
         phid = p + sphi * tth * q + cphi * tth * r
         thetad = cphi * q - sphi * r
         psid = (sphi * q + cphi * r) / cth
         # Eq. (7): first-order rotor lag.
-        k = 1.0 / v.t_rot
+        c1, c2, c3, c4 = cmd
         return (vx, vy, vz, ax, ay, az, phid, thetad, psid, pd, qd, rd,
-                (cmd[0] - w1) * k, (cmd[1] - w2) * k, (cmd[2] - w3) * k, (cmd[3] - w4) * k)
+                (c1 - w1) * k, (c2 - w2) * k, (c3 - w3) * k, (c4 - w4) * k)

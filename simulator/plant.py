@@ -79,14 +79,12 @@ class Plant:
         lo, hi = self.vehicle.omega_min, self.vehicle.omega_max
         cmd = [lo if w < lo else hi if w > hi else w for w in omega_cmd]
         f, h = self._f, self.dt
+        hh = 0.5 * h
         s = self.state
         k1 = f(s, cmd, dist)
-        s2 = [a + 0.5 * h * b for a, b in zip(s, k1)]
-        k2 = f(s2, cmd, dist)
-        s3 = [a + 0.5 * h * b for a, b in zip(s, k2)]
-        k3 = f(s3, cmd, dist)
-        s4 = [a + h * b for a, b in zip(s, k3)]
-        k4 = f(s4, cmd, dist)
+        k2 = f(_along(s, hh, k1), cmd, dist)
+        k3 = f(_along(s, hh, k2), cmd, dist)
+        k4 = f(_along(s, h, k3), cmd, dist)
         h6 = h / 6.0
         s = [a + h6 * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(s, k1, k2, k3, k4)]
         if s[2] < 0.0:
@@ -100,3 +98,12 @@ class Plant:
         s[3] = s[4] = s[5] = 0.0
         s[6] = s[7] = 0.0
         s[9] = s[10] = s[11] = 0.0
+
+
+def _along(s, c: float, k) -> tuple:
+    """An RK4 stage's state ``s + c k``, written out: cheaper than a loop over the 16 floats."""
+    x, y, z, vx, vy, vz, phi, theta, psi, p, q, r, w1, w2, w3, w4 = s
+    dx, dy, dz, dvx, dvy, dvz, dphi, dtheta, dpsi, dp, dq, dr, dw1, dw2, dw3, dw4 = k
+    return (x + c * dx, y + c * dy, z + c * dz, vx + c * dvx, vy + c * dvy, vz + c * dvz,
+            phi + c * dphi, theta + c * dtheta, psi + c * dpsi, p + c * dp, q + c * dq, r + c * dr,
+            w1 + c * dw1, w2 + c * dw2, w3 + c * dw3, w4 + c * dw4)
