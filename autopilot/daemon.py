@@ -23,6 +23,7 @@ import traceback
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from .hil_codec import parse_datagram
 from .services.hil import HilLink, decode_state
 
 __all__ = ["Daemon", "GcsLink"]
@@ -43,8 +44,6 @@ class GcsLink:
         self.sock.setblocking(False)
         self.default = ("127.0.0.1", remote_port)
         self.peers = {self.default}
-        self.parser = mavlink.MAVLink(None)
-        self.parser.robust_parsing = True
         self.bad = 0
 
     def send(self, data: bytes) -> None:
@@ -61,11 +60,7 @@ class GcsLink:
                 data, addr = self.sock.recvfrom(4096)
             except (BlockingIOError, OSError):
                 return
-            try:
-                msgs = self.parser.parse_buffer(data) or []
-            except Exception:   # pymavlink raises several types on garbage; none may stop us
-                msgs = []
-            msgs = [m for m in msgs if m.get_type() != "BAD_DATA"]
+            msgs = parse_datagram(data)
             if not msgs:
                 self.bad += 1
                 continue
@@ -104,8 +99,6 @@ class Daemon:
         self.hil_sock.setblocking(False)
         self.sim_addr = ("127.0.0.1", hil_port)
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
-        self.hil_parser = mavlink.MAVLink(None)
-        self.hil_parser.robust_parsing = True
         self.next_greeting = 0.0
         self.now_sim_us = 0
         self.running = True
@@ -168,12 +161,7 @@ class Daemon:
 
     def _on_hil_other(self, data: bytes) -> None:
         """Ground truth and anything else from the simulator: relayed for logs, never used."""
-        try:
-            msgs = self.hil_parser.parse_buffer(data) or []
-        except Exception:
-            msgs = []
-        msgs = [m for m in msgs if m.get_type() != "BAD_DATA"]
-        if not msgs:
+        if not parse_datagram(data):
             self.bad_hil += 1
             if self.bad_hil in (1, 10, 100, 1000):
                 self.say(f"ignored {self.bad_hil} malformed HIL datagram(s)")

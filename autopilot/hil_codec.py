@@ -23,7 +23,7 @@ except ImportError:   # pragma: no cover - fastcrc comes with pymavlink; keep a 
     def _crc(data: bytes) -> int:
         return x25crc_slow(data).crc
 
-__all__ = ["FastFrame", "STATE", "ACTUATORS"]
+__all__ = ["FastFrame", "STATE", "ACTUATORS", "parse_datagram"]
 
 _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _CRC = struct.Struct("<H")
@@ -81,3 +81,20 @@ STATE = FastFrame(mavlink.MAVLink_hil_state_quaternion_message)
 """HIL_STATE_QUATERNION: time_usec, q w x y z, rates (3), lat, lon, alt, vx, vy, vz, ias, tas, acc (3)."""
 ACTUATORS = FastFrame(mavlink.MAVLink_hil_actuator_controls_message)
 """HIL_ACTUATOR_CONTROLS: time_usec, flags, controls (16), mode."""
+
+
+def parse_datagram(data: bytes) -> list:
+    """The valid MAVLink messages of one UDP datagram, through pymavlink; [] for garbage.
+
+    A fresh parser for every datagram (2 to 3 us): a datagram holds whole frames, and a parser
+    kept from one datagram to the next would keep a truncated frame's bytes and swallow the start
+    of the next datagram with them, from any sender. Frames that fail their CRC (pymavlink's
+    BAD_DATA) and parser errors are dropped.
+    """
+    parser = mavlink.MAVLink(None)
+    parser.robust_parsing = True
+    try:
+        msgs = parser.parse_buffer(data) or []
+    except Exception:   # pymavlink raises several types on garbage; none may stop the caller
+        return []
+    return [m for m in msgs if m.get_type() != "BAD_DATA"]

@@ -24,7 +24,7 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot import frames
-from autopilot.hil_codec import ACTUATORS, STATE
+from autopilot.hil_codec import ACTUATORS, STATE, parse_datagram
 
 from .sensors import state_fields, truth_array
 
@@ -85,8 +85,6 @@ class HilBridge:
         self.sock.setblocking(False)
         self.peer = None
         self.mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)
-        self.parser = mavlink.MAVLink(None)
-        self.parser.robust_parsing = True
         self.omega_cmd = [0.0, 0.0, 0.0, 0.0]
         self.k = 0                  # the step being exchanged: its state is at k * dt
         self.armed_k = None         # the step of the first armed answer: scenario t = 0
@@ -173,10 +171,7 @@ class HilBridge:
             got = True
 
     def _parse(self, data: bytes):
-        try:
-            msgs = self.parser.parse_buffer(data)
-        except Exception:   # pymavlink raises several types on garbage; none may stop the sim
-            msgs = None
+        msgs = parse_datagram(data)
         if not msgs:
             self.stats.bad_datagrams += 1
             if self.stats.bad_datagrams in (1, 10, 100, 1000):
