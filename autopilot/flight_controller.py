@@ -26,7 +26,8 @@ same way.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from math import cos, sin, tan
+from typing import NamedTuple
 
 from .config import ConfigError, VehicleParams, require
 from .control import backstepping, position
@@ -49,8 +50,11 @@ def _wrap(angle: float) -> float:
     return (angle + math.pi) % _TWO_PI - math.pi
 
 
-@dataclass(frozen=True, slots=True)
-class MeasuredState:
+# MeasuredState and Setpoint are NamedTuples rather than frozen dataclasses: as immutable, and
+# one of each is built every 1 ms step, which takes a third of the time as a NamedTuple.
+
+
+class MeasuredState(NamedTuple):
     """What the controller is told at one step (ENU world, FLU body, SI units).
 
     Attributes
@@ -72,8 +76,7 @@ class MeasuredState:
     rates_rad_s: tuple = _V3
 
 
-@dataclass(frozen=True, slots=True)
-class Setpoint:
+class Setpoint(NamedTuple):
     """The reference for one step.
 
     Attributes
@@ -189,7 +192,7 @@ class FlightController:
             self._observer, self._pending = self._pending, None
         self._observer.reset()
         self._rotors.reset(omega_rad_s)
-        self._fade = [0.0, 0.0, 0.0]
+        self._fade = ZERO3
         self._fresh = True
         self._psi_prev = self._psi_unwrapped = 0.0
         self.dist_estimate = ZERO3
@@ -209,44 +212,45 @@ class FlightController:
 
     def step(self, state: MeasuredState, sp: Setpoint) -> list[float]:
         """One control step: rotor-speed commands (rad/s) within [Omega_min, Omega_max]."""
-        phi, theta, psi = state.euler_rad
-        p, q, r = state.rates_rad_s
-        sphi, cphi = math.sin(phi), math.cos(phi)
-        cth = math.cos(theta)
+        # Both are NamedTuples: unpacking them whole is cheaper than reading their fields.
+        _, pos, vel, (phi, theta, psi), (p, q, r) = state
+        (mode, pos_d, vel_d, acc_d, yaw_d, yaw_rate_d, euler_d, euler_rate_d, euler_acc_d,
+         thrust_d) = sp
+        sphi, cphi = sin(phi), cos(phi)
+        cth = cos(theta)
         # Eq. (3): Euler rates of the measured body rates.
         qr = sphi * q + cphi * r
-        y_dot = (p + qr * math.tan(theta), cphi * q - sphi * r, qr / cth)
+        y_dot = (p + qr * tan(theta), cphi * q - sphi * r, qr / cth)
         cos_tilt = cphi * cth
-        pos, vel = state.pos_m, state.vel_m_s
-        if self._fresh:
+        fresh = self._fresh
+        if fresh:
             self._psi_prev = self._psi_unwrapped = psi
         # The observers integrate the angle, so they get yaw without its 2 pi jumps.
         self._psi_unwrapped += _wrap(psi - self._psi_prev)
         self._psi_prev = psi
         cf_phi, cf_theta = self._filters
-        if sp.mode == "position":
-            phi_c, theta_c = self._position.attitude(pos, vel, sp.pos_m, sp.vel_m_s,
-                                                     sp.acc_m_s2, cos_tilt, psi)
-            if self._fresh:
+        if mode == "position":
+            phi_c, theta_c = self._position.attitude(pos, vel, pos_d, vel_d, acc_d, cos_tilt, psi)
+            if fresh:
                 cf_phi.hold(phi_c, 0.0)
                 cf_theta.hold(theta_c, 0.0)
             r_phi, rd_phi, rdd_phi = cf_phi.step(phi_c)
             r_theta, rd_theta, rdd_theta = cf_theta.step(theta_c)
-            rd = (rd_phi, rd_theta, sp.yaw_rate_rad_s)
+            rd = (rd_phi, rd_theta, yaw_rate_d)
             rdd = (rdd_phi, rdd_theta, 0.0)
-            target = (r_phi, r_theta, sp.yaw_rad)
-        elif sp.mode == "attitude":
-            target, rd, rdd = sp.euler_rad, sp.euler_rate_rad_s, sp.euler_acc_rad_s2
+            target = (r_phi, r_theta, yaw_d)
+        elif mode == "attitude":
+            target, rd, rdd = euler_d, euler_rate_d, euler_acc_d
             cf_phi.hold(target[0], rd[0])
             cf_theta.hold(target[1], rd[1])
         else:
-            raise ValueError(f"unknown setpoint mode {sp.mode!r}")
+            raise ValueError(f"unknown setpoint mode {mode!r}")
         self._fresh = False
         bs = self._backstepping
-        if sp.thrust_n is None:
-            u_z = bs.thrust(sp.pos_m[2] - pos[2], vel[2], sp.vel_m_s[2], sp.acc_m_s2[2], cos_tilt)
+        if thrust_d is None:
+            u_z = bs.thrust(pos_d[2] - pos[2], vel[2], vel_d[2], acc_d[2], cos_tilt)
         else:
-            u_z = sp.thrust_n     # attitude setpoint with thrust (SET_ATTITUDE_TARGET)
+            u_z = thrust_d     # attitude setpoint with thrust (SET_ATTITUDE_TARGET)
         e = (target[0] - phi, target[1] - theta, _wrap(target[2] - psi))
         rotors = self._rotors
         u_bs = bs.torques(e, y_dot, rd, rdd, rotors.omega_s)
@@ -262,16 +266,17 @@ class FlightController:
         u_nom = obs.nominal_torque(sig, u_bs)
         if self._pending is not None:
             d_hat, u_nom = self._take_over(sig, u_bs, d_hat, u_nom)
-        fade = self._fade
-        omega = self._allocator.speeds(u_z, u_nom[0] - d_hat[0] + fade[0],
-                                       u_nom[1] - d_hat[1] + fade[1],
-                                       u_nom[2] - d_hat[2] + fade[2])
+        fade_phi, fade_theta, fade_psi = self._fade
+        allocator = self._allocator
+        omega = allocator.speeds(u_z, u_nom[0] - d_hat[0] + fade_phi,
+                                 u_nom[1] - d_hat[1] + fade_theta,
+                                 u_nom[2] - d_hat[2] + fade_psi)
         decay = self._bump_decay
-        self._fade = [fade[0] * decay, fade[1] * decay, fade[2] * decay]
+        self._fade = (fade_phi * decay, fade_theta * decay, fade_psi * decay)
         rotors.advance(omega)
         self.dist_estimate = d_hat
         self.attitude_target = target
-        self.thrust_n = self._allocator.thrust_n
+        self.thrust_n = allocator.thrust_n
         return omega
 
     # ------------------------------------------------------------------ internals
@@ -298,7 +303,7 @@ class FlightController:
         # estimate of a body in steady motion), and let the fade hand the correction over.
         start = wanted if self._observer.estimates else tuple(-u for u in sig.u_applied)
         reached = new.start_from(sig, start)
-        self._fade = [f + r - w for f, r, w in zip(self._fade, reached, wanted)]
+        self._fade = tuple(f + r - w for f, r, w in zip(self._fade, reached, wanted))
         self._observer = new
         return reached, u_nom
 
