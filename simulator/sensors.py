@@ -17,7 +17,8 @@ __all__ = ["state_fields", "truth_array"]
 
 
 def _i16(value: float) -> int:
-    return max(-32767, min(32767, int(round(value))))
+    n = round(value)   # round() of a float is already an int
+    return -32767 if n < -32767 else 32767 if n > 32767 else n
 
 
 def state_fields(time_usec: int, s, noise, thrust_n: float, mass_kg: float, g: float,
@@ -44,9 +45,9 @@ def state_fields(time_usec: int, s, noise, thrust_n: float, mass_kg: float, g: f
     vn, ve, vd = frames.enu_to_ned(s[3] + noise[3], s[4] + noise[4], s[5] + noise[5])
     on_ground = s[2] <= 0.0 and thrust_n < mass_kg * g
     zacc = -1000.0 if on_ground else -1000.0 * thrust_n / (mass_kg * g)
-    speed = min(65535, int(round(100.0 * math.sqrt(vn * vn + ve * ve + vd * vd))))
+    speed = min(65535, round(100.0 * math.sqrt(vn * vn + ve * ve + vd * vd)))
     return (time_usec, qw, qx, qy, qz, s[9], -s[10], -s[11],
-            int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000.0)),
+            round(lat * 1e7), round(lon * 1e7), round(alt * 1000.0),
             _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0), speed, speed,
             0, 0, _i16(zacc))
 

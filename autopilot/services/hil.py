@@ -28,18 +28,17 @@ def decode_state(fields, home) -> tuple[MeasuredState, tuple]:
     The snapshot keeps what telemetry needs in MAVLink frames: (time_usec, q (4), rates FRD (3),
     lat degE7, lon degE7, alt mm, vn, ve, vd m/s, north, east, down m).
     """
-    t_us = fields[0]
-    qw, qx, qy, qz = fields[1:5]
+    t_us, qw, qx, qy, qz, p_frd, q_frd, r_frd, lat, lon, alt_mm, vn_cm, ve_cm, vd_cm = fields[:14]
     roll, pitch, yaw = frames.quat_to_euler(qw, qx, qy, qz)
-    phi, theta, psi = frames.euler_ned_frd_to_enu_flu(roll, pitch, yaw)
-    lat, lon, alt_mm = fields[8], fields[9], fields[10]
     north, east, down = frames.geodetic_to_ned(lat * 1e-7, lon * 1e-7, alt_mm * 1e-3, *home)
-    vn, ve, vd = fields[11] * 0.01, fields[12] * 0.01, fields[13] * 0.01
-    state = MeasuredState(t=t_us * 1e-6, pos_m=frames.ned_to_enu(north, east, down),
-                          vel_m_s=frames.ned_to_enu(vn, ve, vd), euler_rad=(phi, theta, psi),
-                          rates_rad_s=frames.frd_to_flu(*fields[5:8]))
-    snapshot = (t_us, qw, qx, qy, qz, fields[5], fields[6], fields[7], lat, lon, alt_mm,
-                vn, ve, vd, north, east, down)
+    vn, ve, vd = vn_cm * 0.01, ve_cm * 0.01, vd_cm * 0.01
+    # Positional: MeasuredState(t, pos_m, vel_m_s, euler_rad, rates_rad_s).
+    state = MeasuredState(t_us * 1e-6, frames.ned_to_enu(north, east, down),
+                          frames.ned_to_enu(vn, ve, vd),
+                          frames.euler_ned_frd_to_enu_flu(roll, pitch, yaw),
+                          frames.frd_to_flu(p_frd, q_frd, r_frd))
+    snapshot = (t_us, qw, qx, qy, qz, p_frd, q_frd, r_frd, lat, lon, alt_mm, vn, ve, vd,
+                north, east, down)
     return state, snapshot
 
 
