@@ -208,6 +208,7 @@ class Client:
         self.record = set(record)
         self.messages = defaultdict(list)
         self.sim_us = 0                  # the newest stamp, and it follows a restarted simulator
+        self.clock_restarts = 0          # times the stamps went back by more than a second
         self.status = None               # last HEARTBEAT.system_status
         self.sys_status = None
         self.landed_state = None
@@ -219,7 +220,7 @@ class Client:
     def _on_message(self, msg) -> None:
         kind = msg.get_type()
         if kind == "DEBUG_FLOAT_ARRAY":
-            self.sim_us = msg.time_usec
+            self._stamp(msg.time_usec)
             if kind in self.record:
                 self.messages[msg.name].append(msg)
             return
@@ -231,11 +232,16 @@ class Client:
             self.landed_state = msg.landed_state
         stamp = getattr(msg, "time_boot_ms", None)
         if stamp is not None:
-            self.sim_us = stamp * 1000
+            self._stamp(stamp * 1000)
         elif kind == "ACTUATOR_OUTPUT_STATUS":
-            self.sim_us = msg.time_usec
+            self._stamp(msg.time_usec)
         if kind in self.record:
             self.messages[kind].append(msg)
+
+    def _stamp(self, time_us: int) -> None:
+        if time_us < self.sim_us - 1_000_000:
+            self.clock_restarts += 1
+        self.sim_us = time_us
 
     @property
     def sim_s(self) -> float:

@@ -1,0 +1,184 @@
+"""End to end: the SITL survives lost datagrams, garbage on every socket and restarts.
+
+- Lost HIL states (``simulator --drop-every 7``) are repaired by the simulator's watchdog; the
+  autopilot answers a resent state from its cache, so the flight is the one without losses.
+- Random bytes, truncated frames and frames with a bad CRC sent to the simulator, to the
+  autopilot's ground-station port and to its HIL socket are counted and ignored.
+- A restarted autopilot is picked up by the running simulator (its greeting), and a restarted
+  simulator by the running autopilot (time went back: it resets).
+"""
+import math
+import random
+import signal
+import socket
+
+import numpy as np
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.config import load_scenario
+from gcs_tools.mission_files import MissionItem, item_to_message
+from sitl import AUTO, LOITER, MISSION, Sitl, spawned, truth_rows
+
+M = mavlink
+ARMED = M.MAV_MODE_FLAG_SAFETY_ARMED
+HIL_SENSORS = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+               | M.MAV_SYS_STATUS_SENSOR_GPS | M.MAV_SYS_STATUS_AHRS)
+DROP_EVERY = 7
+HOVER_M = 1.5
+
+
+def _hop_mission():
+    """Take off to 1 m, hold 0.5 s, land: the whole flight follows from arming alone."""
+    home = load_scenario("waypoint").home
+    here = dict(frame=M.MAV_FRAME_GLOBAL_RELATIVE_ALT, x=home["lat_deg"], y=home["lon_deg"])
+    return [MissionItem(seq=0, command=M.MAV_CMD_NAV_TAKEOFF, z=1.0, **here),
+            MissionItem(seq=1, command=M.MAV_CMD_NAV_LOITER_TIME, param1=0.5, z=1.0, **here),
+            MissionItem(seq=2, command=M.MAV_CMD_NAV_LAND, z=0.0, **here)]
+
+
+def _hop(tmp_path, sim_args=()):
+    """Fly the hop mission (started before arming) to the disarm; the truth and the counters."""
+    items = _hop_mission()
+    with spawned(tmp_path, scenario="waypoint", seed=5, sim_args=sim_args) as (sitl, gcs):
+        gcs.link.mission_upload([item_to_message(i) for i in items])
+        gcs.link.set_mode(AUTO, MISSION)
+        gcs.link.arm()
+        gcs.wait(lambda: len(gcs.link.reached) == len(items), "the last item reached", 30.0)
+        gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "a disarmed heartbeat")
+        assert gcs.link.reached == [0, 1, 2]
+        truth = truth_rows(gcs.messages["TRUTH"])
+    return truth, sitl.sim_counters()
+
+
+def test_dropped_states_are_resent_and_change_nothing(tmp_path):
+    lossy, lossy_counts = _hop(tmp_path / "lossy", ("--drop-every", str(DROP_EVERY)))
+    clean, clean_counts = _hop(tmp_path / "clean")
+    drops = lossy_counts["steps"] // DROP_EVERY
+    print(f"--drop-every {DROP_EVERY}: {lossy_counts['steps']} steps, {drops} states dropped, "
+          f"{lossy_counts['resends']} resends (without drops: {clean_counts['resends']})")
+    # Each lost state is resent once; a few more are offered before the autopilot answers.
+    assert drops <= lossy_counts["resends"] <= drops + clean_counts["resends"] + 50
+    assert clean_counts["resends"] < 100
+    common = sorted(set(lossy) & set(clean))
+    assert len(common) > 0.95 * min(len(lossy), len(clean))
+    a = np.array([lossy[k] for k in common])
+    b = np.array([clean[k] for k in common])
+    assert a[:, 10].max() > 0.9 and a[-1, 10] < 0.02          # it flew, and it landed
+    assert np.array_equal(a, b), "a resent state changed the flight"
+
+
+def _frame(msg) -> bytes:
+    return bytes(msg.pack(M.MAVLink(None, srcSystem=200, srcComponent=1)))
+
+
+def _bad_crc(frame: bytes) -> bytes:
+    return frame[:-2] + bytes([frame[-2] ^ 0x5A, frame[-1]])
+
+
+def _garbage(valid: bytes, rng: random.Random):
+    """Ten malformed datagrams around ``valid``: random bytes, truncations, bad CRCs."""
+    out = [rng.randbytes(n) for n in (1, 17, 64, 280)]
+    out += [b"\xfd" + rng.randbytes(30), valid[:len(valid) // 2], valid[:-1], valid[:11]]
+    out += [_bad_crc(valid), _bad_crc(valid) + valid[:9]]
+    return out
+
+
+@pytest.fixture
+def hovering(tmp_path):
+    """A SITL holding 1.5 m (AUTO.LOITER after NAV_TAKEOFF), with its client."""
+    with spawned(tmp_path, scenario="waypoint") as (sitl, gcs):
+        truth = gcs.messages["TRUTH"]
+        gcs.takeoff(HOVER_M)
+        gcs.link.arm()
+        gcs.wait(lambda: gcs.mode == (AUTO, LOITER) and truth[-1].data[10] > HOVER_M - 0.1,
+                 "hovering after the take-off", 15.0)
+        gcs.wait(lambda: truth[-1].data[20] >= 4.0, "a settled hover", 5.0)
+        yield sitl, gcs
+
+
+def test_malformed_datagrams_change_nothing(hovering):
+    sitl, gcs = hovering
+    rng = random.Random(1)
+    truth = gcs.messages["TRUTH"]
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    try:
+        # To the simulator: full-power armed actuator commands, broken.
+        actuators = _frame(M.MAVLink_hil_actuator_controls_message(0, [1.0] * 16, 129, 1))
+        for data in _garbage(actuators, rng):
+            sock.sendto(data, ("127.0.0.1", sitl.hil_port))
+        # To the autopilot's HIL socket: a state that is upside down and far in the future.
+        state = _frame(M.MAVLink_hil_state_quaternion_message(
+            10**10, [0.0, 1.0, 0.0, 0.0], 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0))
+        for data in _garbage(state, rng):
+            sock.sendto(data, sitl.autopilot_hil_address())
+        # To the autopilot's ground-station port: a forced disarm, broken.
+        disarm = _frame(M.MAVLink_command_long_message(
+            1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 21196, 0, 0, 0, 0, 0))
+        for data in _garbage(disarm, rng):
+            sock.sendto(data, ("127.0.0.1", sitl.autopilot_gcs_port))
+        # A truncated frame must not swallow the next datagram: a single command is answered.
+        sock.sendto(disarm[:20], ("127.0.0.1", sitl.autopilot_gcs_port))
+        gcs.link.conn.mav.command_long_send(1, 1, M.MAV_CMD_REQUEST_MESSAGE, 0,
+                                            M.MAVLINK_MSG_ID_AUTOPILOT_VERSION, 0, 0, 0, 0, 0, 0)
+        gcs.wait_message(lambda m: m.get_type() == "AUTOPILOT_VERSION",
+                         "AUTOPILOT_VERSION for a command sent once", None, 3.0)
+    finally:
+        sock.close()
+    start = truth[-1].data[20]
+    gcs.wait(lambda: truth[-1].data[20] >= start + 1.0, "one more second of flight", 2.0)
+    hb = gcs.wait_heartbeat(lambda hb: True, "a heartbeat")
+    assert hb.base_mode & ARMED and gcs.mode == (AUTO, LOITER)
+    assert hb.system_status == M.MAV_STATE_ACTIVE
+    heights = [m.data[10] for m in truth if m.data[20] >= start]
+    assert max(abs(z - HOVER_M) for z in heights) < 0.15, (min(heights), max(heights))
+    sitl.check_alive()
+    sim_log = sitl.sim_log()
+    assert sim_log.count("autopilot at") == 1, "the simulator took another peer:\n" + sim_log
+    assert "ignored 10 malformed HIL datagram(s)" in sitl.autopilot.log_path.read_text()
+    sitl.stop()
+    assert sitl.sim_counters()["malformed"] == 10
+
+
+def test_restarted_autopilot_is_picked_up_by_the_simulator(hovering):
+    sitl, gcs = hovering
+    killed_at_s = gcs.sim_s
+    Sitl.stop_process(sitl.autopilot, signal.SIGKILL)
+    gcs.pump(0.3)
+    sitl.start_autopilot()
+    hb = gcs.wait_heartbeat(lambda hb: hb.system_status == M.MAV_STATE_STANDBY,
+                            "a heartbeat of the new autopilot with HIL data")
+    assert not hb.base_mode & ARMED
+    # (Until its first HIL state, the new autopilot stamps its few clock-only messages 0.)
+    restarts = gcs.clock_restarts
+    gcs.wait(lambda: gcs.sys_status is not None and gcs.sim_s > killed_at_s + 0.5
+             and gcs.sys_status.onboard_control_sensors_health & HIL_SENSORS == HIL_SENSORS,
+             "SYS_STATUS with healthy HIL sensors", 5.0)
+    # The simulator went on from where it was: its clock was not reset.
+    assert killed_at_s < gcs.sim_s < killed_at_s + 60.0 and gcs.clock_restarts == restarts
+    assert sitl.sim_log().count("autopilot at") == 2
+    sitl.check_alive()
+
+
+def test_restarted_simulator_is_picked_up_by_the_autopilot(hovering):
+    sitl, gcs = hovering
+    truth = gcs.messages["TRUTH"]
+    Sitl.stop_process(sitl.sim, signal.SIGKILL)
+    hb = gcs.wait_heartbeat(lambda hb: hb.system_status == M.MAV_STATE_CRITICAL,
+                            "a CRITICAL heartbeat (armed, no HIL data)")
+    assert hb.base_mode & ARMED
+    sitl.start_simulator()
+    hb = gcs.wait_heartbeat(lambda hb: hb.system_status == M.MAV_STATE_STANDBY,
+                            "a STANDBY heartbeat (reset, HIL data again)")
+    assert not hb.base_mode & ARMED
+    assert gcs.clock_restarts == 1, "the autopilot's stamps did not start again"
+    assert "simulator time went back" in sitl.autopilot.log_path.read_text()
+    # Fully working again: it takes off from the new simulator's ground.
+    gcs.wait_ready()
+    gcs.takeoff(1.0)
+    gcs.link.arm()
+    gcs.wait(lambda: truth[-1].data[20] >= 0.0 and truth[-1].data[10] > 0.9,
+             "a climb to 1 m in the new simulation", 10.0)
+    assert math.isclose(truth[-1].data[8], 0.0, abs_tol=0.2)
+    sitl.check_alive()
