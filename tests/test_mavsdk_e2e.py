@@ -1,0 +1,131 @@
+"""End to end with MAVSDK (the ``mavsdk`` 4.x package, its native library in-process).
+
+A spawned simulator and autopilot; MAVSDK connects as a ground station on the autopilot's API
+link (``udpin://127.0.0.1:14540+N``, as PX4 SITL), reads and sets parameters, uploads a short
+mission with MissionRaw, downloads it back, arms, starts it the way MAVSDK does (DO_SET_MODE
+AUTO.MISSION), follows the progress to the end and sees the vehicle land and disarm. MAVSDK
+works on the wall clock, so its waits here are wall-clock deadlines.
+"""
+import math
+import threading
+import time
+
+import numpy as np
+import pytest
+
+from autopilot import frames
+from autopilot.config import load_scenario
+from sitl import Sitl, log_tail, short_mission
+
+mavsdk = pytest.importorskip("mavsdk", reason="the mavsdk package (pip install mavsdk) is needed")
+from mavsdk.plugins.action import Action  # noqa: E402
+from mavsdk.plugins.mission_raw import MissionItem, MissionRaw  # noqa: E402
+from mavsdk.plugins.param import Param, ParamError  # noqa: E402
+from mavsdk.plugins.telemetry import LandedState, Telemetry  # noqa: E402
+
+GLOBAL_RELATIVE_ALT_INT = 6
+
+
+def _until(condition, what: str, sitl: Sitl, timeout_s: float):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = condition()
+        if value:
+            return value
+        time.sleep(0.05)
+    sitl.check_alive()
+    raise AssertionError(f"MAVSDK: no {what} within {timeout_s:.0f} s\n{sitl.logs()}")
+
+
+def _mavsdk_items(scenario):
+    """The short mission as MAVSDK MissionRaw items (MISSION_ITEM_INT fields)."""
+    return [MissionItem(seq=i.seq, frame=GLOBAL_RELATIVE_ALT_INT, command=i.command,
+                        current=i.current, autocontinue=1, param1=i.param1, param2=i.param2,
+                        param3=i.param3, param4=i.param4, x=round(i.x * 1e7), y=round(i.y * 1e7),
+                        z=i.z, mission_type=0)
+            for i in short_mission(scenario)]
+
+
+def _fields(item):
+    f32 = np.float32
+    return (item.seq, item.frame, item.command, item.current, item.autocontinue,
+            float(f32(item.param1)), float(f32(item.param2)), float(f32(item.param3)),
+            float(f32(item.param4)), item.x, item.y, float(f32(item.z)), item.mission_type)
+
+
+@pytest.fixture
+def connected(tmp_path):
+    sitl = Sitl(tmp_path, scenario="waypoint").start()
+    drone = None
+    try:
+        drone = mavsdk.Mavsdk(mavsdk.Configuration.create_with_component_type(
+            mavsdk.ComponentType.GROUND_STATION))
+        result = drone.add_any_connection(f"udpin://127.0.0.1:{sitl.api_port}")
+        assert result == mavsdk.ConnectionResult.SUCCESS, result
+        system = drone.first_autopilot(timeout_s=15.0)
+        assert system is not None, "MAVSDK discovered no autopilot:\n" + log_tail(sitl.autopilot)
+        yield sitl, system
+    finally:
+        if drone is not None:
+            drone.destroy()
+        sitl.stop()
+
+
+def test_mavsdk_params_mission_round_trip_and_flight(connected):
+    sitl, system = connected
+    param, action = Param(system), Action(system)
+    mission, telemetry = MissionRaw(system), Telemetry(system)
+
+    # Parameters: bytewise int (PX4 encoding) and float, read, set, refused.
+    assert param.get_param_int("DOB_OBSERVER") == 1            # --observer cdobc
+    param.set_param_int("DOB_OBSERVER", 4)
+    assert param.get_param_int("DOB_OBSERVER") == 4
+    assert param.get_param_float("POS_KP_X") == 1.0
+    param.set_param_float("POS_KP_X", 1.25)
+    assert param.get_param_float("POS_KP_X") == 1.25
+    with pytest.raises(ParamError):
+        param.set_param_int("DOB_OBSERVER", 9)                # outside [0, 5]: old value echoed
+    assert param.get_param_int("DOB_OBSERVER") == 4
+
+    # Mission: upload, download, compare field by field.
+    scenario = load_scenario("waypoint")
+    items = _mavsdk_items(scenario)
+    mission.upload_mission(items)
+    back = mission.download_mission()
+    assert [_fields(i) for i in back] == [_fields(i) for i in items]
+
+    # Fly it: armable, arm, start (DO_SET_MODE AUTO.MISSION), progress to the end.
+    _until(lambda: telemetry.health().is_armable and telemetry.health().is_global_position_ok,
+           "armable health", sitl, 20.0)
+    progress = []
+    lock = threading.Lock()
+
+    def on_progress(p, _):
+        with lock:
+            progress.append((p.current, p.total))
+
+    mission.subscribe_mission_progress(on_progress)
+    action.arm()
+    _until(telemetry.armed, "armed telemetry", sitl, 5.0)
+    mission.start_mission()
+    _until(lambda: telemetry.landed_state() == LandedState.IN_AIR, "in air", sitl, 30.0)
+    _until(mission.is_mission_finished, "finished mission", sitl, 120.0)
+    _until(lambda: not telemetry.armed(), "disarmed telemetry after the landing", sitl, 30.0)
+    _until(lambda: telemetry.landed_state() == LandedState.ON_GROUND, "landed state on ground",
+           sitl, 10.0)
+    with lock:
+        seen = list(progress)
+    currents = [c for c, _ in seen]
+    assert currents == sorted(currents) and currents[-1] == len(items), seen
+    assert set(range(1, len(items) + 1)) <= set(currents), seen
+    assert all(total == len(items) for _, total in seen)
+
+    # It landed where the mission said: the land item's position, on the ground.
+    pos = telemetry.position()
+    land = items[-1]
+    home = scenario.home
+    north, east, _ = frames.geodetic_to_ned(pos.latitude_deg, pos.longitude_deg, home["alt_m"],
+                                            land.x * 1e-7, land.y * 1e-7, home["alt_m"])
+    assert math.hypot(north, east) < 0.4, (north, east)
+    assert abs(pos.relative_altitude_m) < 0.1
+    sitl.check_alive()
