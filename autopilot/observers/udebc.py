@@ -57,6 +57,7 @@ class Udebc(Observer):
         self._axes = tuple(
             (inertia,) + tuple(params.get(axis_param("UDE", axis, s)) for s in ("K", "T", "LAM"))
             for axis, inertia in zip(AXES, (vehicle.ix, vehicle.iy, vehicle.iz)))
+        self._step = (dt, vehicle.tau_min, vehicle.tau_max)
         self.reset()
 
     @classmethod
@@ -70,10 +71,10 @@ class Udebc(Observer):
 
     def nominal_torque(self, sig: AttitudeSignals, u_bs) -> tuple[float, float, float]:
         """``U_0 = I (r_d_ddot + lambda e_dot + K e_s)``, N m (backstepping's ``u_bs`` unused)."""
-        u0 = [inertia * (rdd + lam * ed + k * (lam * e + ed))
-              for (inertia, k, _, lam), e, ed, rdd in zip(self._axes, sig.e, sig.e_dot,
-                                                          sig.rd_ddot)]
-        return u0[0], u0[1], u0[2]
+        a_phi, a_the, a_psi = self._axes
+        e, e_dot, rdd = sig.e, sig.e_dot, sig.rd_ddot
+        return (_nominal(a_phi, e[0], e_dot[0], rdd[0]), _nominal(a_the, e[1], e_dot[1], rdd[1]),
+                _nominal(a_psi, e[2], e_dot[2], rdd[2]))
 
     def start_from(self, sig: AttitudeSignals, estimate) -> tuple[float, float, float]:
         """Set the integrals so that ``d_hat`` equals ``estimate`` now."""
@@ -84,19 +85,32 @@ class Udebc(Observer):
 
     def update(self, sig: AttitudeSignals) -> tuple[float, float, float]:
         """Integrate ``e_s`` one step (unless winding up) and return ``d_hat`` (N m)."""
-        lo, hi, dt = self.vehicle.tau_min, self.vehicle.tau_max, self.dt
-        integral = self._integral
-        out = []
-        for i, ((inertia, k, t, lam), e, ed, rdd) in enumerate(
-                zip(self._axes, sig.e, sig.e_dot, sig.rd_ddot)):
-            e_s = lam * e + ed
-            gain = inertia / t
-            z = integral[i] + dt * e_s
-            d_hat = -gain * (e_s + k * z)
-            u = inertia * (rdd + lam * ed + k * e_s) - d_hat
-            if (u > hi and e_s > 0.0) or (u < lo and e_s < 0.0):
-                z = integral[i]
-                d_hat = -gain * (e_s + k * z)
-            integral[i] = z
-            out.append(d_hat)
-        return out[0], out[1], out[2]
+        a_phi, a_the, a_psi = self._axes
+        step, z = self._step, self._integral
+        e, e_dot, rdd = sig.e, sig.e_dot, sig.rd_ddot
+        d_phi, z[0] = _estimate(a_phi, step, e[0], e_dot[0], rdd[0], z[0])
+        d_the, z[1] = _estimate(a_the, step, e[1], e_dot[1], rdd[1], z[1])
+        d_psi, z[2] = _estimate(a_psi, step, e[2], e_dot[2], rdd[2], z[2])
+        return d_phi, d_the, d_psi
+
+
+def _nominal(axis, e: float, e_dot: float, rd_ddot: float) -> float:
+    """``U_0`` of one axis, N m; ``axis`` is ``(I, K, T, lambda)``."""
+    inertia, k, _, lam = axis
+    return inertia * (rd_ddot + lam * e_dot + k * (lam * e + e_dot))
+
+
+def _estimate(axis, step, e, e_dot, rd_ddot, z) -> tuple[float, float]:
+    """``(d_hat, integral)`` of one axis after a step; ``axis`` is ``(I, K, T, lambda)`` and
+    ``step`` is ``(dt, tau_min, tau_max)``. The integral ``z`` of ``e_s`` moves by ``dt e_s``
+    unless the law's output is beyond the torque box and ``e_s`` would push it further out."""
+    inertia, k, t, lam = axis
+    dt, lo, hi = step
+    e_s = lam * e + e_dot
+    gain = inertia / t
+    z_new = z + dt * e_s
+    d_hat = -gain * (e_s + k * z_new)
+    u = inertia * (rd_ddot + lam * e_dot + k * e_s) - d_hat
+    if (u > hi and e_s > 0.0) or (u < lo and e_s < 0.0):
+        return -gain * (e_s + k * z), z
+    return d_hat, z_new
