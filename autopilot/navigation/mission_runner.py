@@ -12,19 +12,12 @@ from __future__ import annotations
 
 import math
 
-from pymavlink.dialects.v20 import common as mavlink
-
 from .legs import elapsed_s
+from .mission import (DO_CHANGE_SPEED, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
+                      NAV_TAKEOFF, NAV_WAYPOINT)
 from .navigator import Goto, Hold, Land, Takeoff
 
 __all__ = ["MissionRunner"]
-
-NAV_WAYPOINT = mavlink.MAV_CMD_NAV_WAYPOINT
-NAV_LOITER_TIME = mavlink.MAV_CMD_NAV_LOITER_TIME
-NAV_RTL = mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
-NAV_LAND = mavlink.MAV_CMD_NAV_LAND
-NAV_TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF
-DO_CHANGE_SPEED = mavlink.MAV_CMD_DO_CHANGE_SPEED
 
 
 def _num(value: float, default: float) -> float:
@@ -108,7 +101,7 @@ class MissionRunner:
                 over = (pos[0], pos[1], ref[2])
                 self.task = Goto(ref, over, t, self.cruise, yaw, s["acceptance_m"])
                 self.phase = ["land"]
-            elif cmd == NAV_RTL:
+            elif cmd == NAV_RETURN_TO_LAUNCH:
                 up = (ref[0], ref[1], max(ref[2], s["rtl_alt_m"]))
                 self.task = Goto(ref, up, t, s["climb_m_s"], yaw, s["acceptance_m"])
                 self.phase = ["home", "land"]
