@@ -8,6 +8,7 @@ first seed), ``report.md`` and ``metrics.json``.
 """
 from __future__ import annotations
 
+import json
 import os
 import sys
 import time
@@ -89,6 +90,8 @@ def run_comparison(observers: str, scenarios: str, seeds: int, jobs: int, speed:
                   f"rms roll {att if att is None else round(att, 3)} deg, rms position "
                   f"{pos if pos is None else round(pos, 3)} m  ({time.monotonic() - wall0:.0f} s)",
                   file=stream, flush=True)
+            # Written as flights finish, so an interrupted comparison keeps what it flew.
+            (out / "metrics.partial.json").write_text(json.dumps(list(results.values()), indent=1))
             if queue:
                 submit(instance)
     ordered = [results[k] for k in combos]
