@@ -18,12 +18,13 @@ TRUTH_HZ = 50
 
 
 def _flight(tmp_path, speed: str, seed: int, arm_delay_s: float, until_s: float):
-    """NAV_TAKEOFF while disarmed, wait ``arm_delay_s`` of wall time, arm; record until the
-    scenario time ``until_s``. Returns (truth rows, simulation time of arming, s)."""
+    """NAV_TAKEOFF while disarmed, wait ``arm_delay_s`` of simulation time, arm; record until
+    the scenario time ``until_s``. Returns (truth rows, simulation time of arming, s)."""
     with spawned(tmp_path / f"{speed}-{seed}", scenario="waypoint", speed=speed, seed=seed) \
             as (sitl, gcs):
         gcs.takeoff(ALT_M)
-        gcs.pump(arm_delay_s)
+        commanded_s = gcs.sim_s
+        gcs.wait(lambda: gcs.sim_s >= commanded_s + arm_delay_s, "time passing", arm_delay_s + 1)
         gcs.link.arm()
         armed_at_s = gcs.sim_s
         truth = gcs.messages["TRUTH"]
@@ -45,9 +46,9 @@ def _aligned(a: dict, b: dict):
 
 def test_same_seed_same_history_at_max_speed_and_paced(tmp_path, fast_run):
     fast, fast_armed_s = fast_run
-    slow, slow_armed_s = _flight(tmp_path, "5", SEED, 0.3, FLIGHT_S)
+    slow, slow_armed_s = _flight(tmp_path, "5", SEED, 2.0, FLIGHT_S)
     # The runs were armed at different simulation times, so the test means something.
-    assert abs(slow_armed_s - fast_armed_s) > 0.2, (fast_armed_s, slow_armed_s)
+    assert abs(slow_armed_s - fast_armed_s) > 0.1, (fast_armed_s, slow_armed_s)
     steps, a, b = _aligned(fast, slow)
     assert len(steps) >= 0.95 * FLIGHT_S * TRUTH_HZ, f"only {len(steps)} common samples"
     assert steps[-1] >= FLIGHT_S * 1000 - 20

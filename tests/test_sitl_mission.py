@@ -16,6 +16,7 @@ from sitl import AUTO, MISSION, LinkError, short_mission, spawned, truth_rows
 
 ON_GROUND = mavlink.MAV_LANDED_STATE_ON_GROUND
 NOISE_MARGIN_M = 0.15     # acceptance is judged on the noisy measurement (sigma 0.032 m per axis)
+RECORD = ("DEBUG_FLOAT_ARRAY", "MISSION_ITEM_REACHED")
 
 
 def _fly_to_the_end(gcs, n_items: int, sim_s: float):
@@ -24,6 +25,8 @@ def _fly_to_the_end(gcs, n_items: int, sim_s: float):
              sim_s)
     gcs.wait_heartbeat(lambda hb: not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED,
                        "a disarmed heartbeat after the last item")
+    # Each item reached once, in order (the link's own list folds repeats).
+    assert [m.seq for m in gcs.messages["MISSION_ITEM_REACHED"]] == list(range(n_items))
 
 
 def _assert_landed(gcs):
@@ -40,7 +43,7 @@ def test_waypoint_scenario_mission_reaches_every_item_in_order_faster_than_real_
     scenario = load_scenario("waypoint")
     items = mission_for(scenario)
     n = len(items)
-    with spawned(tmp_path, scenario="waypoint") as (sitl, gcs):
+    with spawned(tmp_path, RECORD, scenario="waypoint") as (sitl, gcs):
         gcs.link.mission_upload([item_to_message(i) for i in items])
         gcs.link.arm()
         armed_sim_s, armed_wall = gcs.sim_s, time.monotonic()
@@ -61,7 +64,7 @@ def test_waypoint_scenario_mission_reaches_every_item_in_order_faster_than_real_
 
 def test_mission_start_command_flies_a_short_mission(tmp_path):
     items = short_mission(load_scenario("waypoint"))
-    with spawned(tmp_path, scenario="waypoint") as (sitl, gcs):
+    with spawned(tmp_path, RECORD, scenario="waypoint") as (sitl, gcs):
         gcs.link.mission_upload([item_to_message(i) for i in items])
         gcs.link.arm()
         try:

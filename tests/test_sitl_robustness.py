@@ -28,12 +28,15 @@ DROP_EVERY = 7
 HOVER_M = 1.5
 
 
+HOP_M = 0.6
+
+
 def _hop_mission():
-    """Take off to 1 m, hold 0.5 s, land: the whole flight follows from arming alone."""
+    """Take off to 0.6 m, hold 0.3 s, land: the whole flight follows from arming alone."""
     home = load_scenario("waypoint").home
     here = dict(frame=M.MAV_FRAME_GLOBAL_RELATIVE_ALT, x=home["lat_deg"], y=home["lon_deg"])
-    return [MissionItem(seq=0, command=M.MAV_CMD_NAV_TAKEOFF, z=1.0, **here),
-            MissionItem(seq=1, command=M.MAV_CMD_NAV_LOITER_TIME, param1=0.5, z=1.0, **here),
+    return [MissionItem(seq=0, command=M.MAV_CMD_NAV_TAKEOFF, z=HOP_M, **here),
+            MissionItem(seq=1, command=M.MAV_CMD_NAV_LOITER_TIME, param1=0.3, z=HOP_M, **here),
             MissionItem(seq=2, command=M.MAV_CMD_NAV_LAND, z=0.0, **here)]
 
 
@@ -64,7 +67,7 @@ def test_dropped_states_are_resent_and_change_nothing(tmp_path):
     assert len(common) > 0.95 * min(len(lossy), len(clean))
     a = np.array([lossy[k] for k in common])
     b = np.array([clean[k] for k in common])
-    assert a[:, 10].max() > 0.9 and a[-1, 10] < 0.02          # it flew, and it landed
+    assert a[:, 10].max() > 0.9 * HOP_M and a[-1, 10] < 0.02   # it flew, and it landed
     assert np.array_equal(a, b), "a resent state changed the flight"
 
 
