@@ -15,7 +15,6 @@ stopped in its ``finally``, whatever the test did.
 """
 from __future__ import annotations
 
-import os
 import random
 import re
 import signal
@@ -35,13 +34,12 @@ from gcs_tools.mission_files import MissionItem
 from gcs_tools.spawn import free_instance
 
 __all__ = ["Sitl", "Client", "spawned", "pick_instance", "truth_rows", "short_mission", "log_tail",
-           "LinkError",
-           "ROOT", "ARMED", "PREARM", "AUTO", "LOITER", "MISSION", "LAND", "TAKEOFF"]
+           "LinkError", "ROOT", "ARMED", "PREARM", "AUTO", "LOITER", "MISSION"]
 
 ROOT = Path(__file__).resolve().parents[1]
 ARMED = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 PREARM = mavlink.MAV_SYS_STATUS_PREARM_CHECK
-AUTO, TAKEOFF, LOITER, MISSION, LAND = 4, 2, 3, 4, 6
+AUTO, LOITER, MISSION = 4, 3, 4          # PX4 main mode AUTO and two of its sub modes
 MIN_RTF = 0.3            # wall guard of every wait: this slow a SITL is a failure in itself
 WALL_MARGIN_S = 15.0
 
@@ -119,7 +117,7 @@ class Sitl:
         self.autopilot = self._spawn("autopilot", cmd)
         return self.autopilot
 
-    def start(self) -> "Sitl":
+    def start(self) -> Sitl:
         self.start_simulator()
         self.start_autopilot()
         return self
@@ -209,7 +207,6 @@ class Client:
         self.messages = defaultdict(list)
         self.sim_us = 0                  # the newest stamp, and it follows a restarted simulator
         self.clock_restarts = 0          # times the stamps went back by more than a second
-        self.status = None               # last HEARTBEAT.system_status
         self.sys_status = None
         self.landed_state = None
         self.link.listeners.append(self._on_message)
@@ -224,9 +221,7 @@ class Client:
             if kind in self.record:
                 self.messages[msg.name].append(msg)
             return
-        if kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
-            self.status = msg.system_status
-        elif kind == "SYS_STATUS":
+        if kind == "SYS_STATUS":
             self.sys_status = msg
         elif kind == "EXTENDED_SYS_STATE":
             self.landed_state = msg.landed_state
@@ -331,10 +326,6 @@ class Client:
                                 5.0)
         return msg.altitude * 1e-3
 
-    def relative_alt_m(self) -> float | None:
-        pos = self.link.conn.messages.get("GLOBAL_POSITION_INT")
-        return None if pos is None else pos.relative_alt * 1e-3
-
     def param_set_raw(self, name: str, value, param_type: int):
         """PARAM_SET with ``value`` encoded as ``param_type`` says (bytewise for integers, as PX4);
         returns the PARAM_VALUE echoed."""
@@ -350,11 +341,10 @@ class Client:
 def truth_rows(messages):
     """TRUTH arrays of the armed flight as {scenario step (ms): the 20 state values}.
 
-    The scenario time (data[20]) is a difference of two accumulated float clocks sent as a
-    float32, so it is keyed by the nearest millisecond step, not compared exactly.
+    The scenario time (data[20]) travels as a float32, so it is keyed by the nearest millisecond
+    step rather than compared exactly.
     """
     return {round(m.data[20] * 1000.0): tuple(m.data[:20]) for m in messages if m.data[20] >= 0.0}
-
 
 
 def short_mission(scenario, alt_m: float = 1.5, north_m: float = 1.5, east_m: float = 1.0):

@@ -56,10 +56,12 @@ def test_same_seed_same_history_at_max_speed_and_paced(tmp_path, fast_run):
     assert a[:, 10].max() > 0.9 * ALT_M
     assert a[-1, 0] != 0.0 and a[0, 0] == 0.0
     mismatch = np.nonzero((a != b).any(axis=1))[0]
-    assert mismatch.size == 0, (
-        f"{mismatch.size} of {len(steps)} samples differ, the first at scenario time "
-        f"{steps[mismatch[0]] / 1000:.3f} s: fields {np.nonzero(a[mismatch[0]] != b[mismatch[0]])[0]}"
-        f", max difference {np.abs(a - b).max():.3g}")
+    if mismatch.size:
+        first = mismatch[0]
+        raise AssertionError(
+            f"{mismatch.size} of {len(steps)} samples differ, the first at scenario time "
+            f"{steps[first] / 1000:.3f} s in fields {np.nonzero(a[first] != b[first])[0]}, "
+            f"max difference {np.abs(a - b).max():.3g}")
 
 
 def test_another_seed_gives_another_history(tmp_path, fast_run):

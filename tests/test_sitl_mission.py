@@ -12,7 +12,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot.config import load_scenario
 from gcs_tools.fly import mission_for
 from gcs_tools.mission_files import item_to_message
-from sitl import AUTO, MISSION, LinkError, short_mission, spawned, truth_rows
+from sitl import ARMED, AUTO, MISSION, LinkError, short_mission, spawned, truth_rows
 
 ON_GROUND = mavlink.MAV_LANDED_STATE_ON_GROUND
 NOISE_MARGIN_M = 0.15     # acceptance is judged on the noisy measurement (sigma 0.032 m per axis)
@@ -23,7 +23,7 @@ def _fly_to_the_end(gcs, n_items: int, sim_s: float):
     """Wait until every item was reached and a heartbeat after that says disarmed."""
     gcs.wait(lambda: len(gcs.link.reached) >= n_items, f"MISSION_ITEM_REACHED {n_items - 1}",
              sim_s)
-    gcs.wait_heartbeat(lambda hb: not hb.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED,
+    gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED,
                        "a disarmed heartbeat after the last item")
     # Each item reached once, in order (the link's own list folds repeats).
     assert [m.seq for m in gcs.messages["MISSION_ITEM_REACHED"]] == list(range(n_items))
@@ -78,3 +78,4 @@ def test_mission_start_command_flies_a_short_mission(tmp_path):
         _assert_landed(gcs)
         top = max(row[10] for row in truth_rows(gcs.messages["TRUTH"]).values())
         assert abs(top - items[0].z) < 0.3, f"climbed to {top:.2f} m for {items[0].z} m"
+        sitl.check_alive()

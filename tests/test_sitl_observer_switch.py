@@ -44,13 +44,14 @@ def test_dob_observer_switch_in_flight(tmp_path, quiet_waypoint):
         assert d_phi > 0.0, "the roll disturbance has not started"
 
         # Refused: out of range (int) and not an integer (REAL32): the old value is echoed.
+        texts = gcs.messages["STATUSTEXT"]
         for value, kind, why in ((6, INT32, "outside"), (1.5, REAL32, "")):
-            n_texts = len(gcs.messages["STATUSTEXT"])
+            n_texts = len(texts)
             echo = gcs.param_set_raw("DOB_OBSERVER", value, kind)
             assert echo.param_type == INT32 and param_value(echo) == 0.0
-            gcs.wait(lambda: len(gcs.messages["STATUSTEXT"]) > n_texts, "a refusal reason", 2.0)
-            reason = gcs.messages["STATUSTEXT"][-1].text
-            assert "DOB_OBSERVER" in reason and why in reason, reason
+            # The reason goes out just before the echo, so it has arrived already.
+            assert len(texts) > n_texts, "no STATUSTEXT for the refusal"
+            assert "DOB_OBSERVER" in texts[-1].text and why in texts[-1].text, texts[-1].text
 
         echo = gcs.param_set_raw("DOB_OBSERVER", 1, INT32)
         n_before = len(est)          # messages are handled in order: these came before the echo

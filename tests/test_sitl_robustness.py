@@ -18,10 +18,9 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.config import load_scenario
 from gcs_tools.mission_files import MissionItem, item_to_message
-from sitl import AUTO, LOITER, MISSION, Sitl, spawned, truth_rows
+from sitl import ARMED, AUTO, LOITER, MISSION, Sitl, spawned, truth_rows
 
 M = mavlink
-ARMED = M.MAV_MODE_FLAG_SAFETY_ARMED
 HIL_SENSORS = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
                | M.MAV_SYS_STATUS_SENSOR_GPS | M.MAV_SYS_STATUS_AHRS)
 DROP_EVERY = 7
