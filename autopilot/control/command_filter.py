@@ -47,8 +47,8 @@ class CommandFilter:
         ss = self._ss
         x = ss.x
         # DiscreteStateSpace.output then .advance, without building the input tuple.
-        r, r_dot, r_ddot = ss.outputs(*x, u)
-        ss.x = ss.next_state(*x, u)
+        r, r_dot, r_ddot = ss.outputs(x, u)
+        ss.x = ss.next_state(x, u)
         return r, r_dot, r_ddot
 
     @property

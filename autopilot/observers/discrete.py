@@ -31,8 +31,9 @@ Stepping: at these sizes (1 to 3 states, 1 to 3 inputs) numpy's per-call overhea
 the arithmetic, and so does a Python loop over the matrix rows. Each system therefore compiles,
 once, its two maps ``(x, w) -> Phi x + Gamma w`` and ``(x, w) -> C x + D w`` into straight-line
 float code with the coefficients as literals (:func:`_linear_map`): a third of the cost of
-``sum(map(mul, row, v))`` per row, with the same products summed in the same order, so the
-results are bit-identical (measured in ``benchmarks/controller_step.py``).
+``sum(map(mul, row, v))`` per row, with the same products summed in the same order (products
+by an exact 0 or 1 left out), so for finite inputs the results are those of the loop up to the
+sign of a zero (measured in ``benchmarks/controller_step.py``).
 """
 from __future__ import annotations
 
@@ -47,18 +48,37 @@ __all__ = ["DiscreteStateSpace", "discretise", "miso_from_tf"]
 HOLDS = ("zoh", "foh")
 
 
-def _linear_map(rows, arity: int):
-    """``f(v_0, ..., v_{arity-1})`` returning the tuple of dot products ``row . v``, one per row.
+def _linear_map(rows, n: int, m: int):
+    """``f(x, w_0, ..., w_{m-1})``: the tuple of dot products ``row . (x, w)``, one per row.
 
-    Generated as one expression, e.g. ``lambda v0, v1: (0.5 * v0 + -2.0 * v1, )``: no loop, no
-    intermediate tuple. ``repr`` of a finite float reads back exactly, and each dot product is
-    summed left to right as ``sum`` does, so the results are those of the loop it replaces.
+    Generated as straight-line code, e.g. for ``rows = [[0.5, -2.0]]``, ``n = m = 1``::
+
+        def linear_map(x, w0):
+            x0, = x
+            return (0.5 * x0 + -2.0 * w0, )
+
+    No loop, no intermediate tuple, and a plain call (the state is one argument, so the caller
+    needs no ``*x``, which would make the call a slow one). ``repr`` of a finite float reads back
+    exactly and each dot product is summed left to right as ``sum`` does, so the results are
+    those of the loop it replaces.
     """
     if not all(math.isfinite(c) for row in rows for c in row):
         raise ValueError("a discretised system needs finite coefficients")
-    names = [f"v{j}" for j in range(arity)]
-    dots = "".join(" + ".join(f"{c!r} * {v}" for c, v in zip(row, names)) + ", " for row in rows)
-    return eval(f"lambda {', '.join(names)}: ({dots})")   # noqa: S307 - built from floats only
+    xs, ws = [f"x{i}" for i in range(n)], [f"w{j}" for j in range(m)]
+    dots = "".join(_dot(row, xs + ws) + ", " for row in rows)
+    unpack = f"    {', '.join(xs)}, = x\n" if n else ""
+    namespace = {}
+    exec(f"def linear_map(x, {', '.join(ws)}):\n{unpack}    return ({dots})\n",  # noqa: S102
+         namespace)   # built from floats only
+    return namespace["linear_map"]
+
+
+def _dot(row, names) -> str:
+    """Source of ``row . names``. Exact zeros and ones (selections such as ``C = [1, 0]``, the
+    torque column of ``D``) cost nothing: for finite inputs that changes at most the sign of a
+    zero result."""
+    terms = [v if c == 1.0 else f"{c!r} * {v}" for c, v in zip(row, names) if c != 0.0]
+    return " + ".join(terms) or "0.0"
 
 
 class DiscreteStateSpace:
@@ -75,9 +95,9 @@ class DiscreteStateSpace:
     Attributes
     ----------
     next_state, outputs : callable
-        ``next_state(*x, *w)`` is ``Phi x + Gamma w`` and ``outputs(*x, *w)`` is ``C x + D w``,
-        as tuples: what :meth:`advance` and :meth:`output` use, for hot loops that hold the
-        state themselves.
+        ``next_state(x, *w)`` is ``Phi x + Gamma w`` and ``outputs(x, *w)`` is ``C x + D w``,
+        as tuples: what :meth:`advance` and :meth:`output` use, for hot loops that pass the
+        inputs one by one.
     """
 
     __slots__ = ("x", "next_state", "outputs", "_out", "_settle", "spectral_radius")
@@ -87,9 +107,9 @@ class DiscreteStateSpace:
         c, d = np.atleast_2d(c), np.atleast_2d(d)
         n, m = phi.shape[0], gamma.shape[1]
         # Each row multiplies the concatenation (x, w): one dot product per state or output.
-        self.next_state = _linear_map(np.hstack([phi, gamma]).tolist(), n + m)
+        self.next_state = _linear_map(np.hstack([phi, gamma]).tolist(), n, m)
         self._out = tuple(tuple(map(float, row)) for row in np.hstack([c, d]))
-        self.outputs = _linear_map(self._out, n + m)
+        self.outputs = _linear_map(self._out, n, m)
         self.spectral_radius = float(max(abs(np.linalg.eigvals(phi)))) if n else 0.0
         # Steady states (see settle()): (I - Phi)^-1 Gamma and (I - Phi)^-1.
         if self.spectral_radius < 1.0:
@@ -102,11 +122,11 @@ class DiscreteStateSpace:
 
     def output(self, w) -> tuple[float, ...]:
         """Outputs ``C x + D w`` at the current state for inputs ``w``."""
-        return self.outputs(*self.x, *w)
+        return self.outputs(self.x, *w)
 
     def advance(self, w) -> None:
         """Move the state one step with inputs ``w`` held as designed."""
-        self.x = self.next_state(*self.x, *w)
+        self.x = self.next_state(self.x, *w)
 
     def settle(self, w, drift=None, target: float | None = None) -> None:
         """Put the state where steady inputs would leave it.

@@ -88,7 +88,7 @@ class LinearObserver(Observer):
         for system, y0, yd0, u, y1, yd1 in zip(self._systems, prev[0], prev[1], sig.u_applied,
                                                sig.y, sig.y_dot):
             # DiscreteStateSpace.advance and .output, without building the input tuples.
-            x = system.x = system.next_state(*system.x, y0, yd0, u)
-            out.append(system.outputs(*x, y1, yd1, 0.0)[0])
+            x = system.x = system.next_state(system.x, y0, yd0, u)
+            out.append(system.outputs(x, y1, yd1, 0.0)[0])
         self._prev = (sig.y, sig.y_dot)
         return out[0], out[1], out[2]
