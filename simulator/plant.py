@@ -44,7 +44,9 @@ class Plant:
     def __init__(self, vehicle: VehicleParams, dt: float = 0.001):
         self.vehicle = vehicle
         self.dt = dt
-        self._f = Derivative(vehicle)
+        # The bound method, not the instance: CPython runs a call of a bound method inline, but
+        # a call of an instance (through __call__) in a fresh interpreter frame, 4 times a step.
+        self._f = Derivative(vehicle).__call__
         self.reset()
 
     def reset(self, pos_enu=(0.0, 0.0, 0.0), yaw: float = 0.0, rates=(0.0, 0.0, 0.0),
@@ -77,7 +79,9 @@ class Plant:
             (d_phi, d_theta, d_psi) N m and d_z N.
         """
         lo, hi = self.vehicle.omega_min, self.vehicle.omega_max
-        cmd = [lo if w < lo else hi if w > hi else w for w in omega_cmd]
+        c1, c2, c3, c4 = omega_cmd
+        cmd = (lo if c1 < lo else hi if c1 > hi else c1, lo if c2 < lo else hi if c2 > hi else c2,
+               lo if c3 < lo else hi if c3 > hi else c3, lo if c4 < lo else hi if c4 > hi else c4)
         f, h = self._f, self.dt
         hh = 0.5 * h
         s = self.state
@@ -86,7 +90,7 @@ class Plant:
         k3 = f(_along(s, hh, k2), cmd, dist)
         k4 = f(_along(s, h, k3), cmd, dist)
         h6 = h / 6.0
-        s = [a + h6 * (b + 2.0 * (c + d) + e) for a, b, c, d, e in zip(s, k1, k2, k3, k4)]
+        s = _rk4_sum(s, h6, k1, k2, k3, k4)
         if s[2] < 0.0:
             self._ground_contact(s)
         self.state = s
@@ -107,3 +111,23 @@ def _along(s, c: float, k) -> tuple:
     return (x + c * dx, y + c * dy, z + c * dz, vx + c * dvx, vy + c * dvy, vz + c * dvz,
             phi + c * dphi, theta + c * dtheta, psi + c * dpsi, p + c * dp, q + c * dq, r + c * dr,
             w1 + c * dw1, w2 + c * dw2, w3 + c * dw3, w4 + c * dw4)
+
+
+def _rk4_sum(s, h6: float, k1, k2, k3, k4) -> list:
+    """RK4's new state ``s + h/6 (k1 + 2 (k2 + k3) + k4)``, written out like :func:`_along`."""
+    return [s[0] + h6 * (k1[0] + 2.0 * (k2[0] + k3[0]) + k4[0]),
+            s[1] + h6 * (k1[1] + 2.0 * (k2[1] + k3[1]) + k4[1]),
+            s[2] + h6 * (k1[2] + 2.0 * (k2[2] + k3[2]) + k4[2]),
+            s[3] + h6 * (k1[3] + 2.0 * (k2[3] + k3[3]) + k4[3]),
+            s[4] + h6 * (k1[4] + 2.0 * (k2[4] + k3[4]) + k4[4]),
+            s[5] + h6 * (k1[5] + 2.0 * (k2[5] + k3[5]) + k4[5]),
+            s[6] + h6 * (k1[6] + 2.0 * (k2[6] + k3[6]) + k4[6]),
+            s[7] + h6 * (k1[7] + 2.0 * (k2[7] + k3[7]) + k4[7]),
+            s[8] + h6 * (k1[8] + 2.0 * (k2[8] + k3[8]) + k4[8]),
+            s[9] + h6 * (k1[9] + 2.0 * (k2[9] + k3[9]) + k4[9]),
+            s[10] + h6 * (k1[10] + 2.0 * (k2[10] + k3[10]) + k4[10]),
+            s[11] + h6 * (k1[11] + 2.0 * (k2[11] + k3[11]) + k4[11]),
+            s[12] + h6 * (k1[12] + 2.0 * (k2[12] + k3[12]) + k4[12]),
+            s[13] + h6 * (k1[13] + 2.0 * (k2[13] + k3[13]) + k4[13]),
+            s[14] + h6 * (k1[14] + 2.0 * (k2[14] + k3[14]) + k4[14]),
+            s[15] + h6 * (k1[15] + 2.0 * (k2[15] + k3[15]) + k4[15])]
