@@ -28,7 +28,7 @@ from .services.hil import HilLink, decode_state
 
 __all__ = ["Daemon", "GcsLink"]
 
-SPIN_S = float(__import__("os").environ.get("DOBC_SPIN_US", "2000")) * 1e-6
+SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measured best)
 GREETING_S = 1.0
 GCS_CHECK_S = 0.002
 

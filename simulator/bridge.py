@@ -32,7 +32,7 @@ __all__ = ["HilBridge", "LinkStats"]
 
 SYSID, COMPID = 1, 51            # the simulator's MAVLink identity (a "sim" component)
 ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
-SPIN_S = float(__import__("os").environ.get("DOBC_SPIN_US", "2000")) * 1e-6
+SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measured best)
 WATCHDOG_S = 0.05                # resend the state if no answer within this wall time
 TRUTH_EVERY = 20                 # ground truth (TRUTH array) at 50 Hz of simulation time
 SIM_STATE_EVERY = 100            # SIM_STATE (for other tools' displays) at 10 Hz
