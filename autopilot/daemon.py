@@ -104,6 +104,7 @@ class Daemon:
         self.running = True
         self.steps = 0
         self.bad_hil = 0
+        self.foreign_hil = 0
 
     def say(self, text: str) -> None:
         print(f"autopilot: {text}", file=self.log, flush=True)
@@ -128,8 +129,15 @@ class Daemon:
         self.mav.seq = (self.mav.seq + 1) & 0xFF
         self.next_greeting = wall + GREETING_S
 
-    def _on_hil(self, data: bytes, wall: float) -> bool:
-        """Handle one HIL datagram; True if it was a state (answered)."""
+    def _on_hil(self, data: bytes, addr, wall: float) -> bool:
+        """Handle one HIL datagram from ``addr``; True if it was a state (answered)."""
+        if addr != self.sim_addr:
+            # Only the simulator's states are flown: a stray one (far in the future, say) would
+            # otherwise make the next real state look like a simulator restart and reset us.
+            self.foreign_hil += 1
+            if self.foreign_hil in (1, 10, 100, 1000):
+                self.say(f"ignored {self.foreign_hil} HIL datagram(s) not from the simulator")
+            return False
         fields = self.hil.parse(data)
         if fields is None:
             self._on_hil_other(data)
@@ -183,8 +191,8 @@ class Daemon:
             got_state = False
             try:
                 while True:
-                    data = hil_sock.recv(2048)
-                    got_state |= self._on_hil(data, clock())
+                    data, addr = hil_sock.recvfrom(2048)
+                    got_state |= self._on_hil(data, addr, clock())
             except (BlockingIOError, ConnectionRefusedError):
                 pass
             except OSError:
@@ -195,12 +203,12 @@ class Daemon:
                 next_gcs = now + GCS_CHECK_S
                 while now < spin_until:
                     try:
-                        data = hil_sock.recv(2048)
+                        data, addr = hil_sock.recvfrom(2048)
                     except (BlockingIOError, OSError):
                         now = clock()
                         continue
                     now = clock()
-                    self._on_hil(data, now)
+                    self._on_hil(data, addr, now)
                     spin_until = now + SPIN_S
                     if now >= next_gcs:
                         # Ground-station messages are rare next to HIL states: look now and then.
