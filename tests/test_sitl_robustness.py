@@ -3,7 +3,8 @@
 - Lost HIL states (``simulator --drop-every 7``) are repaired by the simulator's watchdog; the
   autopilot answers a resent state from its cache, so the flight is the one without losses.
 - Random bytes, truncated frames and frames with a bad CRC sent to the simulator, to the
-  autopilot's ground-station port and to its HIL socket are counted and ignored.
+  autopilot's ground-station port and to its HIL socket are counted and ignored; so is an intact
+  HIL state that does not come from the simulator.
 - A restarted autopilot is picked up by the running simulator (its greeting), and a restarted
   simulator by the running autopilot (time went back: it resets).
 """
@@ -110,10 +111,11 @@ def test_malformed_datagrams_change_nothing(hovering):
         actuators = _frame(M.MAVLink_hil_actuator_controls_message(0, [1.0] * 16, 129, 1))
         for data in _garbage(actuators, rng):
             sock.sendto(data, ("127.0.0.1", sitl.hil_port))
-        # To the autopilot's HIL socket: a state that is upside down and far in the future.
+        # To the autopilot's HIL socket: a state that is upside down and far in the future,
+        # broken, and once intact (it is not from the simulator: it must not be flown either).
         state = _frame(M.MAVLink_hil_state_quaternion_message(
             10**10, [0.0, 1.0, 0.0, 0.0], 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0))
-        for data in _garbage(state, rng):
+        for data in [*_garbage(state, rng), state]:
             sock.sendto(data, sitl.autopilot_hil_address())
         # To the autopilot's ground-station port: a forced disarm, broken.
         disarm = _frame(M.MAVLink_command_long_message(
@@ -138,7 +140,9 @@ def test_malformed_datagrams_change_nothing(hovering):
     sitl.check_alive()
     sim_log = sitl.sim_log()
     assert sim_log.count("autopilot at") == 1, "the simulator took another peer:\n" + sim_log
-    assert "ignored 10 malformed HIL datagram(s)" in sitl.autopilot.log_path.read_text()
+    autopilot_log = sitl.autopilot.log_path.read_text()
+    assert "ignored 10 HIL datagram(s) not from the simulator" in autopilot_log
+    assert "time went back" not in autopilot_log
     sitl.stop()
     assert sitl.sim_counters()["malformed"] == 10
 
