@@ -15,6 +15,7 @@ and logging run after the answer has gone, while the simulator integrates the ne
 """
 from __future__ import annotations
 
+import os
 import select
 import socket
 import sys
@@ -28,6 +29,7 @@ from .services.hil import HilLink, decode_state
 
 __all__ = ["Daemon", "GcsLink"]
 
+sched_yield = os.sched_yield
 SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measured best)
 GREETING_S = 1.0
 GCS_CHECK_S = 0.002
@@ -205,6 +207,7 @@ class Daemon:
                     try:
                         data, addr = hil_sock.recvfrom(2048)
                     except (BlockingIOError, OSError):
+                        sched_yield()   # a runnable process on this core goes first
                         now = clock()
                         continue
                     now = clock()

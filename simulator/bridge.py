@@ -16,6 +16,7 @@ select() so an idle simulator does not burn a core.
 """
 from __future__ import annotations
 
+import os
 import select
 import socket
 import sys
@@ -32,6 +33,7 @@ __all__ = ["HilBridge", "LinkStats"]
 
 SYSID, COMPID = 1, 51            # the simulator's MAVLink identity (a "sim" component)
 ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+sched_yield = os.sched_yield
 SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measured best)
 WATCHDOG_S = 0.05                # resend the state if no answer within this wall time
 TRUTH_EVERY = 20                 # ground truth (TRUTH array) at 50 Hz of simulation time
@@ -194,6 +196,7 @@ class HilBridge:
                 return
             now = time.perf_counter()
             if now < spin_until:
+                sched_yield()   # a runnable process on this core goes first
                 continue
             if now >= deadline:
                 self.stats.resends += 1
