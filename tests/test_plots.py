@@ -3,12 +3,13 @@
 import json
 import math
 
+import numpy as np
 import pytest
 from flight_synth import Flight, write_flight
 
 from gcs_tools.analysis.flight_data import MissingSignalError
 from gcs_tools.analysis.metrics import flight_metrics
-from gcs_tools.analysis.plots import plot_all, plot_disturbance, plot_roll_zoom
+from gcs_tools.analysis.plots import plot_all, plot_disturbance, plot_roll_zoom, spread_centre
 from gcs_tools.analysis.report import write_report
 
 pytest.importorskip("matplotlib")
@@ -71,3 +72,17 @@ def test_report_embeds_figures_and_writes_metrics(logs, figures, tmp_path):
     assert float(rows[0].split(" | ")[roll_column]) == pytest.approx(math.degrees(0.02), rel=1e-3)
     assert rows[1].split(" | ")[roll_column + 6] == "–"  # udebc logged no estimate
     assert json.loads(metrics_json.read_text()) == metrics
+
+
+def test_roll_zoom_centres_where_the_observers_differ_most():
+    t = np.arange(0.0, 20.0, 0.005)
+    base = 0.01 * np.sin(t)
+    spike = base + 0.05 * np.exp(-(((t - 7.3) / 0.05) ** 2))
+    series = {
+        "cdobc": (t, base),
+        "udebc": (t[::2], spike[::2]),  # another sampling: compared on a common grid
+        "none": (t, base + 0.3 * (t > 15.0)),  # its offset is larger, and left out
+    }
+    assert spread_centre(series) == pytest.approx(7.3, abs=0.011)
+    assert spread_centre({"udebc": series["udebc"]}) == pytest.approx(7.3, abs=0.011)
+    assert spread_centre({}) == 0.0

@@ -167,20 +167,13 @@ def plot_roll_zoom(
     logs : dict of str to tables
     out_dir : path-like
     window_s : (float, float), optional
-        Window in plot time (s since arming). Default: 4 s around the
-        largest roll error of any log, where the observers differ most.
+        Window in plot time (s since arming). Default: 4 s around the instant
+        where the roll errors of the observers differ most (backstepping alone,
+        ``none``, left out of the choice when observers are present: its steady
+        offset would always win).
     """
     if window_s is None:
-        worst_t, worst = 0.0, -1.0
-        for tables in logs.values():
-            try:
-                t_s, error = attitude_errors(tables)
-            except fd.MissingSignalError:
-                continue
-            roll = np.abs(np.nan_to_num(error[:, 0]))
-            if roll.size and roll.max() > worst:
-                worst, worst_t = float(roll.max()), float(t_s[roll.argmax()] - _origin(tables))
-        window_s = (worst_t - 2.0, worst_t + 2.0)
+        window_s = _widest_spread_window(logs, half_width_s=2.0)
     rows = [(0, "roll φ [deg]", 180.0 / np.pi)]
     return _time_plot(
         logs,
@@ -192,6 +185,42 @@ def plot_roll_zoom(
         fd.attitude_reference,
         window_s,
     )
+
+
+def _widest_spread_window(logs: Logs, half_width_s: float) -> tuple[float, float]:
+    """Window around the largest spread of roll error between logs, on a common 100 Hz grid."""
+    series = {}
+    for label, tables in logs.items():
+        try:
+            t_s, error = attitude_errors(tables)
+        except fd.MissingSignalError:
+            continue
+        if len(t_s) >= 2:
+            series[label] = (t_s - _origin(tables), np.nan_to_num(error[:, 0]))
+    centre = spread_centre(series)
+    return (centre - half_width_s, centre + half_width_s)
+
+
+def spread_centre(series: dict[str, tuple[np.ndarray, np.ndarray]]) -> float:
+    """The time at which the roll errors of ``{label: (t_s, roll)}`` differ most.
+
+    ``none`` (backstepping alone) is left out when observers are present; one series gives the
+    time of its largest error; no series gives 0.
+    """
+    observers = {k: v for k, v in series.items() if k != "none"}
+    series = observers or series
+    if not series:
+        return 0.0
+    if len(series) == 1:
+        ((t, roll),) = series.values()
+        return float(t[np.abs(roll).argmax()])
+    start = max(float(t[0]) for t, _ in series.values())
+    end = min(float(t[-1]) for t, _ in series.values())
+    if end <= start:
+        return start
+    grid = np.arange(start, end, 0.01)
+    stack = np.array([np.interp(grid, t, roll) for t, roll in series.values()])
+    return float(grid[(stack.max(axis=0) - stack.min(axis=0)).argmax()])
 
 
 def plot_rotor_speeds(logs: Logs, out_dir: str | os.PathLike) -> Path:
