@@ -250,6 +250,7 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
                              completed=result.completed, wall_time_s=result.wall_time_s,
                              window_s=_metrics_window(scenario, result))
     metrics["sim_time_s"] = result.sim_time_s
+    metrics["flight_wall_time_s"] = result.flight_wall_s
     if result.reason:
         metrics["reason"] = result.reason
     metrics["log"] = log_path

@@ -49,6 +49,8 @@ class FlightResult:
         self.wall_time_s = 0.0
         self.reached = []
         self.t0_sim_s = 0.0
+        self.t0_wall_s = None      # wall clock at arming
+        self.flight_wall_s = 0.0   # wall time from arming to the end (no start-up)
 
 
 def mission_for(scenario) -> list[MissionItem]:
@@ -176,6 +178,8 @@ def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: flo
     progress.done()
     result.sim_time_s = link.sim_time_s() - result.t0_sim_s
     result.wall_time_s = time.monotonic() - wall0
+    if result.t0_wall_s is not None:
+        result.flight_wall_s = time.monotonic() - result.t0_wall_s
     result.reached = list(link.reached)
     return result
 
@@ -187,6 +191,7 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
     link.arm()
     armed_wall = time.monotonic()
     result.t0_sim_s = link.sim_time_s()
+    result.t0_wall_s = time.monotonic()
     link.set_mode(AUTO, MISSION)
     deadline = time.monotonic() + wall_timeout
     n = len(items)
@@ -238,6 +243,7 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
     send = _position_sender(link, t0, spiral)
     _start_offboard(link, send)
     t0[0] = result.t0_sim_s = link.sim_time_s()
+    result.t0_wall_s = time.monotonic()
     duration = scenario.duration_s
 
     def label(t):
@@ -280,6 +286,7 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
 
     _start_offboard(link, climb)
     t0[0] = result.t0_sim_s = link.sim_time_s()
+    result.t0_wall_s = time.monotonic()
     shifted = _Shifted(progress, t0)
     _stream_until(link, lambda t: t - t0[0] >= climb_s, climb, 0.02, shifted,
                   lambda t: "climb", wall_timeout)
