@@ -224,14 +224,14 @@ class HilBridge:
             self.k = k
             time_usec = k * dt_us
             frame = self._state_frame(time_usec)
-            ts = self.scenario_time()
-            dist = self.disturbance(ts) if ts >= 0.0 else zero
             if not (self.drop_every and k % self.drop_every == self.drop_every - 1):
                 self._send(frame)
+            # The rest of this step overlaps the autopilot's computation of its answer.
+            ts = self.scenario_time()
+            dist = self.disturbance(ts) if ts >= 0.0 else zero
             # Truth on the scenario clock's grid once armed, so two runs sample the same instants.
             phase = k - (self.armed_k or 0)
             if phase % TRUTH_EVERY == 0:
-                # After the state, so the autopilot computes its answer meanwhile.
                 self._send_truth(time_usec, dist, phase % SIM_STATE_EVERY == 0)
             if self.lockstep:
                 self._wait_answer(frame, time_usec)
