@@ -20,6 +20,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from . import frames
 from .flight_controller import MeasuredState
 from .navigation.legs import elapsed_s
+from .navigation.mission import MissionItemError, resolve_positions
 from .navigation.mission_runner import MissionRunner
 from .navigation.navigator import AttitudeStream, Hold, Land, PositionStream, Takeoff, Goto
 from .navigation.offboard import AttitudeTarget, PositionTarget
@@ -357,8 +358,12 @@ class SimVehicle:
             return False, "no mission uploaded"
         if not 0 <= first_seq < len(self.mission_items):
             return False, f"no mission item {first_seq}"
-        if self.meas is None:
+        if self.meas is None or self.home is None:
             return False, "no HIL data yet"
+        try:
+            self.mission_items = resolve_positions(self.mission_items, self.home)
+        except MissionItemError as exc:
+            return False, f"mission not feasible from home: {exc}"
         self.mission_seq = first_seq
         self.main_mode, self.sub_mode = int(MainMode.AUTO), int(AutoSubMode.MISSION)
         self.task = None

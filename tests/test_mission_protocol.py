@@ -5,6 +5,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.frames import geodetic_to_ned
+from autopilot.navigation.mission import MissionItemError, item_from_wire, resolve_positions
 from autopilot.services.mission_protocol import MissionProtocol
 from autopilot.services.statustext import StatusText
 from autopilot.services.vehicle_api import AutoSubMode, MainMode
@@ -208,15 +209,29 @@ def test_items_without_position_accept_mission_frame_and_round_trip(link):
     assert all(math.isnan(c) for c in vehicle.mission[1].pos_enu_m)
 
 
-def test_global_item_without_home_is_denied(link):
+def test_global_item_before_home_is_accepted_and_resolved_at_start(link):
+    # PX4 accepts a mission before its first GPS fix and checks it when it starts: so do we.
     wire, vehicle, mission = link
     vehicle.home = None
-    mission.handle(wire.from_gcs(mavlink.MAVLink_mission_count_message(AP_SYS, AP_COMP, 1, 0)), 0, 0.0)
-    mission.handle(wire.from_gcs(item_int(0)), 0, 0.0)
-    assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_DENIED
-    wire.take()
-    # A local item needs no home.
-    assert upload(wire, mission, [MISSION[2]]).type == mavlink.MAV_MISSION_ACCEPTED
+    assert upload(wire, mission, MISSION).type == mavlink.MAV_MISSION_ACCEPTED
+    pending = [item.pos_enu_m is None for item in vehicle.mission]
+    assert pending == [True, True, False, True]    # the LOCAL_NED item needs no home
+    resolved = resolve_positions(vehicle.mission, HOME)
+    assert resolved[1].pos_enu_m == pytest.approx((0.0, 100.0, 10.0), abs=0.01)
+    assert math.isnan(resolved[0].pos_enu_m[0]) and resolved[0].pos_enu_m[2] == pytest.approx(5.0)
+    assert resolved[2].pos_enu_m == vehicle.mission[2].pos_enu_m
+    # A bad latitude is refused at upload even without home, and the old mission is kept.
+    old = vehicle.mission
+    ack = upload(wire, mission, [dict(x=int(91e7), y=LON0, z=10.0)])
+    assert ack.type == mavlink.MAV_MISSION_INVALID_PARAM5_X and vehicle.mission == old
+
+
+def test_resolving_a_too_distant_item_names_it():
+    far = item_from_wire(3, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT, mavlink.MAV_CMD_NAV_WAYPOINT, 1,
+                         (0.0, 0.0, 0.0, math.nan), HOME[0] + 5.0, HOME[1], 10.0, None)
+    assert far.pos_enu_m is None
+    with pytest.raises(MissionItemError, match="item 3: .* km from home"):
+        resolve_positions([far], HOME)
 
 
 def test_vehicle_refusal_denies_and_keeps_old_mission(link):

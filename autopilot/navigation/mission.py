@@ -19,12 +19,16 @@ Semantics (PX4-like; see ``docs/protocol.md``)
 * x/y unset (NaN in MISSION_ITEM, INT32_MAX in MISSION_ITEM_INT, decoded to NaN by the caller)
   means "at the current horizontal position" for TAKEOFF, LAND and LOITER_TIME; the ENU x/y are
   then NaN. LAND ignores z (it descends to touchdown), so its ENU z is NaN.
+* A global item uploaded before home is known (no HIL data yet) is accepted and converted when
+  the mission starts, as PX4 accepts a mission before its first GPS fix and checks its
+  feasibility at start: :func:`resolve_positions`.
 * Global positions go through the exact tangent plane of ``autopilot/frames.py``; a relative
   altitude is a height above home's altitude, so its ENU z includes the Earth's curvature
   (7.8 cm at 1 km), consistently with the vehicle's reported altitude.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -36,6 +40,7 @@ __all__ = [
     "MissionItem",
     "MissionItemError",
     "item_from_wire",
+    "resolve_positions",
     "SUPPORTED_COMMANDS",
     "GLOBAL_FRAMES",
     "SUPPORTED_FRAMES",
@@ -91,9 +96,10 @@ class MissionItem:
     x, y, z : float
         Position fields as uploaded, MAVLink units: degrees (global frames) or metres (LOCAL_NED,
         MISSION); z in metres. NaN where unset.
-    pos_enu_m : tuple of 3 float
+    pos_enu_m : tuple of 3 float, or None
         Target position, ENU about home, m; NaN components: "current" (see the module docstring)
-        or no position at all (RTL, DO_CHANGE_SPEED).
+        or no position at all (RTL, DO_CHANGE_SPEED). None: a global item uploaded before home
+        was known, converted by :func:`resolve_positions` when the mission starts.
     """
 
     seq: int
@@ -107,7 +113,7 @@ class MissionItem:
     x: float
     y: float
     z: float
-    pos_enu_m: tuple[float, float, float]
+    pos_enu_m: tuple[float, float, float] | None
 
 
 class MissionItemError(ValueError):
@@ -158,8 +164,11 @@ def _check_params(command: int, params: tuple[float, float, float, float]) -> No
 
 
 def _position_enu(command: int, frame: int, x: float, y: float, z: float,
-                  home: tuple[float, float, float] | None) -> tuple[float, float, float]:
-    """ENU position of a positional item, m, with NaN for "current" components."""
+                  home: tuple[float, float, float] | None) -> tuple[float, float, float] | None:
+    """ENU position of a positional item, m, with NaN for "current" components.
+
+    None for a global item while home is unknown: validated as far as it can be, converted later.
+    """
     here = math.isnan(x) and math.isnan(y)
     if not here:
         if math.isnan(x) or math.isinf(x):
@@ -175,12 +184,12 @@ def _position_enu(command: int, frame: int, x: float, y: float, z: float,
     if frame == mavlink.MAV_FRAME_LOCAL_NED:
         east, north, up = ned_to_enu(x, y, z)
     else:
-        if home is None:
-            raise MissionItemError(mavlink.MAV_MISSION_DENIED, "no home position yet")
         if not here and not (-90.0 <= x <= 90.0):
             raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM5_X, f"latitude {x:g} invalid")
         if not here and not (-180.0 <= y <= 180.0):
             raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM6_Y, f"longitude {y:g} invalid")
+        if home is None:
+            return None    # resolved against home when the mission starts (resolve_positions)
         alt_m = home[2] + z if frame in _RELATIVE_ALT_FRAMES else z
         if here:
             east, north, up = math.nan, math.nan, alt_m - home[2]
@@ -222,8 +231,9 @@ def item_from_wire(seq: int, frame: int, command: int, autocontinue: int,
     ------
     MissionItemError
         With the ``MAV_MISSION_RESULT`` to answer: UNSUPPORTED for other commands,
-        UNSUPPORTED_FRAME for other frames, INVALID_PARAMn for bad values, DENIED for a global
-        item before home is known.
+        UNSUPPORTED_FRAME for other frames, INVALID_PARAMn for bad values. A global item uploaded
+        before home is known is accepted with ``pos_enu_m`` None (as PX4 accepts a mission before
+        its first GPS fix and checks it when it starts).
     """
     if command not in SUPPORTED_COMMANDS:
         raise MissionItemError(mavlink.MAV_MISSION_UNSUPPORTED, f"command {command} unsupported")
@@ -236,3 +246,23 @@ def item_from_wire(seq: int, frame: int, command: int, autocontinue: int,
     pos = _position_enu(command, frame, x, y, z, home) if positional else _NAN3
     return MissionItem(seq=seq, command=command, frame=frame, param1=p1, param2=p2, param3=p3,
                        param4=p4, autocontinue=bool(autocontinue), x=x, y=y, z=z, pos_enu_m=pos)
+
+
+def resolve_positions(items, home: tuple[float, float, float]) -> list[MissionItem]:
+    """``items`` with every pending position (``pos_enu_m`` None) converted about ``home``.
+
+    Raises
+    ------
+    MissionItemError
+        An item that turns out infeasible against home (too far from it); the message names it.
+    """
+    out = []
+    for item in items:
+        if item.pos_enu_m is None:
+            try:
+                pos = _position_enu(item.command, item.frame, item.x, item.y, item.z, home)
+            except MissionItemError as exc:
+                raise MissionItemError(exc.result, f"item {item.seq}: {exc}") from None
+            item = dataclasses.replace(item, pos_enu_m=pos)
+        out.append(item)
+    return out

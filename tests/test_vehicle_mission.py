@@ -1,0 +1,50 @@
+"""SimVehicle's mission start: global items uploaded before home are converted when it starts."""
+import math
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.cli import _settings
+from autopilot.config import load_controller, load_vehicle
+from autopilot.flight_controller import FlightController, MeasuredState
+from autopilot.navigation.mission import item_from_wire
+from autopilot.vehicle import SimVehicle
+
+HOME = (47.397742, 8.545594, 488.0)
+REL = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT
+
+
+def _vehicle():
+    settings, _ = _settings(None)
+    fc = FlightController(load_vehicle(None), load_controller(None), observer="none")
+    return SimVehicle(fc, settings)
+
+
+def _item(seq, lat, lon, alt, command=mavlink.MAV_CMD_NAV_WAYPOINT):
+    return item_from_wire(seq, REL, command, 1, (0.0, 0.0, 0.0, math.nan), lat, lon, alt, None)
+
+
+def test_pending_positions_are_resolved_against_home_at_start():
+    vehicle = _vehicle()
+    items = [_item(0, HOME[0], HOME[1], 5.0, mavlink.MAV_CMD_NAV_TAKEOFF),
+             _item(1, HOME[0] + 1e-4, HOME[1], 5.0)]           # 11.1 m North
+    assert all(item.pos_enu_m is None for item in items)
+    assert vehicle.set_mission(items) == (True, "")
+    assert vehicle.start_mission(0) == (False, "no HIL data yet")
+    vehicle.set_home(*HOME)
+    vehicle.meas = MeasuredState(t=1.0)
+    assert vehicle.start_mission(0) == (True, "")
+    east, north, up = vehicle.mission_items[1].pos_enu_m
+    assert (east, up) == pytest.approx((0.0, 5.0), abs=1e-3)
+    assert north == pytest.approx(11.12, abs=0.01)
+
+
+def test_an_infeasible_pending_item_refuses_the_start_and_says_which():
+    vehicle = _vehicle()
+    vehicle.set_mission([_item(0, HOME[0], HOME[1], 5.0, mavlink.MAV_CMD_NAV_TAKEOFF),
+                         _item(1, HOME[0] + 2.0, HOME[1], 5.0)])   # 222 km away
+    vehicle.set_home(*HOME)
+    vehicle.meas = MeasuredState(t=1.0)
+    ok, reason = vehicle.start_mission(0)
+    assert not ok and reason.startswith("mission not feasible from home: item 1:"), reason
+    assert vehicle.mission_items[1].pos_enu_m is None and vehicle.runner is None
