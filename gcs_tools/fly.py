@@ -117,6 +117,8 @@ def wait_ready(link: GcsLink, timeout: float) -> None:
 # What a scripted flight needs at full rate is what the metrics read (targets, truth, estimate,
 # rotor commands); the displays' streams are slowed so that the ground station's share of the two
 # cores stays small at high speed-ups. Intervals in us of simulation time.
+REFERENCE_LEAD_S = 1.0   # reference start after arming, simulation time (see _reference_start)
+
 FLIGHT_RATES_US = {
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 100_000,
     mavlink.MAVLINK_MSG_ID_ATTITUDE_QUATERNION: -1,
@@ -213,36 +215,77 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
 
 
 def _position_sender(link, t0_ref, fn):
+    """Position setpoints of ``fn(tau)`` (ENU), tau = simulation time minus ``t0_ref[0]``.
+
+    Before the start is known: the start point, at rest. Before the start: the start point with
+    its feed-forward, stamped with the start time, so the autopilot's extrapolation (backwards,
+    then forwards) crosses the start exactly on time whatever the stream's latency in simulation
+    time (the flight must not depend on the simulation speed).
+    """
     mav = link.conn.mav
+    zero = (0.0, 0.0, 0.0)
 
     def send(t_sim):
-        tau = max(0.0, t_sim - t0_ref[0]) if t0_ref[0] is not None else 0.0
-        (x, y, z), (vx, vy, vz), (ax, ay, az) = fn(tau)
+        t0 = t0_ref[0]
+        if t0 is None:
+            (x, y, z), (vx, vy, vz), (ax, ay, az) = fn(0.0)[0], zero, zero
+            stamp = t_sim
+        elif t_sim < t0:
+            (x, y, z), (vx, vy, vz), (ax, ay, az) = fn(0.0)
+            stamp = t0
+        else:
+            (x, y, z), (vx, vy, vz), (ax, ay, az) = fn(t_sim - t0)
+            stamp = t_sim
         n, e, d = frames.enu_to_ned(x, y, z)
         vn, ve, vd = frames.enu_to_ned(vx, vy, vz)
         an, ae, ad = frames.enu_to_ned(ax, ay, az)
-        mav.set_position_target_local_ned_send(int(round(t_sim * 1000)), 1, 1,
+        mav.set_position_target_local_ned_send(int(round(stamp * 1000)), 1, 1,
                                                mavlink.MAV_FRAME_LOCAL_NED,
                                                POSITION_MASK | YAW_RATE_IGNORE,
                                                n, e, d, vn, ve, vd, an, ae, ad, math.pi / 2, 0.0)
     return send
 
 
-def _start_offboard(link, send) -> None:
-    """Stream first (PX4 needs setpoints before OFFBOARD), then switch, then arm."""
+def _reference_start(link, not_before: float, wait_s: float = 1.0) -> float:
+    """Simulation time at which the reference starts: ``REFERENCE_LEAD_S`` after arming.
+
+    A SITL's truth stream says exactly when the vehicle armed, which is also when the scenario's
+    disturbances start; taking the reference from there makes the flight independent of how long
+    the arming command and its answer took in wall time, and so of the simulation speed. The lead
+    gives the stream time to reach the autopilot before the reference moves. Without a truth
+    stream (a real vehicle), or when the simulator's scenario clock started at an earlier arming
+    (before ``not_before``, the newest simulation time seen before arming), the lead counts from
+    the newest simulation time seen.
+    """
+    deadline = time.monotonic() + wait_s
+    while link.armed_at_sim_s is None and time.monotonic() < deadline:
+        link.recv(timeout=0.01)
+    armed_at = link.armed_at_sim_s
+    if armed_at is None or armed_at < not_before:
+        armed_at = link.sim_time_s()
+    return round((armed_at + REFERENCE_LEAD_S) * 1000) / 1000
+
+
+def _start_offboard(link, send) -> float:
+    """Stream first (PX4 needs setpoints before OFFBOARD), then switch, then arm.
+
+    Returns the newest simulation time seen before the arming command.
+    """
     for _ in range(5):
         send(link.sim_time_s())
         link.recv(timeout=0.02)
     link.set_mode(OFFBOARD)
+    before = link.sim_time_s()
     link.arm()
+    return before
 
 
 def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
     period = 1.0 / float(scenario.reference.get("setpoint_rate_hz", 50.0))
     t0 = [None]
     send = _position_sender(link, t0, spiral)
-    _start_offboard(link, send)
-    t0[0] = result.t0_sim_s = link.sim_time_s()
+    before = _start_offboard(link, send)
+    t0[0] = result.t0_sim_s = _reference_start(link, before)
     result.t0_wall_s = time.monotonic()
     duration = scenario.duration_s
 
@@ -284,8 +327,8 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
                                      ATT_THRUST_IGNORE | ATT_RATES_IGNORE, list(q), 0.0, 0.0, 0.0,
                                      math.nan)
 
-    _start_offboard(link, climb)
-    t0[0] = result.t0_sim_s = link.sim_time_s()
+    before = _start_offboard(link, climb)
+    t0[0] = result.t0_sim_s = _reference_start(link, before)
     result.t0_wall_s = time.monotonic()
     shifted = _Shifted(progress, t0)
     _stream_until(link, lambda t: t - t0[0] >= climb_s, climb, 0.02, shifted,

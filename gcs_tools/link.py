@@ -60,6 +60,7 @@ class GcsLink:
         self.texts: list[str] = []
         self.reached: list[int] = []
         self.mission_current = None
+        self.armed_at_sim_s = None   # simulation time of the first arming, from a SITL's truth
         self.listeners = []
 
     # -- receiving ----------------------------------------------------------------------------
@@ -93,6 +94,12 @@ class GcsLink:
         # Simulation time: the newest stamp the autopilot has sent (all its stamps are sim time).
         if kind == "DEBUG_FLOAT_ARRAY":
             stamp = msg.time_usec
+            if msg.array_id == 1 and self.armed_at_sim_s is None and len(msg.data) > 20 \
+                    and msg.data[20] >= 0.0:
+                # The simulator's TRUTH array carries its scenario time (s since arming, -1
+                # before): the arming instant, exactly, on the 1 ms grid (float32 is fine to 0.5 ms
+                # for flights shorter than an hour).
+                self.armed_at_sim_s = round(stamp * 1e-3 - msg.data[20] * 1e3) * 1e-3
         else:
             ms = getattr(msg, "time_boot_ms", None)
             stamp = None if ms is None else ms * 1000

@@ -1,6 +1,7 @@
 """Reference signals of the paper's missions, with analytic derivatives for feed-forward.
 
-Times are reference time in seconds (0 at the first setpoint of the flight); positions ENU metres.
+Times are reference time in seconds (0 when the reference starts, 1 s after arming: see
+``gcs_tools.fly.REFERENCE_LEAD_S``); positions ENU metres.
 """
 from __future__ import annotations
 

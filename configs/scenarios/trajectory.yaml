@@ -3,7 +3,8 @@
 #
 # Flown as an offboard setpoint stream (SET_POSITION_TARGET_LOCAL_NED with position, velocity and
 # acceleration feed-forward from the analytic derivatives of eqs 27-29), each setpoint stamped with
-# the simulation time it is meant for; reference time counts from the first setpoint after arming.
+# the simulation time it is meant for; reference time starts 1 s after arming (gcs_tools/fly.py,
+# REFERENCE_LEAD_S), so scenario time = reference time + 1 s.
 # The spiral ends at z = 0 at t = 140 s, where the vehicle lands and disarms.
 name: trajectory
 description: "Paper scenario 2b: the spiral of eqs 27-29 with disturbances and Table 1 noise"
