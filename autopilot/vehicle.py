@@ -13,6 +13,7 @@ pilot's sticks (MANUAL, ALTCTL, STABILIZED, ACRO) are refused: there is no RC in
 """
 from __future__ import annotations
 
+import bisect
 import math
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -23,7 +24,7 @@ from .navigation.legs import elapsed_s
 from .navigation.mission import MissionItemError, resolve_positions
 from .navigation.mission_runner import MissionRunner
 from .navigation.navigator import AttitudeStream, Hold, Land, PositionStream, Takeoff, Goto
-from .navigation.offboard import AttitudeTarget, PositionTarget
+from .navigation.offboard import MAX_EXTRAPOLATION_S, AttitudeTarget, PositionTarget
 from .services.vehicle_api import AutoSubMode, MainMode, StateSnapshot, TargetSnapshot
 
 __all__ = ["SimVehicle"]
@@ -36,6 +37,8 @@ NAN3 = (math.nan, math.nan, math.nan)
 ZERO4 = (0.0, 0.0, 0.0, 0.0)
 GROUND_IDLE_ALT_M = 0.1      # a reference below this over a landed vehicle means "stay down"
 AIRBORNE_ALT_M = 0.3         # above this the vehicle counts as in the air
+MAX_PENDING_SETPOINTS = 1000  # future-stamped offboard setpoints held at once (1 s at 1 kHz)
+STAMP_TOLERANCE_S = 1e-6      # a ms stamp and a us clock compare equal within rounding
 
 
 class _Listener:
@@ -91,6 +94,9 @@ class SimVehicle:
         self.armed_wall = 0.0
         self.offboard_pos = None
         self.offboard_att = None
+        self._pending = []           # future-stamped setpoints: (stamp s, arrival no., apply)
+        self._arrivals = 0
+        self.last_setpoint_wall = -math.inf
         self._land_since = None
         self.wall_now = 0.0
 
@@ -154,6 +160,8 @@ class SimVehicle:
         """One control step for the HIL state ``meas``; returns the rotor commands (rad/s)."""
         self.meas, self._snapshot, self._t_us = meas, snapshot, snapshot[0]
         self.wall_now = self.last_hil_wall = wall_now
+        if self._pending and self._pending[0][0] <= meas.t + STAMP_TOLERANCE_S:
+            self._activate_due(meas.t)
         if self.home is None or not self.armed:
             # Navigation waits for arming, as PX4's does: a mission or take-off chosen while
             # disarmed neither progresses nor runs its clock until then (see arm).
@@ -396,10 +404,10 @@ class SimVehicle:
 
     # -- offboard -----------------------------------------------------------------------------
     def _offboard_fresh(self) -> bool:
-        timeout = self.settings["offboard_timeout_s"]
-        latest = max((tg.wall_received for tg in (self.offboard_pos, self.offboard_att)
-                      if tg is not None), default=-math.inf)
-        return self.wall_now - latest < timeout
+        """A setpoint is in force and the stream has not been silent for the timeout (wall)."""
+        if self.offboard_pos is None and self.offboard_att is None:
+            return False
+        return self.wall_now - self.last_setpoint_wall < self.settings["offboard_timeout_s"]
 
     def _offboard_task(self):
         pos, att = self.offboard_pos, self.offboard_att
@@ -408,7 +416,36 @@ class SimVehicle:
         return PositionStream(pos)
 
     def _stamp(self, time_boot_ms: int) -> float:
-        return self.meas.t if time_boot_ms <= 0 else time_boot_ms * 1e-3
+        """The simulation time a setpoint is meant for: its stamp, or now for 0 and for a stamp
+        more than MAX_EXTRAPOLATION_S away from our clock (a sender on its own clock, such as
+        MAVSDK, which stamps with its own uptime)."""
+        t = time_boot_ms / 1000.0
+        if time_boot_ms <= 0 or abs(t - self.meas.t) > MAX_EXTRAPOLATION_S:
+            return self.meas.t
+        return t
+
+    def _schedule(self, stamp: float, apply) -> tuple[bool, str]:
+        """Apply a setpoint now, or at its stamp if that lies ahead (within MAX_EXTRAPOLATION_S).
+
+        A stamp ahead of the simulation is the time the sender means the setpoint for: queued,
+        it takes effect in the first step at or after that time. A sender that keeps ahead of a
+        faster-than-real-time simulation thus gives the same flight at any speed.
+        """
+        self.last_setpoint_wall = self.wall_now
+        if stamp <= self.meas.t + STAMP_TOLERANCE_S:
+            apply(self.wall_now)
+            return True, ""
+        if len(self._pending) >= MAX_PENDING_SETPOINTS:
+            return False, f"{MAX_PENDING_SETPOINTS} setpoints already queued ahead of time"
+        self._arrivals += 1
+        bisect.insort(self._pending, (stamp, self._arrivals, apply, self.wall_now))
+        return True, ""
+
+    def _activate_due(self, t: float) -> None:
+        pending = self._pending
+        while pending and pending[0][0] <= t + STAMP_TOLERANCE_S:
+            _, _, apply, wall_received = pending.pop(0)
+            apply(wall_received)
 
     def position_target(self, time_boot_ms, type_mask, pos_ned_m, vel_ned_m_s, acc_ned_m_s2,
                         yaw_rad, yaw_rate_rad_s):
@@ -419,31 +456,36 @@ class SimVehicle:
         acc = frames.ned_to_enu(*acc_ned_m_s2)
         yaw = math.pi / 2 - yaw_rad if math.isfinite(yaw_rad) else math.nan
         rate = -yaw_rate_rad_s if math.isfinite(yaw_rate_rad_s) else math.nan
-        self.offboard_pos = PositionTarget.anchored(self._stamp(time_boot_ms), pos, vel, acc, yaw,
-                                                    rate, self.meas, self.wall_now)
-        if self.main_mode == MainMode.OFFBOARD:
-            self.task = PositionStream(self.offboard_pos)
-        return True, ""
+        stamp = self._stamp(time_boot_ms)
+
+        def apply(wall_received):
+            # Ignored components are anchored to the state when the setpoint takes effect.
+            self.offboard_pos = PositionTarget.anchored(stamp, pos, vel, acc, yaw, rate,
+                                                        self.meas, wall_received)
+            if self.main_mode == MainMode.OFFBOARD:
+                self.task = PositionStream(self.offboard_pos)
+        return self._schedule(stamp, apply)
 
     def attitude_target(self, time_boot_ms, type_mask, q_ned_frd, rates_frd_rad_s, thrust):
         if self.meas is None:
             return False, "no HIL data yet"
-        if q_ned_frd is None:
-            euler = self.meas.euler_rad
-        else:
-            euler = frames.euler_ned_frd_to_enu_flu(*frames.quat_to_euler(*q_ned_frd))
-        previous = self.offboard_att
-        if previous is not None and self.main_mode == MainMode.OFFBOARD:
-            hold_z = previous.hold_z
-        else:
-            ref = self._ref_pos()
-            hold_z = ref[2] if ref is not None else self.meas.pos_m[2]
+        euler_given = (None if q_ned_frd is None else
+                       frames.euler_ned_frd_to_enu_flu(*frames.quat_to_euler(*q_ned_frd)))
         thrust_n = thrust * self.fc.vehicle.u1_max if math.isfinite(thrust) else None
-        self.offboard_att = AttitudeTarget(self._stamp(time_boot_ms), euler, thrust_n, hold_z,
-                                           self.wall_now)
-        if self.main_mode == MainMode.OFFBOARD:
-            self.task = AttitudeStream(self.offboard_att)
-        return True, ""
+        stamp = self._stamp(time_boot_ms)
+
+        def apply(wall_received):
+            euler = self.meas.euler_rad if euler_given is None else euler_given
+            previous = self.offboard_att
+            if previous is not None and self.main_mode == MainMode.OFFBOARD:
+                hold_z = previous.hold_z
+            else:
+                ref = self._ref_pos()
+                hold_z = ref[2] if ref is not None else self.meas.pos_m[2]
+            self.offboard_att = AttitudeTarget(stamp, euler, thrust_n, hold_z, wall_received)
+            if self.main_mode == MainMode.OFFBOARD:
+                self.task = AttitudeStream(self.offboard_att)
+        return self._schedule(stamp, apply)
 
     # -- home ---------------------------------------------------------------------------------
     def set_home(self, lat_deg: float, lon_deg: float, alt_m: float) -> None:

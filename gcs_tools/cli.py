@@ -199,19 +199,21 @@ def _print_summary(metrics: dict, stream=sys.stdout) -> None:
           file=stream)
 
 
-def _metrics_window(scenario, result) -> tuple[float, float]:
+def _metrics_window(scenario, result) -> tuple[float, float] | None:
     """The simulation-time window the paper's figures show: the scenario's reference phase.
 
     Attitude: from the end of the climb to the end of the manoeuvres (its horizontal position is
-    not controlled, so the landing that follows says nothing about the observers). Way-point:
-    from arming to the end of the mission. Trajectory: the 140 s of eqs (27)-(29).
+    not controlled, so the landing that follows says nothing about the observers). Trajectory: the
+    140 s of eqs (27)-(29). Way-point: from arming to the end of the mission, which ends with the
+    vehicle disarmed on the ground: None, the metrics' own armed span (exact in simulation time,
+    where the moment this program noticed the disarming is not).
     """
     t0 = result.t0_sim_s
     if scenario.kind == "attitude":
         return (t0 + float(scenario.reference["climb_s"]), t0 + scenario.duration_s)
     if scenario.kind == "trajectory":
         return (t0, t0 + scenario.duration_s)
-    return (t0, t0 + result.sim_time_s)
+    return None
 
 
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,

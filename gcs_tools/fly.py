@@ -117,7 +117,8 @@ def wait_ready(link: GcsLink, timeout: float) -> None:
 # What a scripted flight needs at full rate is what the metrics read (targets, truth, estimate,
 # rotor commands); the displays' streams are slowed so that the ground station's share of the two
 # cores stays small at high speed-ups. Intervals in us of simulation time.
-REFERENCE_LEAD_S = 1.0   # reference start after arming, simulation time (see _reference_start)
+REFERENCE_LEAD_S = 0.5   # reference start after arming, sim time; below the 1 s extrapolation limit
+LOOKAHEAD_S = 0.2        # setpoints are sent this far ahead of the simulation time they are for
 
 FLIGHT_RATES_US = {
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 100_000,
@@ -132,20 +133,39 @@ def _set_rates(link) -> None:
         link.set_message_interval(msgid, interval)
 
 
-def _stream_until(link, stop, send, period_s, progress, label_fn, wall_timeout):
-    """Send setpoints as simulation time advances until ``stop(t_sim)``; pump messages meanwhile."""
-    last_sent_sim = -math.inf
-    last_sent_wall = 0.0
-    deadline = time.monotonic() + wall_timeout
+def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_timeout,
+                  then_more: bool = False):
+    """Stream ``send(t)`` for the grid t = start + n period_s in [start, end), ahead of time.
+
+    Each setpoint is sent up to ``LOOKAHEAD_S`` of simulation time before the time it is meant
+    for, stamped with that time; the autopilot holds it until then. So the vehicle sees the same
+    setpoints at the same simulation times whatever the speed of the simulation and however late
+    this program runs. The newest one is resent every 0.1 s of wall time, so a slow simulation
+    does not look like a lost stream. Returns once the simulation passes ``end``, or, with
+    ``then_more`` (another stream follows on at ``end``), once the last setpoint is sent, so that
+    the next stream's first setpoint goes out ahead of time too.
+    """
+    n = 0
+    last = None
+    last_wall = time.monotonic()
+    deadline = last_wall + wall_timeout
     while True:
         link.recv(timeout=0.005)
         t = link.sim_time_s()
-        if stop(t):
+        if t >= end:
             return
         now = time.monotonic()
-        if t - last_sent_sim >= period_s or now - last_sent_wall > 0.1:
-            send(t)
-            last_sent_sim, last_sent_wall = t, now
+        while True:
+            g = start + n * period_s
+            if g >= end - 1e-9 or g > t + LOOKAHEAD_S:
+                break
+            send(g)
+            last, last_wall, n = g, now, n + 1
+        if then_more and start + n * period_s >= end - 1e-9:
+            return
+        if now - last_wall > 0.1:
+            send(last if last is not None else t)
+            last_wall = now
         progress.show(t, label_fn(t))
         if now > deadline:
             raise LinkError(f"flight did not finish within {wall_timeout:.0f} s of wall time")
@@ -190,11 +210,14 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
     items = mission_for(scenario)
     link.mission_upload([item_to_message(i) for i in items])
     link.reached.clear()
+    # Mission mode first, then arm: the mission then starts at the arming instant itself, as the
+    # scenario's disturbances do, and the flight does not depend on the ground station's latency.
+    link.set_mode(AUTO, MISSION)
+    before = link.sim_time_s()
     link.arm()
     armed_wall = time.monotonic()
-    result.t0_sim_s = link.sim_time_s()
+    result.t0_sim_s = _armed_instant(link, before)
     result.t0_wall_s = time.monotonic()
-    link.set_mode(AUTO, MISSION)
     deadline = time.monotonic() + wall_timeout
     n = len(items)
     while True:
@@ -214,32 +237,33 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
             return
 
 
-def _position_sender(link, t0_ref, fn):
-    """Position setpoints of ``fn(tau)`` (ENU), tau = simulation time minus ``t0_ref[0]``.
+def _reference_time(t_sim: float, t0: float) -> float:
+    """``t_sim - t0`` on the whole-millisecond grid of the stamps, exactly.
 
-    Before the start is known: the start point, at rest. Before the start: the start point with
-    its feed-forward, stamped with the start time, so the autopilot's extrapolation (backwards,
-    then forwards) crosses the start exactly on time whatever the stream's latency in simulation
-    time (the flight must not depend on the simulation speed).
+    A float difference would put a reference step exactly on a grid point on either side of it,
+    depending on the start time, and two flights of the same scenario apart.
+    """
+    return round((t_sim - t0) * 1000.0) / 1000.0
+
+
+def _position_sender(link, t0_ref, fn):
+    """Position setpoints of ``fn(tau)`` (ENU) stamped ``t``, tau = ``t`` minus ``t0_ref[0]``.
+
+    Before the reference starts (or while its start is unknown): the start point, at rest.
     """
     mav = link.conn.mav
     zero = (0.0, 0.0, 0.0)
 
     def send(t_sim):
         t0 = t0_ref[0]
-        if t0 is None:
+        if t0 is None or t_sim < t0:
             (x, y, z), (vx, vy, vz), (ax, ay, az) = fn(0.0)[0], zero, zero
-            stamp = t_sim
-        elif t_sim < t0:
-            (x, y, z), (vx, vy, vz), (ax, ay, az) = fn(0.0)
-            stamp = t0
         else:
-            (x, y, z), (vx, vy, vz), (ax, ay, az) = fn(t_sim - t0)
-            stamp = t_sim
+            (x, y, z), (vx, vy, vz), (ax, ay, az) = fn(_reference_time(t_sim, t0))
         n, e, d = frames.enu_to_ned(x, y, z)
         vn, ve, vd = frames.enu_to_ned(vx, vy, vz)
         an, ae, ad = frames.enu_to_ned(ax, ay, az)
-        mav.set_position_target_local_ned_send(int(round(stamp * 1000)), 1, 1,
+        mav.set_position_target_local_ned_send(int(round(t_sim * 1000)), 1, 1,
                                                mavlink.MAV_FRAME_LOCAL_NED,
                                                POSITION_MASK | YAW_RATE_IGNORE,
                                                n, e, d, vn, ve, vd, an, ae, ad, math.pi / 2, 0.0)
@@ -257,13 +281,18 @@ def _reference_start(link, not_before: float, wait_s: float = 1.0) -> float:
     (before ``not_before``, the newest simulation time seen before arming), the lead counts from
     the newest simulation time seen.
     """
+    return round((_armed_instant(link, not_before, wait_s) + REFERENCE_LEAD_S) * 1000) / 1000
+
+
+def _armed_instant(link, not_before: float, wait_s: float = 1.0) -> float:
+    """Simulation time of the arming just commanded: exact from a SITL's truth stream, else the
+    newest simulation time seen (also when the truth's scenario clock started at an earlier
+    arming, before ``not_before``)."""
     deadline = time.monotonic() + wait_s
     while link.armed_at_sim_s is None and time.monotonic() < deadline:
         link.recv(timeout=0.01)
     armed_at = link.armed_at_sim_s
-    if armed_at is None or armed_at < not_before:
-        armed_at = link.sim_time_s()
-    return round((armed_at + REFERENCE_LEAD_S) * 1000) / 1000
+    return armed_at if armed_at is not None and armed_at >= not_before else link.sim_time_s()
 
 
 def _start_offboard(link, send) -> float:
@@ -292,7 +321,7 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
     def label(t):
         return f"spiral r={abs((t - t0[0] - 20) / 2) if 20 < t - t0[0] < 140 else 0:4.1f} m"
 
-    _stream_until(link, lambda t: t - t0[0] >= duration, send, period,
+    _stream_until(link, t0[0], t0[0] + duration, send, period,
                   _Shifted(progress, t0), label, wall_timeout)
     _land_and_wait(link, _Shifted(progress, t0), duration, wall_timeout)
     result.completed = True
@@ -320,7 +349,7 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
     mav = link.conn.mav
 
     def attitude(t_sim):
-        tau = t_sim - t0[0]
+        tau = _reference_time(t_sim, t0[0])
         roll_e, pitch_e, yaw_e = (p(tau) for p in profiles)
         q = frames.euler_to_quat(*frames.euler_enu_flu_to_ned_frd(roll_e, pitch_e, yaw_e))
         mav.set_attitude_target_send(int(round(t_sim * 1000)), 1, 1,
@@ -331,9 +360,9 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
     t0[0] = result.t0_sim_s = _reference_start(link, before)
     result.t0_wall_s = time.monotonic()
     shifted = _Shifted(progress, t0)
-    _stream_until(link, lambda t: t - t0[0] >= climb_s, climb, 0.02, shifted,
-                  lambda t: "climb", wall_timeout)
-    _stream_until(link, lambda t: t - t0[0] >= scenario.duration_s, attitude, 0.02, shifted,
+    _stream_until(link, t0[0], t0[0] + climb_s, climb, 0.02, shifted,
+                  lambda t: "climb", wall_timeout, then_more=True)
+    _stream_until(link, t0[0] + climb_s, t0[0] + scenario.duration_s, attitude, 0.02, shifted,
                   lambda t: "attitude", wall_timeout)
     _land_and_wait(link, shifted, scenario.duration_s, wall_timeout)
     result.completed = True

@@ -1,6 +1,6 @@
 """Reference signals of the paper's missions, with analytic derivatives for feed-forward.
 
-Times are reference time in seconds (0 when the reference starts, 1 s after arming: see
+Times are reference time in seconds (0 when the reference starts, 0.5 s after arming: see
 ``gcs_tools.fly.REFERENCE_LEAD_S``); positions ENU metres.
 """
 from __future__ import annotations

@@ -137,3 +137,21 @@ def test_random_field_values_never_crash_a_service(setup):
         router.handle(wire.from_gcs(_random_message(cls, rng)), k * 1000, k * 0.01)
         router.poll(k * 1000, k * 0.01)
     assert wire.sent                              # it answered, and nothing raised
+
+
+def test_arming_restarts_the_telemetry_phase(setup):
+    wire, vehicle, router = setup
+
+    def attitude_times(start_us, end_us):
+        times = []
+        for t in range(start_us, end_us, 1000):
+            router.poll(t, 0.0)
+            if wire.take("ATTITUDE"):
+                times.append(t)
+        return times
+
+    assert attitude_times(0, 50_000) == [0, 20_000, 40_000]
+    vehicle.armed = True                                          # armed at 53 ms
+    assert attitude_times(53_000, 100_000) == [53_000, 73_000, 93_000]
+    vehicle.armed = False
+    assert attitude_times(100_000, 130_000) == [113_000]          # disarming changes nothing

@@ -21,4 +21,6 @@ def test_tracking_error_same_at_max_speed_and_real_time(tmp_path):
         if speed == "1":
             assert rtf < 1.05            # it really was paced to real time
     assert errors["max"] > 0.0
-    assert abs(errors["max"] - errors["1"]) / errors["1"] < 0.05, errors
+    # The issue asks for 5 %; setpoints sent ahead and held to their stamps give the same flight
+    # (equal to the last digit on a quiet machine), so hold it to 1 %.
+    assert abs(errors["max"] - errors["1"]) / errors["1"] < 0.01, errors

@@ -220,3 +220,19 @@ def test_dist_est_and_actuators():
     assert a.active == 4 and list(a.actuator[:4]) == [2000.0, 2100.0, 2200.0, 2300.0]
     es = parsed(b.extended_sys_state(0))
     assert es.landed_state == M.MAV_LANDED_STATE_ON_GROUND
+
+
+def test_restart_phase_samples_from_the_restart_on(setup):
+    wire, _, telemetry = setup
+
+    def attitude_times(start_us, end_us):
+        times = []
+        for t in range(start_us, end_us, 1000):
+            telemetry.poll(t)
+            if wire.take("ATTITUDE"):
+                times.append(t)
+        return times
+
+    assert attitude_times(0, 100_000) == [0, 20_000, 40_000, 60_000, 80_000]
+    telemetry.restart_phase(107_000)                             # armed at 107 ms
+    assert attitude_times(107_000, 200_000) == [107_000, 127_000, 147_000, 167_000, 187_000]

@@ -70,6 +70,8 @@ class Router:
     def __init__(self, vehicle: Vehicle, send: Callable[[mavlink.MAVLink_message], None],
                  params: ParameterTable, *, sysid: int = 1, compid: int = 1, uid: int = 0):
         self.sysid, self.compid = sysid, compid
+        self._vehicle = vehicle
+        self._was_armed = False
         self.statustext = StatusText(send)
         self.heartbeat = Heartbeat(vehicle, send)
         self.params = ParamService(params, send, self.statustext)
@@ -111,6 +113,10 @@ class Router:
     def poll(self, now_sim_us: int, now_wall_s: float) -> None:
         """Periodic work, once per control step: heartbeat, telemetry, param stream, timeouts."""
         self.heartbeat.poll(now_wall_s)
+        armed = self._vehicle.armed
+        if armed and not self._was_armed:
+            self.telemetry.restart_phase(now_sim_us)   # samples at arming + n intervals
+        self._was_armed = armed
         self.telemetry.poll(now_sim_us)
         self.params.poll(now_wall_s)
         self.mission.poll(now_wall_s)

@@ -306,6 +306,16 @@ class Telemetry:
         # next_due - shortest can only mean the clock went backwards.
         self._next_due_us, self._floor_us = next_due, next_due - shortest
 
+    def restart_phase(self, now_sim_us: int) -> None:
+        """Start every stream's schedule afresh at ``now_sim_us`` (done at arming).
+
+        Each stream then samples the flight at arming + n intervals: two flights of the same
+        seed give the same telemetry samples, however long each waited on the ground.
+        """
+        for stream in self._active:
+            stream.next_us = now_sim_us
+        self._next_due_us, self._floor_us = now_sim_us, -math.inf
+
     def set_interval(self, msg_id: int, interval_us: int, now_sim_us: int) -> int:
         """SET_MESSAGE_INTERVAL: -1 disable, 0 default, > 0 that interval (us, at most once a poll).
 

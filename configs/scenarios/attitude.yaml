@@ -3,7 +3,7 @@
 #
 # Time base: scenario time t = 0 when the vehicle is armed (the simulator sees the armed flag in
 # HIL_ACTUATOR_CONTROLS); disturbances are functions of scenario time. The ground station's
-# reference time starts 1 s after arming (gcs_tools/fly.py, REFERENCE_LEAD_S; the arming instant
+# reference time starts 0.5 s after arming (gcs_tools/fly.py, REFERENCE_LEAD_S; the arming instant
 # comes exactly from the simulator's truth stream): it climbs to the hold altitude with position setpoints
 # for `climb_s`, then streams the attitude references (SET_ATTITUDE_TARGET with thrust ignored, so
 # the autopilot holds the altitude) until `duration_s`, then lands.

@@ -3,8 +3,8 @@
 #
 # Flown as an offboard setpoint stream (SET_POSITION_TARGET_LOCAL_NED with position, velocity and
 # acceleration feed-forward from the analytic derivatives of eqs 27-29), each setpoint stamped with
-# the simulation time it is meant for; reference time starts 1 s after arming (gcs_tools/fly.py,
-# REFERENCE_LEAD_S), so scenario time = reference time + 1 s.
+# the simulation time it is meant for; reference time starts 0.5 s after arming (gcs_tools/fly.py,
+# REFERENCE_LEAD_S), so scenario time = reference time + 0.5 s.
 # The spiral ends at z = 0 at t = 140 s, where the vehicle lands and disarms.
 name: trajectory
 description: "Paper scenario 2b: the spiral of eqs 27-29 with disturbances and Table 1 noise"
