@@ -81,7 +81,7 @@ class _Progress:
         self.total, self.label, self.stream, self.quiet = total_s, label, stream, quiet
         self.tty = stream.isatty()
         self.next_wall = 0.0
-        self.wall0 = time.monotonic()
+        self.last = (None, 0.0)
 
     def show(self, t_s: float, extra: str = "") -> None:
         if self.quiet:
@@ -92,8 +92,12 @@ class _Progress:
         self.next_wall = now + (0.2 if self.tty else 10.0)
         frac = min(1.0, max(0.0, t_s / self.total))
         bar = "#" * int(frac * 30)
-        rtf = t_s / max(1e-6, now - self.wall0)
-        line = f"{self.label} [{bar:<30}] {t_s:6.1f}/{self.total:.0f} s {rtf:5.1f}x {extra}"
+        # Speed over the last interval shown (simulation seconds per wall second).
+        last_t, last_wall = self.last
+        self.last = (t_s, now)
+        speed = "    -" if last_t is None or t_s < last_t else \
+            f"{(t_s - last_t) / max(1e-6, now - last_wall):5.1f}"
+        line = f"{self.label} [{bar:<30}] {max(0.0, t_s):6.1f}/{self.total:.0f} s {speed}x {extra}"
         if self.tty:
             self.stream.write("\r" + line[:120].ljust(120))
         else:
@@ -319,7 +323,10 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
     duration = scenario.duration_s
 
     def label(t):
-        return f"spiral r={abs((t - t0[0] - 20) / 2) if 20 < t - t0[0] < 140 else 0:4.1f} m"
+        tau = t - t0[0]
+        radius = (tau - 20.0) / 2.0 if 20.0 < tau < 80.0 else (140.0 - tau) / 2.0 \
+            if 80.0 <= tau < 140.0 else 0.0      # eqs (27), (28)
+        return f"spiral r={radius:4.1f} m"
 
     _stream_until(link, t0[0], t0[0] + duration, send, period,
                   _Shifted(progress, t0), label, wall_timeout)
