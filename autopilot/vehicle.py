@@ -94,7 +94,7 @@ class SimVehicle:
         self.armed_wall = 0.0
         self.offboard_pos = None
         self.offboard_att = None
-        self._pending = []           # future-stamped setpoints: (stamp s, arrival no., apply)
+        self._pending = []   # future-stamped setpoints: (stamp s, arrival no., apply, wall received)
         self._arrivals = 0
         self.last_setpoint_wall = -math.inf
         self._land_since = None
@@ -115,7 +115,7 @@ class SimVehicle:
             return "home position not set"
         if self.landed_state != ON_GROUND:
             return "not on the ground"
-        if self.main_mode == MainMode.OFFBOARD and not self._offboard_fresh():
+        if self.main_mode == MainMode.OFFBOARD and not self._offboard_fresh(entering=True):
             return "offboard mode without a setpoint stream"
         return ""
 
@@ -274,6 +274,9 @@ class SimVehicle:
     def _disarm(self, text: str) -> None:
         self.armed = False
         self.omega_cmd = ZERO4
+        # A new flight starts from a new stream, never from this one's last setpoint.
+        self.offboard_pos = self.offboard_att = None
+        self._pending.clear()
         self.notify(mavlink.MAV_SEVERITY_INFO, text)
         if self.runner is not None and self.runner.finished:
             self.runner = None
@@ -309,7 +312,7 @@ class SimVehicle:
         if main == MainMode.AUTO and sub == AutoSubMode.MISSION:
             return self.start_mission(self.mission_seq)
         if main == MainMode.OFFBOARD:
-            if not self._offboard_fresh():
+            if not self._offboard_fresh(entering=True):
                 return False, "Offboard denied: no setpoint stream"
             self.main_mode, self.sub_mode = int(MainMode.OFFBOARD), 0
             self.runner = None
@@ -403,11 +406,20 @@ class SimVehicle:
         self.listener.on_complete()
 
     # -- offboard -----------------------------------------------------------------------------
-    def _offboard_fresh(self) -> bool:
-        """A setpoint is in force and the stream has not been silent for the timeout (wall)."""
-        if self.offboard_pos is None and self.offboard_att is None:
+    def _offboard_fresh(self, entering: bool = False) -> bool:
+        """Is the offboard stream alive (wall clock, ``offboard_timeout_s``)?
+
+        Staying in OFFBOARD: a setpoint is in force and one arrived (queued ones count) within the
+        timeout. Entering it: the setpoint in force itself arrived within the timeout, so a
+        vehicle never flies off towards a target left over from an earlier stream.
+        """
+        timeout = self.settings["offboard_timeout_s"]
+        targets = [tg for tg in (self.offboard_pos, self.offboard_att) if tg is not None]
+        if not targets:
             return False
-        return self.wall_now - self.last_setpoint_wall < self.settings["offboard_timeout_s"]
+        if entering:
+            return self.wall_now - max(tg.wall_received for tg in targets) < timeout
+        return self.wall_now - self.last_setpoint_wall < timeout
 
     def _offboard_task(self):
         pos, att = self.offboard_pos, self.offboard_att
@@ -431,14 +443,19 @@ class SimVehicle:
         it takes effect in the first step at or after that time. A sender that keeps ahead of a
         faster-than-real-time simulation thus gives the same flight at any speed.
         """
-        self.last_setpoint_wall = self.wall_now
         if stamp <= self.meas.t + STAMP_TOLERANCE_S:
+            self.last_setpoint_wall = self.wall_now
             apply(self.wall_now)
             return True, ""
-        if len(self._pending) >= MAX_PENDING_SETPOINTS:
+        pending = self._pending
+        i = bisect.bisect_left(pending, (stamp,))
+        if i < len(pending) and abs(pending[i][0] - stamp) <= STAMP_TOLERANCE_S:
+            del pending[i]          # a resend for the same time replaces the one queued
+        elif len(pending) >= MAX_PENDING_SETPOINTS:
             return False, f"{MAX_PENDING_SETPOINTS} setpoints already queued ahead of time"
+        self.last_setpoint_wall = self.wall_now
         self._arrivals += 1
-        bisect.insort(self._pending, (stamp, self._arrivals, apply, self.wall_now))
+        bisect.insort(pending, (stamp, self._arrivals, apply, self.wall_now))
         return True, ""
 
     def _activate_due(self, t: float) -> None:

@@ -9,10 +9,13 @@
 - ``attitude``: climb with position setpoints, then SET_ATTITUDE_TARGET with thrust ignored (the
   autopilot holds the altitude) following the scenario's roll/pitch/yaw profiles; then AUTO.LAND.
 
-Setpoints carry the simulation time they are meant for (the newest stamp seen in telemetry) and
-values computed for exactly that time, so the autopilot's extrapolation between them is exact up
-to the feed-forward's order, whatever the simulation speed. A new setpoint goes out whenever the
-simulation has advanced by one setpoint period, and at least every 0.1 s of wall time.
+Timing (docs/design.md, "Scripted flights do not depend on the ground station's timing"): the
+reference starts 0.5 s of simulation time after the exact arming instant, which the simulator's
+truth stream gives; setpoints are computed on a fixed grid of reference time and sent up to 0.2 s
+of simulation time ahead, stamped with the time they are meant for, and the autopilot holds each
+one until then. Mission mode is selected before arming. So a flight is the same at any
+simulation speed and however late this program runs; a keep-alive goes out at least every 0.1 s
+of wall time.
 """
 from __future__ import annotations
 
@@ -168,7 +171,9 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
         if then_more and start + n * period_s >= end - 1e-9:
             return
         if now - last_wall > 0.1:
-            send(last if last is not None else t)
+            # Keep-alive: the newest setpoint again (the autopilot replaces a queued one of the
+            # same time), or this stream's first one, which is then queued for its time.
+            send(last if last is not None else start)
             last_wall = now
         progress.show(t, label_fn(t))
         if now > deadline:
@@ -274,7 +279,7 @@ def _position_sender(link, t0_ref, fn):
     return send
 
 
-def _reference_start(link, not_before: float, wait_s: float = 1.0) -> float:
+def _reference_start(link, not_before: float, keepalive=None) -> float:
     """Simulation time at which the reference starts: ``REFERENCE_LEAD_S`` after arming.
 
     A SITL's truth stream says exactly when the vehicle armed, which is also when the scenario's
@@ -285,18 +290,34 @@ def _reference_start(link, not_before: float, wait_s: float = 1.0) -> float:
     (before ``not_before``, the newest simulation time seen before arming), the lead counts from
     the newest simulation time seen.
     """
-    return round((_armed_instant(link, not_before, wait_s) + REFERENCE_LEAD_S) * 1000) / 1000
+    return round((_armed_instant(link, not_before, keepalive) + REFERENCE_LEAD_S) * 1000) / 1000
 
 
-def _armed_instant(link, not_before: float, wait_s: float = 1.0) -> float:
-    """Simulation time of the arming just commanded: exact from a SITL's truth stream, else the
-    newest simulation time seen (also when the truth's scenario clock started at an earlier
-    arming, before ``not_before``)."""
+def _armed_instant(link, not_before: float, keepalive=None, wait_s: float = 30.0) -> float:
+    """Simulation time of the arming just commanded.
+
+    Exact from a SITL's truth stream (every 20 ms of simulation time); else, once the simulation
+    has run 0.2 s further without it (or if its scenario clock started before ``not_before``, the
+    newest simulation time seen before arming), the newest simulation time seen. ``keepalive(t)`` is called every 0.1 s of wall time while
+    waiting, so a slow simulation does not lose the offboard stream meanwhile.
+    """
     deadline = time.monotonic() + wait_s
-    while link.armed_at_sim_s is None and time.monotonic() < deadline:
+    last_keepalive = time.monotonic()
+    sim_limit = max(not_before, link.sim_time_s()) + 0.2
+    while link.armed_at_sim_s is None and time.monotonic() < deadline \
+            and link.sim_time_s() < sim_limit:
         link.recv(timeout=0.01)
+        if keepalive is not None and time.monotonic() - last_keepalive > 0.1:
+            keepalive(link.sim_time_s())
+            last_keepalive = time.monotonic()
     armed_at = link.armed_at_sim_s
-    return armed_at if armed_at is not None and armed_at >= not_before else link.sim_time_s()
+    if armed_at is not None and armed_at >= not_before:
+        return armed_at
+    if armed_at is not None:
+        print("gcs: the simulator's scenario clock started at an earlier arming; timing this flight "
+              "from the ground station's clock (restart the simulator for exact timing)",
+              file=sys.stderr)
+    return link.sim_time_s()
 
 
 def _start_offboard(link, send) -> float:
@@ -318,7 +339,7 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
     t0 = [None]
     send = _position_sender(link, t0, spiral)
     before = _start_offboard(link, send)
-    t0[0] = result.t0_sim_s = _reference_start(link, before)
+    t0[0] = result.t0_sim_s = _reference_start(link, before, keepalive=send)
     result.t0_wall_s = time.monotonic()
     duration = scenario.duration_s
 
@@ -364,7 +385,7 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
                                      math.nan)
 
     before = _start_offboard(link, climb)
-    t0[0] = result.t0_sim_s = _reference_start(link, before)
+    t0[0] = result.t0_sim_s = _reference_start(link, before, keepalive=climb)
     result.t0_wall_s = time.monotonic()
     shifted = _Shifted(progress, t0)
     _stream_until(link, t0[0], t0[0] + climb_s, climb, 0.02, shifted,

@@ -155,3 +155,19 @@ def test_arming_restarts_the_telemetry_phase(setup):
     assert attitude_times(53_000, 100_000) == [53_000, 73_000, 93_000]
     vehicle.armed = False
     assert attitude_times(100_000, 130_000) == [113_000]          # disarming changes nothing
+
+
+def test_the_phase_restarts_at_the_first_armed_step_not_at_a_poll_between_steps(setup):
+    wire, vehicle, router = setup
+    for t in range(0, 41_000, 1000):
+        router.poll(t, 0.0)
+    wire.take()
+    vehicle.armed = True                      # armed by a command handled after the 40 ms step
+    router.poll(40_000, 0.0)                  # the daemon's idle poll, still at the old time
+    assert wire.take("ATTITUDE") == []        # no restart (and no duplicate samples) yet
+    times = []
+    for t in range(41_000, 82_000, 1000):
+        router.poll(t, 0.0)
+        if wire.take("ATTITUDE"):
+            times.append(t)
+    assert times == [41_000, 61_000, 81_000]

@@ -43,7 +43,7 @@ def test_a_stamp_far_from_our_clock_is_taken_as_now():
     assert vehicle.offboard_pos.pos[1] == 2.0 and vehicle.offboard_pos.t0 == 10.0
 
 
-def test_queued_setpoints_keep_the_stream_fresh_and_the_queue_is_bounded():
+def test_queued_setpoints_keep_the_stream_fresh():
     vehicle = _vehicle()
     timeout = vehicle.settings["offboard_timeout_s"]
     _at(vehicle, 10.0, wall=0.0)
@@ -52,8 +52,36 @@ def test_queued_setpoints_keep_the_stream_fresh_and_the_queue_is_bounded():
     _at(vehicle, 10.001, wall=timeout + 0.5)
     assert not vehicle._offboard_fresh()                          # silent for longer than the timeout
     _position(vehicle, 10_900, 2.0)                               # only a queued one arrives...
-    assert vehicle._offboard_fresh()                              # ...and the stream is alive
-    for k in range(MAX_PENDING_SETPOINTS - 1):
-        assert _position(vehicle, 10_002 + k % 800, 0.0)[0]
-    ok, reason = _position(vehicle, 10_500, 0.0)
+    assert vehicle._offboard_fresh()                              # ...and the stream is alive,
+    assert not vehicle._offboard_fresh(entering=True)             # but not for entering OFFBOARD
+    _at(vehicle, 10.9, wall=timeout + 0.6)                        # with the old target in force
+    assert vehicle._offboard_fresh(entering=True)
+
+
+def test_a_resend_replaces_the_queued_setpoint_and_the_queue_is_bounded():
+    vehicle = _vehicle()
+    _at(vehicle, 10.0)
+    _position(vehicle, 10_000, 1.0)
+    for north in (2.0, 3.0):                                      # the same time, sent twice
+        assert _position(vehicle, 10_500, north) == (True, "")
+    assert len(vehicle._pending) == 1
+    _at(vehicle, 10.5)
+    assert vehicle.offboard_pos.pos[1] == 3.0
+    for k in range(MAX_PENDING_SETPOINTS):                         # distinct stamps up to 11.0 s
+        assert _position(vehicle, 10_501 + k // 2, 0.0)[0]          # (and each one resent)
+    assert len(vehicle._pending) == 500
+    vehicle.last_setpoint_wall = -1.0
+    vehicle._pending.extend([(11.0, 0, None, 0.0)] * 500)         # fill it up to the bound
+    ok, reason = _position(vehicle, 11_200, 0.0)                  # a new time: no room
     assert not ok and "queued" in reason
+    assert vehicle.last_setpoint_wall == -1.0                     # a refused one is not heard
+
+
+def test_disarming_forgets_the_stream():
+    vehicle = _vehicle()
+    _at(vehicle, 10.0)
+    _position(vehicle, 10_000, 1.0)
+    _position(vehicle, 10_400, 2.0)
+    vehicle.armed = True
+    vehicle._disarm("Disarmed")
+    assert vehicle.offboard_pos is None and vehicle._pending == []

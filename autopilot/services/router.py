@@ -72,6 +72,7 @@ class Router:
         self.sysid, self.compid = sysid, compid
         self._vehicle = vehicle
         self._was_armed = False
+        self._last_poll_us = -1
         self.statustext = StatusText(send)
         self.heartbeat = Heartbeat(vehicle, send)
         self.params = ParamService(params, send, self.statustext)
@@ -114,9 +115,16 @@ class Router:
         """Periodic work, once per control step: heartbeat, telemetry, param stream, timeouts."""
         self.heartbeat.poll(now_wall_s)
         armed = self._vehicle.armed
-        if armed and not self._was_armed:
-            self.telemetry.restart_phase(now_sim_us)   # samples at arming + n intervals
-        self._was_armed = armed
+        if now_sim_us < self._last_poll_us:      # the simulator restarted
+            self._last_poll_us = -1
+        if not armed:
+            self._was_armed = False
+        elif not self._was_armed and now_sim_us > self._last_poll_us:
+            # The first step flown armed (a poll between steps, with the old time, waits for it):
+            # streams then sample at arming + n intervals, at any simulation speed.
+            self.telemetry.restart_phase(now_sim_us)
+            self._was_armed = True
+        self._last_poll_us = max(self._last_poll_us, now_sim_us)
         self.telemetry.poll(now_sim_us)
         self.params.poll(now_wall_s)
         self.mission.poll(now_wall_s)

@@ -214,7 +214,9 @@ class Vehicle(Protocol):
             Simulation time the setpoint is meant for, ms (0: now). The GCS runs on wall time and
             reads our clock from SYSTEM_TIME/ATTITUDE timestamps; when the simulation runs faster
             than real time the setpoint may be older than the current step, and the vehicle can
-            extrapolate it with its velocity and acceleration feed-forward terms.
+            extrapolate it with its velocity and acceleration feed-forward terms. A stamp ahead
+            of the current step (by at most 1 s) is held until its time; one further away than
+            1 s either way is on another clock and taken as "now".
         type_mask : int
             ``POSITION_TARGET_TYPEMASK`` bits: a set bit means "ignore". Consistent with the values:
             every ignored component is NaN, every other one is finite.
