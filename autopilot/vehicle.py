@@ -413,13 +413,14 @@ class SimVehicle:
         timeout. Entering it: the setpoint in force itself arrived within the timeout, so a
         vehicle never flies off towards a target left over from an earlier stream.
         """
-        timeout = self.settings["offboard_timeout_s"]
-        targets = [tg for tg in (self.offboard_pos, self.offboard_att) if tg is not None]
-        if not targets:
+        pos, att = self.offboard_pos, self.offboard_att
+        if pos is None and att is None:
             return False
         if entering:
-            return self.wall_now - max(tg.wall_received for tg in targets) < timeout
-        return self.wall_now - self.last_setpoint_wall < timeout
+            heard = max(tg.wall_received for tg in (pos, att) if tg is not None)
+        else:
+            heard = self.last_setpoint_wall
+        return self.wall_now - heard < self.settings["offboard_timeout_s"]
 
     def _offboard_task(self):
         pos, att = self.offboard_pos, self.offboard_att

@@ -168,7 +168,7 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
                 break
             send(g)
             last, last_wall, n = g, now, n + 1
-        if then_more and start + n * period_s >= end - 1e-9:
+        if then_more and g >= end - 1e-9:     # g: the first grid time not sent
             return
         if now - last_wall > 0.1:
             # Keep-alive: the newest setpoint again (the autopilot replaces a queued one of the
@@ -246,13 +246,18 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
             return
 
 
+def _on_ms_grid(t_s: float) -> float:
+    """``t_s`` rounded to the whole millisecond of the stamps, exactly representable as such."""
+    return round(t_s * 1000.0) / 1000.0
+
+
 def _reference_time(t_sim: float, t0: float) -> float:
     """``t_sim - t0`` on the whole-millisecond grid of the stamps, exactly.
 
     A float difference would put a reference step exactly on a grid point on either side of it,
     depending on the start time, and two flights of the same scenario apart.
     """
-    return round((t_sim - t0) * 1000.0) / 1000.0
+    return _on_ms_grid(t_sim - t0)
 
 
 def _position_sender(link, t0_ref, fn):
@@ -290,7 +295,7 @@ def _reference_start(link, not_before: float, keepalive=None) -> float:
     (before ``not_before``, the newest simulation time seen before arming), the lead counts from
     the newest simulation time seen.
     """
-    return round((_armed_instant(link, not_before, keepalive) + REFERENCE_LEAD_S) * 1000) / 1000
+    return _on_ms_grid(_armed_instant(link, not_before, keepalive) + REFERENCE_LEAD_S)
 
 
 def _armed_instant(link, not_before: float, keepalive=None, wait_s: float = 30.0) -> float:
@@ -298,8 +303,9 @@ def _armed_instant(link, not_before: float, keepalive=None, wait_s: float = 30.0
 
     Exact from a SITL's truth stream (every 20 ms of simulation time); else, once the simulation
     has run 0.2 s further without it (or if its scenario clock started before ``not_before``, the
-    newest simulation time seen before arming), the newest simulation time seen. ``keepalive(t)`` is called every 0.1 s of wall time while
-    waiting, so a slow simulation does not lose the offboard stream meanwhile.
+    newest simulation time seen before arming), the newest simulation time seen.
+    ``keepalive(t)`` is called every 0.1 s of wall time while waiting, so a slow simulation does
+    not lose the offboard stream meanwhile.
     """
     deadline = time.monotonic() + wait_s
     last_keepalive = time.monotonic()

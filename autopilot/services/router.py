@@ -115,16 +115,15 @@ class Router:
         """Periodic work, once per control step: heartbeat, telemetry, param stream, timeouts."""
         self.heartbeat.poll(now_wall_s)
         armed = self._vehicle.armed
-        if now_sim_us < self._last_poll_us:      # the simulator restarted
-            self._last_poll_us = -1
         if not armed:
             self._was_armed = False
-        elif not self._was_armed and now_sim_us > self._last_poll_us:
-            # The first step flown armed (a poll between steps, with the old time, waits for it):
-            # streams then sample at arming + n intervals, at any simulation speed.
+        elif not self._was_armed and now_sim_us != self._last_poll_us:
+            # The first step flown armed (a poll between steps, with the old time, waits for it;
+            # a simulator restart is a new step too): streams then sample at arming + n
+            # intervals, at any simulation speed.
             self.telemetry.restart_phase(now_sim_us)
             self._was_armed = True
-        self._last_poll_us = max(self._last_poll_us, now_sim_us)
+        self._last_poll_us = now_sim_us
         self.telemetry.poll(now_sim_us)
         self.params.poll(now_wall_s)
         self.mission.poll(now_wall_s)
