@@ -94,8 +94,11 @@ def hovering(tmp_path):
         truth = gcs.messages["TRUTH"]
         gcs.takeoff(HOVER_M)
         gcs.link.arm()
-        gcs.wait(lambda: gcs.mode == (AUTO, LOITER) and truth[-1].data[10] > HOVER_M - 0.1,
+        gcs.wait(lambda: truth and truth[-1].data[10] > HOVER_M - 0.1,
                  "hovering after the take-off", 15.0)
+        # The mode arrives in the heartbeat, paced at 1 Hz of wall time: at 10x and more that is
+        # 10 s of simulation time between two, so this part waits on the wall clock.
+        gcs.wait(lambda: gcs.mode == (AUTO, LOITER), "AUTO.LOITER after the take-off", None, 3.0)
         gcs.wait(lambda: truth[-1].data[20] >= 4.0, "a settled hover", 5.0)
         yield sitl, gcs
 
