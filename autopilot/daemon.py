@@ -24,7 +24,7 @@ import traceback
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from .hil_codec import parse_datagram
+from .hil_codec import is_one_frame, parse_datagram
 from .services.hil import HilLink, decode_state
 
 __all__ = ["Daemon", "GcsLink"]
@@ -171,7 +171,7 @@ class Daemon:
 
     def _on_hil_other(self, data: bytes) -> None:
         """Ground truth and anything else from the simulator: relayed for logs, never used."""
-        if not parse_datagram(data):
+        if not (is_one_frame(data) or parse_datagram(data)):
             self.bad_hil += 1
             if self.bad_hil in (1, 10, 100, 1000):
                 self.say(f"ignored {self.bad_hil} malformed HIL datagram(s)")

@@ -23,7 +23,7 @@ except ImportError:   # pragma: no cover - fastcrc comes with pymavlink; keep a 
     def _crc(data: bytes) -> int:
         return x25crc_slow(data).crc
 
-__all__ = ["FastFrame", "STATE", "ACTUATORS", "parse_datagram"]
+__all__ = ["FastFrame", "STATE", "ACTUATORS", "is_one_frame", "parse_datagram"]
 
 _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _CRC = struct.Struct("<H")
@@ -81,6 +81,24 @@ STATE = FastFrame(mavlink.MAVLink_hil_state_quaternion_message)
 """HIL_STATE_QUATERNION: time_usec, q w x y z, rates (3), lat, lon, alt, vx, vy, vz, ias, tas, acc (3)."""
 ACTUATORS = FastFrame(mavlink.MAVLink_hil_actuator_controls_message)
 """HIL_ACTUATOR_CONTROLS: time_usec, flags, controls (16), mode."""
+
+
+def is_one_frame(data: bytes) -> bool:
+    """True if ``data`` is exactly one unsigned MAVLink 2 frame of a known message, CRC correct.
+
+    The cheap test (about 1 us against pymavlink's 15 to 25) of a datagram the autopilot relays
+    without reading it: the simulator's ground truth. False says nothing more: ask
+    :func:`parse_datagram`.
+    """
+    n = len(data)
+    if n < 12 or data[0] != 0xFD or data[2] != 0:
+        return False
+    plen = data[1]
+    cls = mavlink.mavlink_map.get(data[7] | (data[8] << 8) | (data[9] << 16))
+    if n != plen + 12 or cls is None or plen > cls.unpacker.size:
+        return False
+    crc = _crc(data[1:10 + plen] + bytes((cls.crc_extra,)))
+    return crc == data[10 + plen] | (data[11 + plen] << 8)
 
 
 def parse_datagram(data: bytes) -> list:

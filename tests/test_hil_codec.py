@@ -3,7 +3,7 @@ import random
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.hil_codec import ACTUATORS, STATE, FastFrame
+from autopilot.hil_codec import ACTUATORS, STATE, FastFrame, is_one_frame, parse_datagram
 
 
 def _state_values(rng):
@@ -53,3 +53,24 @@ def test_corrupt_or_foreign_frames_are_refused():
     assert ACTUATORS.decode(frame[:-3]) is None             # truncated
     assert STATE.decode(frame) is None                      # another message id
     assert ACTUATORS.decode(b"") is None and ACTUATORS.decode(b"\xfe" * 30) is None
+
+
+def test_one_frame_check_agrees_with_pymavlink_on_good_and_damaged_frames():
+    rng = random.Random(11)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=51)
+    good = [mav.debug_float_array_encode(rng.randrange(2**40), b"TRUTH", 1,
+                                         [rng.uniform(-5, 5) for _ in range(58)]).pack(mav),
+            mav.sim_state_encode(*[rng.uniform(-1, 1) for _ in range(21)], 0, 0).pack(mav),
+            mav.heartbeat_encode(2, 12, 0, 0, 4).pack(mav)]
+    for frame in good:
+        assert is_one_frame(frame) and len(parse_datagram(frame)) == 1
+    assert not is_one_frame(good[0] + good[1])              # two frames: pymavlink's job
+    assert len(parse_datagram(good[0] + good[1])) == 2
+    for frame in good:
+        for i in range(len(frame)):                          # every single-bit error is caught
+            for bit in (0, 3, 7):
+                damaged = bytearray(frame)
+                damaged[i] ^= 1 << bit
+                assert not is_one_frame(bytes(damaged))
+        assert not is_one_frame(frame[:-1]) and not is_one_frame(frame + b"\x00")
+    assert not is_one_frame(b"") and not is_one_frame(b"\xfd" * 40)

@@ -19,6 +19,20 @@ def setup():
     return wire, vehicle, Router(vehicle, wire.send, make_table(), sysid=AP_SYS, compid=AP_COMP)
 
 
+def poll_at(router, vehicle, t_us):
+    """One control step at ``t_us``: the vehicle's snapshots carry that time, as the real ones do."""
+    vehicle.snapshot = vehicle.snapshot._replace(time_usec=t_us)
+    vehicle.target = vehicle.target._replace(time_usec=t_us)
+    router.poll(t_us, 0.0)
+
+
+def sample_ms(msg):
+    """The simulation time (ms) a telemetry message was sampled at; None for untimed ones."""
+    if hasattr(msg, "time_boot_ms"):
+        return msg.time_boot_ms
+    return msg.time_usec // 1000 if hasattr(msg, "time_usec") else None
+
+
 def read_param(target_system=AP_SYS, target_component=AP_COMP):
     return M.MAVLink_param_request_read_message(target_system, target_component, b"", 0)
 
@@ -145,9 +159,8 @@ def test_arming_restarts_the_telemetry_phase(setup):
     def attitude_times(start_us, end_us):
         times = []
         for t in range(start_us, end_us, 1000):
-            router.poll(t, 0.0)
-            if wire.take("ATTITUDE"):
-                times.append(t)
+            poll_at(router, vehicle, t)
+            times += [m.time_boot_ms * 1000 for m in wire.take("ATTITUDE")]
         return times
 
     assert attitude_times(0, 50_000) == [0, 20_000, 40_000]
@@ -167,7 +180,32 @@ def test_the_phase_restarts_at_the_first_armed_step_not_at_a_poll_between_steps(
     assert wire.take("ATTITUDE") == []        # no restart (and no duplicate samples) yet
     times = []
     for t in range(41_000, 82_000, 1000):
-        router.poll(t, 0.0)
-        if wire.take("ATTITUDE"):
-            times.append(t)
+        poll_at(router, vehicle, t)
+        times += [m.time_boot_ms * 1000 for m in wire.take("ATTITUDE")]
     assert times == [41_000, 61_000, 81_000]
+
+
+def test_telemetry_leaves_one_message_a_step_sampled_when_due_and_all_between_steps(setup):
+    wire, vehicle, router = setup
+    vehicle.armed = True
+    sent_at = []                                  # (poll time, message)
+    for t in range(0, 2_001_000, 1000):
+        poll_at(router, vehicle, t)
+        sent_at += [(t, m) for m in wire.take() if sample_ms(m) is not None]
+    per_step = Counter(t for t, _ in sent_at)
+    assert max(per_step.values()) == 1           # every stream is due at 0 ms: still one a step
+    stamps = Counter((m.get_type(), sample_ms(m)) for _, m in sent_at)
+    # Nothing lost or repeated: 2 s of the 50 Hz ATTITUDE stream, each sample once, on its grid.
+    assert sorted(ms for kind, ms in stamps if kind == "ATTITUDE") == list(range(0, 2001, 20))
+    assert max(stamps.values()) == 1
+    # Each message left within a few steps of its sample time, never before it.
+    delays = [t // 1000 - sample_ms(m) for t, m in sent_at]
+    assert min(delays) == 0 and max(delays) <= 16
+    # At 2 s twelve streams fell due together. A poll between steps (same time: the simulation
+    # waits) sends whatever is still queued at once, and then there is nothing left.
+    router.poll(2_000_000, 0.0)
+    late = [m for m in wire.take() if m.get_type() != "HEARTBEAT"]
+    assert len(late) >= 10
+    assert {sample_ms(m) for m in late} <= {2000, 1990, None}   # None: untimed (SYS_STATUS ...)
+    router.poll(2_000_000, 0.0)
+    assert [m for m in wire.take() if m.get_type() != "HEARTBEAT"] == []

@@ -13,6 +13,7 @@ silently; answers go to the sender's system and component.
 """
 from __future__ import annotations
 
+from collections import deque
 from importlib import metadata
 from typing import Callable
 
@@ -29,6 +30,13 @@ from autopilot.services.telemetry import MessageBuilders, Telemetry
 from autopilot.services.vehicle_api import Vehicle
 
 __all__ = ["Router"]
+
+# Telemetry leaves at most this many messages a control step, the rest in the next steps: the
+# streams fall due together (every 20 ms four of them), and packing and sending four messages to
+# two links in one step would delay the next HIL state. The messages keep the time they were
+# sampled at; a backlog beyond OUTBOX_FLUSH_AT (streams asked for at kHz rates) goes out at once.
+OUTBOX_PER_STEP = 1
+OUTBOX_FLUSH_AT = 16
 
 
 def _package_version() -> tuple[int, int, int]:
@@ -80,7 +88,9 @@ class Router:
         builders = MessageBuilders(vehicle, _package_version(), uid).builders()
         builders[mavlink.MAVLINK_MSG_ID_MISSION_CURRENT] = (
             lambda now_sim_us: self.mission.mission_current_message())
-        self.telemetry = Telemetry(send, builders)
+        self._send = send
+        self._outbox = deque()
+        self.telemetry = Telemetry(self._outbox.append, builders)
         self.commands = CommandService(vehicle, send, self.statustext, self.telemetry, self.mission)
         self.offboard = OffboardService(vehicle, self.statustext)
         components = frozenset({0, compid})
@@ -114,10 +124,10 @@ class Router:
     def poll(self, now_sim_us: int, now_wall_s: float) -> None:
         """Periodic work, once per control step: heartbeat, telemetry, param stream, timeouts."""
         self.heartbeat.poll(now_wall_s)
-        armed = self._vehicle.armed
-        if not armed:
+        new_step = now_sim_us != self._last_poll_us
+        if not self._vehicle.armed:
             self._was_armed = False
-        elif not self._was_armed and now_sim_us != self._last_poll_us:
+        elif not self._was_armed and new_step:
             # The first step flown armed (a poll between steps, with the old time, waits for it;
             # a simulator restart is a new step too): streams then sample at arming + n
             # intervals, at any simulation speed.
@@ -125,5 +135,11 @@ class Router:
             self._was_armed = True
         self._last_poll_us = now_sim_us
         self.telemetry.poll(now_sim_us)
+        outbox = self._outbox
+        if outbox:
+            # Paced during steps; a poll between steps (the simulation waits) sends everything.
+            n = OUTBOX_PER_STEP if new_step and len(outbox) <= OUTBOX_FLUSH_AT else len(outbox)
+            for _ in range(n):
+                self._send(outbox.popleft())
         self.params.poll(now_wall_s)
         self.mission.poll(now_wall_s)
