@@ -6,10 +6,16 @@ Measures the whole product path: simulator and autopilot in lockstep over UDP, t
 streaming and recording telemetry to MCAP. Prints the real-time factor of the flight (arming to
 landing) and of the whole run (start-up included), the wall microseconds per 1 ms step, and the
 CPU time per simulated second of the ground station and of the two SITL processes together.
+
+The flight is timed from the log: the STATUSTEXTs "Armed" and "Landed: disarmed" carry the
+simulation time (log time) and the ground station's wall clock when they arrived (publish time).
+The ground station itself notices the landing only at the next 1 Hz heartbeat, and the SITL runs
+on, disarmed and faster, until then.
 """
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import resource
 import sys
@@ -18,6 +24,19 @@ import tempfile
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from gcs_tools.cli import fly_once  # noqa: E402
+from mcap.reader import make_reader  # noqa: E402
+
+
+def _flight_span(log_path: str) -> tuple[float, float]:
+    """(simulated s, wall s) from the "Armed" to the "Landed: disarmed" STATUSTEXT of a log."""
+    marks = {}
+    with open(log_path, "rb") as f:
+        for _, _, msg in make_reader(f).iter_messages(topics=["/mavlink/STATUSTEXT"]):
+            text = json.loads(msg.data)["text"]
+            if text in ("Armed", "Landed: disarmed") and text not in marks:
+                marks[text] = (msg.log_time * 1e-9, msg.publish_time * 1e-9)
+    (sim0, wall0), (sim1, wall1) = marks["Armed"], marks["Landed: disarmed"]
+    return sim1 - sim0, wall1 - wall0
 
 
 def _cpu_s(who: int) -> float:
@@ -34,14 +53,16 @@ def main() -> int:
     args = parser.parse_args()
     gcs0, sitl0 = _cpu_s(resource.RUSAGE_SELF), _cpu_s(resource.RUSAGE_CHILDREN)
     with tempfile.TemporaryDirectory() as tmp:
-        metrics = fly_once(args.scenario, args.observer, args.seed, "max",
-                           os.path.join(tmp, "bench.mcap"), quiet=True)
+        log = os.path.join(tmp, "bench.mcap")
+        metrics = fly_once(args.scenario, args.observer, args.seed, "max", log, quiet=True)
+        sim_flight, flight = _flight_span(log)
     gcs_cpu = _cpu_s(resource.RUSAGE_SELF) - gcs0       # includes the metrics afterwards
     sitl_cpu = _cpu_s(resource.RUSAGE_CHILDREN) - sitl0  # simulator + autopilot, start-up too
-    sim, wall, flight = metrics["sim_time_s"], metrics["wall_time_s"], metrics["flight_wall_time_s"]
-    print(f"{args.scenario} / {args.observer}: {sim:.1f} s simulated; flight {flight:.1f} s wall: "
-          f"{sim / flight:.2f}x real time, {flight / sim * 1000:.1f} us per 1 ms step; "
-          f"whole run {wall:.1f} s: {sim / wall:.2f}x (completed: {metrics['completed']})")
+    sim, wall = metrics["sim_time_s"], metrics["wall_time_s"]
+    print(f"{args.scenario} / {args.observer}: flight {sim_flight:.1f} s simulated in "
+          f"{flight:.2f} s wall: {sim_flight / flight:.2f}x real time, "
+          f"{flight / sim_flight * 1000:.1f} us per 1 ms step; whole run {sim:.1f} s simulated in "
+          f"{wall:.1f} s: {sim / wall:.2f}x (completed: {metrics['completed']})")
     print(f"CPU per simulated second: ground station {gcs_cpu / sim * 1000:.1f} ms, "
           f"simulator + autopilot {sitl_cpu / sim * 1000:.1f} ms")
     return 0

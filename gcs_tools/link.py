@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 import struct
 import time
+from collections import deque
 
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
@@ -51,6 +52,8 @@ class GcsLink:
         except OSError as exc:
             raise LinkError(f"cannot open {url}: {exc.strerror or exc}; is the port in use?") from None
         self.conn.mav.robust_parsing = True
+        self._datagrams = isinstance(self.conn, mavutil.mavudp)
+        self._pending = deque()
         self.url = url
         self.recorder = recorder
         self.target = (1, 1)
@@ -66,12 +69,12 @@ class GcsLink:
     # -- receiving ----------------------------------------------------------------------------
     def recv(self, timeout: float = 0.1):
         """One message (or None after ``timeout`` s), with the bookkeeping every message gets."""
-        msg = self.conn.recv_match(blocking=False)
+        msg = self._next()
         if msg is None and timeout > 0:
             # Sleep, then take whatever arrived: one wake-up per batch instead of one per
             # datagram, so a fast SITL's lockstep pair keeps its two cores.
             time.sleep(min(timeout, BATCH_S))
-            msg = self.conn.recv_match(blocking=False)
+            msg = self._next()
         if msg is None or msg.get_type() == "BAD_DATA":
             return None
         self._track(msg)
@@ -84,6 +87,41 @@ class GcsLink:
         for listener in self.listeners:
             listener(msg)
         return msg
+
+    def _next(self):
+        """The next message that arrived, or None (BAD_DATA included: the caller drops it).
+
+        Over UDP each datagram holds whole frames, and nearly always one: that frame is decoded
+        directly, without pymavlink's byte-by-byte framing (6 of the 13 us a message costs, and
+        a fast SITL sends a few thousand a second). Anything else (several frames, garbage, a
+        parser holding bytes from before) goes through the parser as before; streams (TCP,
+        serial) always do. Every time this program spends here is taken from the lockstep pair
+        on a 2-core machine (docs/performance.md).
+        """
+        if self._pending:
+            return self._pending.popleft()
+        conn = self.conn
+        if not self._datagrams:
+            return conn.recv_match(blocking=False)
+        mav = conn.mav
+        while True:
+            data = conn.recv()
+            if not data:
+                return None
+            if conn.first_byte:
+                conn.auto_mavlink_version(data)
+            n = len(data)
+            if n >= 12 and data[0] == 0xFD and data[2] == 0 and n == data[1] + 12 \
+                    and mav.buf_len() == 0:
+                try:
+                    msg = mav.decode(bytearray(data))
+                except mavlink.MAVError as exc:
+                    msg = mavlink.MAVLink_bad_data(bytearray(data), exc.message)
+                mav.total_packets_received += 1
+                return msg
+            self._pending.extend(mav.parse_buffer(data) or ())
+            if self._pending:
+                return self._pending.popleft()
 
     def _track(self, msg) -> None:
         kind = msg.get_type()
