@@ -23,7 +23,7 @@ except ImportError:   # pragma: no cover - fastcrc comes with pymavlink; keep a 
     def _crc(data: bytes) -> int:
         return x25crc_slow(data).crc
 
-__all__ = ["FastFrame", "STATE", "ACTUATORS", "is_one_frame", "parse_datagram"]
+__all__ = ["FastFrame", "STATE", "ACTUATORS", "clamp_unit", "is_one_frame", "parse_datagram"]
 
 _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _CRC = struct.Struct("<H")
@@ -48,7 +48,11 @@ class FastFrame:
 
     def encode(self, sysid: int, compid: int, *values) -> bytes:
         """Pack the fields, in wire order (``ordered_fieldnames``, arrays flattened), into a frame."""
-        payload = self.body.pack(*values).rstrip(b"\x00") or b"\x00"
+        return self.frame(sysid, compid, self.body.pack(*values))
+
+    def frame(self, sysid: int, compid: int, payload: bytes) -> bytes:
+        """Frame a full-length payload (packed by the caller in this message's wire layout)."""
+        payload = payload.rstrip(b"\x00") or b"\x00"
         header = _HEADER.pack(0xFD, len(payload), 0, 0, self.seq, sysid, compid,
                               self.msgid & 0xFFFF, self.msgid >> 16)
         self.seq = (self.seq + 1) & 0xFF
@@ -81,6 +85,14 @@ STATE = FastFrame(mavlink.MAVLink_hil_state_quaternion_message)
 """HIL_STATE_QUATERNION: time_usec, q w x y z, rates (3), lat, lon, alt, vx, vy, vz, ias, tas, acc (3)."""
 ACTUATORS = FastFrame(mavlink.MAVLink_hil_actuator_controls_message)
 """HIL_ACTUATOR_CONTROLS: time_usec, flags, controls (16), mode."""
+
+
+def clamp_unit(c: float) -> float:
+    """``c`` clamped to [0, 1], a control's range; NaN and -0.0 give 0.0.
+
+    Exactly ``min(1.0, max(0.0, c))`` (the codec test checks it), without two calls.
+    """
+    return c if 0.0 < c <= 1.0 else (1.0 if c > 1.0 else 0.0)
 
 
 def is_one_frame(data: bytes) -> bool:

@@ -25,7 +25,7 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot import frames
-from autopilot.hil_codec import ACTUATORS, STATE, parse_datagram
+from autopilot.hil_codec import ACTUATORS, STATE, clamp_unit, parse_datagram
 
 from .sensors import state_fields, truth_array
 
@@ -166,7 +166,8 @@ class HilBridge:
             if fields[0] != want_usec and self.lockstep:
                 continue       # the answer to an earlier (resent) state
             omega_max = self.plant.vehicle.omega_max
-            self.omega_cmd = [min(1.0, max(0.0, c)) * omega_max for c in fields[2:6]]
+            self.omega_cmd = [clamp_unit(fields[2]) * omega_max, clamp_unit(fields[3]) * omega_max,
+                              clamp_unit(fields[4]) * omega_max, clamp_unit(fields[5]) * omega_max]
             if self.armed_k is None and fields[18] & ARMED_FLAG:
                 self.armed_k = self.k
                 self._say("armed: scenario time starts")

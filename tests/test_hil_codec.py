@@ -1,4 +1,5 @@
 """The fast HIL codec produces and reads exactly pymavlink's bytes."""
+import math
 import random
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -74,3 +75,38 @@ def test_one_frame_check_agrees_with_pymavlink_on_good_and_damaged_frames():
                 assert not is_one_frame(bytes(damaged))
         assert not is_one_frame(frame[:-1]) and not is_one_frame(frame + b"\x00")
     assert not is_one_frame(b"") and not is_one_frame(b"\xfd" * 40)
+
+
+def test_the_autopilot_answer_is_pymavlinks_frame_with_controls_clamped_to_unit():
+    from autopilot.services.hil import HilLink
+
+    omega_max = 2618.0
+    link = HilLink(omega_max, 1, 1)
+    reference = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    reference.seq = ACTUATORS.seq
+    rng = random.Random(3)
+    odd = [math.nan, -0.0, 0.0, -1.0, omega_max, omega_max * 1.5, math.inf, -math.inf]
+    for k in range(300):
+        omega = [rng.choice(odd) if rng.random() < 0.3 else rng.uniform(0.0, omega_max)
+                 for _ in range(4)]
+        armed = k % 5 != 0
+        ours = link.encode(1000 * k, omega, armed)
+        scale = 1.0 / omega_max          # what the old encoder did, min(1, max(0, w * scale))
+        expected = [min(1.0, max(0.0, w * scale)) if armed else 0.0 for w in omega]
+        mode = (mavlink.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0) \
+            | mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        msg = mavlink.MAVLink_hil_actuator_controls_message(1000 * k, expected + [0.0] * 12,
+                                                            mode, 1)
+        assert ours == msg.pack(reference)
+        reference.seq = (reference.seq + 1) % 256
+        assert link.is_repeat(1000 * k) and link.answer == ours
+
+
+def test_clamp_unit_is_min_max_to_the_bit():
+    from autopilot.hil_codec import clamp_unit
+
+    values = [math.nan, -0.0, 0.0, 1e-320, -1e-320, 0.5, 1.0, 1.0000000000000002, 2.0, -3.0,
+              math.inf, -math.inf]
+    for c in values:
+        assert math.copysign(1.0, clamp_unit(c)) == math.copysign(1.0, min(1.0, max(0.0, c)))
+        assert clamp_unit(c) == min(1.0, max(0.0, c))

@@ -8,18 +8,23 @@ answered from a cache without running the controller again, so a resend never ch
 """
 from __future__ import annotations
 
+import struct
+
 from pymavlink.dialects.v20 import common as mavlink
 
 from .. import frames
 from ..flight_controller import MeasuredState
-from ..hil_codec import ACTUATORS, STATE
+from ..hil_codec import ACTUATORS, STATE, clamp_unit
 
 __all__ = ["HilLink", "decode_state"]
 
 LOCKSTEP_FLAG = 1
 ARMED_MODE = mavlink.MAV_MODE_FLAG_SAFETY_ARMED | mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
 DISARMED_MODE = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-_ZEROS = (0.0,) * 12
+# HIL_ACTUATOR_CONTROLS' wire layout with controls[4..15] always 0.0 (zero bytes): time_usec,
+# flags, controls[0..3], 12 unused controls, mode. The codec test checks it against pymavlink's.
+_ANSWER = struct.Struct("<QQ4f48xB")
+assert _ANSWER.size == ACTUATORS.size
 
 
 def decode_state(fields, home) -> tuple[MeasuredState, tuple]:
@@ -69,12 +74,12 @@ class HilLink:
         """Build and cache the answer to the state stamped ``time_usec``."""
         if armed:
             s = self.scale
-            controls = (min(1.0, max(0.0, omega_cmd[0] * s)), min(1.0, max(0.0, omega_cmd[1] * s)),
-                        min(1.0, max(0.0, omega_cmd[2] * s)), min(1.0, max(0.0, omega_cmd[3] * s)))
-            mode = ARMED_MODE
+            w0, w1, w2, w3 = omega_cmd
+            payload = _ANSWER.pack(time_usec, LOCKSTEP_FLAG, clamp_unit(w0 * s),
+                                   clamp_unit(w1 * s), clamp_unit(w2 * s), clamp_unit(w3 * s),
+                                   ARMED_MODE)
         else:
-            controls, mode = (0.0, 0.0, 0.0, 0.0), DISARMED_MODE
-        self.answer = ACTUATORS.encode(self.sysid, self.compid, time_usec, LOCKSTEP_FLAG,
-                                       *controls, *_ZEROS, mode)
+            payload = _ANSWER.pack(time_usec, LOCKSTEP_FLAG, 0.0, 0.0, 0.0, 0.0, DISARMED_MODE)
+        self.answer = ACTUATORS.frame(self.sysid, self.compid, payload)
         self.last_usec = time_usec
         return self.answer
