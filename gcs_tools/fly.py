@@ -125,7 +125,7 @@ def wait_ready(link: GcsLink, timeout: float) -> None:
 # rotor commands); the displays' streams are slowed so that the ground station's share of the two
 # cores stays small at high speed-ups. Intervals in us of simulation time.
 REFERENCE_LEAD_S = 0.5   # reference start after arming, sim time; below the 1 s extrapolation limit
-LOOKAHEAD_S = 0.2        # setpoints are sent this far ahead of the simulation time they are for
+LOOKAHEAD_S = 0.5        # setpoints are sent this far ahead of the simulation time they are for
 
 FLIGHT_RATES_US = {
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 100_000,

@@ -18,6 +18,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from .legs import elapsed_s
+
 __all__ = ["PositionTarget", "AttitudeTarget", "MAX_EXTRAPOLATION_S"]
 
 MAX_EXTRAPOLATION_S = 1.0
@@ -55,7 +57,9 @@ class PositionTarget:
 
     def at(self, t: float):
         """(pos, vel, acc, yaw, yaw_rate) at simulation time ``t`` s."""
-        dt = max(-MAX_EXTRAPOLATION_S, min(MAX_EXTRAPOLATION_S, t - self.t0))
+        # Rounded to the microsecond (elapsed_s): the same interval is the same float in two
+        # runs armed at different instants, so their references agree to the bit.
+        dt = max(-MAX_EXTRAPOLATION_S, min(MAX_EXTRAPOLATION_S, elapsed_s(t, self.t0)))
         p, v, a = self.pos, self.vel, self.acc
         h = 0.5 * dt * dt
         pos = (p[0] + v[0] * dt + a[0] * h, p[1] + v[1] * dt + a[1] * h, p[2] + v[2] * dt + a[2] * h)
