@@ -24,7 +24,7 @@ import traceback
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from .hil_codec import is_one_frame, parse_datagram
+from .hil_codec import is_one_frame, pack_message, parse_datagram
 from .services.hil import HilLink, decode_state
 
 __all__ = ["Daemon", "GcsLink"]
@@ -113,7 +113,7 @@ class Daemon:
 
     def send_gcs(self, msg) -> None:
         """Pack ``msg`` once and send it on every ground-station link."""
-        data = msg.pack(self.mav)
+        data = pack_message(msg, self.mav)
         self.mav.seq = (self.mav.seq + 1) & 0xFF
         for link in self.links:
             link.send(data)

@@ -12,6 +12,7 @@ A leaf module shared by the simulator and the autopilot.
 from __future__ import annotations
 
 import struct
+from operator import attrgetter
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -23,7 +24,8 @@ except ImportError:   # pragma: no cover - fastcrc comes with pymavlink; keep a 
     def _crc(data: bytes) -> int:
         return x25crc_slow(data).crc
 
-__all__ = ["FastFrame", "STATE", "ACTUATORS", "clamp_unit", "is_one_frame", "parse_datagram"]
+__all__ = ["FastFrame", "STATE", "ACTUATORS", "clamp_unit", "is_one_frame", "pack_message",
+           "parse_datagram"]
 
 _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _CRC = struct.Struct("<H")
@@ -50,12 +52,17 @@ class FastFrame:
         """Pack the fields, in wire order (``ordered_fieldnames``, arrays flattened), into a frame."""
         return self.frame(sysid, compid, self.body.pack(*values))
 
-    def frame(self, sysid: int, compid: int, payload: bytes) -> bytes:
-        """Frame a full-length payload (packed by the caller in this message's wire layout)."""
+    def frame(self, sysid: int, compid: int, payload: bytes, seq: int | None = None) -> bytes:
+        """Frame a full-length payload (packed by the caller in this message's wire layout).
+
+        ``seq`` None numbers the frame from this codec's own counter; a caller sharing a link's
+        sequence with pymavlink passes that sequence number instead.
+        """
         payload = payload.rstrip(b"\x00") or b"\x00"
-        header = _HEADER.pack(0xFD, len(payload), 0, 0, self.seq, sysid, compid,
+        if seq is None:
+            seq, self.seq = self.seq, (self.seq + 1) & 0xFF
+        header = _HEADER.pack(0xFD, len(payload), 0, 0, seq, sysid, compid,
                               self.msgid & 0xFFFF, self.msgid >> 16)
-        self.seq = (self.seq + 1) & 0xFF
         frame = header + payload
         return frame + _CRC.pack(_crc(frame[1:] + self.crc_extra))
 
@@ -79,6 +86,52 @@ class FastFrame:
         if plen < self.size:
             payload = payload + bytes(self.size - plen)
         return self.body.unpack(payload)
+
+
+class _Packer:
+    """Flattens a message object's fields into its wire layout (``ordered_fieldnames``)."""
+
+    def __init__(self, cls):
+        self.codec = FastFrame(cls)
+        names, arrays = [], []
+        for name, length in zip(cls.ordered_fieldnames, cls.array_lengths):
+            is_char = cls.fieldtypes[cls.fieldnames.index(name)] == "char"
+            names.append(f"_{name}_raw" if is_char else name)   # pymavlink keeps raw bytes there
+            arrays.append(length > 0 and not is_char)
+        self.get = attrgetter(*names) if len(names) > 1 else (lambda m, g=attrgetter(*names): (g(m),))
+        self.arrays = tuple(arrays) if any(arrays) else None
+        self.body = cls.unpacker
+
+    def payload(self, msg) -> bytes:
+        values = self.get(msg)
+        if self.arrays is not None:
+            flat = []
+            for value, is_array in zip(values, self.arrays):
+                if is_array:
+                    flat.extend(value)
+                else:
+                    flat.append(value)
+            values = flat
+        return self.body.pack(*values)
+
+
+_PACKERS: dict = {}
+
+
+def pack_message(msg, mav) -> bytes:
+    """``msg.pack(mav)``'s bytes (unsigned MAVLink 2), without its per-byte loop over trailing zeros.
+
+    pymavlink strips a payload's trailing zero bytes one at a time in Python: 7 us for an
+    ACTUATOR_OUTPUT_STATUS with four rotors of 32, 11 us for a three-value DEBUG_FLOAT_ARRAY of
+    58. This takes 2 to 3 for any message. The frame carries ``mav``'s identity and its sequence
+    number (the caller advances it, as after ``msg.pack``); a signing link goes to pymavlink.
+    """
+    if mav.signing.sign_outgoing:
+        return msg.pack(mav)
+    packer = _PACKERS.get(type(msg))
+    if packer is None:
+        packer = _PACKERS[type(msg)] = _Packer(type(msg))
+    return packer.codec.frame(mav.srcSystem, mav.srcComponent, packer.payload(msg), mav.seq)
 
 
 STATE = FastFrame(mavlink.MAVLink_hil_state_quaternion_message)

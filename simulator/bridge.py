@@ -25,7 +25,7 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot import frames
-from autopilot.hil_codec import ACTUATORS, STATE, clamp_unit, parse_datagram
+from autopilot.hil_codec import ACTUATORS, STATE, clamp_unit, pack_message, parse_datagram
 
 from .sensors import state_fields, truth_array
 
@@ -125,7 +125,8 @@ class HilBridge:
     def _send_truth(self, time_usec: int, dist, with_sim_state: bool) -> None:
         s = self.plant.state
         data = truth_array(s, dist, self.scenario_time()) + [0.0] * 37
-        self._send(self.mav.debug_float_array_encode(time_usec, b"TRUTH", 1, data).pack(self.mav))
+        mav = self.mav
+        self._send(pack_message(mav.debug_float_array_encode(time_usec, b"TRUTH", 1, data), mav))
         self.mav.seq = (self.mav.seq + 1) & 0xFF
         if not with_sim_state:
             return
@@ -137,7 +138,7 @@ class HilBridge:
         msg = self.mav.sim_state_encode(q[0], q[1], q[2], q[3], roll, pitch, yaw, 0.0, 0.0, 0.0,
                                         s[9], -s[10], -s[11], lat, lon, alt, 0.0, 0.0, vn, ve, vd,
                                         int(round(lat * 1e7)), int(round(lon * 1e7)))
-        self._send(msg.pack(self.mav))
+        self._send(pack_message(msg, self.mav))
         self.mav.seq = (self.mav.seq + 1) & 0xFF
 
     def _receive(self, want_usec: int) -> bool:
