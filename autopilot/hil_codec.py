@@ -7,12 +7,14 @@ few microseconds, taking the field layout and CRC_EXTRA from pymavlink's own mes
 the wire format has a single source. Anything else, and any frame this fast path does not
 recognise (signed, truncated, other message), goes to pymavlink's parser.
 
-A leaf module shared by the simulator and the autopilot.
+Beyond the hot path, :func:`pack_message` and :func:`decode_frame` give pymavlink's bytes and message
+objects for any message, faster than its generic code (telemetry, ground truth, the ground
+station's receive path). A leaf module shared by the simulator, the autopilot and the ground station.
 """
 from __future__ import annotations
 
 import struct
-from operator import attrgetter
+from operator import attrgetter, itemgetter
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -24,8 +26,8 @@ except ImportError:   # pragma: no cover - fastcrc comes with pymavlink; keep a 
     def _crc(data: bytes) -> int:
         return x25crc_slow(data).crc
 
-__all__ = ["FastFrame", "STATE", "ACTUATORS", "clamp_unit", "is_one_frame", "pack_message",
-           "parse_datagram"]
+__all__ = ["FastFrame", "STATE", "ACTUATORS", "clamp_unit", "decode_frame", "is_one_frame",
+           "pack_message", "parse_datagram"]
 
 _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _CRC = struct.Struct("<H")
@@ -132,6 +134,78 @@ def pack_message(msg, mav) -> bytes:
     if packer is None:
         packer = _PACKERS[type(msg)] = _Packer(type(msg))
     return packer.codec.frame(mav.srcSystem, mav.srcComponent, packer.payload(msg), mav.seq)
+
+
+class _Decoder:
+    """Builds a message object from its unpacked wire tuple, as ``MAVLink.decode`` does."""
+
+    def __init__(self, cls):
+        self.cls = cls
+        self.body = cls.unpacker
+        self.crc_extra = bytes((cls.crc_extra,))
+        starts = [sum(cls.lengths[:k]) for k in range(len(cls.lengths))]
+        zeros = cls.unpacker.unpack(bytes(cls.unpacker.size))
+        self.fields = []
+        for order in cls.orders:                          # constructor order (fieldnames)
+            tip, length = starts[order], cls.lengths[order]
+            kind = 2 if isinstance(zeros[tip], bytes) else (1 if length > 1 else 0)
+            self.fields.append((tip, length, kind))
+        plain = all(kind == 0 for _, _, kind in self.fields)
+        self.pick = itemgetter(*(tip for tip, _, _ in self.fields)) if plain else None
+
+    def args(self, t):
+        pick = self.pick
+        if pick is not None:
+            args = pick(t)
+            return args if len(self.fields) > 1 else (args,)
+        args = []
+        for tip, length, kind in self.fields:
+            if kind == 0:
+                args.append(t[tip])
+            elif kind == 1:
+                args.append(list(t[tip:tip + length]))
+            else:
+                args.append(t[tip].rstrip(b"\x00"))       # a string ends at its first NUL pad
+        return args
+
+
+_DECODERS: dict = {}
+
+
+def decode_frame(data: bytes):
+    """The message object ``MAVLink.decode`` makes of ``data``, or None.
+
+    ``data`` must be exactly one unsigned MAVLink 2 frame (a ground station's UDP datagram);
+    None for anything else, an unknown message or a bad CRC (pymavlink's parser then says what
+    it is). Field values, header, payload, CRC and frame bytes are those pymavlink's decoder
+    gives (tested on every common message), in about 2.5 us instead of 7.
+    """
+    n = len(data)
+    if n < 12 or data[0] != 0xFD or data[2] != 0 or n != data[1] + 12:
+        return None
+    msgid = data[7] | (data[8] << 8) | (data[9] << 16)
+    decoder = _DECODERS.get(msgid)
+    if decoder is None:
+        cls = mavlink.mavlink_map.get(msgid)
+        if cls is None:
+            return None
+        decoder = _DECODERS[msgid] = _Decoder(cls)
+    plen = data[1]
+    crc = data[10 + plen] | (data[11 + plen] << 8)
+    if _crc(data[1:10 + plen] + decoder.crc_extra) != crc:
+        return None
+    size = decoder.body.size
+    payload = data[10:10 + plen]
+    if plen < size:
+        payload += bytes(size - plen)
+    elif plen > size:
+        payload = payload[:size]
+    msg = decoder.cls(*decoder.args(decoder.body.unpack(payload)))
+    msg._msgbuf = bytearray(data)
+    msg._payload = msg._msgbuf[6:-2]                      # sic: pymavlink's offset
+    msg._crc = crc
+    msg._header = mavlink.MAVLink_header(msgid, 0, data[3], plen, data[4], data[5], data[6])
+    return msg
 
 
 STATE = FastFrame(mavlink.MAVLink_hil_state_quaternion_message)

@@ -17,6 +17,8 @@ from collections import deque
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
+from autopilot.hil_codec import decode_frame
+
 __all__ = ["GcsLink", "LinkError", "connect_url"]
 
 GCS_SYSID, GCS_COMPID = 255, 190
@@ -92,10 +94,10 @@ class GcsLink:
         """The next message that arrived, or None (BAD_DATA included: the caller drops it).
 
         Over UDP each datagram holds whole frames, and nearly always one: that frame is decoded
-        directly, without pymavlink's byte-by-byte framing (6 of the 13 us a message costs, and
-        a fast SITL sends a few thousand a second). Anything else (several frames, garbage, a
-        parser holding bytes from before) goes through the parser as before; streams (TCP,
-        serial) always do. Every time this program spends here is taken from the lockstep pair
+        directly (``decode_frame``: the same message object, without pymavlink's byte-by-byte
+        framing and generic field loops; 3 us instead of 13, and a fast SITL sends a few thousand
+        a second). Anything else (several frames, garbage, a bad CRC, a parser holding bytes from
+        before) goes through the parser as before; streams (TCP, serial) always do. Every time this program spends here is taken from the lockstep pair
         on a 2-core machine (docs/performance.md).
         """
         if self._pending:
@@ -110,15 +112,11 @@ class GcsLink:
                 return None
             if conn.first_byte:
                 conn.auto_mavlink_version(data)
-            n = len(data)
-            if n >= 12 and data[0] == 0xFD and data[2] == 0 and n == data[1] + 12 \
-                    and mav.buf_len() == 0:
-                try:
-                    msg = mav.decode(bytearray(data))
-                except mavlink.MAVError as exc:
-                    msg = mavlink.MAVLink_bad_data(bytearray(data), exc.message)
-                mav.total_packets_received += 1
-                return msg
+            if mav.buf_len() == 0:
+                msg = decode_frame(data)      # None: not one good frame of a known message
+                if msg is not None:
+                    mav.total_packets_received += 1
+                    return msg
             self._pending.extend(mav.parse_buffer(data) or ())
             if self._pending:
                 return self._pending.popleft()

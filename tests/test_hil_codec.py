@@ -148,3 +148,30 @@ def test_pack_message_gives_pymavlinks_bytes_for_every_common_message():
             assert pack_message(msg, mav) == msg.pack(mav), cls.msgname
             checked += 1
     assert checked > 20 * 200
+
+
+def test_decode_frame_gives_pymavlinks_message_for_every_common_message():
+    from autopilot.hil_codec import decode_frame
+
+    rng = random.Random(22)
+    mav = mavlink.MAVLink(None, srcSystem=7, srcComponent=42)
+    for cls in mavlink.mavlink_map.values():
+        lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
+        for _ in range(10):
+            args = [_random_value(rng, t, lengths[f]) for f, t in zip(cls.fieldnames, cls.fieldtypes)]
+            mav.seq = rng.randrange(256)
+            frame = cls(*args).pack(mav)
+            ours = decode_frame(frame)
+            theirs = mavlink.MAVLink(None).decode(bytearray(frame))
+            assert ours.to_dict() == theirs.to_dict(), cls.msgname
+            assert type(ours) is type(theirs) and ours.get_msgbuf() == theirs.get_msgbuf()
+            assert ours.get_payload() == theirs.get_payload() and ours.get_crc() == theirs.get_crc()
+            assert vars(ours.get_header()) == vars(theirs.get_header())
+            for name in cls.fieldnames:
+                a, b = getattr(ours, name), getattr(theirs, name)
+                assert type(a) is type(b) and (a == b or a != a), (cls.msgname, name)
+    frame = mavlink.MAVLink_attitude_message(1, 0.1, 0.2, 0.3, 0.0, 0.0, 0.0).pack(mav)
+    broken = bytearray(frame)
+    broken[11] ^= 1
+    assert decode_frame(bytes(broken)) is None and decode_frame(frame[:-1]) is None
+    assert decode_frame(frame + frame) is None
