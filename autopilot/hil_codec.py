@@ -7,9 +7,10 @@ few microseconds, taking the field layout and CRC_EXTRA from pymavlink's own mes
 the wire format has a single source. Anything else, and any frame this fast path does not
 recognise (signed, truncated, other message), goes to pymavlink's parser.
 
-Beyond the hot path, :func:`pack_message` and :func:`decode_frame` give pymavlink's bytes and message
-objects for any message, faster than its generic code (telemetry, ground truth, the ground
-station's receive path). A leaf module shared by the simulator, the autopilot and the ground station.
+Beyond the hot path, :func:`pack_message` and :func:`decode_frame` give pymavlink's bytes and
+message objects for any message, faster than its generic code (telemetry, ground truth, the
+ground station's receive path). A leaf module shared by the simulator, the autopilot and the
+ground station.
 """
 from __future__ import annotations
 
@@ -100,7 +101,8 @@ class _Packer:
             is_char = cls.fieldtypes[cls.fieldnames.index(name)] == "char"
             names.append(f"_{name}_raw" if is_char else name)   # pymavlink keeps raw bytes there
             arrays.append(length > 0 and not is_char)
-        self.get = attrgetter(*names) if len(names) > 1 else (lambda m, g=attrgetter(*names): (g(m),))
+        one = attrgetter(*names)
+        self.get = one if len(names) > 1 else (lambda m: (one(m),))
         self.arrays = tuple(arrays) if any(arrays) else None
         self.body = cls.unpacker
 
@@ -121,7 +123,7 @@ _PACKERS: dict = {}
 
 
 def pack_message(msg, mav) -> bytes:
-    """``msg.pack(mav)``'s bytes (unsigned MAVLink 2), without its per-byte loop over trailing zeros.
+    """``msg.pack(mav)``'s bytes (unsigned MAVLink 2), without its byte-by-byte trailing-zero loop.
 
     pymavlink strips a payload's trailing zero bytes one at a time in Python: 7 us for an
     ACTUATOR_OUTPUT_STATUS with four rotors of 32, 11 us for a three-value DEBUG_FLOAT_ARRAY of

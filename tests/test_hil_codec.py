@@ -142,7 +142,8 @@ def test_pack_message_gives_pymavlinks_bytes_for_every_common_message():
     for cls in mavlink.mavlink_map.values():
         lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
         for _ in range(20):
-            args = [_random_value(rng, t, lengths[f]) for f, t in zip(cls.fieldnames, cls.fieldtypes)]
+            args = [_random_value(rng, t, lengths[f])
+                    for f, t in zip(cls.fieldnames, cls.fieldtypes)]
             msg = cls(*args)
             mav.seq = rng.randrange(256)
             assert pack_message(msg, mav) == msg.pack(mav), cls.msgname
@@ -158,7 +159,8 @@ def test_decode_frame_gives_pymavlinks_message_for_every_common_message():
     for cls in mavlink.mavlink_map.values():
         lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
         for _ in range(10):
-            args = [_random_value(rng, t, lengths[f]) for f, t in zip(cls.fieldnames, cls.fieldtypes)]
+            args = [_random_value(rng, t, lengths[f])
+                    for f, t in zip(cls.fieldnames, cls.fieldtypes)]
             mav.seq = rng.randrange(256)
             frame = cls(*args).pack(mav)
             ours = decode_frame(frame)
