@@ -157,7 +157,7 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
     last_wall = time.monotonic()
     deadline = last_wall + wall_timeout
     while True:
-        link.recv(timeout=0.005)
+        link.pump(timeout=0.005)
         t = link.sim_time_s()
         if t >= end:
             return
@@ -185,7 +185,7 @@ def _land_and_wait(link, progress, total_s, wall_timeout) -> None:
     since = time.monotonic()
     deadline = since + wall_timeout
     while not link.disarmed_since(since):
-        link.recv(timeout=0.05)
+        link.pump(timeout=0.05)
         progress.show(link.sim_time_s(), "landing")
         if time.monotonic() > deadline:
             raise LinkError("the vehicle did not land and disarm in time")
@@ -230,7 +230,7 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
     deadline = time.monotonic() + wall_timeout
     n = len(items)
     while True:
-        link.recv(timeout=0.05)
+        link.pump(timeout=0.05)
         done_items = len(link.reached)
         t = link.sim_time_s() - result.t0_sim_s
         progress.show(t, f"item {min(done_items + 1, n)}/{n}")

@@ -90,6 +90,20 @@ class GcsLink:
             listener(msg)
         return msg
 
+    def pump(self, timeout: float = 0.05) -> int:
+        """Take every message that has arrived, waiting up to ``timeout`` s for the first.
+
+        What a loop that reacts to the vehicle's state calls: its checks then run once a batch
+        instead of once a message (a fast SITL sends a few thousand a second). Returns how many
+        messages were taken.
+        """
+        n = 0
+        msg = self.recv(timeout)
+        while msg is not None:
+            n += 1
+            msg = self.recv(0.0)
+        return n
+
     def _next(self):
         """The next message that arrived, or None (BAD_DATA included: the caller drops it).
 
