@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import math
 from functools import lru_cache
+from math import atan2, cbrt, cos, degrees, hypot, radians, sin, sqrt
 
 __all__ = [
     "wrap_pi",
@@ -65,6 +66,16 @@ _HALF_SQRT2 = math.sqrt(0.5)
 _TWO_PI = 2.0 * math.pi
 _HALF_PI = 0.5 * math.pi
 _GIMBAL_LOCK_SIN = 1.0 - 1e-12     # |sin(pitch)| above this: cos(pitch) < 1.5e-6
+# Sub-expressions of the geodetic conversions, folded once (the same floats the inline
+# expressions gave: each is a leading product or a constant difference, evaluated in the
+# same order). The conversions run every control step on both sides of the HIL link.
+_ONE_M_E2 = 1.0 - _E2
+_A2 = WGS84_A_M * WGS84_A_M
+_B2 = _B_M * _B_M
+_E4 = _E2 * _E2
+_TWO_E4 = 2.0 * _E2 * _E2
+_E2_A2_M_B2 = _E2 * (_A2 - _B2)
+_HALF_A2 = 0.5 * _A2
 
 
 def wrap_pi(angle_rad: float) -> float:
@@ -347,12 +358,13 @@ def geodetic_to_ned(lat_deg: float, lon_deg: float, alt_m: float,
     True
     """
     x0, y0, z0, slat, clat, slon, clon = _tangent_origin(home_lat_deg, home_lon_deg, home_alt_m)
-    lat, lon = math.radians(lat_deg), math.radians(lon_deg)
-    sl, cl = math.sin(lat), math.cos(lat)
-    n = WGS84_A_M / math.sqrt(1.0 - _E2 * sl * sl)
-    dx = (n + alt_m) * cl * math.cos(lon) - x0
-    dy = (n + alt_m) * cl * math.sin(lon) - y0
-    dz = (n * (1.0 - _E2) + alt_m) * sl - z0
+    lat, lon = radians(lat_deg), radians(lon_deg)
+    sl, cl = sin(lat), cos(lat)
+    n = WGS84_A_M / sqrt(1.0 - _E2 * sl * sl)
+    r = n + alt_m
+    dx = r * cl * cos(lon) - x0
+    dy = r * cl * sin(lon) - y0
+    dz = (n * _ONE_M_E2 + alt_m) * sl - z0
     t = clon * dx + slon * dy
     north = -slat * t + clat * dz
     east = -slon * dx + clon * dy
@@ -385,22 +397,21 @@ def ned_to_geodetic(north: float, east: float, down: float,
     y = y0 + slon * t + clon * east
     z = z0 + clat * north - slat * down
     # Heikkinen's closed-form ECEF -> geodetic (no iteration).
-    a2, b2 = WGS84_A_M * WGS84_A_M, _B_M * _B_M
-    p = math.hypot(x, y)
-    f = 54.0 * b2 * z * z
-    g = p * p + (1.0 - _E2) * z * z - _E2 * (a2 - b2)
-    c = _E2 * _E2 * f * p * p / (g * g * g)
-    s = math.cbrt(1.0 + c + math.sqrt(c * c + 2.0 * c))
+    p = hypot(x, y)
+    f = 54.0 * _B2 * z * z
+    g = p * p + _ONE_M_E2 * z * z - _E2_A2_M_B2
+    c = _E4 * f * p * p / (g * g * g)
+    s = cbrt(1.0 + c + sqrt(c * c + 2.0 * c))
     k = s + 1.0 + 1.0 / s
     pp = f / (3.0 * k * k * g * g)
-    q = math.sqrt(1.0 + 2.0 * _E2 * _E2 * pp)
+    q = sqrt(1.0 + _TWO_E4 * pp)
     r0 = (-(pp * _E2 * p) / (1.0 + q)
-          + math.sqrt(max(0.0, 0.5 * a2 * (1.0 + 1.0 / q)
-                          - pp * (1.0 - _E2) * z * z / (q * (1.0 + q)) - 0.5 * pp * p * p)))
-    u = math.hypot(p - _E2 * r0, z)
-    v = math.sqrt((p - _E2 * r0) ** 2 + (1.0 - _E2) * z * z)
-    zv = b2 * z / (WGS84_A_M * v)
-    alt = u * (1.0 - b2 / (WGS84_A_M * v))
-    lat = math.atan2(z + _EP2 * zv, p)
-    lon = math.atan2(y, x)
-    return (math.degrees(lat), math.degrees(lon), alt)
+          + sqrt(max(0.0, _HALF_A2 * (1.0 + 1.0 / q)
+                     - pp * _ONE_M_E2 * z * z / (q * (1.0 + q)) - 0.5 * pp * p * p)))
+    u = hypot(p - _E2 * r0, z)
+    v = sqrt((p - _E2 * r0) ** 2 + _ONE_M_E2 * z * z)
+    zv = _B2 * z / (WGS84_A_M * v)
+    alt = u * (1.0 - _B2 / (WGS84_A_M * v))
+    lat = atan2(z + _EP2 * zv, p)
+    lon = atan2(y, x)
+    return (degrees(lat), degrees(lon), alt)
