@@ -138,13 +138,26 @@ def pack_message(msg, mav) -> bytes:
     return packer.codec.frame(mav.srcSystem, mav.srcComponent, packer.payload(msg), mav.seq)
 
 
+def _checked_class(data: bytes):
+    """The message class of ``data`` if it is exactly one unsigned MAVLink 2 frame of a known
+    message with a correct CRC, else None."""
+    n = len(data)
+    if n < 12 or data[0] != 0xFD or data[2] != 0 or n != data[1] + 12:
+        return None
+    cls = mavlink.mavlink_map.get(data[7] | (data[8] << 8) | (data[9] << 16))
+    if cls is None:
+        return None
+    plen = data[1]
+    crc = data[10 + plen] | (data[11 + plen] << 8)
+    return cls if _crc(data[1:10 + plen] + bytes((cls.crc_extra,))) == crc else None
+
+
 class _Decoder:
     """Builds a message object from its unpacked wire tuple, as ``MAVLink.decode`` does."""
 
     def __init__(self, cls):
         self.cls = cls
         self.body = cls.unpacker
-        self.crc_extra = bytes((cls.crc_extra,))
         starts = [sum(cls.lengths[:k]) for k in range(len(cls.lengths))]
         zeros = cls.unpacker.unpack(bytes(cls.unpacker.size))
         self.fields = []
@@ -182,20 +195,15 @@ def decode_frame(data: bytes):
     it is). Field values, header, payload, CRC and frame bytes are those pymavlink's decoder
     gives (tested on every common message), in about 2.5 us instead of 7.
     """
-    n = len(data)
-    if n < 12 or data[0] != 0xFD or data[2] != 0 or n != data[1] + 12:
+    cls = _checked_class(data)
+    if cls is None:
         return None
-    msgid = data[7] | (data[8] << 8) | (data[9] << 16)
+    msgid = cls.id
     decoder = _DECODERS.get(msgid)
     if decoder is None:
-        cls = mavlink.mavlink_map.get(msgid)
-        if cls is None:
-            return None
         decoder = _DECODERS[msgid] = _Decoder(cls)
     plen = data[1]
     crc = data[10 + plen] | (data[11 + plen] << 8)
-    if _crc(data[1:10 + plen] + decoder.crc_extra) != crc:
-        return None
     size = decoder.body.size
     payload = data[10:10 + plen]
     if plen < size:
@@ -231,15 +239,8 @@ def is_one_frame(data: bytes) -> bool:
     without reading it: the simulator's ground truth. False says nothing more: ask
     :func:`parse_datagram`.
     """
-    n = len(data)
-    if n < 12 or data[0] != 0xFD or data[2] != 0:
-        return False
-    plen = data[1]
-    cls = mavlink.mavlink_map.get(data[7] | (data[8] << 8) | (data[9] << 16))
-    if n != plen + 12 or cls is None or plen > cls.unpacker.size:
-        return False
-    crc = _crc(data[1:10 + plen] + bytes((cls.crc_extra,)))
-    return crc == data[10 + plen] | (data[11 + plen] << 8)
+    cls = _checked_class(data)
+    return cls is not None and data[1] <= cls.unpacker.size
 
 
 def parse_datagram(data: bytes) -> list:
