@@ -11,11 +11,11 @@
 
 Timing (docs/design.md, "Scripted flights do not depend on the ground station's timing"): the
 reference starts 0.5 s of simulation time after the exact arming instant, which the simulator's
-truth stream gives; setpoints are computed on a fixed grid of reference time and sent up to 0.2 s
-of simulation time ahead, stamped with the time they are meant for, and the autopilot holds each
-one until then. Mission mode is selected before arming. So a flight is the same at any
-simulation speed and however late this program runs; a keep-alive goes out at least every 0.1 s
-of wall time.
+truth stream gives; setpoints are computed on a fixed grid of reference time and sent up to 0.5 s
+of simulation time ahead (``LOOKAHEAD_S``), stamped with the time they are meant for, and the
+autopilot holds each one until then. Mission mode is selected before arming. So a flight is the
+same at any simulation speed and however late this program runs; a keep-alive goes out at least
+every 0.1 s of wall time.
 """
 from __future__ import annotations
 

@@ -111,8 +111,9 @@ class GcsLink:
         directly (``decode_frame``: the same message object, without pymavlink's byte-by-byte
         framing and generic field loops; 3 us instead of 13, and a fast SITL sends a few thousand
         a second). Anything else (several frames, garbage, a bad CRC, a parser holding bytes from
-        before) goes through the parser as before; streams (TCP, serial) always do. Every time this program spends here is taken from the lockstep pair
-        on a 2-core machine (docs/performance.md).
+        before) goes through the parser as before; streams (TCP, serial) always do. Every
+        microsecond this program spends here is taken from the lockstep pair on a 2-core machine
+        (docs/performance.md).
         """
         if self._pending:
             return self._pending.popleft()

@@ -125,9 +125,7 @@ class HilBridge:
     def _send_truth(self, time_usec: int, dist, with_sim_state: bool) -> None:
         s = self.plant.state
         data = truth_array(s, dist, self.scenario_time()) + [0.0] * 37
-        mav = self.mav
-        self._send(pack_message(mav.debug_float_array_encode(time_usec, b"TRUTH", 1, data), mav))
-        self.mav.seq = (self.mav.seq + 1) & 0xFF
+        self._send_message(self.mav.debug_float_array_encode(time_usec, b"TRUTH", 1, data))
         if not with_sim_state:
             return
         roll, pitch, yaw = frames.euler_enu_flu_to_ned_frd(s[6], s[7], s[8])
@@ -138,6 +136,10 @@ class HilBridge:
         msg = self.mav.sim_state_encode(q[0], q[1], q[2], q[3], roll, pitch, yaw, 0.0, 0.0, 0.0,
                                         s[9], -s[10], -s[11], lat, lon, alt, 0.0, 0.0, vn, ve, vd,
                                         int(round(lat * 1e7)), int(round(lon * 1e7)))
+        self._send_message(msg)
+
+    def _send_message(self, msg) -> None:
+        """Pack ``msg`` with our identity and the next sequence number, and send it."""
         self._send(pack_message(msg, self.mav))
         self.mav.seq = (self.mav.seq + 1) & 0xFF
 
