@@ -209,3 +209,16 @@ def test_telemetry_leaves_one_message_a_step_sampled_when_due_and_all_between_st
     assert {sample_ms(m) for m in late} <= {2000, 1990, None}   # None: untimed (SYS_STATUS ...)
     router.poll(2_000_000, 0.0)
     assert [m for m in wire.take() if m.get_type() != "HEARTBEAT"] == []
+
+
+def test_an_answer_leaves_after_the_telemetry_sampled_before_it(setup):
+    wire, vehicle, router = setup
+    vehicle.armed = True
+    for t in range(0, 2_001_000, 1000):
+        poll_at(router, vehicle, t)                 # 2 s: twelve streams due, one sent
+    wire.take()
+    router.handle(wire.from_gcs(read_param()), 2_000_000, 0.0)
+    sent = [m.get_type() for m in wire.take() if m.get_type() != "HEARTBEAT"]
+    assert sent[-1] == "PARAM_VALUE" and len(sent) >= 10     # the queued samples went first
+    poll_at(router, vehicle, 2_001_000)
+    assert [m for m in wire.take() if sample_ms(m) == 2000] == []   # nothing older trails it

@@ -34,7 +34,8 @@ __all__ = ["Router"]
 # Telemetry leaves at most this many messages a control step, the rest in the next steps: the
 # streams fall due together (every 20 ms four of them), and packing and sending four messages to
 # two links in one step would delay the next HIL state. The messages keep the time they were
-# sampled at; a backlog beyond OUTBOX_FLUSH_AT (streams asked for at kHz rates) goes out at once.
+# sampled at; a backlog beyond OUTBOX_FLUSH_AT (streams asked for at kHz rates) goes out at once,
+# and so does any backlog ahead of a service's answer (Router._send_in_order), to keep the order.
 OUTBOX_PER_STEP = 1
 OUTBOX_FLUSH_AT = 16
 
@@ -81,17 +82,19 @@ class Router:
         self._vehicle = vehicle
         self._was_armed = False
         self._last_poll_us = -1
-        self.statustext = StatusText(send)
-        self.heartbeat = Heartbeat(vehicle, send)
-        self.params = ParamService(params, send, self.statustext)
-        self.mission = MissionProtocol(vehicle, send, self.statustext)
+        self._send = send
+        self._outbox = deque()
+        ordered = self._send_in_order
+        self.statustext = StatusText(ordered)
+        self.heartbeat = Heartbeat(vehicle, ordered)
+        self.params = ParamService(params, ordered, self.statustext)
+        self.mission = MissionProtocol(vehicle, ordered, self.statustext)
         builders = MessageBuilders(vehicle, _package_version(), uid).builders()
         builders[mavlink.MAVLINK_MSG_ID_MISSION_CURRENT] = (
             lambda now_sim_us: self.mission.mission_current_message())
-        self._send = send
-        self._outbox = deque()
         self.telemetry = Telemetry(self._outbox.append, builders)
-        self.commands = CommandService(vehicle, send, self.statustext, self.telemetry, self.mission)
+        self.commands = CommandService(vehicle, ordered, self.statustext, self.telemetry,
+                                       self.mission)
         self.offboard = OffboardService(vehicle, self.statustext)
         components = frozenset({0, compid})
         mission_components = components | {mavlink.MAV_COMP_ID_MISSIONPLANNER}
@@ -120,6 +123,18 @@ class Router:
         if msg.target_system not in (0, self.sysid) or msg.target_component not in components:
             return
         handler(msg, now_sim_us, now_wall_s)
+
+    def _send_in_order(self, msg: mavlink.MAVLink_message) -> None:
+        """Send a service's message now, after any telemetry still queued.
+
+        Pacing delays telemetry but never reorders what leaves: a ground station that sees a
+        PARAM_VALUE echo (or a COMMAND_ACK, a STATUSTEXT) has already seen every stream sample
+        taken before it.
+        """
+        outbox = self._outbox
+        while outbox:
+            self._send(outbox.popleft())
+        self._send(msg)
 
     def poll(self, now_sim_us: int, now_wall_s: float) -> None:
         """Periodic work, once per control step: heartbeat, telemetry, param stream, timeouts."""
