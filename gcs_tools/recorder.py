@@ -17,6 +17,8 @@ Layout (also in ``docs/logs.md``):
   sender's values before the wire rounded floats to float32 (``_raw`` has those);
 * NaN and infinities are written as ``null`` (JSON has no NaN; Foxglove parses
   strict JSON); the exact value is still in ``_raw``;
+* the mcap library's file layout (``gcs_tools.mcap_writer``, which writes the same bytes as
+  its ``Writer`` at a quarter of the cost a message);
 * zstd-compressed chunks of at most ``chunk_size`` bytes, flushed by a background
   thread every ``flush_interval_s`` of wall time, so a killed recorder loses at most
   that much (the file is then read with a streaming reader up to the cut), and a
@@ -29,7 +31,6 @@ from __future__ import annotations
 import atexit
 import base64
 import json
-import math
 import os
 import signal
 import sys
@@ -37,10 +38,10 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from operator import attrgetter
 from typing import Any
 
-from mcap.writer import CompressionType, Writer
+from gcs_tools.json_text import text_builder
+from gcs_tools.mcap_writer import ChunkedWriter
 
 __all__ = [
     "TOPIC_PREFIX",
@@ -62,8 +63,6 @@ _FLOAT_TYPES = frozenset({"float", "double"})  # every other non-char MAVLink ty
 # Time fields in order of preference, with their factor to nanoseconds.
 _TIME_FIELDS = (("time_usec", 1_000), ("time_boot_ms", 1_000_000))
 _SIGNAL_LOCK_WAIT_S = 0.2
-# One encoder for every message: json.dumps with options builds a new one per call.
-_to_json = json.JSONEncoder(separators=(",", ":")).encode
 
 
 class RecorderClosedError(RuntimeError):
@@ -142,21 +141,12 @@ def message_schema(msg_class: type) -> dict:
     }
 
 
-def _finite_or_none(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, list):
-        return [_finite_or_none(v) for v in value]
-    return value
-
-
 @dataclass
 class _Channel:
     """What recording one (message type, link) needs, computed once."""
 
     channel_id: int
-    names: tuple[str, ...]
-    values: Callable[[Any], tuple]
+    text: Callable[[Any, bytes, str], str]
     time_field: str | None
     time_factor_ns: int
 
@@ -192,7 +182,7 @@ class Recorder:
     ) -> None:
         self.path = os.fspath(path)
         self._file = open(self.path, "wb")
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=CompressionType.ZSTD)
+        self._writer = ChunkedWriter(self._file, chunk_size=chunk_size)   # zstd chunks
         self._writer.start(library=_LIBRARY)
         if metadata:
             self._writer.add_metadata("flight", {str(k): str(v) for k, v in metadata.items()})
@@ -255,13 +245,7 @@ class Recorder:
             raise ValueError(
                 f"{msg.get_type()} has no MAVLink frame: pack it (mav.send does) before recording"
             )
-        fields = dict(zip(channel.names, channel.values(msg)))
-        fields["_raw"] = base64.b64encode(raw).decode("ascii")
-        text = _to_json(fields)
-        # Cheap test first: only messages that print a non-finite float (or a string
-        # that happens to contain the word) pay for the exact replacement.
-        if "NaN" in text or "Infinity" in text:
-            text = _to_json({k: _finite_or_none(v) for k, v in fields.items()})
+        text = channel.text(msg, raw, base64.b64encode(raw).decode("ascii"))
         self._write(channel.channel_id, log_time_ns, text.encode())
 
     def _write(self, channel_id: int, log_time_ns: int, data: bytes) -> None:
@@ -293,11 +277,9 @@ class Recorder:
                 schema_id,
                 {"link": link, "msgid": str(msg_class.id)},
             )
-        names = tuple(msg_class.fieldnames)
-        getter = attrgetter(*names)
-        values = getter if len(names) > 1 else (lambda m: (getter(m),))
+        names = msg_class.fieldnames
         time_field, factor = next(((f, k) for f, k in _TIME_FIELDS if f in names), (None, 0))
-        channel = _Channel(channel_id, names, values, time_field, factor)
+        channel = _Channel(channel_id, text_builder(msg_class), time_field, factor)
         self._channels[(msg_class, link)] = channel
         return channel
 

@@ -1,0 +1,118 @@
+"""The recorder's compiled JSON text equals the generic json path's, on every common message."""
+
+import base64
+import json
+import math
+import random
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+
+from autopilot.hil_codec import decode_frame
+from gcs_tools.json_text import _compile, _Fallback, generic_json_text, text_builder
+
+_INT_RANGES = {"uint8_t": (0, 255), "int8_t": (-128, 127), "uint16_t": (0, 65535),
+               "int16_t": (-32768, 32767), "uint32_t": (0, 2**32 - 1),
+               "int32_t": (-2**31, 2**31 - 1), "uint64_t": (0, 2**64 - 1),
+               "int64_t": (-2**63, 2**63 - 1)}
+_ODD_FLOATS = [math.nan, math.inf, -math.inf, -0.0, 1e-50, -1e-50, 5e-324, 3.4e38, 1.1754943508222875e-38]
+
+
+def _value(rng, ftype, length, odd):
+    def one():
+        if rng.random() < 0.4:
+            return 0.0 if ftype in ("float", "double") else 0
+        if ftype in ("float", "double"):
+            if odd and rng.random() < 0.2:
+                return rng.choice(_ODD_FLOATS)
+            return rng.choice([rng.uniform(-1e3, 1e3), rng.uniform(-1e-6, 1e-6), 1.0])
+        return rng.randint(*_INT_RANGES[ftype])
+    if ftype == "char":
+        n = rng.randint(0, max(1, length))
+        return bytes(rng.randint(32, 126) for _ in range(n))   # the attribute is its str
+    if length:
+        tail = rng.randint(0, length)        # a zero tail of any length, as telemetry has
+        return [one() for _ in range(length - tail)] + [0 if "int" in ftype else 0.0] * tail
+    return one()
+
+
+def _reference(msg, frame):
+    names = tuple(type(msg).fieldnames)
+    return generic_json_text(names, tuple(getattr(msg, n) for n in names),
+                             base64.b64encode(frame).decode("ascii"))
+
+
+def _ours(msg, frame):
+    return text_builder(type(msg))(msg, frame, base64.b64encode(frame).decode("ascii"))
+
+
+@pytest.mark.parametrize("odd", [False, True], ids=["finite", "odd floats"])
+def test_same_text_as_json_for_every_common_message_parsed_and_built(odd):
+    rng = random.Random(31 + odd)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    compiled_hits = checked = 0
+    for cls in mavlink.mavlink_map.values():
+        lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
+        compiled = _compile(cls)
+        for _ in range(12):
+            args = [_value(rng, t, lengths[f], odd) for f, t in zip(cls.fieldnames, cls.fieldtypes)]
+            built = cls(*args)
+            frame = bytes(built.pack(mav))
+            parsed = decode_frame(frame)
+            for msg in (built, parsed):
+                assert _ours(msg, frame) == _reference(msg, frame), cls.msgname
+                checked += 1
+                try:
+                    compiled(msg, frame[1])
+                except (_Fallback, TypeError):
+                    continue
+                compiled_hits += 1
+    assert checked > 2 * 12 * 200
+    if not odd:
+        assert compiled_hits == checked                  # the compiled code made every text
+    else:
+        assert 0.3 * checked < compiled_hits < checked   # non-finite values went the generic way
+
+
+def test_zero_tails_are_read_from_the_wire_but_checked_against_the_values():
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    data = [0.25, -1.5, 3.0] + [0.0] * 55
+    msg = mavlink.MAVLink_debug_float_array_message(123456, b"DIST_EST", 2, data)
+    frame = bytes(msg.pack(mav))
+    assert frame[1] == 20 + 3 * 4                       # the wire dropped the 55 zeros
+    text = _ours(decode_frame(frame), frame)
+    assert json.loads(text)["data"] == data and text == _reference(decode_frame(frame), frame)
+    # A locally built message whose tail packs to zero bytes but is not zero: 1e-50 is 0 as a
+    # float32, and the recorder keeps the sender's value, as the json path does.
+    tiny = mavlink.MAVLink_debug_float_array_message(1, b"X", 1, [1.0] + [0.0] * 56 + [1e-50])
+    frame = bytes(tiny.pack(mav))
+    assert frame[1] == 20 + 4
+    assert json.loads(_ours(tiny, frame))["data"][-1] == 1e-50
+    assert _ours(tiny, frame) == _reference(tiny, frame)
+    # All zero, and negative zero, which is not zero on the wire.
+    for arr in ([0.0] * 58, [-0.0] * 58, [0.0] * 57 + [-0.0]):
+        m = mavlink.MAVLink_debug_float_array_message(1, b"Z", 1, arr)
+        frame = bytes(m.pack(mav))
+        assert _ours(m, frame) == _reference(m, frame) == _ours(decode_frame(frame), frame)
+
+
+def test_non_finite_floats_become_null_and_odd_types_go_the_generic_way():
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    att = mavlink.MAVLink_attitude_target_message(5, 7, [1.0, math.nan, 0.0, 0.0],
+                                                  math.inf, -math.inf, 0.0, 0.5)
+    frame = bytes(att.pack(mav))
+    fields = json.loads(_ours(att, frame))
+    assert fields["q"] == [1.0, None, 0.0, 0.0] and fields["body_roll_rate"] is None
+    assert fields["body_pitch_rate"] is None and fields["thrust"] == 0.5
+    assert _ours(att, frame) == _reference(att, frame)
+    assert _ours(att, frame).startswith(_compile(type(att))(att, frame[1]))   # no fallback
+    # An int in a float field (what a caller may pass; the wire has the float): json's "0".
+    ints = mavlink.MAVLink_attitude_message(1, 0, 1, 2, 0.0, 0.0, 0.0)
+    frame = bytes(ints.pack(mav))
+    assert _ours(ints, frame) == _reference(ints, frame)
+    assert '"roll":0,"pitch":1' in _ours(ints, frame)
+    # A key that contains "nan" (GENERATOR_STATUS.time_until_maintenance) still compiles.
+    gen = mavlink.MAVLink_generator_status_message(1, 2, 3.0, 4.0, 5.0, 6.0, 7, 8.0, 9, 10, 11)
+    frame = bytes(gen.pack(mav))
+    assert _ours(gen, frame).startswith(_compile(type(gen))(gen, frame[1]))   # no fallback
+    assert _ours(gen, frame) == _reference(gen, frame)
