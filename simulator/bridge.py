@@ -233,6 +233,7 @@ class HilBridge:
             # The rest of this step overlaps the autopilot's computation of its answer.
             ts = self.scenario_time()
             dist = self.disturbance(ts) if ts >= 0.0 else zero
+            plant.prepare(dist)
             # Truth on the scenario clock's grid once armed, so two runs sample the same instants.
             phase = k - (self.armed_k or 0)
             if phase % TRUTH_EVERY == 0:

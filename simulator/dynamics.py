@@ -27,10 +27,11 @@ class Derivative:
         v = vehicle
         self.v = vehicle
         self.arm = vehicle.l / math.sqrt(2.0)
+        self.k_rot = 1.0 / v.t_rot        # eq. (7): dOmega/dt = (Omega_d - Omega) k_rot
         # Everything the call needs, computed once and unpacked into locals per call (RK4 calls
         # it four times a step); each is the sub-expression the equations below had in its place.
         self._constants = (v.k_f, self.arm, v.kappa, v.m, v.m * v.g, v.ix, v.iy, v.iz, v.j,
-                           v.iy - v.iz, v.iz - v.ix, v.ix - v.iy, 1.0 / v.t_rot)
+                           v.iy - v.iz, v.iz - v.ix, v.ix - v.iy, self.k_rot)
 
     def __call__(self, s, cmd, dist):
         """Return the 16 state derivatives.

@@ -46,7 +46,10 @@ class Plant:
         self.dt = dt
         # The bound method, not the instance: CPython runs a call of a bound method inline, but
         # a call of an instance (through __call__) in a fresh interpreter frame, 4 times a step.
-        self._f = Derivative(vehicle).__call__
+        derivative = Derivative(vehicle)
+        self._f = derivative.__call__
+        self._k_rot = derivative.k_rot
+        self._prepared = None
         self.reset()
 
     def reset(self, pos_enu=(0.0, 0.0, 0.0), yaw: float = 0.0, rates=(0.0, 0.0, 0.0),
@@ -56,6 +59,7 @@ class Plant:
         self.state = [*map(float, pos_enu), 0.0, 0.0, 0.0, 0.0, 0.0, float(yaw),
                       *map(float, rates), *map(float, omega)]
         self.touchdown_speed_m_s = 0.0
+        self._prepared = None
 
     def __getattr__(self, name):
         try:
@@ -67,6 +71,19 @@ class Plant:
     def omega(self) -> list[float]:
         """Rotor speeds, rad/s."""
         return self.state[12:16]
+
+    def prepare(self, dist) -> None:
+        """Compute what the next :meth:`step` with ``dist`` needs before the command is known.
+
+        RK4's first stage is the derivative at the current state: its rigid-body part (eqs 1 to
+        3) depends on the rotor speeds, not on their command, which only enters the rotor lag
+        (eq. 7). The simulator calls this while the autopilot computes the command, so the
+        step that follows the answer has a quarter less to do; the result is the same to the
+        bit (the test checks it).
+        """
+        s = self.state
+        # With the command equal to the speeds, the rotor rows are zero and the rest is exact.
+        self._prepared = (s, dist, self._f(s, s[12:16], dist)[:12])
 
     def step(self, omega_cmd, dist=(0.0, 0.0, 0.0, 0.0)) -> None:
         """Advance one step with commanded rotor speeds (rad/s) and disturbances held constant.
@@ -85,7 +102,13 @@ class Plant:
         f, h = self._f, self.dt
         hh = 0.5 * h
         s = self.state
-        k1 = f(s, cmd, dist)
+        prepared, self._prepared = self._prepared, None
+        if prepared is not None and prepared[0] is s and prepared[1] is dist:
+            k = self._k_rot        # eq. (7)'s rows, as Derivative writes them
+            k1 = prepared[2] + ((cmd[0] - s[12]) * k, (cmd[1] - s[13]) * k,
+                                (cmd[2] - s[14]) * k, (cmd[3] - s[15]) * k)
+        else:
+            k1 = f(s, cmd, dist)
         k2 = f(_along(s, hh, k1), cmd, dist)
         k3 = f(_along(s, hh, k2), cmd, dist)
         k4 = f(_along(s, h, k3), cmd, dist)

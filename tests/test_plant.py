@@ -83,3 +83,31 @@ def test_ground_stops_descent(vehicle):
         plant.step((0.0,) * 4)
     assert plant.z == 0.0 and plant.vz == 0.0
     assert plant.touchdown_speed_m_s == pytest.approx(math.sqrt(2 * vehicle.g * 0.5), rel=0.02)
+
+
+def test_prepared_first_stage_gives_the_same_state_to_the_bit(vehicle):
+    """prepare(dist) before the command is known (as the simulator does while the autopilot
+    computes) changes nothing: random commands and disturbances, touchdowns included."""
+    import random
+
+    rng = random.Random(5)
+    a, b = Plant(vehicle), Plant(vehicle)
+    h = hover_speed(vehicle)
+    for plant in (a, b):
+        plant.reset(pos_enu=(0.0, 0.0, 0.05), omega=(h,) * 4)
+    contacts = 0
+    for k in range(4000):
+        cmd = tuple(h * rng.uniform(0.6, 1.3) for _ in range(4))
+        dist = (rng.gauss(0, 1e-3), rng.gauss(0, 1e-3), rng.gauss(0, 1e-3), rng.gauss(0, 0.01))
+        b.prepare(dist)
+        a.step(cmd, dist)
+        b.step(cmd, dist)
+        assert a.state == b.state and all(
+            math.copysign(1, x) == math.copysign(1, y) for x, y in zip(a.state, b.state))
+        contacts += a.state[2] == 0.0
+    assert contacts > 10                     # the ground contact branch ran too
+    # A preparation for another disturbance, or a state changed since, is not used.
+    b.prepare((1.0, 0.0, 0.0, 0.0))
+    a.step((h,) * 4, (0.0,) * 4)
+    b.step((h,) * 4, (0.0,) * 4)
+    assert a.state == b.state
