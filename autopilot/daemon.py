@@ -161,6 +161,7 @@ class Daemon:
         answer = hil.encode(t_us, omega, vehicle.armed)
         self.hil_sock.sendto(answer, self.sim_addr)
         # Everything below runs while the simulator integrates the next step.
+        vehicle.finish_step()
         self.now_sim_us = t_us
         self.steps += 1
         if self.recorder is not None:

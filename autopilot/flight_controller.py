@@ -192,6 +192,7 @@ class FlightController:
             self._observer, self._pending = self._pending, None
         self._observer.reset()
         self._rotors.reset(omega_rad_s)
+        self._unadvanced = None
         self._fade = ZERO3
         self._fresh = True
         self._psi_prev = self._psi_unwrapped = 0.0
@@ -210,8 +211,26 @@ class FlightController:
         self._check_name(name)
         self.params.set("DOB_OBSERVER", list(REGISTRY).index(name))
 
+    def finish_step(self) -> None:
+        """Do now what the last :meth:`step` left for later: the rotor model's advance over the
+        step (eq. 7's mean torque) and the observer's state transition, which only the next
+        step needs. The autopilot calls this once its answer has gone, so the work overlaps the
+        simulator's; otherwise the next step does it first. Either way the numbers are the same.
+        """
+        omega = self._unadvanced
+        if omega is None:
+            return
+        self._unadvanced = None
+        rotors = self._rotors
+        rotors.advance(omega)
+        self._observer.advance(rotors.torque)
+
     def step(self, state: MeasuredState, sp: Setpoint) -> list[float]:
-        """One control step: rotor-speed commands (rad/s) within [Omega_min, Omega_max]."""
+        """One control step: rotor-speed commands (rad/s) within [Omega_min, Omega_max].
+
+        Part of its work is left to :meth:`finish_step` (or to the next step)."""
+        if self._unadvanced is not None:
+            self.finish_step()
         # Both are NamedTuples: unpacking them whole is cheaper than reading their fields.
         _, pos, vel, (phi, theta, psi), (p, q, r) = state
         (mode, pos_d, vel_d, acc_d, yaw_d, yaw_rate_d, euler_d, euler_rate_d, euler_acc_d,
@@ -273,7 +292,7 @@ class FlightController:
                                  u_nom[2] - d_hat[2] + fade_psi)
         decay = self._bump_decay
         self._fade = (fade_phi * decay, fade_theta * decay, fade_psi * decay)
-        rotors.advance(omega)
+        self._unadvanced = omega         # rotors.advance(omega): in finish_step
         self.dist_estimate = d_hat
         self.attitude_target = target
         self.thrust_n = allocator.thrust_n

@@ -189,6 +189,10 @@ class SimVehicle:
         self.omega_cmd = self.fc.step(meas, sp)
         return self.omega_cmd
 
+    def finish_step(self) -> None:
+        """What the last step left for after the answer (``FlightController.finish_step``)."""
+        self.fc.finish_step()
+
     def _current_task(self, t, meas, wall_now):
         if self.main_mode == MainMode.OFFBOARD:
             if not self._offboard_fresh():

@@ -186,3 +186,48 @@ def test_attitude_to_position_mode_is_smooth(vehicle, config):
     run = fly(setpoint, 1.5, controller=ctrl)
     steps = np.abs(np.diff(run.omega_cmd, axis=0)).max(axis=1)
     assert steps[990:1010].max() < 0.5
+
+
+def test_finishing_a_step_after_the_answer_changes_nothing(vehicle, config):
+    """finish_step() right after each step (the autopilot calls it once its answer has gone,
+    and the observers then advance their state ahead) gives the commands of a controller whose
+    observers do all their work in the step, to the bit:
+    every observer, switches and parameter changes between steps, position and attitude
+    setpoints, a reset in flight."""
+    class Undeferred(FlightController):
+        """The observers' update does all its work itself, as before finish_step existed."""
+
+        def finish_step(self):
+            if self._unadvanced is not None:
+                self._rotors.advance(self._unadvanced)
+                self._unadvanced = None
+
+    eager = _controller(vehicle, config, "cdobc")
+    lazy = Undeferred(vehicle, config, observer="cdobc")
+    lazy.reset((hover_speed(vehicle),) * 4)
+    plant = Plant(vehicle)
+    plant.reset(pos_enu=(0.0, 0.0, 1.0), omega=(hover_speed(vehicle),) * 4)
+    events = {700: ("DOB_OBSERVER", "eidbc"), 1400: ("EID_TE", 80.0),
+              2100: ("DOB_OBSERVER", "udebc"), 2800: ("DOB_OBSERVER", "none"),
+              3500: ("DOB_OBSERVER", "tddobc"), 4200: ("DOB_OBSERVER", "oebdobc"),
+              4900: "reset", 5600: ("DOB_OBSERVER", "cdobc"), 6300: ("CDOB_KP", 0.25)}
+    for k in range(7000):
+        event = events.get(k)
+        for ctrl in (lazy, eager):
+            if event == "reset":
+                ctrl.reset(plant.omega)
+            elif event is not None and event[0] == "DOB_OBSERVER":
+                ctrl.set_observer(event[1])
+            elif event is not None:
+                ctrl.params.set(*event)
+        s = plant.state
+        meas = MeasuredState(k * 0.001, tuple(s[0:3]), tuple(s[3:6]), tuple(s[6:9]),
+                             tuple(s[9:12]))
+        sp = hover_setpoint(1.0 + 0.2 * (k > 1000)) if k % 3000 < 1500 else _wobble(k * 0.001)
+        cmd = lazy.step(meas, sp)
+        assert eager.step(meas, sp) == cmd, k
+        assert lazy.dist_estimate == eager.dist_estimate, k
+        eager.finish_step()
+        plant.step(cmd, (2e-4 * math.sin(k * 0.003), -1e-4, 5e-5, 0.0))
+    assert eager.observer_name == lazy.observer_name == "cdobc"
+    assert abs(eager.dist_estimate[0]) > 1e-5          # it flew, estimating

@@ -127,6 +127,12 @@ class Observer:
         """Advance one step and return ``d_hat`` (N m) for (phi, theta, psi)."""
         return ZERO3
 
+    def advance(self, u_applied) -> None:
+        """Optionally do ahead of time the part of the next :meth:`update` that needs only the
+        last step's signals and ``u_applied`` (the torque the next update will get): the
+        autopilot calls it after its answer has gone. The next update's result must not change;
+        by default there is nothing to do."""
+
     def nominal_torque(self, sig: AttitudeSignals, u_bs) -> tuple[float, float, float]:
         """The attitude law the estimate corrects: backstepping's ``u_bs`` unless overridden."""
         return u_bs

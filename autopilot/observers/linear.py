@@ -48,6 +48,7 @@ class LinearObserver(Observer):
             systems.append(system)
         self._systems = tuple(systems)
         self._prev = None
+        self._advanced = None     # (u_applied, states before) once advance() has run
 
     def design(self, params, axis: str, inertia: float):
         """Continuous design ``(A, B, C, D)`` of one axis, inputs ordered as :data:`INPUTS`.
@@ -65,6 +66,7 @@ class LinearObserver(Observer):
     def reset(self) -> None:
         """Forget the state; the next :meth:`update` starts from a zero estimate."""
         self._prev = None
+        self._advanced = None
 
     def start_from(self, sig: AttitudeSignals, estimate) -> tuple[float, float, float]:
         """Steady state of each axis for the current motion and ``u = -estimate``.
@@ -77,18 +79,42 @@ class LinearObserver(Observer):
         for system, y, y_dot, d in zip(self._systems, sig.y, sig.y_dot, estimate):
             system.settle((y, y_dot, -d), drift=(y_dot * dt, 0.0, 0.0), target=d)
         self._prev = (sig.y, sig.y_dot)
+        self._advanced = None
         return tuple(estimate)
+
+    def advance(self, u_applied) -> None:
+        """Advance the state over the step just ended, ahead of the next :meth:`update`.
+
+        The state transition over [k-1, k] needs only the measurement of k-1 and the torque of
+        [k-1, k] (see the module's Timing), so it can run while the simulator integrates; the
+        next update then only forms the output. Same arithmetic, same result to the bit.
+        """
+        prev = self._prev
+        if prev is None or self._advanced is not None:
+            return
+        systems = self._systems
+        self._advanced = (u_applied, tuple(system.x for system in systems))
+        for system, y0, yd0, u in zip(systems, prev[0], prev[1], u_applied):
+            system.x = system.next_state(system.x, y0, yd0, u)
 
     def update(self, sig: AttitudeSignals) -> tuple[float, float, float]:
         """Advance over the last step and return ``d_hat`` (N m) for (phi, theta, psi)."""
         prev = self._prev
         if prev is None:
             return self.start_from(sig, ZERO3)
+        advanced, self._advanced = self._advanced, None
         out = []
-        for system, y0, yd0, u, y1, yd1 in zip(self._systems, prev[0], prev[1], sig.u_applied,
-                                               sig.y, sig.y_dot):
-            # DiscreteStateSpace.advance and .output, without building the input tuples.
-            x = system.x = system.next_state(system.x, y0, yd0, u)
-            out.append(system.outputs(x, y1, yd1, 0.0)[0])
+        if advanced is not None and advanced[0] is sig.u_applied:
+            for system, y1, yd1 in zip(self._systems, sig.y, sig.y_dot):
+                out.append(system.outputs(system.x, y1, yd1, 0.0)[0])
+        else:
+            if advanced is not None:      # advanced with another torque: undo, as if it had not
+                for system, x in zip(self._systems, advanced[1]):
+                    system.x = x
+            for system, y0, yd0, u, y1, yd1 in zip(self._systems, prev[0], prev[1],
+                                                   sig.u_applied, sig.y, sig.y_dot):
+                # DiscreteStateSpace.advance and .output, without building the input tuples.
+                x = system.x = system.next_state(system.x, y0, yd0, u)
+                out.append(system.outputs(x, y1, yd1, 0.0)[0])
         self._prev = (sig.y, sig.y_dot)
         return out[0], out[1], out[2]
