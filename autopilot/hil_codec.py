@@ -27,8 +27,8 @@ except ImportError:   # pragma: no cover - fastcrc comes with pymavlink; keep a 
     def _crc(data: bytes) -> int:
         return x25crc_slow(data).crc
 
-__all__ = ["FastFrame", "STATE", "ACTUATORS", "clamp_unit", "decode_frame", "is_one_frame",
-           "pack_message", "parse_datagram"]
+__all__ = ["FastFrame", "STATE", "ACTUATORS", "clamp_unit", "decode_frame", "frame_class",
+           "wire_fields", "is_one_frame", "pack_message", "parse_datagram"]
 
 _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _CRC = struct.Struct("<H")
@@ -187,33 +187,50 @@ class _Decoder:
 _DECODERS: dict = {}
 
 
-def decode_frame(data: bytes):
-    """The message object ``MAVLink.decode`` makes of ``data``, or None.
+def frame_class(data: bytes):
+    """The pymavlink message class of ``data`` if it is exactly one unsigned MAVLink 2 frame of a
+    known message with a correct CRC, else None (pymavlink's parser then says what it is)."""
+    return _checked_class(data)
 
-    ``data`` must be exactly one unsigned MAVLink 2 frame (a ground station's UDP datagram);
-    None for anything else, an unknown message or a bad CRC (pymavlink's parser then says what
-    it is). Field values, header, payload, CRC and frame bytes are those pymavlink's decoder
-    gives (tested on every common message), in about 2.5 us instead of 7.
-    """
-    cls = _checked_class(data)
-    if cls is None:
-        return None
-    msgid = cls.id
-    decoder = _DECODERS.get(msgid)
-    if decoder is None:
-        decoder = _DECODERS[msgid] = _Decoder(cls)
+
+def wire_fields(cls, data: bytes) -> tuple:
+    """The flat field tuple of the checked frame ``data`` of ``cls``, in wire order: arrays
+    flattened, strings as their padded bytes, the payload's truncated zeros restored."""
     plen = data[1]
-    crc = data[10 + plen] | (data[11 + plen] << 8)
-    size = decoder.body.size
+    size = cls.unpacker.size
     payload = data[10:10 + plen]
     if plen < size:
         payload += bytes(size - plen)
     elif plen > size:
         payload = payload[:size]
-    msg = decoder.cls(*decoder.args(decoder.body.unpack(payload)))
+    return cls.unpacker.unpack(payload)
+
+
+def decode_frame(data: bytes, cls=None, fields: tuple | None = None):
+    """The message object ``MAVLink.decode`` makes of ``data``, or None.
+
+    ``data`` must be exactly one unsigned MAVLink 2 frame (a ground station's UDP datagram);
+    None for anything else, an unknown message or a bad CRC (pymavlink's parser then says what
+    it is). Field values, header, payload, CRC and frame bytes are those pymavlink's decoder
+    gives (tested on every common message), in about 2.5 us instead of 7. A caller that has
+    already checked the frame (:func:`frame_class`) and unpacked it (:func:`wire_fields`) passes
+    both.
+    """
+    if cls is None:
+        cls = _checked_class(data)
+        if cls is None:
+            return None
+    msgid = cls.id
+    decoder = _DECODERS.get(msgid)
+    if decoder is None:
+        decoder = _DECODERS[msgid] = _Decoder(cls)
+    if fields is None:
+        fields = wire_fields(cls, data)
+    plen = data[1]
+    msg = decoder.cls(*decoder.args(fields))
     msg._msgbuf = bytearray(data)
     msg._payload = msg._msgbuf[6:-2]                      # sic: pymavlink's offset
-    msg._crc = crc
+    msg._crc = data[10 + plen] | (data[11 + plen] << 8)
     msg._header = mavlink.MAVLink_header(msgid, 0, data[3], plen, data[4], data[5], data[6])
     return msg
 

@@ -32,7 +32,7 @@ from json.encoder import encode_basestring_ascii
 from operator import attrgetter
 from typing import Any
 
-__all__ = ["generic_json_text", "text_builder"]
+__all__ = ["generic_json_text", "text_builder", "wire_text_builder"]
 
 _to_json = json.JSONEncoder(separators=(",", ":")).encode
 _FLOAT_TYPES = frozenset({"float", "double"})
@@ -62,6 +62,11 @@ class _Fallback(Exception):
     """The compiled text cannot be trusted for this message: take the generic path."""
 
 
+def _wire_string(raw: bytes) -> str:
+    """A char field's attribute as pymavlink's decoder makes it from the padded bytes."""
+    return raw.split(b"\x00", 1)[0].decode("ascii", errors="replace")
+
+
 def _wire_offsets(msg_class: type) -> dict[str, tuple[int, int]]:
     """Field name -> (byte offset in the payload, size of one element)."""
     # The struct format has one group of items per wire field, in wire order: "Q", "58f", "10s".
@@ -79,24 +84,41 @@ def _wire_offsets(msg_class: type) -> dict[str, tuple[int, int]]:
     return result
 
 
-def _compile(msg_class: type):
-    """Source and function of ``text(msg, plen)`` for one message class (fields part only)."""
+def _tuple_starts(msg_class: type) -> dict[str, int]:
+    """Field name -> index of its first item in the unpacked wire tuple."""
+    starts, at = {}, 0
+    for name, count in zip(msg_class.ordered_fieldnames, msg_class.lengths):
+        starts[name] = at
+        at += count
+    return starts
+
+
+def _compile(msg_class: type, from_wire: bool = False):
+    """``text(m, plen)`` for one message class (the fields part of the text).
+
+    ``m`` is the message object, or with ``from_wire`` its unpacked wire tuple
+    (``hil_codec.wire_fields``), whose values are the ones pymavlink's decoder puts in the
+    object's attributes (strings: the bytes up to the first NUL, as ASCII).
+    """
     lengths = dict(zip(msg_class.ordered_fieldnames, msg_class.array_lengths))
     wire = _wire_offsets(msg_class)
+    starts = _tuple_starts(msg_class)
     parts, args, body, consts = [], [], [], {}
     for k, (name, mav_type) in enumerate(zip(msg_class.fieldnames, msg_class.fieldtypes)):
         key = encode_basestring_ascii(name) + ":"
         n = lengths.get(name, 0)
+        tip = starts[name]
+        value = f"m[{tip}]" if from_wire else f"m.{name}"
         if mav_type == "char":
             parts.append(key + "%s")
-            args.append(f"_s(m.{name})")
+            args.append(f"_s(_c({value}))" if from_wire else f"_s({value})")
         elif n == 0:
             if mav_type in _FLOAT_TYPES:
                 parts.append(key + "%s")
-                args.append(f"_f(m.{name})")
+                args.append(f"_f({value})")
             else:
                 parts.append(key + "%d")
-                args.append(f"m.{name}")
+                args.append(value)
         else:
             rep = "_f" if mav_type in _FLOAT_TYPES else "_i"
             zero = "0.0" if mav_type in _FLOAT_TYPES else "0"
@@ -104,11 +126,12 @@ def _compile(msg_class: type):
             consts[f"_Z{k}"] = ",".join([zero] * n)                       # all zero
             consts[f"_T{k}"] = tuple("," + ",".join([zero] * j) for j in range(n + 1))
             body += [
-                f"a = m.{name}",
+                f"a = m[{tip}:{tip + n}]" if from_wire else f"a = m.{name}",
                 f"j = (plen - {offset} + {size - 1}) // {size}",          # significant items
                 f"if j < {n}:",
                 "    if j < 0: j = 0",
-                f"    if _any(a[j:]): j = {n}",                         # built locally
+                # A message built locally may hold values the wire rounded to zero.
+                "    pass" if from_wire else f"    if _any(a[j:]): j = {n}",
                 f"if j >= {n}: s{k} = _j(_map({rep}, a))",
                 f"elif j == 0: s{k} = _Z{k}",
                 f"else: s{k} = _j(_map({rep}, a[:j])) + _T{k}[{n} - j]",
@@ -137,7 +160,7 @@ def _compile(msg_class: type):
     source = "\n".join(lines)
     scope = {
         "_f": float.__repr__, "_i": int.__repr__, "_s": encode_basestring_ascii, "_j": ",".join,
-        "_map": map, "_any": any, "_Fallback": _Fallback, **consts,
+        "_map": map, "_any": any, "_Fallback": _Fallback, "_c": _wire_string, **consts,
     }
     exec(compile(source, f"<json_text {msg_class.msgname}>", "exec"), scope)  # noqa: S102
     return scope["text"]
@@ -160,5 +183,22 @@ def text_builder(msg_class: type) -> Callable[[Any, bytes, str], str]:
             return compiled(msg, raw[1]) + ',"_raw":"' + raw_b64 + '"}'
         except (_Fallback, TypeError, ValueError, AttributeError):
             return generic_json_text(names, values(msg), raw_b64)
+
+    return build
+
+
+def wire_text_builder(msg_class: type) -> Callable[[tuple, bytes, str], str | None]:
+    """``build(fields, raw, raw_b64)``: the same text as :func:`text_builder`'s for the message
+    pymavlink would decode from ``raw``, made from its unpacked wire tuple ``fields``
+    (``hil_codec.wire_fields``) without building the message object; None where the compiled
+    code cannot vouch for the text (the caller then builds the object and uses
+    :func:`text_builder`)."""
+    compiled = _compile(msg_class, from_wire=True)
+
+    def build(fields: tuple, raw: bytes, raw_b64: str) -> str | None:
+        try:
+            return compiled(fields, raw[1]) + ',"_raw":"' + raw_b64 + '"}'
+        except (_Fallback, TypeError, ValueError, AttributeError):
+            return None
 
     return build

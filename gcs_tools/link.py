@@ -13,11 +13,12 @@ import math
 import struct
 import time
 from collections import deque
+from itertools import accumulate
 
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.hil_codec import decode_frame
+from autopilot.hil_codec import decode_frame, frame_class, wire_fields
 
 __all__ = ["GcsLink", "LinkError", "connect_url"]
 
@@ -25,6 +26,34 @@ GCS_SYSID, GCS_COMPID = 255, 190
 ITEM_TIMEOUT_S = 0.25 * 4
 RETRIES = 5
 BATCH_S = 0.005
+
+
+# What _track reads beyond the simulation time: these always become message objects.
+_TRACKED = frozenset({mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_STATUSTEXT,
+                      mavlink.MAVLINK_MSG_ID_MISSION_ITEM_REACHED,
+                      mavlink.MAVLINK_MSG_ID_MISSION_CURRENT})
+_DFA = mavlink.MAVLink_debug_float_array_message
+_DFA_SCENARIO_TIME = 3 + 20       # TRUTH data[20] in the wire tuple (time_usec, array_id, name)
+_STAMPS: dict = {}                # message class -> (index in the wire tuple, factor to us)
+
+
+def _armed_at(stamp_us: int, scenario_time_s: float) -> float:
+    """The arming instant from the simulator's TRUTH array, which carries its scenario time (s
+    since arming, -1 before): exact on the 1 ms grid (float32 is fine to 0.5 ms for flights
+    shorter than an hour)."""
+    return round(stamp_us * 1e-3 - scenario_time_s * 1e3) * 1e-3
+
+
+def _stamp_of(cls, fields):
+    """The simulation time (us) a message stamps, as :meth:`GcsLink._track` reads it: TRUTH and
+    DIST_EST arrays by ``time_usec``, everything else by ``time_boot_ms``; None if unstamped."""
+    where = _STAMPS.get(cls)
+    if where is None:
+        name = "time_usec" if cls is _DFA else "time_boot_ms"
+        starts = dict(zip(cls.ordered_fieldnames, accumulate(cls.lengths, initial=0)))
+        where = _STAMPS[cls] = (starts[name], 1 if cls is _DFA else 1000) \
+            if name in starts else ()
+    return fields[where[0]] * where[1] if where else None
 
 
 class LinkError(RuntimeError):
@@ -79,6 +108,10 @@ class GcsLink:
             msg = self._next()
         if msg is None or msg.get_type() == "BAD_DATA":
             return None
+        self._deliver(msg)
+        return msg
+
+    def _deliver(self, msg) -> None:
         self._track(msg)
         if self.recorder is not None:
             try:
@@ -88,23 +121,30 @@ class GcsLink:
                 pass
         for listener in self.listeners:
             listener(msg)
-        return msg
 
     def pump(self, timeout: float = 0.05) -> int:
         """Take every message that has arrived, waiting up to ``timeout`` s for the first.
 
         What a loop that reacts to the vehicle's state calls: its checks then run once a batch
         instead of once a message (a fast SITL sends a few thousand a second). Returns how many
-        messages were taken.
+        messages were taken. The messages themselves are not returned, so a frame that only
+        needs logging and the simulation-time bookkeeping (all but the few :meth:`_track`
+        reads) is not made into a message object at all: it is recorded from its unpacked
+        fields (``Recorder.record_wire``, the same record), 2 to 3 us a message less.
         """
         n = 0
-        msg = self.recv(timeout)
-        while msg is not None:
+        got = self._next(bulk=True)
+        if got is None and timeout > 0:
+            time.sleep(min(timeout, BATCH_S))
+            got = self._next(bulk=True)
+        while got is not None:
             n += 1
-            msg = self.recv(0.0)
+            if got is not True and got.get_type() != "BAD_DATA":
+                self._deliver(got)
+            got = self._next(bulk=True)
         return n
 
-    def _next(self):
+    def _next(self, bulk: bool = False):
         """The next message that arrived, or None (BAD_DATA included: the caller drops it).
 
         Over UDP each datagram holds whole frames, and nearly always one: that frame is decoded
@@ -114,6 +154,9 @@ class GcsLink:
         before) goes through the parser as before; streams (TCP, serial) always do. Every
         microsecond this program spends here is taken from the lockstep pair on a 2-core machine
         (docs/performance.md).
+
+        With ``bulk`` (for :meth:`pump`, which drops the messages), a frame that needs no object
+        is handled here and True returned instead.
         """
         if self._pending:
             return self._pending.popleft()
@@ -121,6 +164,7 @@ class GcsLink:
         if not self._datagrams:
             return conn.recv_match(blocking=False)
         mav = conn.mav
+        bulk = bulk and not self.listeners
         while True:
             data = conn.recv()
             if not data:
@@ -128,13 +172,29 @@ class GcsLink:
             if conn.first_byte:
                 conn.auto_mavlink_version(data)
             if mav.buf_len() == 0:
-                msg = decode_frame(data)      # None: not one good frame of a known message
-                if msg is not None:
+                cls = frame_class(data)       # None: not one good frame of a known message
+                if cls is not None:
                     mav.total_packets_received += 1
-                    return msg
+                    fields = wire_fields(cls, data)
+                    if bulk and cls.id not in _TRACKED:
+                        self._track_fields(cls, fields)
+                        if self.recorder is not None:
+                            self.recorder.record_wire(cls, fields, data, link="gcs")
+                        return True
+                    return decode_frame(data, cls, fields)
             self._pending.extend(mav.parse_buffer(data) or ())
             if self._pending:
                 return self._pending.popleft()
+
+    def _track_fields(self, cls, fields) -> None:
+        """:meth:`_track` for a message that only moves the simulation time (its wire fields)."""
+        stamp = _stamp_of(cls, fields)
+        if stamp is not None:
+            if stamp > self.sim_time_us:
+                self.sim_time_us = stamp
+            if cls is _DFA and fields[1] == 1 and self.armed_at_sim_s is None \
+                    and fields[_DFA_SCENARIO_TIME] >= 0.0:
+                self.armed_at_sim_s = _armed_at(stamp, fields[_DFA_SCENARIO_TIME])
 
     def _track(self, msg) -> None:
         kind = msg.get_type()
@@ -147,10 +207,7 @@ class GcsLink:
             stamp = msg.time_usec
             if msg.array_id == 1 and self.armed_at_sim_s is None and len(msg.data) > 20 \
                     and msg.data[20] >= 0.0:
-                # The simulator's TRUTH array carries its scenario time (s since arming, -1
-                # before): the arming instant, exactly, on the 1 ms grid (float32 is fine to 0.5 ms
-                # for flights shorter than an hour).
-                self.armed_at_sim_s = round(stamp * 1e-3 - msg.data[20] * 1e3) * 1e-3
+                self.armed_at_sim_s = _armed_at(stamp, msg.data[20])
         else:
             ms = getattr(msg, "time_boot_ms", None)
             stamp = None if ms is None else ms * 1000

@@ -43,7 +43,8 @@ MAGIC = b"\x89MCAP0\r\n"
 # opcode, record length, channel id, sequence, log time, publish time; then the data
 _MESSAGE = struct.Struct("<BQHIQQ")
 _MESSAGE_FIXED = 2 + 4 + 8 + 8
-_INDEX_HEAD = struct.Struct("<BQHI")     # opcode, record length, channel id, records' bytes
+_INDEX_HEAD = struct.Struct("<BQHI")
+_U64 = 2**64 - 1     # opcode, record length, channel id, records' bytes
 
 
 class ChunkedWriter:
@@ -128,6 +129,8 @@ class ChunkedWriter:
     def add_message(self, channel_id: int, log_time: int, data: bytes,
                     publish_time: int) -> None:
         """Append one message to the current chunk; the chunk is closed once full."""
+        if not 0 <= log_time <= _U64 or not 0 <= publish_time <= _U64:
+            raise ValueError(f"MCAP times are 64-bit unsigned ns: {log_time}, {publish_time}")
         chunk = self._chunk
         index = self._indexes.get(channel_id)
         if index is None:

@@ -11,7 +11,8 @@ Layout (also in ``docs/logs.md``):
   can never drift apart, and ``.tlog`` export is byte-exact;
 * log time is simulation time in ns (given by the caller, else the message's
   ``time_usec`` / ``time_boot_ms``, else the latest simulation time this recorder
-  saw); publish time is wall-clock Unix time in ns at recording;
+  saw, which also stands in for a stamp beyond MCAP's 64 bits); publish time is
+  wall-clock Unix time in ns at recording;
 * the decoded fields are the message object's attribute values: for a parsed
   message exactly what was on the wire; for one built and packed locally, the
   sender's values before the wire rounded floats to float32 (``_raw`` has those);
@@ -38,9 +39,11 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from itertools import accumulate
 from typing import Any
 
-from gcs_tools.json_text import text_builder
+from autopilot.hil_codec import decode_frame
+from gcs_tools.json_text import text_builder, wire_text_builder
 from gcs_tools.mcap_writer import ChunkedWriter
 
 __all__ = [
@@ -52,6 +55,7 @@ __all__ = [
     "finish_on_signals",
 ]
 
+_MAX_TIME_NS = 2**64 - 1
 TOPIC_PREFIX = "/mavlink/"
 SCHEMA_ENCODING = "jsonschema"
 _LIBRARY = "dobc-sitl gcs_tools.recorder"
@@ -147,7 +151,9 @@ class _Channel:
 
     channel_id: int
     text: Callable[[Any, bytes, str], str]
+    wire_text: Callable[[tuple, bytes, str], str | None]
     time_field: str | None
+    time_index: int | None          # of time_field in the unpacked wire tuple
     time_factor_ns: int
 
 
@@ -233,12 +239,16 @@ class Recorder:
         ValueError
             A message without a frame (never packed) or BAD_DATA.
         """
-        channel = self._channels.get((type(msg), link)) or self._new_channel(msg, link)
+        channel = self._channels.get((type(msg), link)) or self._new_channel(type(msg), link)
         if log_time_ns is None:
             if channel.time_field is None:
                 log_time_ns = self._last_time_ns
             else:
                 log_time_ns = getattr(msg, channel.time_field) * channel.time_factor_ns
+                if log_time_ns > _MAX_TIME_NS:      # a stamp no clock makes: MCAP has 64 bits
+                    log_time_ns = self._last_time_ns
+        elif not 0 <= log_time_ns <= _MAX_TIME_NS:
+            raise ValueError(f"log time {log_time_ns} ns is not an MCAP time (0 to 2**64 - 1)")
         self._last_time_ns = log_time_ns
         raw = msg.get_msgbuf()
         if not raw:
@@ -246,6 +256,35 @@ class Recorder:
                 f"{msg.get_type()} has no MAVLink frame: pack it (mav.send does) before recording"
             )
         text = channel.text(msg, raw, base64.b64encode(raw).decode("ascii"))
+        self._write(channel.channel_id, log_time_ns, text.encode())
+
+    def record_wire(self, msg_class: type, fields: tuple, raw: bytes, link: str = "gcs") -> None:
+        """Record a received frame from its unpacked fields: what :meth:`record` writes for the
+        message pymavlink decodes from ``raw``, without building that message object.
+
+        Parameters
+        ----------
+        msg_class : type
+            The frame's message class (``hil_codec.frame_class``: a checked frame).
+        fields : tuple
+            ``hil_codec.wire_fields(msg_class, raw)``.
+        raw : bytes
+            The frame.
+        link : str
+            As for :meth:`record`.
+        """
+        channel = self._channels.get((msg_class, link)) or self._new_channel(msg_class, link)
+        text = channel.wire_text(fields, raw, base64.b64encode(raw).decode("ascii"))
+        if text is None:        # the compiled code cannot vouch for it: the object's way
+            self.record(decode_frame(raw, msg_class, fields), link)
+            return
+        if channel.time_index is None:
+            log_time_ns = self._last_time_ns
+        else:
+            log_time_ns = fields[channel.time_index] * channel.time_factor_ns
+            if log_time_ns > _MAX_TIME_NS:
+                log_time_ns = self._last_time_ns
+        self._last_time_ns = log_time_ns
         self._write(channel.channel_id, log_time_ns, text.encode())
 
     def _write(self, channel_id: int, log_time_ns: int, data: bytes) -> None:
@@ -257,9 +296,8 @@ class Recorder:
         if self._pending_signal is not None:
             self._run_pending_signal()  # a signal arrived inside the locked section above
 
-    def _new_channel(self, msg: Any, link: str) -> _Channel:
-        msg_class = type(msg)
-        if msg.get_type() == "BAD_DATA":
+    def _new_channel(self, msg_class: type, link: str) -> _Channel:
+        if msg_class.__name__ == "MAVLink_bad_data":   # what a parser makes of garbage
             raise ValueError("BAD_DATA is not a MAVLink message and is not recorded")
         with self._lock:
             if self._finished:
@@ -279,7 +317,11 @@ class Recorder:
             )
         names = msg_class.fieldnames
         time_field, factor = next(((f, k) for f, k in _TIME_FIELDS if f in names), (None, 0))
-        channel = _Channel(channel_id, text_builder(msg_class), time_field, factor)
+        starts = dict(zip(msg_class.ordered_fieldnames,
+                          accumulate(msg_class.lengths, initial=0)))
+        channel = _Channel(channel_id, text_builder(msg_class), wire_text_builder(msg_class),
+                           time_field, None if time_field is None else starts[time_field],
+                           factor)
         self._channels[(msg_class, link)] = channel
         return channel
 

@@ -51,3 +51,61 @@ def test_direct_decoding_matches_the_parser_and_odd_datagrams_still_parse():
         assert bytes(msg.get_msgbuf()) == frame and msg.get_srcSystem() == 1
     assert got[1].data[57] == 28.5 and got[2].text == "Landed: disarmed"
     assert mavlink.MAVLink(None).parse_char(answer).get_type() == "PING"
+
+
+def test_pump_records_and_tracks_exactly_what_recv_would(tmp_path):
+    """pump() records the frames it needs no object for from their unpacked fields: the log and
+    the link's state must be the ones recv() gives, over every common message with random
+    contents, the simulator's TRUTH (arming instant), STATUSTEXT and a stray garbage datagram."""
+    import random
+
+    from mcap.reader import make_reader
+    from test_json_text import _value
+
+    from gcs_tools.recorder import Recorder
+
+    rng = random.Random(41)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    frames = []
+    for cls in mavlink.mavlink_map.values():
+        lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
+        for _ in range(3):
+            args = [_value(rng, t, lengths[f], odd=True)
+                    for f, t in zip(cls.fieldnames, cls.fieldtypes)]
+            frames.append(bytes(cls(*args).pack(mav)))
+    truth = [0.0] * 58
+    truth[20] = 1.25                                   # scenario time: armed 1.25 s before
+    frames.insert(100, bytes(mav.debug_float_array_encode(7_000_000, b"TRUTH", 1, truth).pack(mav)))
+    frames.insert(200, b"\x00garbage")
+    frames.insert(300, bytes(mav.statustext_encode(6, b"Armed").pack(mav)))
+
+    def run(take, name):
+        port = _free_port()
+        path = tmp_path / f"{name}.mcap"
+        with Recorder(path) as rec:
+            link = GcsLink(f"udpin:127.0.0.1:{port}", recorder=rec)
+            with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
+                for i in range(0, len(frames), 50):   # within the socket's buffer
+                    for data in frames[i:i + 50]:
+                        tx.sendto(data, ("127.0.0.1", port))
+                    time.sleep(0.01)
+                    take(link)
+            link.close()
+        with open(path, "rb") as f:
+            logged = [(c.topic, c.metadata["link"], m.log_time, m.data)
+                      for _, c, m in make_reader(f).iter_messages(log_time_order=False)]
+        return logged, (link.sim_time_us, link.armed_at_sim_s, link.texts)
+
+    def by_recv(link):
+        while link.recv(timeout=0.0) is not None or link._pending:
+            pass
+
+    def by_pump(link):
+        assert link.pump(timeout=0.0) > 0
+
+    logged_recv, state_recv = run(by_recv, "recv")
+    logged_pump, state_pump = run(by_pump, "pump")
+    assert len(logged_recv) >= len(frames) - 1          # all but the garbage
+    assert logged_pump == logged_recv
+    assert state_pump == state_recv
+    assert state_pump[1] == 5.75 and "Armed" in state_pump[2] and len(state_pump[2]) == 4
