@@ -112,6 +112,25 @@ def test_metadata_and_nan_become_null(tmp_path):
     assert channel.metadata == {"link": "gcs", "msgid": "85"}
 
 
+def test_a_stamp_beyond_mcaps_64_bits_loses_nothing(tmp_path):
+    """A foreign time_usec near 2**64 us would be a log time beyond MCAP's 64-bit ns: it takes
+    the last log time; a caller's impossible log time is refused; everything else is kept."""
+    mav = mavlink.MAVLink(None, 1, 1)
+    before = parsed(mavlink.MAVLink_attitude_message(1500, 0.1, 0.2, 0.3, 0, 0, 0), mav)
+    huge = parsed(mavlink.MAVLink_debug_float_array_message(2**64 - 5, b"X", 3, [1.0] * 58), mav)
+    after = parsed(mavlink.MAVLink_attitude_message(1600, 0.1, 0.2, 0.3, 0, 0, 0), mav)
+    with Recorder(tmp_path / "t.mcap") as rec:
+        rec.record(before)
+        rec.record(huge)
+        with pytest.raises(ValueError, match="not an MCAP time"):
+            rec.record(after, log_time_ns=-1)
+        rec.record(after)
+    with open(tmp_path / "t.mcap", "rb") as f:
+        got = [(c.topic, m.log_time) for _, c, m in make_reader(f).iter_messages(log_time_order=False)]
+    assert got == [("/mavlink/ATTITUDE", 1_500_000_000), ("/mavlink/DEBUG_FLOAT_ARRAY", 1_500_000_000),
+                   ("/mavlink/ATTITUDE", 1_600_000_000)]
+
+
 def test_finished_recorder_refuses_messages(tmp_path):
     rec = Recorder(tmp_path / "x.mcap")
     rec.finish()
