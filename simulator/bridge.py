@@ -153,28 +153,32 @@ class HilBridge:
                 return got
             except OSError:
                 return got
-            fields = ACTUATORS.decode(data)
+            got |= self._apply(data, addr, want_usec)
+
+    def _apply(self, data: bytes, addr, want_usec: int) -> bool:
+        """Handle one datagram; True if it was the answer to ``want_usec`` (then applied)."""
+        fields = ACTUATORS.decode(data)
+        if fields is None:
+            msgs = self._parse(data)
+            if msgs is None:
+                return False
+            self._adopt(addr)
+            for msg in msgs:
+                if msg.get_type() == "HIL_ACTUATOR_CONTROLS":
+                    fields = (msg.time_usec, msg.flags, *msg.controls, msg.mode)
             if fields is None:
-                msgs = self._parse(data)
-                if msgs is None:
-                    continue
-                self._adopt(addr)
-                for msg in msgs:
-                    if msg.get_type() == "HIL_ACTUATOR_CONTROLS":
-                        fields = (msg.time_usec, msg.flags, *msg.controls, msg.mode)
-                if fields is None:
-                    continue
-            else:
-                self._adopt(addr)
-            if fields[0] != want_usec and self.lockstep:
-                continue       # the answer to an earlier (resent) state
-            omega_max = self.plant.vehicle.omega_max
-            self.omega_cmd = [clamp_unit(fields[2]) * omega_max, clamp_unit(fields[3]) * omega_max,
-                              clamp_unit(fields[4]) * omega_max, clamp_unit(fields[5]) * omega_max]
-            if self.armed_k is None and fields[18] & ARMED_FLAG:
-                self.armed_k = self.k
-                self._say("armed: scenario time starts")
-            got = True
+                return False
+        elif addr != self.peer:
+            self._adopt(addr)
+        if fields[0] != want_usec and self.lockstep:
+            return False       # the answer to an earlier (resent) state
+        omega_max = self.plant.vehicle.omega_max
+        self.omega_cmd = [clamp_unit(fields[2]) * omega_max, clamp_unit(fields[3]) * omega_max,
+                          clamp_unit(fields[4]) * omega_max, clamp_unit(fields[5]) * omega_max]
+        if self.armed_k is None and fields[18] & ARMED_FLAG:
+            self.armed_k = self.k
+            self._say("armed: scenario time starts")
+        return True
 
     def _parse(self, data: bytes):
         msgs = parse_datagram(data)
@@ -193,25 +197,34 @@ class HilBridge:
 
     def _wait_answer(self, frame: bytes, time_usec: int) -> None:
         """Lockstep: block (bounded spin, then select) until the answer to ``time_usec``."""
-        deadline = time.perf_counter() + WATCHDOG_S
-        spin_until = time.perf_counter() + SPIN_S
+        recvfrom, clock = self.sock.recvfrom, time.perf_counter
+        deadline = clock() + WATCHDOG_S
+        spin_until = clock() + SPIN_S
         while self.running:
-            if self._receive(time_usec):
+            # The poll is written out here (not through _receive): the answer is on the
+            # lockstep's critical path, and every microsecond of this loop delays noticing it.
+            try:
+                data, addr = recvfrom(2048)
+            except OSError:     # BlockingIOError: nothing yet; others (ICMP refusals): the same
+                now = clock()
+                if now < spin_until:
+                    sched_yield()   # a runnable process on this core goes first
+                    continue
+                if now >= deadline:
+                    self.stats.resends += 1
+                    if self.peer is not None and self.stats.resends in (1, 10, 100) \
+                            or self.stats.resends % 1000 == 0:
+                        self._say(f"no answer within {WATCHDOG_S * 1000:.0f} ms, resending "
+                                  f"({self.stats.resends} resends so far)")
+                    self._send(frame)
+                    deadline = now + WATCHDOG_S
+                    continue
+                select.select([self.sock], [], [], deadline - now)
+                continue
+            if self._apply(data, addr, time_usec):
+                # Whatever else arrived (a duplicate answer to a resend, a greeting) waits for
+                # the next step's poll, which ignores answers to earlier states.
                 return
-            now = time.perf_counter()
-            if now < spin_until:
-                sched_yield()   # a runnable process on this core goes first
-                continue
-            if now >= deadline:
-                self.stats.resends += 1
-                if self.peer is not None and self.stats.resends in (1, 10, 100) \
-                        or self.stats.resends % 1000 == 0:
-                    self._say(f"no answer within {WATCHDOG_S * 1000:.0f} ms, resending "
-                              f"({self.stats.resends} resends so far)")
-                self._send(frame)
-                deadline = now + WATCHDOG_S
-                continue
-            select.select([self.sock], [], [], deadline - now)
 
     # -- the loop ------------------------------------------------------------------------------
     def run(self, duration_s: float | None = None, status_every_s: float = 5.0) -> LinkStats:
