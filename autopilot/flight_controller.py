@@ -213,8 +213,8 @@ class FlightController:
 
     def finish_step(self) -> None:
         """Do now what the last :meth:`step` left for later: the rotor model's advance over the
-        step (eq. 7's mean torque) and the observer's state transition, which only the next
-        step needs. The autopilot calls this once its answer has gone, so the work overlaps the
+        step (eq. 7's mean torque), the observer's and the command filters' state transitions,
+        which only the next step needs. The autopilot calls this once its answer has gone, so the work overlaps the
         simulator's; otherwise the next step does it first. Either way the numbers are the same.
         """
         omega = self._unadvanced
@@ -224,6 +224,9 @@ class FlightController:
         rotors = self._rotors
         rotors.advance(omega)
         self._observer.advance(rotors.torque)
+        cf_phi, cf_theta = self._filters
+        cf_phi.advance()
+        cf_theta.advance()
 
     def step(self, state: MeasuredState, sp: Setpoint) -> list[float]:
         """One control step: rotor-speed commands (rad/s) within [Omega_min, Omega_max].

@@ -201,6 +201,7 @@ def test_finishing_a_step_after_the_answer_changes_nothing(vehicle, config):
             if self._unadvanced is not None:
                 self._rotors.advance(self._unadvanced)
                 self._unadvanced = None
+                # (the command filters then advance at their next step or read)
 
     eager = _controller(vehicle, config, "cdobc")
     lazy = Undeferred(vehicle, config, observer="cdobc")
@@ -210,7 +211,8 @@ def test_finishing_a_step_after_the_answer_changes_nothing(vehicle, config):
     events = {700: ("DOB_OBSERVER", "eidbc"), 1400: ("EID_TE", 80.0),
               2100: ("DOB_OBSERVER", "udebc"), 2800: ("DOB_OBSERVER", "none"),
               3500: ("DOB_OBSERVER", "tddobc"), 4200: ("DOB_OBSERVER", "oebdobc"),
-              4900: "reset", 5600: ("DOB_OBSERVER", "cdobc"), 6300: ("CDOB_KP", 0.25)}
+              4900: "reset", 5600: ("DOB_OBSERVER", "cdobc"), 6300: ("CDOB_KP", 0.25),
+              800: ("POS_CF_WN", 15.0), 6700: ("POS_CF_ZETA", 0.8)}
     for k in range(7000):
         event = events.get(k)
         for ctrl in (lazy, eager):

@@ -41,22 +41,37 @@ class CommandFilter:
         a = [[0.0, 1.0], [-w2, -damp]]
         c = [[1.0, 0.0], [0.0, 1.0], [-w2, -damp]]
         self._ss = discretise(a, [[0.0], [w2]], c, [[0.0], [0.0], [w2]], dt, ["zoh"])
+        self._u = None        # the last step's command, while its state transition is pending
 
     def step(self, u: float) -> tuple[float, float, float]:
-        """Feed the raw command ``u``; return ``(r, r_dot, r_ddot)`` at this step."""
+        """Feed the raw command ``u``; return ``(r, r_dot, r_ddot)`` at this step.
+
+        The state transition over the step is left for :meth:`advance` (after the autopilot's
+        answer) or for the next call, whichever comes first: the same arithmetic either way.
+        """
         ss = self._ss
-        x = ss.x
-        # DiscreteStateSpace.output then .advance, without building the input tuple.
-        r, r_dot, r_ddot = ss.outputs(x, u)
-        ss.x = ss.next_state(x, u)
+        if self._u is not None:
+            ss.x = ss.next_state(ss.x, self._u)
+        # DiscreteStateSpace.output, without building the input tuple.
+        r, r_dot, r_ddot = ss.outputs(ss.x, u)
+        self._u = u
         return r, r_dot, r_ddot
+
+    def advance(self) -> None:
+        """Do the last step's state transition now, if it is still pending."""
+        if self._u is not None:
+            ss = self._ss
+            ss.x = ss.next_state(ss.x, self._u)
+            self._u = None
 
     @property
     def state(self) -> tuple[float, float]:
         """``(r, r_dot)`` now."""
+        self.advance()
         r, r_dot = self._ss.x
         return r, r_dot
 
     def hold(self, r: float, r_dot: float) -> None:
         """Set the state to a reference given elsewhere, so a later :meth:`step` continues it."""
+        self._u = None
         self._ss.x = (r, r_dot)
