@@ -55,3 +55,24 @@ def test_one_hertz_wall_time_without_catch_up_burst():
     hb.poll(111.29)
     hb.poll(111.3)
     assert len(wire.sent) == 5
+
+
+def test_a_change_of_armed_state_or_mode_is_sent_at_once_but_not_in_a_burst():
+    wire = Wire()
+    vehicle = FakeVehicle()
+    hb = Heartbeat(vehicle, wire.send)
+    hb.poll(100.0)                            # the grid's first
+    hb.poll(100.2)                            # nothing changed: nothing sent
+    vehicle.armed = True
+    hb.poll(100.21)                           # armed: at once
+    vehicle.main_mode, vehicle.sub_mode = MainMode.AUTO, AutoSubMode.MISSION
+    hb.poll(100.23)                           # a change within 50 ms of the last: waits
+    hb.poll(100.27)                           # ... and goes now
+    hb.poll(100.5)
+    vehicle.armed = False
+    hb.poll(100.9)                            # disarmed: at once
+    hb.poll(101.0)                            # the 1 Hz grid goes on regardless
+    sent = [(bool(m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED), m.custom_mode) for m in wire.sent]
+    mission = px4_custom_mode(MainMode.AUTO, AutoSubMode.MISSION)
+    assert sent == [(False, sent[0][1]), (True, sent[0][1]), (True, mission), (False, mission),
+                    (False, mission)]

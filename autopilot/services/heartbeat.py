@@ -1,4 +1,4 @@
-"""HEARTBEAT at 1 Hz of wall time, PX4 style.
+"""HEARTBEAT at 1 Hz of wall time, PX4 style, and at once when the armed state or mode changes.
 
 Why wall time: ground stations declare a link lost after a few seconds without a heartbeat
 (MAVSDK 3 s, QGroundControl and MAVProxy similar), and they count those seconds on their own
@@ -19,10 +19,13 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.services.vehicle_api import MainMode, Vehicle
 
-__all__ = ["Heartbeat", "px4_custom_mode", "base_mode", "system_status", "HEARTBEAT_PERIOD_S"]
+__all__ = ["Heartbeat", "px4_custom_mode", "base_mode", "system_status", "HEARTBEAT_PERIOD_S",
+           "CHANGE_MIN_S"]
 
 HEARTBEAT_PERIOD_S = 1.0
 """Interval between heartbeats, wall seconds."""
+CHANGE_MIN_S = 0.05
+"""Least wall time between a heartbeat and an extra one for a change of armed state or mode."""
 
 _F = mavlink
 # The standard base_mode flags PX4 reports per main mode, for ground stations that read them
@@ -86,6 +89,8 @@ class Heartbeat:
         self._vehicle = vehicle
         self._send = send
         self._next_s = -float("inf")
+        self._sent_state = None        # (armed, main mode, sub mode) of the last heartbeat
+        self._sent_s = -float("inf")
 
     def message(self) -> mavlink.MAVLink_heartbeat_message:
         """The HEARTBEAT describing the vehicle now."""
@@ -95,11 +100,22 @@ class Heartbeat:
             px4_custom_mode(v.main_mode, v.sub_mode), system_status(v), 3)
 
     def poll(self, now_wall_s: float) -> None:
-        """Send a heartbeat if one is due at wall time ``now_wall_s``, s."""
+        """Send a heartbeat if one is due at wall time ``now_wall_s``, s.
+
+        Due: on the 1 Hz grid, and also at once (at most every :data:`CHANGE_MIN_S`) when the
+        armed state or the mode has changed since the last one, so that a ground station sees
+        an arming, a disarming or a mode change without waiting up to a second for it (at 15x
+        real time a second is 15 s of flight).
+        """
+        v = self._vehicle
+        state = (v.armed, v.main_mode, v.sub_mode)
         if now_wall_s < self._next_s:
-            return
+            if state == self._sent_state or now_wall_s < self._sent_s + CHANGE_MIN_S:
+                return
+        else:
+            # Keep the 1 Hz grid; after a stall longer than a period, restart it, not burst.
+            self._next_s += HEARTBEAT_PERIOD_S
+            if self._next_s <= now_wall_s:
+                self._next_s = now_wall_s + HEARTBEAT_PERIOD_S
         self._send(self.message())
-        # Keep the 1 Hz grid; after a stall longer than a period, restart it rather than burst.
-        self._next_s += HEARTBEAT_PERIOD_S
-        if self._next_s <= now_wall_s:
-            self._next_s = now_wall_s + HEARTBEAT_PERIOD_S
+        self._sent_state, self._sent_s = state, now_wall_s
