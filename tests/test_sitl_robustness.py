@@ -181,7 +181,10 @@ def test_restarted_simulator_is_picked_up_by_the_autopilot(hovering):
     hb = gcs.wait_heartbeat(lambda hb: hb.system_status == M.MAV_STATE_STANDBY,
                             "a STANDBY heartbeat (reset, HIL data again)")
     assert not hb.base_mode & ARMED
-    assert gcs.clock_restarts == 1, "the autopilot's stamps did not start again"
+    # The heartbeat of the reset goes out at once (a change of armed state); the telemetry
+    # stamped on the new simulator's clock follows within its streams' periods.
+    gcs.wait(lambda: gcs.clock_restarts, "the autopilot's stamps starting again", 1.0)
+    assert gcs.clock_restarts == 1, "the autopilot's stamps started again more than once"
     assert "simulator time went back" in sitl.autopilot.log_path.read_text()
     # Fully working again: it takes off from the new simulator's ground.
     gcs.wait_ready()
