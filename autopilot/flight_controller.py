@@ -214,8 +214,9 @@ class FlightController:
     def finish_step(self) -> None:
         """Do now what the last :meth:`step` left for later: the rotor model's advance over the
         step (eq. 7's mean torque), the observer's and the command filters' state transitions,
-        which only the next step needs. The autopilot calls this once its answer has gone, so the work overlaps the
-        simulator's; otherwise the next step does it first. Either way the numbers are the same.
+        which only the next step needs. The autopilot calls this once its answer has gone, so
+        the work overlaps the simulator's; otherwise the next step does it first. Either way the
+        numbers are the same.
         """
         omega = self._unadvanced
         if omega is None:

@@ -28,7 +28,7 @@ except ImportError:   # pragma: no cover - fastcrc comes with pymavlink; keep a 
         return x25crc_slow(data).crc
 
 __all__ = ["FastFrame", "STATE", "ACTUATORS", "clamp_unit", "decode_frame", "frame_class",
-           "wire_fields", "is_one_frame", "pack_message", "parse_datagram"]
+           "wire_index", "wire_fields", "is_one_frame", "pack_message", "parse_datagram"]
 
 _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _CRC = struct.Struct("<H")
@@ -138,9 +138,9 @@ def pack_message(msg, mav) -> bytes:
     return packer.codec.frame(mav.srcSystem, mav.srcComponent, packer.payload(msg), mav.seq)
 
 
-def _checked_class(data: bytes):
-    """The message class of ``data`` if it is exactly one unsigned MAVLink 2 frame of a known
-    message with a correct CRC, else None."""
+def frame_class(data: bytes):
+    """The pymavlink message class of ``data`` if it is exactly one unsigned MAVLink 2 frame of a
+    known message with a correct CRC, else None (pymavlink's parser then says what it is)."""
     n = len(data)
     if n < 12 or data[0] != 0xFD or data[2] != 0 or n != data[1] + 12:
         return None
@@ -158,7 +158,7 @@ class _Decoder:
     def __init__(self, cls):
         self.cls = cls
         self.body = cls.unpacker
-        starts = [sum(cls.lengths[:k]) for k in range(len(cls.lengths))]
+        starts = list(wire_index(cls).values())           # by wire order
         zeros = cls.unpacker.unpack(bytes(cls.unpacker.size))
         self.fields = []
         for order in cls.orders:                          # constructor order (fieldnames)
@@ -187,10 +187,14 @@ class _Decoder:
 _DECODERS: dict = {}
 
 
-def frame_class(data: bytes):
-    """The pymavlink message class of ``data`` if it is exactly one unsigned MAVLink 2 frame of a
-    known message with a correct CRC, else None (pymavlink's parser then says what it is)."""
-    return _checked_class(data)
+def wire_index(cls) -> dict[str, int]:
+    """Field name -> index of its first item in ``cls``'s unpacked wire tuple
+    (:func:`wire_fields`), in wire order (``ordered_fieldnames``)."""
+    index, at = {}, 0
+    for name, count in zip(cls.ordered_fieldnames, cls.lengths):
+        index[name] = at
+        at += count
+    return index
 
 
 def wire_fields(cls, data: bytes) -> tuple:
@@ -217,7 +221,7 @@ def decode_frame(data: bytes, cls=None, fields: tuple | None = None):
     both.
     """
     if cls is None:
-        cls = _checked_class(data)
+        cls = frame_class(data)
         if cls is None:
             return None
     msgid = cls.id
@@ -256,7 +260,7 @@ def is_one_frame(data: bytes) -> bool:
     without reading it: the simulator's ground truth. False says nothing more: ask
     :func:`parse_datagram`.
     """
-    cls = _checked_class(data)
+    cls = frame_class(data)
     return cls is not None and data[1] <= cls.unpacker.size
 
 

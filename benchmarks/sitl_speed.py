@@ -11,9 +11,8 @@ This machine's speed drifts by tens of percent over minutes: compare two trees b
 in turn (old, new, old, new), several runs each, and read the medians (``--runs N``).
 
 The flight is timed from the log: the STATUSTEXTs "Armed" and "Landed: disarmed" carry the
-simulation time (log time) and the ground station's wall clock when they arrived (publish time).
-The ground station itself notices the landing only at the next 1 Hz heartbeat, and the SITL runs
-on, disarmed and faster, until then.
+simulation time (log time) and the ground station's wall clock when they arrived (publish time),
+so start-up and the mission upload before arming do not count.
 """
 from __future__ import annotations
 

@@ -32,6 +32,8 @@ from json.encoder import encode_basestring_ascii
 from operator import attrgetter
 from typing import Any
 
+from autopilot.hil_codec import wire_index
+
 __all__ = ["generic_json_text", "text_builder", "wire_text_builder"]
 
 _to_json = json.JSONEncoder(separators=(",", ":")).encode
@@ -84,15 +86,6 @@ def _wire_offsets(msg_class: type) -> dict[str, tuple[int, int]]:
     return result
 
 
-def _tuple_starts(msg_class: type) -> dict[str, int]:
-    """Field name -> index of its first item in the unpacked wire tuple."""
-    starts, at = {}, 0
-    for name, count in zip(msg_class.ordered_fieldnames, msg_class.lengths):
-        starts[name] = at
-        at += count
-    return starts
-
-
 def _compile(msg_class: type, from_wire: bool = False):
     """``text(m, plen)`` for one message class (the fields part of the text).
 
@@ -102,7 +95,7 @@ def _compile(msg_class: type, from_wire: bool = False):
     """
     lengths = dict(zip(msg_class.ordered_fieldnames, msg_class.array_lengths))
     wire = _wire_offsets(msg_class)
-    starts = _tuple_starts(msg_class)
+    starts = wire_index(msg_class)
     parts, args, body, consts = [], [], [], {}
     for k, (name, mav_type) in enumerate(zip(msg_class.fieldnames, msg_class.fieldtypes)):
         key = encode_basestring_ascii(name) + ":"
@@ -130,8 +123,10 @@ def _compile(msg_class: type, from_wire: bool = False):
                 f"j = (plen - {offset} + {size - 1}) // {size}",          # significant items
                 f"if j < {n}:",
                 "    if j < 0: j = 0",
-                # A message built locally may hold values the wire rounded to zero.
-                "    pass" if from_wire else f"    if _any(a[j:]): j = {n}",
+            ]
+            if not from_wire:    # a message built locally may hold values the wire made zero
+                body.append(f"    if _any(a[j:]): j = {n}")
+            body += [
                 f"if j >= {n}: s{k} = _j(_map({rep}, a))",
                 f"elif j == 0: s{k} = _Z{k}",
                 f"else: s{k} = _j(_map({rep}, a[:j])) + _T{k}[{n} - j]",

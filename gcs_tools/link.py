@@ -13,12 +13,11 @@ import math
 import struct
 import time
 from collections import deque
-from itertools import accumulate
 
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.hil_codec import decode_frame, frame_class, wire_fields
+from autopilot.hil_codec import decode_frame, frame_class, wire_fields, wire_index
 
 __all__ = ["GcsLink", "LinkError", "connect_url"]
 
@@ -50,7 +49,7 @@ def _stamp_of(cls, fields):
     where = _STAMPS.get(cls)
     if where is None:
         name = "time_usec" if cls is _DFA else "time_boot_ms"
-        starts = dict(zip(cls.ordered_fieldnames, accumulate(cls.lengths, initial=0)))
+        starts = wire_index(cls)
         where = _STAMPS[cls] = (starts[name], 1 if cls is _DFA else 1000) \
             if name in starts else ()
     return fields[where[0]] * where[1] if where else None

@@ -10,8 +10,8 @@ Why not the library's writer: its ``add_message`` builds a record object and wri
 field, about 4 us a message here. The ground station records a few thousand messages a second
 on a machine whose two cores a lockstep SITL keeps busy, and each of its microseconds is taken
 from the SITL (docs/performance.md). Here a message is one ``struct`` pack appended to the
-chunk's buffer, about 1 us. ``tests/test_mcap_writer.py`` checks the files read back with the
-library's readers (indexed, streaming, and a file cut short) the same as its own writer's.
+chunk's buffer, about 1 us. ``tests/test_mcap_writer.py`` checks that the files are the
+library's writer's byte for byte and read back with its indexed and streaming readers.
 """
 
 from __future__ import annotations
@@ -37,14 +37,14 @@ from mcap.records import (
     SummaryOffset,
 )
 
-__all__ = ["MAGIC", "ChunkedWriter"]
+__all__ = ["MAGIC", "MAX_TIME_NS", "ChunkedWriter"]
 
 MAGIC = b"\x89MCAP0\r\n"
 # opcode, record length, channel id, sequence, log time, publish time; then the data
 _MESSAGE = struct.Struct("<BQHIQQ")
 _MESSAGE_FIXED = 2 + 4 + 8 + 8
-_INDEX_HEAD = struct.Struct("<BQHI")
-_U64 = 2**64 - 1     # opcode, record length, channel id, records' bytes
+_INDEX_HEAD = struct.Struct("<BQHI")     # opcode, record length, channel id, records' bytes
+MAX_TIME_NS = 2**64 - 1                  # MCAP times are unsigned 64-bit ns
 
 
 class ChunkedWriter:
@@ -79,26 +79,27 @@ class ChunkedWriter:
 
     # -------------------------------------------------------------------------------- records
 
-    def _write_records(self, *records) -> int:
-        """Write ``records`` to the file now; returns the offset of the first."""
+    @staticmethod
+    def _record_bytes(record) -> bytes:
         builder = RecordBuilder()
-        for record in records:
-            record.write(builder)
+        record.write(builder)
+        return builder.end()
+
+    def _write_record(self, record) -> int:
+        """Write ``record`` to the file now; returns its offset."""
         offset = self._stream.tell()
-        self._stream.write(builder.end())
+        self._stream.write(self._record_bytes(record))
         return offset
 
     def _add_to_chunk(self, record) -> None:
-        builder = RecordBuilder()
-        record.write(builder)
-        self._chunk += builder.end()
+        self._chunk += self._record_bytes(record)
         if len(self._chunk) > self._chunk_size:
             self._close_chunk()
 
     def start(self, profile: str = "", library: str = "") -> None:
         """Write the magic and the header."""
         self._stream.write(MAGIC)
-        self._write_records(Header(profile=profile, library=library))
+        self._write_record(Header(profile=profile, library=library))
 
     def register_schema(self, name: str, encoding: str, data: bytes) -> int:
         """A new schema (ids from 1); it goes into the current chunk."""
@@ -119,17 +120,15 @@ class ChunkedWriter:
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         """A metadata record, written at once between chunks, and indexed in the summary."""
-        builder = RecordBuilder()
-        Metadata(name=name, metadata=data).write(builder)
-        record = builder.end()
-        offset = self._stream.tell()
-        self._stream.write(record)
-        self._metadata_indexes.append(MetadataIndex(offset=offset, length=len(record), name=name))
+        offset = self._write_record(Metadata(name=name, metadata=data))
+        self._metadata_indexes.append(MetadataIndex(offset=offset,
+                                                    length=self._stream.tell() - offset,
+                                                    name=name))
 
     def add_message(self, channel_id: int, log_time: int, data: bytes,
                     publish_time: int) -> None:
         """Append one message to the current chunk; the chunk is closed once full."""
-        if not 0 <= log_time <= _U64 or not 0 <= publish_time <= _U64:
+        if not 0 <= log_time <= MAX_TIME_NS or not 0 <= publish_time <= MAX_TIME_NS:
             raise ValueError(f"MCAP times are 64-bit unsigned ns: {log_time}, {publish_time}")
         chunk = self._chunk
         index = self._indexes.get(channel_id)
@@ -164,7 +163,7 @@ class ChunkedWriter:
                       data=data, message_start_time=self._chunk_start,
                       message_end_time=self._chunk_end,
                       uncompressed_crc=zlib.crc32(raw), uncompressed_size=len(raw))
-        chunk_offset = self._write_records(chunk)
+        chunk_offset = self._write_record(chunk)
         chunk_length = self._stream.tell() - chunk_offset
         index_offset = self._stream.tell()
         offsets, pieces, at = {}, [], index_offset
@@ -204,7 +203,7 @@ class ChunkedWriter:
     def finish(self) -> None:
         """Close the last chunk, write data end, the summary, the footer and the magic."""
         self._close_chunk()
-        self._write_records(DataEnd(data_section_crc=0))
+        self._write_record(DataEnd(data_section_crc=0))
         summary_start = self._stream.tell()
         builder = RecordBuilder()
         offsets = []
@@ -235,6 +234,6 @@ class ChunkedWriter:
         crc = zlib.crc32(struct.pack("<BQQQ", Opcode.FOOTER, 8 + 8 + 4,
                                      summary_start if summary else 0, summary_offset_start), crc)
         self._stream.write(summary)
-        self._write_records(Footer(summary_start=summary_start if summary else 0,
+        self._write_record(Footer(summary_start=summary_start if summary else 0,
                                    summary_offset_start=summary_offset_start, summary_crc=crc))
         self._stream.write(MAGIC)

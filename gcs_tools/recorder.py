@@ -39,12 +39,11 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from itertools import accumulate
 from typing import Any
 
-from autopilot.hil_codec import decode_frame
+from autopilot.hil_codec import decode_frame, wire_index
 from gcs_tools.json_text import text_builder, wire_text_builder
-from gcs_tools.mcap_writer import ChunkedWriter
+from gcs_tools.mcap_writer import MAX_TIME_NS, ChunkedWriter
 
 __all__ = [
     "TOPIC_PREFIX",
@@ -55,7 +54,6 @@ __all__ = [
     "finish_on_signals",
 ]
 
-_MAX_TIME_NS = 2**64 - 1
 TOPIC_PREFIX = "/mavlink/"
 SCHEMA_ENCODING = "jsonschema"
 _LIBRARY = "dobc-sitl gcs_tools.recorder"
@@ -244,10 +242,8 @@ class Recorder:
             if channel.time_field is None:
                 log_time_ns = self._last_time_ns
             else:
-                log_time_ns = getattr(msg, channel.time_field) * channel.time_factor_ns
-                if log_time_ns > _MAX_TIME_NS:      # a stamp no clock makes: MCAP has 64 bits
-                    log_time_ns = self._last_time_ns
-        elif not 0 <= log_time_ns <= _MAX_TIME_NS:
+                log_time_ns = self._stamp_ns(getattr(msg, channel.time_field), channel)
+        elif not 0 <= log_time_ns <= MAX_TIME_NS:
             raise ValueError(f"log time {log_time_ns} ns is not an MCAP time (0 to 2**64 - 1)")
         self._last_time_ns = log_time_ns
         raw = msg.get_msgbuf()
@@ -281,11 +277,15 @@ class Recorder:
         if channel.time_index is None:
             log_time_ns = self._last_time_ns
         else:
-            log_time_ns = fields[channel.time_index] * channel.time_factor_ns
-            if log_time_ns > _MAX_TIME_NS:
-                log_time_ns = self._last_time_ns
+            log_time_ns = self._stamp_ns(fields[channel.time_index], channel)
         self._last_time_ns = log_time_ns
         self._write(channel.channel_id, log_time_ns, text.encode())
+
+    def _stamp_ns(self, stamp: int, channel: _Channel) -> int:
+        """A message's own time stamp as a log time, ns; the last log time for a stamp no clock
+        makes (beyond MCAP's 64 bits)."""
+        log_time_ns = stamp * channel.time_factor_ns
+        return self._last_time_ns if log_time_ns > MAX_TIME_NS else log_time_ns
 
     def _write(self, channel_id: int, log_time_ns: int, data: bytes) -> None:
         with self._lock:
@@ -317,10 +317,9 @@ class Recorder:
             )
         names = msg_class.fieldnames
         time_field, factor = next(((f, k) for f, k in _TIME_FIELDS if f in names), (None, 0))
-        starts = dict(zip(msg_class.ordered_fieldnames,
-                          accumulate(msg_class.lengths, initial=0)))
         channel = _Channel(channel_id, text_builder(msg_class), wire_text_builder(msg_class),
-                           time_field, None if time_field is None else starts[time_field],
+                           time_field,
+                           None if time_field is None else wire_index(msg_class)[time_field],
                            factor)
         self._channels[(msg_class, link)] = channel
         return channel
