@@ -1,5 +1,7 @@
 """Real pymavlink messages for the gcs_tools tests: packed, then parsed from their bytes."""
 
+import math
+
 from pymavlink.dialects.v20 import common as mavlink
 
 
@@ -105,3 +107,33 @@ def sample_messages(n_steps):
         if k % 1000 == 0:
             out.append(parsed(mavlink.MAVLink_heartbeat_message(2, 12, 0, 0, 4, 3), mav))
     return out
+
+
+INT_RANGES = {"uint8_t": (0, 255), "int8_t": (-128, 127), "uint16_t": (0, 65535),
+              "int16_t": (-32768, 32767), "uint32_t": (0, 2**32 - 1),
+              "int32_t": (-2**31, 2**31 - 1), "uint64_t": (0, 2**64 - 1),
+              "int64_t": (-2**63, 2**63 - 1)}
+ODD_FLOATS = [math.nan, math.inf, -math.inf, -0.0, 1e-50, -1e-50, 5e-324, 3.4e38,
+              1.1754943508222875e-38]
+
+
+def random_value(rng, ftype, length, odd=False):
+    """A random constructor argument of a MAVLink field: type ``ftype``, array ``length`` (0: a
+    scalar). Zeros often and zero array tails of any length, as telemetry has; with ``odd``,
+    non-finite, negative-zero, tiny and huge floats too. Strings are bytes (the attribute is
+    their str)."""
+    def one():
+        if rng.random() < 0.4:
+            return 0.0 if ftype in ("float", "double") else 0
+        if ftype in ("float", "double"):
+            if odd and rng.random() < 0.2:
+                return rng.choice(ODD_FLOATS)
+            return rng.choice([rng.uniform(-1e3, 1e3), rng.uniform(-1e-6, 1e-6), 1.0])
+        return rng.randint(*INT_RANGES[ftype])
+    if ftype == "char":
+        n = rng.randint(0, max(1, length))
+        return bytes(rng.randint(32, 126) for _ in range(n))
+    if length:
+        tail = rng.randint(0, length)
+        return [one() for _ in range(length - tail)] + [0 if "int" in ftype else 0.0] * tail
+    return one()

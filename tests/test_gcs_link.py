@@ -60,7 +60,7 @@ def test_pump_records_and_tracks_exactly_what_recv_would(tmp_path):
     import random
 
     from mcap.reader import make_reader
-    from test_json_text import _value
+    from mavlink_samples import random_value
 
     from gcs_tools.recorder import Recorder
 
@@ -70,7 +70,7 @@ def test_pump_records_and_tracks_exactly_what_recv_would(tmp_path):
     for cls in mavlink.mavlink_map.values():
         lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
         for _ in range(3):
-            args = [_value(rng, t, lengths[f], odd=True)
+            args = [random_value(rng, t, lengths[f], odd=True)
                     for f, t in zip(cls.fieldnames, cls.fieldtypes)]
             frames.append(bytes(cls(*args).pack(mav)))
     truth = [0.0] * 58

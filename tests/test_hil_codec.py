@@ -2,10 +2,17 @@
 import math
 import random
 
+from mavlink_samples import random_value
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.hil_codec import (ACTUATORS, STATE, FastFrame, is_one_frame, pack_message,
-                                 parse_datagram)
+from autopilot.hil_codec import (
+    ACTUATORS,
+    STATE,
+    FastFrame,
+    is_one_frame,
+    pack_message,
+    parse_datagram,
+)
 
 
 def _state_values(rng):
@@ -113,28 +120,6 @@ def test_clamp_unit_is_min_max_to_the_bit():
         assert clamp_unit(c) == min(1.0, max(0.0, c))
 
 
-_INT_RANGES = {"uint8_t": (0, 255), "int8_t": (-128, 127), "uint16_t": (0, 65535),
-               "int16_t": (-32768, 32767), "uint32_t": (0, 2**32 - 1),
-               "int32_t": (-2**31, 2**31 - 1), "uint64_t": (0, 2**64 - 1),
-               "int64_t": (-2**63, 2**63 - 1)}
-
-
-def _random_value(rng, ftype, length):
-    def one():
-        if rng.random() < 0.4:
-            return 0.0 if ftype in ("float", "double") else 0
-        if ftype in ("float", "double"):
-            return rng.choice([rng.uniform(-1e3, 1e3), rng.uniform(-1e-6, 1e-6), 1.0])
-        return rng.randint(*_INT_RANGES[ftype])
-    if ftype == "char":
-        n = rng.randint(0, max(1, length))
-        return bytes(rng.randint(33, 126) for _ in range(n))
-    if length:
-        tail = rng.randint(0, length)        # a zero tail of any length, as telemetry has
-        return [one() for _ in range(length - tail)] + [0 if "int" in ftype else 0.0] * tail
-    return one()
-
-
 def test_pack_message_gives_pymavlinks_bytes_for_every_common_message():
     rng = random.Random(21)
     mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
@@ -142,7 +127,7 @@ def test_pack_message_gives_pymavlinks_bytes_for_every_common_message():
     for cls in mavlink.mavlink_map.values():
         lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
         for _ in range(20):
-            args = [_random_value(rng, t, lengths[f])
+            args = [random_value(rng, t, lengths[f])
                     for f, t in zip(cls.fieldnames, cls.fieldtypes)]
             msg = cls(*args)
             mav.seq = rng.randrange(256)
@@ -159,7 +144,7 @@ def test_decode_frame_gives_pymavlinks_message_for_every_common_message():
     for cls in mavlink.mavlink_map.values():
         lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
         for _ in range(10):
-            args = [_random_value(rng, t, lengths[f])
+            args = [random_value(rng, t, lengths[f])
                     for f, t in zip(cls.fieldnames, cls.fieldtypes)]
             mav.seq = rng.randrange(256)
             frame = cls(*args).pack(mav)

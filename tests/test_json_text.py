@@ -6,34 +6,11 @@ import math
 import random
 
 import pytest
+from mavlink_samples import random_value
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.hil_codec import decode_frame
 from gcs_tools.json_text import _compile, _Fallback, generic_json_text, text_builder
-
-_INT_RANGES = {"uint8_t": (0, 255), "int8_t": (-128, 127), "uint16_t": (0, 65535),
-               "int16_t": (-32768, 32767), "uint32_t": (0, 2**32 - 1),
-               "int32_t": (-2**31, 2**31 - 1), "uint64_t": (0, 2**64 - 1),
-               "int64_t": (-2**63, 2**63 - 1)}
-_ODD_FLOATS = [math.nan, math.inf, -math.inf, -0.0, 1e-50, -1e-50, 5e-324, 3.4e38, 1.1754943508222875e-38]
-
-
-def _value(rng, ftype, length, odd):
-    def one():
-        if rng.random() < 0.4:
-            return 0.0 if ftype in ("float", "double") else 0
-        if ftype in ("float", "double"):
-            if odd and rng.random() < 0.2:
-                return rng.choice(_ODD_FLOATS)
-            return rng.choice([rng.uniform(-1e3, 1e3), rng.uniform(-1e-6, 1e-6), 1.0])
-        return rng.randint(*_INT_RANGES[ftype])
-    if ftype == "char":
-        n = rng.randint(0, max(1, length))
-        return bytes(rng.randint(32, 126) for _ in range(n))   # the attribute is its str
-    if length:
-        tail = rng.randint(0, length)        # a zero tail of any length, as telemetry has
-        return [one() for _ in range(length - tail)] + [0 if "int" in ftype else 0.0] * tail
-    return one()
 
 
 def _reference(msg, frame):
@@ -55,7 +32,7 @@ def test_same_text_as_json_for_every_common_message_parsed_and_built(odd):
         lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
         compiled = _compile(cls)
         for _ in range(12):
-            args = [_value(rng, t, lengths[f], odd) for f, t in zip(cls.fieldnames, cls.fieldtypes)]
+            args = [random_value(rng, t, lengths[f], odd) for f, t in zip(cls.fieldnames, cls.fieldtypes)]
             built = cls(*args)
             frame = bytes(built.pack(mav))
             parsed = decode_frame(frame)
