@@ -14,11 +14,25 @@ can be judged).
 """
 from __future__ import annotations
 
+import os
+
 from autopilot.config import VehicleParams
 
 from .dynamics import Derivative
 
-__all__ = ["Plant"]
+try:   # the C twin of step()'s RK4 (simulator/_rk4.c), built by `pip install` where it can be
+    from . import _rk4
+except ImportError:   # no compiler at install time: the pure-Python reference below, same results
+    _rk4 = None
+
+__all__ = ["Plant", "compiled_available"]
+
+PURE_PYTHON_ENV = "DOBC_PURE_PYTHON"   # set to 1: use the Python reference even if _rk4 is built
+
+
+def compiled_available() -> bool:
+    """True if the C twin of the RK4 step is built and not switched off by DOBC_PURE_PYTHON."""
+    return _rk4 is not None and os.environ.get(PURE_PYTHON_ENV, "") in ("", "0")
 
 _FIELDS = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r")
 
@@ -32,6 +46,10 @@ class Plant:
         Table A1.
     dt : float
         Integration step, s (paper: 0.001).
+    compiled : bool or None
+        Step with the C twin of the RK4 step (``simulator/_rk4.c``: the same arithmetic in the
+        same order, so the same state to the bit, about ten times faster), or with the Python
+        reference below. None: the C twin if :func:`compiled_available`.
 
     Attributes
     ----------
@@ -41,14 +59,21 @@ class Plant:
         x, y, z, vx, vy, vz, phi, theta, psi, p, q, r, Omega_1..4 (see dynamics.py).
     """
 
-    def __init__(self, vehicle: VehicleParams, dt: float = 0.001):
+    def __init__(self, vehicle: VehicleParams, dt: float = 0.001, compiled: bool | None = None):
         self.vehicle = vehicle
         self.dt = dt
+        if compiled is None:
+            compiled = compiled_available()
+        elif compiled and _rk4 is None:
+            raise RuntimeError("the C plant (simulator/_rk4.c) is not built: reinstall with a C "
+                               "compiler at hand (pip install -e .), or use compiled=False")
+        self.compiled = compiled
         # The bound method, not the instance: CPython runs a call of a bound method inline, but
         # a call of an instance (through __call__) in a fresh interpreter frame, 4 times a step.
         derivative = Derivative(vehicle)
         self._f = derivative.__call__
         self._k_rot = derivative.k_rot
+        self._c_constants = (*derivative._constants, vehicle.omega_min, vehicle.omega_max)
         self._prepared = None
         self.reset()
 
@@ -79,8 +104,11 @@ class Plant:
         3) depends on the rotor speeds, not on their command, which only enters the rotor lag
         (eq. 7). The simulator calls this while the autopilot computes the command, so the
         step that follows the answer has a quarter less to do; the result is the same to the
-        bit (the test checks it).
+        bit (the test checks it). The C twin needs no preparation: its whole step costs less
+        than this one stage in Python.
         """
+        if self.compiled:
+            return
         s = self.state
         # With the command equal to the speeds, the rotor rows are zero and the rest is exact.
         self._prepared = (s, dist, self._f(s, s[12:16], dist)[:12])
@@ -95,6 +123,13 @@ class Plant:
         dist : sequence of 4 floats
             (d_phi, d_theta, d_psi) N m and d_z N.
         """
+        if self.compiled:
+            s = _rk4.step(self.state, omega_cmd, dist, self._c_constants, self.dt)
+            if s[2] < 0.0:
+                self._ground_contact(s)
+            self.state = s
+            self.t += self.dt
+            return
         lo, hi = self.vehicle.omega_min, self.vehicle.omega_max
         c1, c2, c3, c4 = omega_cmd
         cmd = (lo if c1 < lo else hi if c1 > hi else c1, lo if c2 < lo else hi if c2 > hi else c2,

@@ -91,7 +91,7 @@ def test_prepared_first_stage_gives_the_same_state_to_the_bit(vehicle):
     import random
 
     rng = random.Random(5)
-    a, b = Plant(vehicle), Plant(vehicle)
+    a, b = Plant(vehicle, compiled=False), Plant(vehicle, compiled=False)
     h = hover_speed(vehicle)
     for plant in (a, b):
         plant.reset(pos_enu=(0.0, 0.0, 0.05), omega=(h,) * 4)
