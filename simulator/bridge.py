@@ -27,6 +27,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot import frames
 from autopilot.hil_codec import ACTUATORS, STATE, clamp_unit, pack_message, parse_datagram
 
+from . import native
 from .sensors import state_fields, truth_array
 
 __all__ = ["HilBridge", "LinkStats"]
@@ -87,6 +88,9 @@ class HilBridge:
         self.sock.setblocking(False)
         self.peer = None
         self.mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)
+        # The C twin of state_fields when the plant runs compiled (the same fields to the bit).
+        self._native_fields = native.require().state_fields if plant.compiled else None
+        self._geo = frames.ned_to_geodetic_terms(*self.home)
         self.omega_cmd = [0.0, 0.0, 0.0, 0.0]
         self.k = 0                  # the step being exchanged: its state is at k * dt
         self.armed_k = None         # the step of the first armed answer: scenario t = 0
@@ -119,6 +123,9 @@ class HilBridge:
         kf = self.plant.vehicle.k_f
         thrust = kf * (s[12] * s[12] + s[13] * s[13] + s[14] * s[14] + s[15] * s[15])
         v = self.plant.vehicle
+        if self._native_fields is not None:
+            return STATE.encode(SYSID, COMPID, *self._native_fields(time_usec, s, noise, thrust,
+                                                                     v.m, v.g, self._geo))
         return STATE.encode(SYSID, COMPID, *state_fields(time_usec, s, noise, thrust, v.m, v.g,
                                                           self.home))
 

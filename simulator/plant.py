@@ -14,25 +14,12 @@ can be judged).
 """
 from __future__ import annotations
 
-import os
-
 from autopilot.config import VehicleParams
 
+from . import native
 from .dynamics import Derivative
 
-try:   # the C twin of step()'s RK4 (simulator/_rk4.c), built by `pip install` where it can be
-    from . import _rk4
-except ImportError:   # no compiler at install time: the pure-Python reference below, same results
-    _rk4 = None
-
-__all__ = ["Plant", "compiled_available"]
-
-PURE_PYTHON_ENV = "DOBC_PURE_PYTHON"   # set to 1: use the Python reference even if _rk4 is built
-
-
-def compiled_available() -> bool:
-    """True if the C twin of the RK4 step is built and not switched off by DOBC_PURE_PYTHON."""
-    return _rk4 is not None and os.environ.get(PURE_PYTHON_ENV, "") in ("", "0")
+__all__ = ["Plant"]
 
 _FIELDS = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r")
 
@@ -47,7 +34,7 @@ class Plant:
     dt : float
         Integration step, s (paper: 0.001).
     compiled : bool or None
-        Step with the C twin of the RK4 step (``simulator/_rk4.c``: the same arithmetic in the
+        Step with the C twin of the RK4 step (``simulator/_native.c``: the same arithmetic in the
         same order, so the same state to the bit, about ten times faster), or with the Python
         reference below. None: the C twin if :func:`compiled_available`.
 
@@ -62,12 +49,8 @@ class Plant:
     def __init__(self, vehicle: VehicleParams, dt: float = 0.001, compiled: bool | None = None):
         self.vehicle = vehicle
         self.dt = dt
-        if compiled is None:
-            compiled = compiled_available()
-        elif compiled and _rk4 is None:
-            raise RuntimeError("the C plant (simulator/_rk4.c) is not built: reinstall with a C "
-                               "compiler at hand (pip install -e .), or use compiled=False")
-        self.compiled = compiled
+        self.compiled = native.available() if compiled is None else compiled
+        self._native_step = native.require().rk4_step if self.compiled else None
         # The bound method, not the instance: CPython runs a call of a bound method inline, but
         # a call of an instance (through __call__) in a fresh interpreter frame, 4 times a step.
         derivative = Derivative(vehicle)
@@ -124,7 +107,7 @@ class Plant:
             (d_phi, d_theta, d_psi) N m and d_z N.
         """
         if self.compiled:
-            s = _rk4.step(self.state, omega_cmd, dist, self._c_constants, self.dt)
+            s = self._native_step(self.state, omega_cmd, dist, self._c_constants, self.dt)
             if s[2] < 0.0:
                 self._ground_contact(s)
             self.state = s

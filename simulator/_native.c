@@ -1,0 +1,380 @@
+/* The simulator's per-step arithmetic in C: the plant's RK4 step (simulator/plant.py and
+ * dynamics.py, eqs 1 to 7) and the measured state's HIL fields (simulator/sensors.py with the
+ * frame and geodetic conversions of autopilot/frames.py). Each function is a transcription of its
+ * Python reference, operation for operation in the same order, so the results are the same to
+ * the bit (tests/test_simulator_native.py checks both on random and chained inputs).
+ *
+ * Why it exists: in the lockstep SITL the simulator's work is on the critical path of every 1 ms
+ * exchange, and CPython spends about 8 us on RK4's four derivative calls and 5 us on the state
+ * frame (docs/performance.md). The Python code stays the reference, and the fallback where no
+ * compiler is at hand; this is not a second model. Built with -ffp-contract=off (no fused
+ * multiply-add), -fno-builtin (libm's functions, as CPython calls them, not the compiler's
+ * rewrites such as pow(x, 2) -> x * x or sin + cos -> sincos) and without -ffast-math, so every
+ * operation rounds as CPython's float operations do.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+
+#define NS 16   /* x y z vx vy vz phi theta psi p q r Omega1..4 (simulator/dynamics.py) */
+#define NC 15   /* the constants tuple: Derivative._constants, then Omega_min, Omega_max */
+
+typedef struct {
+    double kf, arm, kappa, m, weight, ix, iy, iz, j, iyz, izx, ixy, k, lo, hi;
+} Consts;
+
+/* d(state)/dt, written as dynamics.Derivative.__call__ writes it (same operand order). */
+static void derivative(const double *s, const double *cmd, const double *dist, const Consts *c,
+                       double *out)
+{
+    const double vx = s[3], vy = s[4], vz = s[5], phi = s[6], theta = s[7], psi = s[8];
+    const double p = s[9], q = s[10], r = s[11];
+    const double w1 = s[12], w2 = s[13], w3 = s[14], w4 = s[15];
+    const double f1 = c->kf * w1 * w1, f2 = c->kf * w2 * w2;
+    const double f3 = c->kf * w3 * w3, f4 = c->kf * w4 * w4;
+    /* Eq. (5), with the pitch row's sign corrected (see simulator/rotors.py). */
+    const double uz = f1 + f2 + f3 + f4;
+    const double uphi = c->arm * (-f1 - f2 + f3 + f4);
+    const double utheta = c->arm * (-f1 + f2 + f3 - f4);
+    const double upsi = c->kappa * (-f1 + f2 - f3 + f4);
+    const double omega_s = w2 + w4 - w1 - w3;
+    const double cphi = cos(phi), sphi = sin(phi);
+    const double cth = cos(theta), sth = sin(theta);
+    const double cpsi = cos(psi), spsi = sin(psi);
+    /* Eq. (1): translational dynamics. */
+    const double ax = (cpsi * sth * cphi + spsi * sphi) * uz / c->m;
+    const double ay = (spsi * sth * cphi - cpsi * sphi) * uz / c->m;
+    const double az = (cth * cphi * uz - c->weight + dist[3]) / c->m;
+    /* Eq. (2): rotational dynamics with the gyroscopic term J Omega_S. */
+    const double pd = (uphi + c->iyz * q * r - c->j * q * omega_s + dist[0]) / c->ix;
+    const double qd = (utheta + c->izx * p * r + c->j * p * omega_s + dist[1]) / c->iy;
+    const double rd = (upsi + c->ixy * p * q + dist[2]) / c->iz;
+    /* Eq. (3): body rates to Euler rates. */
+    const double tth = sth / cth;
+    out[0] = vx; out[1] = vy; out[2] = vz;
+    out[3] = ax; out[4] = ay; out[5] = az;
+    out[6] = p + sphi * tth * q + cphi * tth * r;
+    out[7] = cphi * q - sphi * r;
+    out[8] = (sphi * q + cphi * r) / cth;
+    out[9] = pd; out[10] = qd; out[11] = rd;
+    /* Eq. (7): first-order rotor lag. */
+    out[12] = (cmd[0] - w1) * c->k;
+    out[13] = (cmd[1] - w2) * c->k;
+    out[14] = (cmd[2] - w3) * c->k;
+    out[15] = (cmd[3] - w4) * c->k;
+}
+
+static int read_doubles(PyObject *seq, double *out, Py_ssize_t n, const char *what)
+{
+    PyObject *fast = PySequence_Fast(seq, what);
+    if (fast == NULL)
+        return -1;
+    if (PySequence_Fast_GET_SIZE(fast) != n) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd numbers, got %zd", what, n,
+                     PySequence_Fast_GET_SIZE(fast));
+        Py_DECREF(fast);
+        return -1;
+    }
+    PyObject **items = PySequence_Fast_ITEMS(fast);
+    for (Py_ssize_t i = 0; i < n; i++) {
+        out[i] = PyFloat_AsDouble(items[i]);
+        if (out[i] == -1.0 && PyErr_Occurred()) {
+            Py_DECREF(fast);
+            return -1;
+        }
+    }
+    Py_DECREF(fast);
+    return 0;
+}
+
+static double clamp(double x, double lo, double hi)
+{
+    return x < lo ? lo : x > hi ? hi : x;
+}
+
+/* rk4_step(state, omega_cmd, dist, constants, h) -> new state list: plant.Plant.step's RK4. */
+static PyObject *rk4_step(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    double s[NS], raw[4], cmd[4], dist[4], cv[NC];
+    double k1[NS], k2[NS], k3[NS], k4[NS], y[NS];
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "rk4_step(state, omega_cmd, dist, constants, h)");
+        return NULL;
+    }
+    if (read_doubles(args[0], s, NS, "state") < 0 || read_doubles(args[1], raw, 4, "omega_cmd") < 0
+        || read_doubles(args[2], dist, 4, "dist") < 0
+        || read_doubles(args[3], cv, NC, "constants") < 0)
+        return NULL;
+    const double h = PyFloat_AsDouble(args[4]);
+    if (h == -1.0 && PyErr_Occurred())
+        return NULL;
+    const Consts c = {cv[0], cv[1], cv[2], cv[3], cv[4], cv[5], cv[6], cv[7], cv[8], cv[9],
+                      cv[10], cv[11], cv[12], cv[13], cv[14]};
+    for (int i = 0; i < 4; i++)
+        cmd[i] = clamp(raw[i], c.lo, c.hi);
+    const double hh = 0.5 * h;
+    derivative(s, cmd, dist, &c, k1);
+    for (int i = 0; i < NS; i++)
+        y[i] = s[i] + hh * k1[i];
+    derivative(y, cmd, dist, &c, k2);
+    for (int i = 0; i < NS; i++)
+        y[i] = s[i] + hh * k2[i];
+    derivative(y, cmd, dist, &c, k3);
+    for (int i = 0; i < NS; i++)
+        y[i] = s[i] + h * k3[i];
+    derivative(y, cmd, dist, &c, k4);
+    const double h6 = h / 6.0;
+    PyObject *result = PyList_New(NS);
+    if (result == NULL)
+        return NULL;
+    for (int i = 0; i < NS; i++) {
+        PyObject *v = PyFloat_FromDouble(s[i] + h6 * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i]));
+        if (v == NULL) {
+            Py_DECREF(result);
+            return NULL;
+        }
+        PyList_SET_ITEM(result, i, v);
+    }
+    return result;
+}
+
+/* -- the state frame's fields (simulator/sensors.py:state_fields) ------------------------------ */
+
+static PyObject *py_hypot;   /* math.hypot: CPython's own algorithm, not libm's hypot */
+
+/* CPython's float % for a positive modulus (float_rem): the result takes the modulus' sign. */
+static double py_mod(double x, double w)
+{
+    double mod = fmod(x, w);
+    if (mod != 0.0) {
+        if ((w < 0) != (mod < 0))
+            mod += w;
+    }
+    else
+        mod = copysign(0.0, w);
+    return mod;
+}
+
+/* CPython's math.atan2 (m_atan2): its special cases, then libm's atan2. */
+static double py_atan2(double y, double x)
+{
+    if (isnan(x) || isnan(y))
+        return NAN;
+    if (isinf(y)) {
+        if (isinf(x)) {
+            if (copysign(1., x) == 1.)
+                return copysign(0.25 * M_PI, y);
+            return copysign(0.75 * M_PI, y);
+        }
+        return copysign(0.5 * M_PI, y);
+    }
+    if (isinf(x) || y == 0.) {
+        if (copysign(1., x) == 1.)
+            return copysign(0., y);
+        return copysign(M_PI, y);
+    }
+    return atan2(y, x);
+}
+
+/* math.hypot(x, y) through CPython itself, so the result is its own to the bit. */
+static int py_hypot2(double x, double y, double *out)
+{
+    PyObject *args[2] = {PyFloat_FromDouble(x), PyFloat_FromDouble(y)};
+    PyObject *r = NULL;
+    if (args[0] != NULL && args[1] != NULL)
+        r = PyObject_Vectorcall(py_hypot, args, 2, NULL);
+    Py_XDECREF(args[0]);
+    Py_XDECREF(args[1]);
+    if (r == NULL)
+        return -1;
+    *out = PyFloat_AsDouble(r);
+    Py_DECREF(r);
+    return 0;
+}
+
+/* CPython's round() of a float, as an int object (float___round__ with no digits). */
+static PyObject *py_round(double x)
+{
+    double r = round(x);
+    if (fabs(x - r) == 0.5)
+        r = 2.0 * round(x / 2.0);   /* halfway: to even */
+    return PyLong_FromDouble(r);    /* NaN: ValueError, infinity: OverflowError, as round() */
+}
+
+/* sensors._i16(value): rounded, clamped to +-32767. */
+static PyObject *py_i16(double value)
+{
+    double r = round(value);
+    if (fabs(value - r) == 0.5)
+        r = 2.0 * round(value / 2.0);
+    if (isnan(r))
+        return PyLong_FromDouble(r);   /* the ValueError round() raises */
+    return PyLong_FromLong(r < -32767.0 ? -32767 : r > 32767.0 ? 32767 : (long)r);
+}
+
+#define NG 20   /* the geo tuple: frames' tangent origin (7), its constants (11), radToDeg, pi */
+
+/* frames.ned_to_geodetic: the home's tangent plane to ECEF, then Heikkinen's closed form. */
+static int ned_to_geodetic(double north, double east, double down, const double *geo,
+                           double *lat_deg, double *lon_deg, double *alt_m)
+{
+    const double x0 = geo[0], y0 = geo[1], z0 = geo[2], slat = geo[3], clat = geo[4];
+    const double slon = geo[5], clon = geo[6];
+    const double a_m = geo[7], e2 = geo[8], ep2 = geo[9], one_m_e2 = geo[10], b2 = geo[11];
+    const double e4 = geo[12], two_e4 = geo[13], e2_a2_m_b2 = geo[14], half_a2 = geo[15];
+    const double rad_to_deg = geo[18];
+    const double t = -slat * north - clat * down;
+    const double x = x0 + clon * t - slon * east;
+    const double y = y0 + slon * t + clon * east;
+    const double z = z0 + clat * north - slat * down;
+    double p, u;
+    if (py_hypot2(x, y, &p) < 0)
+        return -1;
+    const double f = 54.0 * b2 * z * z;
+    const double gg = p * p + one_m_e2 * z * z - e2_a2_m_b2;
+    const double c = e4 * f * p * p / (gg * gg * gg);
+    const double sc = cbrt(1.0 + c + sqrt(c * c + 2.0 * c));
+    const double k = sc + 1.0 + 1.0 / sc;
+    const double pp = f / (3.0 * k * k * gg * gg);
+    const double q = sqrt(1.0 + two_e4 * pp);
+    const double inner = half_a2 * (1.0 + 1.0 / q) - pp * one_m_e2 * z * z / (q * (1.0 + q))
+                         - 0.5 * pp * p * p;
+    const double r0 = -(pp * e2 * p) / (1.0 + q) + sqrt(inner > 0.0 ? inner : 0.0);
+    if (py_hypot2(p - e2 * r0, z, &u) < 0)
+        return -1;
+    const double v = sqrt(pow(fabs(p - e2 * r0), 2.0) + one_m_e2 * z * z);   /* CPython's ** 2 */
+    const double zv = b2 * z / (a_m * v);
+    const double alt = u * (1.0 - b2 / (a_m * v));
+    *lat_deg = py_atan2(z + ep2 * zv, p) * rad_to_deg;
+    *lon_deg = py_atan2(y, x) * rad_to_deg;
+    *alt_m = alt;
+    return 0;
+}
+
+/* state_fields(time_usec, state, noise, thrust_n, mass_kg, g, geo) -> the 19 HIL_STATE_QUATERNION
+ * fields of sensors.state_fields, in wire order. geo: sensors.native_geo(home). */
+static PyObject *state_fields(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    double s[NS], n[6], geo[NG];
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError,
+                        "state_fields(time_usec, state, noise, thrust_n, mass_kg, g, geo)");
+        return NULL;
+    }
+    if (read_doubles(args[1], s, NS, "state") < 0 || read_doubles(args[2], n, 6, "noise") < 0
+        || read_doubles(args[6], geo, NG, "geo") < 0)
+        return NULL;
+    const double thrust = PyFloat_AsDouble(args[3]), mass = PyFloat_AsDouble(args[4]);
+    const double g = PyFloat_AsDouble(args[5]);
+    if (PyErr_Occurred())
+        return NULL;
+    const double half_pi = geo[16], two_pi = geo[17], pi = geo[19];
+
+    /* frames.euler_enu_flu_to_ned_frd, then frames.euler_to_quat */
+    const double roll = s[6], pitch = -s[7], yaw = py_mod(half_pi - s[8] + pi, two_pi) - pi;
+    const double cr = cos(0.5 * roll), sr = sin(0.5 * roll);
+    const double cp = cos(0.5 * pitch), sp = sin(0.5 * pitch);
+    const double cy = cos(0.5 * yaw), sy = sin(0.5 * yaw);
+    const double qw = cr * cp * cy + sr * sp * sy, qx = sr * cp * cy - cr * sp * sy;
+    const double qy = cr * sp * cy + sr * cp * sy, qz = cr * cp * sy - sr * sp * cy;
+    /* frames.enu_to_ned of the noisy position, then frames.ned_to_geodetic */
+    const double north = s[1] + n[1], east = s[0] + n[0], down = -(s[2] + n[2]);
+    double lat, lon, alt;
+    if (ned_to_geodetic(north, east, down, geo, &lat, &lon, &alt) < 0)
+        return NULL;
+    /* frames.enu_to_ned of the noisy velocity; the accelerometer; the ground speed */
+    const double vn = s[4] + n[4], ve = s[3] + n[3], vd = -(s[5] + n[5]);
+    const double weight = mass * g;
+    const int on_ground = s[2] <= 0.0 && thrust < weight;
+    const double zacc = on_ground ? -1000.0 : -1000.0 * thrust / weight;
+    PyObject *speed = py_round(100.0 * sqrt(vn * vn + ve * ve + vd * vd));
+    if (speed == NULL)
+        return NULL;
+    if (PyLong_AsLong(speed) > 65535) {
+        Py_DECREF(speed);
+        speed = PyLong_FromLong(65535);
+    }
+    PyObject *fields = PyTuple_New(19);
+    if (fields == NULL) {
+        Py_DECREF(speed);
+        return NULL;
+    }
+    Py_INCREF(args[0]);
+    PyTuple_SET_ITEM(fields, 0, args[0]);
+    PyTuple_SET_ITEM(fields, 1, PyFloat_FromDouble(qw));
+    PyTuple_SET_ITEM(fields, 2, PyFloat_FromDouble(qx));
+    PyTuple_SET_ITEM(fields, 3, PyFloat_FromDouble(qy));
+    PyTuple_SET_ITEM(fields, 4, PyFloat_FromDouble(qz));
+    PyTuple_SET_ITEM(fields, 5, PyFloat_FromDouble(s[9]));
+    PyTuple_SET_ITEM(fields, 6, PyFloat_FromDouble(-s[10]));
+    PyTuple_SET_ITEM(fields, 7, PyFloat_FromDouble(-s[11]));
+    PyTuple_SET_ITEM(fields, 8, py_round(lat * 1e7));
+    PyTuple_SET_ITEM(fields, 9, py_round(lon * 1e7));
+    PyTuple_SET_ITEM(fields, 10, py_round(alt * 1000.0));
+    PyTuple_SET_ITEM(fields, 11, py_i16(vn * 100.0));
+    PyTuple_SET_ITEM(fields, 12, py_i16(ve * 100.0));
+    PyTuple_SET_ITEM(fields, 13, py_i16(vd * 100.0));
+    Py_INCREF(speed);
+    PyTuple_SET_ITEM(fields, 14, speed);
+    PyTuple_SET_ITEM(fields, 15, speed);
+    PyTuple_SET_ITEM(fields, 16, PyLong_FromLong(0));
+    PyTuple_SET_ITEM(fields, 17, PyLong_FromLong(0));
+    PyTuple_SET_ITEM(fields, 18, py_i16(zacc));
+    for (int i = 1; i < 19; i++) {
+        if (PyTuple_GET_ITEM(fields, i) == NULL) {   /* a failed conversion (NaN, say) */
+            Py_DECREF(fields);
+            return NULL;
+        }
+    }
+    return fields;
+}
+
+/* ned_to_geodetic(north, east, down, geo) -> (lat_deg, lon_deg, alt_m), for the tests. */
+static PyObject *py_ned_to_geodetic(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    double ned[3], geo[NG], lat, lon, alt;
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "ned_to_geodetic(north, east, down, geo)");
+        return NULL;
+    }
+    for (int i = 0; i < 3; i++) {
+        ned[i] = PyFloat_AsDouble(args[i]);
+        if (ned[i] == -1.0 && PyErr_Occurred())
+            return NULL;
+    }
+    if (read_doubles(args[3], geo, NG, "geo") < 0
+        || ned_to_geodetic(ned[0], ned[1], ned[2], geo, &lat, &lon, &alt) < 0)
+        return NULL;
+    return Py_BuildValue("(ddd)", lat, lon, alt);
+}
+
+static PyMethodDef methods[] = {
+    {"rk4_step", (PyCFunction)(void (*)(void))rk4_step, METH_FASTCALL,
+     "rk4_step(state, omega_cmd, dist, constants, h) -> list: one RK4 step of eqs (1) to (7).\n\n"
+     "constants: dynamics.Derivative's constants tuple, then Omega_min and Omega_max (the\n"
+     "command clamp). Ground contact is left to the caller, as in plant.Plant.step."},
+    {"state_fields", (PyCFunction)(void (*)(void))state_fields, METH_FASTCALL,
+     "state_fields(time_usec, state, noise, thrust_n, mass_kg, g, geo) -> tuple: the\n"
+     "HIL_STATE_QUATERNION fields of sensors.state_fields; geo is sensors.native_geo(home)."},
+    {"ned_to_geodetic", (PyCFunction)(void (*)(void))py_ned_to_geodetic, METH_FASTCALL,
+     "ned_to_geodetic(north, east, down, geo) -> (lat_deg, lon_deg, alt_m): the conversion\n"
+     "state_fields uses (frames.ned_to_geodetic's twin), exposed for the tests."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module_def = {
+    PyModuleDef_HEAD_INIT, "simulator._native",
+    "The simulator's per-step arithmetic in C, bit for bit its Python reference.", -1, methods,
+};
+
+PyMODINIT_FUNC PyInit__native(void)
+{
+    PyObject *math = PyImport_ImportModule("math");
+    if (math == NULL)
+        return NULL;
+    py_hypot = PyObject_GetAttrString(math, "hypot");
+    Py_DECREF(math);
+    if (py_hypot == NULL)
+        return NULL;
+    return PyModule_Create(&module_def);
+}
