@@ -25,7 +25,7 @@ import traceback
 from pymavlink.dialects.v20 import common as mavlink
 
 from .hil_codec import is_one_frame, pack_message, parse_datagram
-from .services.hil import HilLink, decode_state
+from .services.hil import HilLink
 
 __all__ = ["Daemon", "GcsLink"]
 
@@ -156,7 +156,7 @@ class Daemon:
             vehicle.home = None
         if vehicle.home is None:
             vehicle.set_home(fields[8] * 1e-7, fields[9] * 1e-7, fields[10] * 1e-3)
-        meas, snapshot = decode_state(fields, vehicle.home)
+        meas, snapshot = hil.decode(fields, vehicle.home)
         omega = vehicle.step(meas, snapshot, wall)
         answer = hil.encode(t_us, omega, vehicle.armed)
         self.hil_sock.sendto(answer, self.sim_addr)

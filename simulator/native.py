@@ -9,7 +9,7 @@ reference even where the twin is built (to check a result, or to change the mode
 """
 from __future__ import annotations
 
-import os
+from autopilot.native import PURE_PYTHON_ENV, enabled
 
 try:
     from . import _native as module
@@ -18,12 +18,11 @@ except ImportError:   # no compiler at install time
 
 __all__ = ["PURE_PYTHON_ENV", "available", "require", "module"]
 
-PURE_PYTHON_ENV = "DOBC_PURE_PYTHON"
 
 
 def available() -> bool:
     """True if the C twin is built and DOBC_PURE_PYTHON does not switch it off."""
-    return module is not None and os.environ.get(PURE_PYTHON_ENV, "") in ("", "0")
+    return module is not None and enabled()
 
 
 def require():

@@ -12,7 +12,7 @@ import struct
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from .. import frames
+from .. import frames, native
 from ..flight_controller import MeasuredState
 from ..hil_codec import ACTUATORS, STATE, clamp_unit
 
@@ -54,13 +54,34 @@ class HilLink:
     ----------
     omega_max : float
         Rotor speed (rad/s) that maps to control 1.0.
+    compiled : bool or None
+        Decode states with the C twin of :func:`decode_state` (``autopilot/_native.c``, the same
+        numbers to the bit) or with the Python reference. None: the twin if it is built and
+        DOBC_PURE_PYTHON does not say otherwise (``autopilot/native.py``).
     """
 
-    def __init__(self, omega_max: float, sysid: int = 1, compid: int = 1):
+    def __init__(self, omega_max: float, sysid: int = 1, compid: int = 1,
+                 compiled: bool | None = None):
         self.scale = 1.0 / omega_max
         self.sysid, self.compid = sysid, compid
         self.last_usec = -1
         self.answer = b""
+        if compiled is None:
+            compiled = native.module is not None and native.enabled()
+        elif compiled and native.module is None:
+            raise RuntimeError("the autopilot's C twin (autopilot/_native.c) is not built: "
+                               "reinstall with a C compiler at hand (pip install -e .)")
+        self.compiled = compiled
+        self._native_decode = native.module.decode_state if compiled else None
+        self._home = self._terms = None
+
+    def decode(self, fields, home) -> tuple[MeasuredState, tuple]:
+        """:func:`decode_state` of ``fields`` about ``home``, by the C twin if it is selected."""
+        if self._native_decode is None:
+            return decode_state(fields, home)
+        if home is not self._home:
+            self._home, self._terms = home, frames.geodetic_to_ned_terms(*home)
+        return self._native_decode(fields, self._terms, MeasuredState)
 
     @staticmethod
     def parse(data: bytes):
