@@ -10,6 +10,7 @@ Timeouts here are wall time: this program runs on the wall clock, whatever the s
 from __future__ import annotations
 
 import math
+import socket
 import struct
 import time
 from collections import deque
@@ -64,6 +65,22 @@ def connect_url(url: str | None, instance: int) -> str:
     return url or f"udpin:127.0.0.1:{14550 + instance}"
 
 
+RECEIVE_BUFFER_BYTES = 4 << 20
+"""The UDP receive buffer asked for (the kernel caps it at net.core.rmem_max).
+
+A SITL at 20 times real time sends about 6600 datagrams a second; the default buffer (208 KiB)
+holds about 30 ms of them, so a ground station descheduled that long on a busy 2-core machine
+lost messages (a MISSION_ITEM_REACHED among them, now and then). 4 MiB holds about half a second.
+"""
+
+
+def _widen_receive_buffer(sock) -> None:
+    try:
+        sock.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
+    except OSError:
+        pass   # a platform that refuses keeps its default, as before
+
+
 class GcsLink:
     """A ground-station connection to one autopilot (system 1, component 1).
 
@@ -83,6 +100,8 @@ class GcsLink:
             raise LinkError(f"cannot open {url}: {exc.strerror or exc}; is the port in use?") from None
         self.conn.mav.robust_parsing = True
         self._datagrams = isinstance(self.conn, mavutil.mavudp)
+        if self._datagrams:
+            _widen_receive_buffer(self.conn.port)
         self._pending = deque()
         self.url = url
         self.recorder = recorder

@@ -109,3 +109,22 @@ def test_pump_records_and_tracks_exactly_what_recv_would(tmp_path):
     assert logged_pump == logged_recv
     assert state_pump == state_recv
     assert state_pump[1] == 5.75 and "Armed" in state_pump[2] and len(state_pump[2]) == 4
+
+
+def test_a_burst_a_fast_sitl_sends_while_the_station_is_away_is_not_lost():
+    """3000 datagrams (half a second of a SITL at 20x) arrive while nobody reads: all are kept,
+    where the kernel's default buffer (208 KiB) keeps about 200."""
+    from pathlib import Path
+
+    rmem_max = int(Path("/proc/sys/net/core/rmem_max").read_text())
+    port = _free_port()
+    link = GcsLink(f"udpin:127.0.0.1:{port}")
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    n = 3000 if rmem_max >= 4 << 20 else 150   # a machine with a small cap keeps what fits
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
+        for i in range(n):
+            tx.sendto(mav.attitude_encode(i, 0.1, -0.2, 0.3, 0.01, 0.02, 0.03).pack(mav),
+                      ("127.0.0.1", port))
+        got = _receive_all(link, n, wall_s=10.0)
+    link.close()
+    assert [m.time_boot_ms for m in got] == list(range(n))
