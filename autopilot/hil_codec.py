@@ -19,6 +19,8 @@ from operator import attrgetter, itemgetter
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from . import native
+
 try:
     from fastcrc.crc16 import mcrf4xx as _crc
 except ImportError:   # pragma: no cover - fastcrc comes with pymavlink; keep a correct fallback
@@ -32,6 +34,10 @@ __all__ = ["FastFrame", "STATE", "ACTUATORS", "clamp_unit", "decode_frame", "fra
 
 _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _CRC = struct.Struct("<H")
+# The C twins of the framing below (autopilot/_native.c, the same bytes; tests/test_hil_codec.py
+# compares them), or None for the Python reference.
+_native_frame = native.module.frame if native.module is not None and native.enabled() else None
+_native_check = native.module.check if _native_frame is not None else None
 
 
 class FastFrame:
@@ -49,6 +55,7 @@ class FastFrame:
         self.body = message_class.unpacker
         self.size = self.body.size
         self.crc_extra = bytes([message_class.crc_extra])
+        self._extra = message_class.crc_extra
         self.seq = 0
 
     def encode(self, sysid: int, compid: int, *values) -> bytes:
@@ -61,9 +68,15 @@ class FastFrame:
         ``seq`` None numbers the frame from this codec's own counter; a caller sharing a link's
         sequence with pymavlink passes that sequence number instead.
         """
-        payload = payload.rstrip(b"\x00") or b"\x00"
         if seq is None:
             seq, self.seq = self.seq, (self.seq + 1) & 0xFF
+        if _native_frame is not None:
+            return _native_frame(payload, seq, sysid, compid, self.msgid, self._extra)
+        return self.frame_py(sysid, compid, payload, seq)
+
+    def frame_py(self, sysid: int, compid: int, payload: bytes, seq: int) -> bytes:
+        """:meth:`frame` in Python: the reference of the C twin."""
+        payload = payload.rstrip(b"\x00") or b"\x00"
         header = _HEADER.pack(0xFD, len(payload), 0, 0, seq, sysid, compid,
                               self.msgid & 0xFFFF, self.msgid >> 16)
         frame = header + payload
@@ -75,6 +88,15 @@ class FastFrame:
         Returns ``None`` for anything else (the caller then uses pymavlink's parser), so a
         malformed datagram is never mistaken for a state or a command.
         """
+        if _native_check is not None:
+            if type(data) is not bytes:
+                data = bytes(data)
+            payload = _native_check(data, self.msgid, self.size, self._extra)
+            return None if payload is None else self.body.unpack(payload)
+        return self.decode_py(data)
+
+    def decode_py(self, data: bytes):
+        """:meth:`decode` in Python: the reference of the C twin."""
         n = len(data)
         if n < 12 or data[0] != 0xFD or data[2] != 0:
             return None

@@ -162,3 +162,49 @@ def test_decode_frame_gives_pymavlinks_message_for_every_common_message():
     broken[11] ^= 1
     assert decode_frame(bytes(broken)) is None and decode_frame(frame[:-1]) is None
     assert decode_frame(frame + frame) is None
+
+
+def test_the_c_framing_gives_the_python_framings_bytes_and_verdicts():
+    """FastFrame's C twins (autopilot/_native.c) against its Python reference: frames of random
+    payloads of every message (all-zero and zero-tailed ones too), and the frame check on good,
+    damaged, truncated, padded and foreign datagrams."""
+    from autopilot import native
+    from autopilot.hil_codec import FastFrame, _native_check, _native_frame
+
+    if native.module is None and not native.enabled():
+        return   # DOBC_PURE_PYTHON with no twin built: the Python framing is all there is
+    assert _native_frame is not None and _native_check is not None, \
+        "autopilot/_native.c is not built (pip install -e . with a C compiler at hand)"
+    rng = random.Random(8)
+    classes = sorted(mavlink.mavlink_map.values(), key=lambda c: c.id)
+    checked = 0
+    for cls in classes:
+        codec = FastFrame(cls)
+        for case in range(6):
+            size = codec.size
+            if case == 0:
+                payload = bytes(size)
+            elif case == 1:
+                payload = bytes(rng.randrange(256) for _ in range(rng.randrange(1, size + 1)))
+                payload += bytes(size - len(payload))
+            else:
+                payload = bytes(rng.randrange(256) for _ in range(size))
+            seq, sysid, compid = rng.randrange(256), rng.randrange(256), rng.randrange(256)
+            want = codec.frame_py(sysid, compid, payload, seq)
+            got = native.module.frame(payload, seq, sysid, compid, cls.id, cls.crc_extra)
+            assert got == want, cls.name
+            variants = [want, want[:-1], want + b"\x00", bytes([0xFE]) + want[1:],
+                        want[:2] + b"\x01" + want[3:]]
+            damaged = bytearray(want)
+            damaged[rng.randrange(1, len(want))] ^= 1 << rng.randrange(8)
+            variants.append(bytes(damaged))
+            other = FastFrame(classes[(classes.index(cls) + 1) % len(classes)])
+            variants.append(other.frame_py(sysid, compid, bytes(other.size), seq))
+            for data in variants:
+                got, want_fields = codec.decode(data), codec.decode_py(data)
+                assert (got is None) == (want_fields is None), (cls.name, data)
+                if got is not None:   # NaN equals NaN here: the same bytes were unpacked
+                    assert all(x == y or (x != x and y != y) for x, y in zip(got, want_fields))
+                    assert len(got) == len(want_fields)
+                checked += 1
+    assert checked > 1000
