@@ -208,11 +208,32 @@ def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: flo
         _fly_attitude(link, scenario, progress, result, wall_timeout)
     progress.done()
     result.sim_time_s = link.sim_time_s() - result.t0_sim_s
+    _drain(link)
     result.wall_time_s = time.monotonic() - wall0
     if result.t0_wall_s is not None:
         result.flight_wall_s = time.monotonic() - result.t0_wall_s
     result.reached = list(link.reached)
     return result
+
+
+DRAIN_SIM_S = 0.05   # after the end: the autopilot's paced telemetry left is at most 16 steps
+DRAIN_WALL_S = 1.0   # a vehicle whose clock stopped (or a real one, slower) ends the wait
+
+
+def _drain(link) -> None:
+    """Take what the autopilot still sends about the flight after the end was seen.
+
+    The disarm heartbeat goes out at once, while the telemetry sampled in the last steps before
+    it leaves the autopilot's paced outbox over the next steps (``autopilot/services/router.py``).
+    A ground station stopping at the heartbeat would keep or lose those last samples depending on
+    its timing, and two runs would log different flights' ends (seen: 7 of 13 300 DEBUG_FLOAT_ARRAYs
+    fewer, and rms errors 1e-4 apart). Messages arrive in the order they were sent, so everything
+    sampled before the end has arrived once the stream's simulation time is ``DRAIN_SIM_S`` past it.
+    """
+    until = link.sim_time_s() + DRAIN_SIM_S
+    deadline = time.monotonic() + DRAIN_WALL_S
+    while link.sim_time_s() < until and time.monotonic() < deadline:
+        link.pump(timeout=0.01)
 
 
 def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
