@@ -410,6 +410,8 @@ def finish_on_signals(
     The previously installed handler still runs afterwards (SIGINT still raises
     KeyboardInterrupt; SIGTERM with the default action still terminates the process),
     so several recorders can each install their own. Call from the main thread.
+    A signal the process ignores (a shell's background job ignores SIGINT) stays ignored:
+    finishing the file on it would only make the next write fail while the process goes on.
 
     Parameters
     ----------
@@ -418,5 +420,8 @@ def finish_on_signals(
         Signals to handle.
     """
     for signum in signums:
-        then = _chain(signal.getsignal(signum))
+        previous = signal.getsignal(signum)
+        if previous == signal.SIG_IGN:
+            continue
+        then = _chain(previous)
         signal.signal(signum, lambda s, f, then=then: recorder._finish_from_signal(s, f, then))

@@ -162,7 +162,7 @@ except KeyboardInterrupt:
 """
 
 
-def spawn(path, mode, pause_s=0.0005):
+def spawn(path, mode, pause_s=0.0005, sigint=signal.SIG_DFL):
     env = dict(
         os.environ, PYTHONPATH=os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])
     )
@@ -171,6 +171,9 @@ def spawn(path, mode, pause_s=0.0005):
         stdout=subprocess.PIPE,
         text=True,
         env=env,
+        # The child's SIGINT as the test says, not as inherited: a suite started as a shell's
+        # background job runs with SIGINT ignored, and its children would inherit that.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, sigint),
     )
     assert child.stdout.readline().strip() == "ready"
     return child
@@ -223,3 +226,21 @@ def test_signals_finish_the_file(tmp_path, signum, pause_s):
         assert child.returncode == -signal.SIGTERM  # default action still happens after finish
     else:
         assert child.returncode == 0 and int(out.split()[-1]) == len(index)
+
+
+def test_an_ignored_sigint_stays_ignored_and_recording_goes_on(tmp_path):
+    """A process started with SIGINT ignored (a background job) is not stopped by it: the
+    recorder must not finish the file on it, or the next write would fail."""
+    path = tmp_path / "ignored.mcap"
+    child = spawn(path, "handlers", sigint=signal.SIG_IGN)
+    time.sleep(0.5)
+    child.send_signal(signal.SIGINT)
+    time.sleep(0.5)
+    assert child.poll() is None, "the child stopped on an ignored SIGINT"
+    child.send_signal(signal.SIGTERM)
+    child.communicate(timeout=10)
+    assert child.returncode == -signal.SIGTERM
+    log = read_log(path)
+    assert log.complete
+    index, _ = indices_and_times(path)
+    assert list(index) == list(range(len(index))) and len(index) > 300
