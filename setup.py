@@ -8,9 +8,11 @@ from setuptools import Extension, setup
 # compiler's rewrites (pow(x, 2) -> x * x, sin + cos -> sincos), no -ffast-math.
 FLAGS = ["-O2", "-ffp-contract=off", "-fno-builtin", "-fno-fast-math"]
 
+HEADER = "autopilot/_cpython_float.h"   # CPython's float semantics, shared by both
+
 setup(ext_modules=[
-    Extension("simulator._native", ["simulator/_native.c"], optional=True,
+    Extension("simulator._native", ["simulator/_native.c"], depends=[HEADER], optional=True,
               extra_compile_args=FLAGS),
-    Extension("autopilot._native", ["autopilot/_native.c"], optional=True,
+    Extension("autopilot._native", ["autopilot/_native.c"], depends=[HEADER], optional=True,
               extra_compile_args=FLAGS),
 ])

@@ -16,65 +16,10 @@
 #include <math.h>
 #include <string.h>
 
+#include "_cpython_float.h"
+
 #define NT 15   /* frames.geodetic_to_ned_terms: tangent origin (7), a, e^2, 1 - e^2, radians(1),
                    pi / 2, 2 pi, pi, the gimbal-lock sine */
-
-static int read_doubles(PyObject *seq, double *out, Py_ssize_t n, const char *what)
-{
-    PyObject *fast = PySequence_Fast(seq, what);
-    if (fast == NULL)
-        return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != n) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %zd numbers, got %zd", what, n,
-                     PySequence_Fast_GET_SIZE(fast));
-        Py_DECREF(fast);
-        return -1;
-    }
-    PyObject **items = PySequence_Fast_ITEMS(fast);
-    for (Py_ssize_t i = 0; i < n; i++) {
-        out[i] = PyFloat_AsDouble(items[i]);   /* ints as float(i): what i * 1e-7 converts */
-        if (out[i] == -1.0 && PyErr_Occurred()) {
-            Py_DECREF(fast);
-            return -1;
-        }
-    }
-    Py_DECREF(fast);
-    return 0;
-}
-
-/* CPython's float % for a positive modulus (float_rem). */
-static double py_mod(double x, double w)
-{
-    double mod = fmod(x, w);
-    if (mod != 0.0) {
-        if ((w < 0) != (mod < 0))
-            mod += w;
-    }
-    else
-        mod = copysign(0.0, w);
-    return mod;
-}
-
-/* CPython's math.atan2 (m_atan2): its special cases, then libm's atan2. */
-static double py_atan2(double y, double x)
-{
-    if (isnan(x) || isnan(y))
-        return NAN;
-    if (isinf(y)) {
-        if (isinf(x)) {
-            if (copysign(1., x) == 1.)
-                return copysign(0.25 * M_PI, y);
-            return copysign(0.75 * M_PI, y);
-        }
-        return copysign(0.5 * M_PI, y);
-    }
-    if (isinf(x) || y == 0.) {
-        if (copysign(1., x) == 1.)
-            return copysign(0., y);
-        return copysign(M_PI, y);
-    }
-    return atan2(y, x);
-}
 
 /* A tuple of n new floats. */
 static PyObject *floats(int n, const double *v)

@@ -16,6 +16,8 @@
 #include <Python.h>
 #include <math.h>
 
+#include "../autopilot/_cpython_float.h"
+
 #define NS 16   /* x y z vx vy vz phi theta psi p q r Omega1..4 (simulator/dynamics.py) */
 #define NC 15   /* the constants tuple: Derivative._constants, then Omega_min, Omega_max */
 
@@ -62,29 +64,6 @@ static void derivative(const double *s, const double *cmd, const double *dist, c
     out[13] = (cmd[1] - w2) * c->k;
     out[14] = (cmd[2] - w3) * c->k;
     out[15] = (cmd[3] - w4) * c->k;
-}
-
-static int read_doubles(PyObject *seq, double *out, Py_ssize_t n, const char *what)
-{
-    PyObject *fast = PySequence_Fast(seq, what);
-    if (fast == NULL)
-        return -1;
-    if (PySequence_Fast_GET_SIZE(fast) != n) {
-        PyErr_Format(PyExc_ValueError, "%s: expected %zd numbers, got %zd", what, n,
-                     PySequence_Fast_GET_SIZE(fast));
-        Py_DECREF(fast);
-        return -1;
-    }
-    PyObject **items = PySequence_Fast_ITEMS(fast);
-    for (Py_ssize_t i = 0; i < n; i++) {
-        out[i] = PyFloat_AsDouble(items[i]);
-        if (out[i] == -1.0 && PyErr_Occurred()) {
-            Py_DECREF(fast);
-            return -1;
-        }
-    }
-    Py_DECREF(fast);
-    return 0;
 }
 
 static double clamp(double x, double lo, double hi)
@@ -141,40 +120,6 @@ static PyObject *rk4_step(PyObject *module, PyObject *const *args, Py_ssize_t na
 /* -- the state frame's fields (simulator/sensors.py:state_fields) ------------------------------ */
 
 static PyObject *py_hypot;   /* math.hypot: CPython's own algorithm, not libm's hypot */
-
-/* CPython's float % for a positive modulus (float_rem): the result takes the modulus' sign. */
-static double py_mod(double x, double w)
-{
-    double mod = fmod(x, w);
-    if (mod != 0.0) {
-        if ((w < 0) != (mod < 0))
-            mod += w;
-    }
-    else
-        mod = copysign(0.0, w);
-    return mod;
-}
-
-/* CPython's math.atan2 (m_atan2): its special cases, then libm's atan2. */
-static double py_atan2(double y, double x)
-{
-    if (isnan(x) || isnan(y))
-        return NAN;
-    if (isinf(y)) {
-        if (isinf(x)) {
-            if (copysign(1., x) == 1.)
-                return copysign(0.25 * M_PI, y);
-            return copysign(0.75 * M_PI, y);
-        }
-        return copysign(0.5 * M_PI, y);
-    }
-    if (isinf(x) || y == 0.) {
-        if (copysign(1., x) == 1.)
-            return copysign(0., y);
-        return copysign(M_PI, y);
-    }
-    return atan2(y, x);
-}
 
 /* math.hypot(x, y) through CPython itself, so the result is its own to the bit. */
 static int py_hypot2(double x, double y, double *out)

@@ -2,6 +2,7 @@
 import math
 
 import pytest
+from plant_inputs import hopping_inputs
 
 from autopilot.config import load_vehicle
 from simulator.plant import Plant
@@ -88,17 +89,12 @@ def test_ground_stops_descent(vehicle):
 def test_prepared_first_stage_gives_the_same_state_to_the_bit(vehicle):
     """prepare(dist) before the command is known (as the simulator does while the autopilot
     computes) changes nothing: random commands and disturbances, touchdowns included."""
-    import random
-
-    rng = random.Random(5)
     a, b = Plant(vehicle, compiled=False), Plant(vehicle, compiled=False)
     h = hover_speed(vehicle)
     for plant in (a, b):
         plant.reset(pos_enu=(0.0, 0.0, 0.05), omega=(h,) * 4)
     contacts = 0
-    for k in range(4000):
-        cmd = tuple(h * rng.uniform(0.6, 1.3) for _ in range(4))
-        dist = (rng.gauss(0, 1e-3), rng.gauss(0, 1e-3), rng.gauss(0, 1e-3), rng.gauss(0, 0.01))
+    for cmd, dist in hopping_inputs(h, 5, 4000):
         b.prepare(dist)
         a.step(cmd, dist)
         b.step(cmd, dist)

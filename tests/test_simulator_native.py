@@ -10,6 +10,7 @@ import os
 import random
 
 import pytest
+from plant_inputs import hopping_inputs
 
 from autopilot import frames
 from autopilot.config import load_vehicle
@@ -62,15 +63,12 @@ def test_random_steps_give_the_reference_state_to_the_bit(vehicle):
 def test_a_long_flight_with_touchdowns_stays_identical(vehicle):
     """20 000 chained steps (errors would compound): hops off the ground and back, the ground
     contact branch included, with the simulator's prepare() before each step as in the SITL."""
-    rng = random.Random(3)
     ref, fast = Plant(vehicle, compiled=False), Plant(vehicle, compiled=True)
     h = hover_speed(vehicle)
     for plant in (ref, fast):
         plant.reset(pos_enu=(0.0, 0.0, 0.05), omega=(h,) * 4)
     contacts = 0
-    for k in range(20_000):
-        cmd = tuple(h * rng.uniform(0.6, 1.3) for _ in range(4))
-        dist = (rng.gauss(0, 1e-3), rng.gauss(0, 1e-3), rng.gauss(0, 1e-3), rng.gauss(0, 0.01))
+    for k, (cmd, dist) in enumerate(hopping_inputs(h, 3, 20_000)):
         for plant in (ref, fast):
             plant.prepare(dist)
             plant.step(cmd, dist)
