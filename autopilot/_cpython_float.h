@@ -19,9 +19,14 @@ static int read_doubles(PyObject *seq, double *out, Py_ssize_t n, const char *wh
         Py_DECREF(fast);
         return -1;
     }
-    PyObject **items = PySequence_Fast_ITEMS(fast);
     for (Py_ssize_t i = 0; i < n; i++) {
-        out[i] = PyFloat_AsDouble(items[i]);
+        /* Re-read each time: a list item's __float__ could change the list under us. */
+        if (PySequence_Fast_GET_SIZE(fast) != n) {
+            PyErr_Format(PyExc_ValueError, "%s changed size while being read", what);
+            Py_DECREF(fast);
+            return -1;
+        }
+        out[i] = PyFloat_AsDouble(PySequence_Fast_ITEMS(fast)[i]);
         if (out[i] == -1.0 && PyErr_Occurred()) {
             Py_DECREF(fast);
             return -1;
@@ -63,6 +68,13 @@ static double py_atan2(double y, double x)
         return copysign(M_PI, y);
     }
     return atan2(y, x);
+}
+
+/* What math.sin and math.cos raise for an infinite argument. Returns NULL for the caller. */
+static PyObject *math_domain_error(void)
+{
+    PyErr_SetString(PyExc_ValueError, "math domain error");
+    return NULL;
 }
 
 #endif

@@ -42,7 +42,8 @@ static PyObject *floats(int n, const double *v)
 static PyObject *decode_state(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
     double tm[NT];
-    if (nargs != 3 || !PyTuple_Check(args[0]) || !PyType_Check(args[2])) {
+    if (nargs != 3 || !PyTuple_Check(args[0]) || !PyType_Check(args[2])
+        || !PyType_IsSubtype((PyTypeObject *)args[2], &PyTuple_Type)) {
         PyErr_SetString(PyExc_TypeError, "decode_state(fields: tuple, terms, MeasuredState)");
         return NULL;
     }
@@ -98,15 +99,29 @@ static PyObject *decode_state(PyObject *module, PyObject *const *args, Py_ssize_
     const double pos[3] = {east, north, -down}, vel[3] = {ve, vn, -vd};
     const double euler[3] = {roll, -pitch, py_mod(half_pi - yaw + pi, two_pi) - pi};
     const double rates[3] = {f[5], -f[6], -f[7]};
-    PyTypeObject *cls = (PyTypeObject *)args[2];
-    PyObject *state = cls->tp_alloc(cls, 5);   /* what tuple.__new__(cls, ...) does */
+    /* tuple.__new__(cls, items), as the NamedTuple's own __new__ makes it */
+    PyObject *items = PyTuple_New(5);
+    if (items == NULL)
+        return NULL;
+    PyTuple_SET_ITEM(items, 0, PyFloat_FromDouble(f[0] * 1e-6));
+    PyTuple_SET_ITEM(items, 1, floats(3, pos));
+    PyTuple_SET_ITEM(items, 2, floats(3, vel));
+    PyTuple_SET_ITEM(items, 3, floats(3, euler));
+    PyTuple_SET_ITEM(items, 4, floats(3, rates));
+    for (int i = 0; i < 5; i++) {
+        if (PyTuple_GET_ITEM(items, i) == NULL) {
+            Py_DECREF(items);
+            return NULL;
+        }
+    }
+    PyObject *new_args = PyTuple_Pack(1, items);
+    Py_DECREF(items);
+    if (new_args == NULL)
+        return NULL;
+    PyObject *state = PyTuple_Type.tp_new((PyTypeObject *)args[2], new_args, NULL);
+    Py_DECREF(new_args);
     if (state == NULL)
         return NULL;
-    PyTuple_SET_ITEM(state, 0, PyFloat_FromDouble(f[0] * 1e-6));
-    PyTuple_SET_ITEM(state, 1, floats(3, pos));
-    PyTuple_SET_ITEM(state, 2, floats(3, vel));
-    PyTuple_SET_ITEM(state, 3, floats(3, euler));
-    PyTuple_SET_ITEM(state, 4, floats(3, rates));
     /* snapshot: (time_usec, q (4), rates FRD (3), lat, lon, alt (wire ints), vn, ve, vd, n, e, d) */
     PyObject *snapshot = PyTuple_New(17);
     if (snapshot == NULL) {
@@ -121,13 +136,6 @@ static PyObject *decode_state(PyObject *module, PyObject *const *args, Py_ssize_
     const double tail[6] = {vn, ve, vd, north, east, down};
     for (int i = 0; i < 6; i++)
         PyTuple_SET_ITEM(snapshot, 11 + i, PyFloat_FromDouble(tail[i]));
-    for (int i = 0; i < 5; i++) {
-        if (PyTuple_GET_ITEM(state, i) == NULL) {
-            Py_DECREF(state);
-            Py_DECREF(snapshot);
-            return NULL;
-        }
-    }
     for (int i = 11; i < 17; i++) {
         if (PyTuple_GET_ITEM(snapshot, i) == NULL) {
             Py_DECREF(state);
@@ -233,9 +241,15 @@ static PyObject *check(PyObject *module, PyObject *const *args, Py_ssize_t nargs
         return NULL;
     }
     const long msgid = PyLong_AsLong(args[1]);
-    const Py_ssize_t size = PyLong_AsSsize_t(args[2]);
-    if (PyErr_Occurred() || read_byte(args[3], "crc_extra", &extra) < 0)
+    if (msgid == -1 && PyErr_Occurred())
         return NULL;
+    const Py_ssize_t size = PyLong_AsSsize_t(args[2]);
+    if ((size == -1 && PyErr_Occurred()) || read_byte(args[3], "crc_extra", &extra) < 0)
+        return NULL;
+    if (size < 0 || size > 255) {
+        PyErr_Format(PyExc_ValueError, "size must be 0..255, got %zd", size);
+        return NULL;
+    }
     const unsigned char *d = (const unsigned char *)PyBytes_AS_STRING(args[0]);
     const Py_ssize_t n = PyBytes_GET_SIZE(args[0]);
     if (n < 12 || d[0] != 0xFD || d[2] != 0)

@@ -92,16 +92,27 @@ static PyObject *rk4_step(PyObject *module, PyObject *const *args, Py_ssize_t na
     for (int i = 0; i < 4; i++)
         cmd[i] = clamp(raw[i], c.lo, c.hi);
     const double hh = 0.5 * h;
+    /* Each stage's angles go through sin and cos: an infinite one raises there in Python. */
+#define ANGLES_FINITE(v) (!isinf((v)[6]) && !isinf((v)[7]) && !isinf((v)[8]))
+    if (!ANGLES_FINITE(s))
+        return math_domain_error();
     derivative(s, cmd, dist, &c, k1);
     for (int i = 0; i < NS; i++)
         y[i] = s[i] + hh * k1[i];
+    if (!ANGLES_FINITE(y))
+        return math_domain_error();
     derivative(y, cmd, dist, &c, k2);
     for (int i = 0; i < NS; i++)
         y[i] = s[i] + hh * k2[i];
+    if (!ANGLES_FINITE(y))
+        return math_domain_error();
     derivative(y, cmd, dist, &c, k3);
     for (int i = 0; i < NS; i++)
         y[i] = s[i] + h * k3[i];
+    if (!ANGLES_FINITE(y))
+        return math_domain_error();
     derivative(y, cmd, dist, &c, k4);
+#undef ANGLES_FINITE
     const double h6 = h / 6.0;
     PyObject *result = PyList_New(NS);
     if (result == NULL)
@@ -137,23 +148,21 @@ static int py_hypot2(double x, double y, double *out)
     return 0;
 }
 
-/* CPython's round() of a float, as an int object (float___round__ with no digits). */
-static PyObject *py_round(double x)
+/* CPython's round() of a float (float___round__ with no digits), before the int conversion. */
+static double py_round_double(double x)
 {
     double r = round(x);
     if (fabs(x - r) == 0.5)
         r = 2.0 * round(x / 2.0);   /* halfway: to even */
-    return PyLong_FromDouble(r);    /* NaN: ValueError, infinity: OverflowError, as round() */
+    return r;
 }
 
-/* sensors._i16(value): rounded, clamped to +-32767. */
+/* sensors._i16(value): rounded, clamped to +-32767; NaN and infinities raise, as round() does. */
 static PyObject *py_i16(double value)
 {
-    double r = round(value);
-    if (fabs(value - r) == 0.5)
-        r = 2.0 * round(value / 2.0);
-    if (isnan(r))
-        return PyLong_FromDouble(r);   /* the ValueError round() raises */
+    const double r = py_round_double(value);
+    if (!isfinite(r))
+        return PyLong_FromDouble(r);   /* NaN: ValueError, infinity: OverflowError */
     return PyLong_FromLong(r < -32767.0 ? -32767 : r > 32767.0 ? 32767 : (long)r);
 }
 
@@ -217,6 +226,8 @@ static PyObject *state_fields(PyObject *module, PyObject *const *args, Py_ssize_
 
     /* frames.euler_enu_flu_to_ned_frd, then frames.euler_to_quat */
     const double roll = s[6], pitch = -s[7], yaw = py_mod(half_pi - s[8] + pi, two_pi) - pi;
+    if (isinf(roll) || isinf(pitch) || isinf(yaw))
+        return math_domain_error();   /* math.cos(inf) */
     const double cr = cos(0.5 * roll), sr = sin(0.5 * roll);
     const double cp = cos(0.5 * pitch), sp = sin(0.5 * pitch);
     const double cy = cos(0.5 * yaw), sy = sin(0.5 * yaw);
@@ -231,47 +242,59 @@ static PyObject *state_fields(PyObject *module, PyObject *const *args, Py_ssize_
     const double vn = s[4] + n[4], ve = s[3] + n[3], vd = -(s[5] + n[5]);
     const double weight = mass * g;
     const int on_ground = s[2] <= 0.0 && thrust < weight;
+    if (!on_ground && weight == 0.0) {
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+        return NULL;
+    }
     const double zacc = on_ground ? -1000.0 : -1000.0 * thrust / weight;
-    PyObject *speed = py_round(100.0 * sqrt(vn * vn + ve * ve + vd * vd));
-    if (speed == NULL)
-        return NULL;
-    if (PyLong_AsLong(speed) > 65535) {
-        Py_DECREF(speed);
-        speed = PyLong_FromLong(65535);
-    }
+    /* The items in the order Python evaluates them (the ground speed first), stopping at the
+     * first failure as Python does, so the exception is the reference's. */
+    double speed_r = py_round_double(100.0 * sqrt(vn * vn + ve * ve + vd * vd));
+    if (isfinite(speed_r) && speed_r > 65535.0)
+        speed_r = 65535.0;                                  /* min(65535, round(...)) */
     PyObject *fields = PyTuple_New(19);
-    if (fields == NULL) {
-        Py_DECREF(speed);
+    if (fields == NULL)
         return NULL;
-    }
-    Py_INCREF(args[0]);
-    PyTuple_SET_ITEM(fields, 0, args[0]);
-    PyTuple_SET_ITEM(fields, 1, PyFloat_FromDouble(qw));
-    PyTuple_SET_ITEM(fields, 2, PyFloat_FromDouble(qx));
-    PyTuple_SET_ITEM(fields, 3, PyFloat_FromDouble(qy));
-    PyTuple_SET_ITEM(fields, 4, PyFloat_FromDouble(qz));
-    PyTuple_SET_ITEM(fields, 5, PyFloat_FromDouble(s[9]));
-    PyTuple_SET_ITEM(fields, 6, PyFloat_FromDouble(-s[10]));
-    PyTuple_SET_ITEM(fields, 7, PyFloat_FromDouble(-s[11]));
-    PyTuple_SET_ITEM(fields, 8, py_round(lat * 1e7));
-    PyTuple_SET_ITEM(fields, 9, py_round(lon * 1e7));
-    PyTuple_SET_ITEM(fields, 10, py_round(alt * 1000.0));
-    PyTuple_SET_ITEM(fields, 11, py_i16(vn * 100.0));
-    PyTuple_SET_ITEM(fields, 12, py_i16(ve * 100.0));
-    PyTuple_SET_ITEM(fields, 13, py_i16(vd * 100.0));
+    PyObject *speed = PyLong_FromDouble(speed_r);   /* NaN: ValueError, inf: OverflowError */
+    if (speed == NULL)
+        goto fail;
     Py_INCREF(speed);
     PyTuple_SET_ITEM(fields, 14, speed);
     PyTuple_SET_ITEM(fields, 15, speed);
-    PyTuple_SET_ITEM(fields, 16, PyLong_FromLong(0));
-    PyTuple_SET_ITEM(fields, 17, PyLong_FromLong(0));
-    PyTuple_SET_ITEM(fields, 18, py_i16(zacc));
-    for (int i = 1; i < 19; i++) {
-        if (PyTuple_GET_ITEM(fields, i) == NULL) {   /* a failed conversion (NaN, say) */
-            Py_DECREF(fields);
-            return NULL;
-        }
+    Py_INCREF(args[0]);
+    PyTuple_SET_ITEM(fields, 0, args[0]);
+    const double floats[7] = {qw, qx, qy, qz, s[9], -s[10], -s[11]};
+    for (int i = 0; i < 7; i++) {
+        PyObject *f = PyFloat_FromDouble(floats[i]);
+        if (f == NULL)
+            goto fail;
+        PyTuple_SET_ITEM(fields, 1 + i, f);
+    }
+    const double ints[3] = {lat * 1e7, lon * 1e7, alt * 1000.0};
+    for (int i = 0; i < 3; i++) {
+        PyObject *v = PyLong_FromDouble(py_round_double(ints[i]));
+        if (v == NULL)
+            goto fail;
+        PyTuple_SET_ITEM(fields, 8 + i, v);
+    }
+    const double shorts[4] = {vn * 100.0, ve * 100.0, vd * 100.0, zacc};
+    const int at[4] = {11, 12, 13, 18};
+    for (int i = 0; i < 4; i++) {
+        PyObject *v = py_i16(shorts[i]);
+        if (v == NULL)
+            goto fail;
+        PyTuple_SET_ITEM(fields, at[i], v);
+    }
+    for (int i = 16; i < 18; i++) {
+        PyObject *zero = PyLong_FromLong(0);
+        if (zero == NULL)
+            goto fail;
+        PyTuple_SET_ITEM(fields, i, zero);
     }
     return fields;
+fail:
+    Py_DECREF(fields);   /* a tuple's unset items are NULL: dealloc skips them */
+    return NULL;
 }
 
 /* ned_to_geodetic(north, east, down, geo) -> (lat_deg, lon_deg, alt_m), for the tests. */

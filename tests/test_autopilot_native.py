@@ -88,6 +88,12 @@ def test_bad_input_is_refused_with_a_clear_error():
         native.module.decode_state(tuple(range(19)), terms[:3], MeasuredState)
     with pytest.raises(TypeError):
         native.module.decode_state((None,) * 19, terms, MeasuredState)
+    fields = STATE.decode(STATE.encode(1, 51, *random_fields(random.Random(1), HOMES[0], 1)))
+    for not_a_tuple_class in (int, list, object):
+        with pytest.raises(TypeError, match="MeasuredState"):
+            native.module.decode_state(fields, terms, not_a_tuple_class)
+    state, _ = native.module.decode_state(fields, terms, MeasuredState)
+    assert hash(state) == hash(decode_state(fields, HOMES[0])[0])
 
 
 def test_the_environment_switch_selects_the_reference(monkeypatch):

@@ -171,10 +171,13 @@ def test_the_c_framing_gives_the_python_framings_bytes_and_verdicts():
     from autopilot import native
     from autopilot.hil_codec import FastFrame, _native_check, _native_frame
 
-    if native.module is None and not native.enabled():
-        return   # DOBC_PURE_PYTHON with no twin built: the Python framing is all there is
-    assert _native_frame is not None and _native_check is not None, \
-        "autopilot/_native.c is not built (pip install -e . with a C compiler at hand)"
+    if not native.enabled():
+        assert _native_frame is None and _native_check is None   # the switch selects Python
+        if native.module is None:
+            return   # no twin to compare: the Python framing is all there is
+    else:
+        assert _native_frame is not None and _native_check is not None, \
+            "autopilot/_native.c is not built (pip install -e . with a C compiler at hand)"
     rng = random.Random(8)
     classes = sorted(mavlink.mavlink_map.values(), key=lambda c: c.id)
     checked = 0

@@ -163,3 +163,42 @@ def test_the_geodetic_conversion_is_the_reference_to_the_bit(home):
         span = 10.0 ** rng.uniform(-2, 5.5)
         ned = (rng.uniform(-span, span), rng.uniform(-span, span), rng.uniform(-span, span / 10))
         assert same_bits(frames.ned_to_geodetic(*ned, *home), twin(*ned, geo)), (home, ned)
+
+
+def _outcome(fn, *args):
+    """What a call gives: its result, or its exception's type and message."""
+    try:
+        return "ok", fn(*args)
+    except Exception as exc:   # noqa: BLE001 - the comparison is the point
+        return type(exc).__name__, str(exc)
+
+
+def test_what_the_reference_refuses_the_twins_refuse_alike(vehicle):
+    """Infinite angles (math.sin raises), infinite thrust, a zero weight, a speed past the
+    ground-speed field's ceiling: the same result or the same exception from both."""
+    home = HOMES[0]
+    geo = frames.ned_to_geodetic_terms(*home)
+    base = [1.0, 2.0, 3.0, 0.1, 0.2, 0.3, 0.1, 0.2, 0.3, 0.01, 0.02, 0.03, 1500.0, 1500.0,
+            1500.0, 1500.0]
+    cases = []
+    for i, value in ((6, math.inf), (7, -math.inf), (8, math.inf), (3, 1e17), (4, math.nan)):
+        s = list(base)
+        s[i] = value
+        cases.append((s, 0.3, vehicle.m))
+    cases += [(base, math.inf, vehicle.m), (base, 0.3, 0.0), (base, -math.inf, vehicle.m)]
+    for s, thrust, mass in cases:
+        want = _outcome(state_fields, 0, s, (0.0,) * 6, thrust, mass, vehicle.g, home)
+        got = _outcome(native.module.state_fields, 0, s, (0.0,) * 6, thrust, mass, vehicle.g, geo)
+        assert want[0] == got[0] and (want[0] != "ok" or same_fields(want[1], got[1])), \
+            (s, thrust, mass, want, got)
+    assert _outcome(state_fields, 0, cases[3][0], (0.0,) * 6, 0.3, vehicle.m, vehicle.g,
+                    home)[1][14] == 65535
+    ref, fast = Plant(vehicle, compiled=False), Plant(vehicle, compiled=True)
+    for i, value in ((6, math.inf), (7, -math.inf), (8, math.inf), (11, 1e306)):
+        for plant in (ref, fast):
+            plant.state = list(base)
+            plant.state[i] = value
+        want = _outcome(ref.step, (1500.0,) * 4, (0.0,) * 4)
+        got = _outcome(fast.step, (1500.0,) * 4, (0.0,) * 4)
+        assert want[0] == got[0], (i, value, want, got)
+        assert same_bits(ref.state, fast.state)   # a refused step leaves the state as it was
