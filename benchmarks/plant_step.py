@@ -10,7 +10,8 @@ and so on the critical path:
 The steps replayed are those of the closed-loop flight of ``controller_step.py`` (hover under a
 roll disturbance), so the numbers are those of a real flight, timed like the controller (best
 time of each chunk of steps over the repeats). The codec (``hil_codec.py``) is timed too, for the
-whole picture.
+whole picture. Each piece with a C twin (``simulator/_native.c``, ``autopilot/_native.c``) is
+timed twice: the twin the SITL uses, and the Python reference (``DOBC_PURE_PYTHON=1``).
 
 Run: ``python benchmarks/plant_step.py [--steps N] [--repeat N]``.
 """
@@ -22,10 +23,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from autopilot import frames as frame_maps  # noqa: E402
 from autopilot.config import load_controller, load_vehicle  # noqa: E402
+from autopilot.flight_controller import MeasuredState  # noqa: E402
 from autopilot.hil_codec import STATE  # noqa: E402
 from autopilot.services.hil import decode_state  # noqa: E402
 from controller_step import best_time, record  # noqa: E402
+from simulator import native  # noqa: E402
 from simulator.plant import Plant  # noqa: E402
 from simulator.sensors import state_fields  # noqa: E402
 
@@ -40,14 +44,21 @@ def main() -> None:
     args = parser.parse_args()
     vehicle = load_vehicle()
     flight, _ = record(vehicle, load_controller(), args.steps)
-    plant = Plant(vehicle)
+    twins = native.module is not None
+    plant = Plant(vehicle, compiled=False)
+    fast_plant = Plant(vehicle, compiled=True) if twins else plant
     steps = [(cmd, dist) for _, _, cmd, dist in flight]
 
     def start():
-        plant.reset()
-        plant.state = list(flight[0][1])
+        for p in (plant, fast_plant):
+            p.reset()
+            p.state = list(flight[0][1])
 
     def plant_steps(chunk, step=plant.step):
+        for cmd, dist in chunk:
+            step(cmd, dist)
+
+    def fast_plant_steps(chunk, step=fast_plant.step):
         for cmd, dist in chunk:
             step(cmd, dist)
 
@@ -58,6 +69,13 @@ def main() -> None:
     def sensors(chunk):
         for t_us, s, thrust in chunk:
             state_fields(t_us, s, NOISE, thrust, m, g, HOME)
+
+    geo = frame_maps.ned_to_geodetic_terms(*HOME)
+
+    def fast_sensors(chunk):
+        fields_c = native.module.state_fields
+        for t_us, s, thrust in chunk:
+            fields_c(t_us, s, NOISE, thrust, m, g, geo)
 
     fields = [state_fields(t_us, s, NOISE, thrust, m, g, HOME) for t_us, s, thrust in sensed]
 
@@ -75,13 +93,28 @@ def main() -> None:
         for f in chunk:
             decode_state(f, HOME)
 
-    for name, run, items, reset in (("Plant.step", plant_steps, steps, start),
-                                    ("state_fields", sensors, sensed, None),
-                                    ("STATE.encode", encode, fields, None),
-                                    ("STATE.decode", decode, frames, None),
-                                    ("decode_state", states, fields, None)):
+    terms = frame_maps.geodetic_to_ned_terms(*HOME)
+
+    def fast_states(chunk):
+        from autopilot import native as autopilot_native
+        decode_c = autopilot_native.module.decode_state
+        for f in chunk:
+            decode_c(f, terms, MeasuredState)
+
+    runs = [("Plant.step, Python", plant_steps, steps, start),
+            ("state_fields, Python", sensors, sensed, None),
+            ("STATE.encode", encode, fields, None),
+            ("STATE.decode", decode, frames, None),
+            ("decode_state, Python", states, fields, None)]
+    if twins:
+        runs[1:1] = [("Plant.step, C twin", fast_plant_steps, steps, start)]
+        runs[3:3] = [("state_fields, C twin", fast_sensors, sensed, None)]
+        runs.append(("decode_state, C twin", fast_states, fields, None))
+    else:
+        print("(the C twins are not built: Python references only)")
+    for name, run, items, reset in runs:
         best = best_time(run, items, args.repeat, reset or (lambda: None))
-        print(f"{name:13s} {best:6.2f} us per step (best of {args.repeat} x {len(items)} steps)")
+        print(f"{name:21s} {best:6.2f} us per step (best of {args.repeat} x {len(items)} steps)")
 
 if __name__ == "__main__":
     main()
