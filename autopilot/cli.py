@@ -58,6 +58,7 @@ def _settings(path):
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    from . import native
     from .daemon import Daemon, GcsLink
     from .flight_controller import FlightController
     from .services.router import Router
@@ -105,7 +106,9 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
     daemon.say(f"observer {args.observer}; simulator at 127.0.0.1:{hil_port}; ground stations "
-               f"on {', '.join(str(p + n) for p in ports['gcs_ports'])}")
+               f"on {', '.join(str(p + n) for p in ports['gcs_ports'])}; "
+               + native.describe_twin("HIL state decoding", "autopilot/_native.c",
+                                      daemon.hil.compiled, native.module is not None))
     try:
         daemon.run()
     finally:

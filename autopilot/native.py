@@ -17,7 +17,7 @@ try:
 except ImportError:   # no compiler at install time
     module = None
 
-__all__ = ["PURE_PYTHON_ENV", "enabled", "module"]
+__all__ = ["PURE_PYTHON_ENV", "describe_twin", "enabled", "module"]
 
 PURE_PYTHON_ENV = "DOBC_PURE_PYTHON"
 
@@ -25,3 +25,13 @@ PURE_PYTHON_ENV = "DOBC_PURE_PYTHON"
 def enabled() -> bool:
     """False if DOBC_PURE_PYTHON asks for the Python reference (any value but empty or 0)."""
     return os.environ.get(PURE_PYTHON_ENV, "") in ("", "0")
+
+
+def describe_twin(what: str, source: str, compiled: bool, built: bool) -> str:
+    """One phrase for a program's start-up message: whether ``what`` runs in C, and if not why."""
+    if compiled:
+        return f"{what} in C ({source}, bit for bit the Python code)"
+    if not built:
+        return (f"{what} in Python: {source} is not built (no C compiler at install time? "
+                "reinstall with one for a faster SITL; the results are the same)")
+    return f"{what} in Python ({PURE_PYTHON_ENV} is set; the same results, slower)"

@@ -13,6 +13,7 @@ import sys
 
 from autopilot.config import ConfigError, load_scenario, load_vehicle
 
+from . import native
 from .bridge import HilBridge
 from .disturbances import DisturbanceProfile
 from .noise import MeasurementNoise
@@ -91,8 +92,8 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGTERM, stop)
     print(f"simulator: scenario {scenario.name}, seed {args.seed}, listening on 127.0.0.1:{port}, "
           f"{'lockstep' if not args.no_lockstep else 'wall clock'}, speed "
-          f"{'max' if args.speed is None else args.speed}; waiting for the autopilot", file=log,
-          flush=True)
+          f"{'max' if args.speed is None else args.speed}; {native.describe(bridge.plant.compiled)}; "
+          "waiting for the autopilot", file=log, flush=True)
     stats = bridge.run(args.duration)
     print(f"simulator: stopped at t={bridge.plant.t:.3f}s after {stats.steps} steps, "
           f"{stats.resends} resends, {stats.bad_datagrams} malformed datagrams", file=log, flush=True)

@@ -9,20 +9,26 @@ reference even where the twin is built (to check a result, or to change the mode
 """
 from __future__ import annotations
 
-from autopilot.native import PURE_PYTHON_ENV, enabled
+from autopilot.native import PURE_PYTHON_ENV, describe_twin, enabled
 
 try:
     from . import _native as module
 except ImportError:   # no compiler at install time
     module = None
 
-__all__ = ["PURE_PYTHON_ENV", "available", "require", "module"]
+__all__ = ["PURE_PYTHON_ENV", "available", "describe", "require", "module"]
 
 
 
 def available() -> bool:
     """True if the C twin is built and DOBC_PURE_PYTHON does not switch it off."""
     return module is not None and enabled()
+
+
+def describe(compiled: bool) -> str:
+    """For the simulator's start-up message: which arithmetic runs, and why."""
+    return describe_twin("plant and state frame", "simulator/_native.c", compiled,
+                         module is not None)
 
 
 def require():

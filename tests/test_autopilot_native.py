@@ -102,3 +102,14 @@ def test_the_environment_switch_selects_the_reference(monkeypatch):
     monkeypatch.delenv(native.PURE_PYTHON_ENV)
     assert HilLink(2500.0).compiled
     assert os.environ.get(native.PURE_PYTHON_ENV) is None
+
+
+def test_start_up_messages_say_which_code_runs():
+    from simulator import native as simulator_native
+
+    assert "in C (autopilot/_native.c" in native.describe_twin("x", "autopilot/_native.c", True, True)
+    off = native.describe_twin("x", "autopilot/_native.c", False, True)
+    assert "in Python" in off and native.PURE_PYTHON_ENV in off
+    missing = native.describe_twin("x", "autopilot/_native.c", False, False)
+    assert "not built" in missing and "C compiler" in missing
+    assert simulator_native.describe(True).startswith("plant and state frame in C")
