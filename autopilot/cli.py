@@ -107,8 +107,7 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGTERM, stop)
     daemon.say(f"observer {args.observer}; simulator at 127.0.0.1:{hil_port}; ground stations "
                f"on {', '.join(str(p + n) for p in ports['gcs_ports'])}; "
-               + native.describe_twin("HIL state decoding", "autopilot/_native.c",
-                                      daemon.hil.compiled, native.module is not None))
+               + native.TWIN.describe(daemon.hil.compiled))
     try:
         daemon.run()
     finally:

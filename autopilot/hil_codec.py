@@ -36,7 +36,7 @@ _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys
 _CRC = struct.Struct("<H")
 # The C twins of the framing below (autopilot/_native.c, the same bytes; tests/test_hil_codec.py
 # compares them), or None for the Python reference.
-_native_frame = native.module.frame if native.module is not None and native.enabled() else None
+_native_frame = native.module.frame if native.TWIN.available() else None
 _native_check = native.module.check if _native_frame is not None else None
 
 

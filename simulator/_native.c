@@ -91,28 +91,21 @@ static PyObject *rk4_step(PyObject *module, PyObject *const *args, Py_ssize_t na
                       cv[10], cv[11], cv[12], cv[13], cv[14]};
     for (int i = 0; i < 4; i++)
         cmd[i] = clamp(raw[i], c.lo, c.hi);
-    const double hh = 0.5 * h;
-    /* Each stage's angles go through sin and cos: an infinite one raises there in Python. */
-#define ANGLES_FINITE(v) (!isinf((v)[6]) && !isinf((v)[7]) && !isinf((v)[8]))
-    if (!ANGLES_FINITE(s))
-        return math_domain_error();
-    derivative(s, cmd, dist, &c, k1);
-    for (int i = 0; i < NS; i++)
-        y[i] = s[i] + hh * k1[i];
-    if (!ANGLES_FINITE(y))
-        return math_domain_error();
-    derivative(y, cmd, dist, &c, k2);
-    for (int i = 0; i < NS; i++)
-        y[i] = s[i] + hh * k2[i];
-    if (!ANGLES_FINITE(y))
-        return math_domain_error();
-    derivative(y, cmd, dist, &c, k3);
-    for (int i = 0; i < NS; i++)
-        y[i] = s[i] + h * k3[i];
-    if (!ANGLES_FINITE(y))
-        return math_domain_error();
-    derivative(y, cmd, dist, &c, k4);
-#undef ANGLES_FINITE
+    /* Stage j + 1 is the derivative at s + c_j k_j (c = h/2, h/2, h). Each stage's angles go
+     * through sin and cos: an infinite one raises there in Python. */
+    const double c_stage[3] = {0.5 * h, 0.5 * h, h};
+    double *k[4] = {k1, k2, k3, k4};
+    const double *at = s;
+    for (int j = 0; j < 4; j++) {
+        if (isinf(at[6]) || isinf(at[7]) || isinf(at[8]))
+            return math_domain_error();
+        derivative(at, cmd, dist, &c, k[j]);
+        if (j == 3)
+            break;
+        for (int i = 0; i < NS; i++)
+            y[i] = s[i] + c_stage[j] * k[j][i];
+        at = y;
+    }
     const double h6 = h / 6.0;
     PyObject *result = PyList_New(NS);
     if (result == NULL)

@@ -92,7 +92,7 @@ def main(argv=None) -> int:
     signal.signal(signal.SIGTERM, stop)
     print(f"simulator: scenario {scenario.name}, seed {args.seed}, listening on 127.0.0.1:{port}, "
           f"{'lockstep' if not args.no_lockstep else 'wall clock'}, speed "
-          f"{'max' if args.speed is None else args.speed}; {native.describe(bridge.plant.compiled)}; "
+          f"{'max' if args.speed is None else args.speed}; {native.TWIN.describe(bridge.plant.compiled)}; "
           "waiting for the autopilot", file=log, flush=True)
     stats = bridge.run(args.duration)
     print(f"simulator: stopped at t={bridge.plant.t:.3f}s after {stats.steps} steps, "

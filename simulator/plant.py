@@ -36,7 +36,7 @@ class Plant:
     compiled : bool or None
         Step with the C twin of the RK4 step (``simulator/_native.c``: the same arithmetic in the
         same order, so the same state to the bit, about ten times faster), or with the Python
-        reference below. None: the C twin if it is built (:func:`simulator.native.available`).
+        reference below. None: the C twin if it is built (``simulator.native.TWIN.available()``).
 
     Attributes
     ----------
@@ -49,8 +49,8 @@ class Plant:
     def __init__(self, vehicle: VehicleParams, dt: float = 0.001, compiled: bool | None = None):
         self.vehicle = vehicle
         self.dt = dt
-        self.compiled = native.available() if compiled is None else compiled
-        self._native_step = native.require().rk4_step if self.compiled else None
+        self.compiled = native.TWIN.choose(compiled)
+        self._native_step = native.module.rk4_step if self.compiled else None
         # The bound method, not the instance: CPython runs a call of a bound method inline, but
         # a call of an instance (through __call__) in a fresh interpreter frame, 4 times a step.
         derivative = Derivative(vehicle)

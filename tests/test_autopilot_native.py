@@ -107,9 +107,9 @@ def test_the_environment_switch_selects_the_reference(monkeypatch):
 def test_start_up_messages_say_which_code_runs():
     from simulator import native as simulator_native
 
-    assert "in C (autopilot/_native.c" in native.describe_twin("x", "autopilot/_native.c", True, True)
-    off = native.describe_twin("x", "autopilot/_native.c", False, True)
+    assert "in C (autopilot/_native.c" in native.TWIN.describe(True)
+    off = native.Twin(native.module, "x", "autopilot/_native.c").describe(False)
     assert "in Python" in off and native.PURE_PYTHON_ENV in off
-    missing = native.describe_twin("x", "autopilot/_native.c", False, False)
+    missing = native.Twin(None, "x", "autopilot/_native.c").describe(False)
     assert "not built" in missing and "C compiler" in missing
-    assert simulator_native.describe(True).startswith("plant and state frame in C")
+    assert simulator_native.TWIN.describe(True).startswith("plant and state frame in C")

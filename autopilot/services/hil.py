@@ -66,13 +66,8 @@ class HilLink:
         self.sysid, self.compid = sysid, compid
         self.last_usec = -1
         self.answer = b""
-        if compiled is None:
-            compiled = native.module is not None and native.enabled()
-        elif compiled and native.module is None:
-            raise RuntimeError("the autopilot's C twin (autopilot/_native.c) is not built: "
-                               "reinstall with a C compiler at hand (pip install -e .)")
-        self.compiled = compiled
-        self._native_decode = native.module.decode_state if compiled else None
+        self.compiled = native.TWIN.choose(compiled)
+        self._native_decode = native.module.decode_state if self.compiled else None
         self._home = self._terms = None
 
     def decode(self, fields, home) -> tuple[MeasuredState, tuple]:
