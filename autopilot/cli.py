@@ -27,6 +27,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--instance", type=int, default=0,
                         help="SITL instance N: every default port + N (default 0)")
     parser.add_argument("--sim-port", type=int, help="the simulator's UDP port (default 4560 + N)")
+    parser.add_argument("--gcs-ports", type=_port_list, metavar="P,P",
+                        help="where the two ground-station links send until a ground station "
+                             "writes to them (default 14550+N,14540+N; 0: nowhere)")
+    parser.add_argument("--link-fds", type=_fd_list, metavar="FD,FD",
+                        help="the two ground-station links' sockets, already bound and inherited "
+                             "from the process that started us (what 'gcs --spawn' passes, so "
+                             "that no other program can take their ports between choice and use)")
+    parser.add_argument("--uid", type=_uid, metavar="N",
+                        help="AUTOPILOT_VERSION.uid, which a ground station reads to know which "
+                             "autopilot it talks to (default: the instance number)")
     parser.add_argument("--vehicle", help="vehicle YAML (default configs/vehicle/crazyflie2.yaml)")
     parser.add_argument("--controller", help="controller YAML file or folder "
                                              "(default configs/controllers)")
@@ -37,13 +47,64 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _int_list(text: str, what: str) -> list[int]:
+    try:
+        values = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be two {what} separated by a comma") from None
+    if len(values) != 2 or any(v < 0 for v in values):
+        raise argparse.ArgumentTypeError(f"must be two {what} (>= 0) separated by a comma")
+    return values
+
+
+def _port_list(text: str) -> list[int]:
+    return _int_list(text, "port numbers")
+
+
+def _fd_list(text: str) -> list[int]:
+    return _int_list(text, "file descriptors")
+
+
+def _uid(text: str) -> int:
+    try:
+        value = int(text, 0)
+    except ValueError:
+        value = -1
+    if not 0 <= value < 2**64:
+        raise argparse.ArgumentTypeError("must be an integer from 0 to 2**64 - 1")
+    return value
+
+
+def _links(args, ports):
+    """The two ground-station links: inherited sockets, or our instance's ports bound here."""
+    from shared import udp
+
+    from .daemon import GcsLink
+    n = args.instance
+    names, local_ports = ("qgc", "api"), [p + n for p in ports["local_ports"]]
+    remotes = args.gcs_ports or [p + n for p in ports["gcs_ports"]]
+    if args.link_fds:
+        socks = [udp.inherited(fd, f"the {name} link") for fd, name in zip(args.link_fds, names)]
+    else:
+        socks = []
+        try:
+            for port, name in zip(local_ports, names):
+                socks.append(udp.bind(port, f"the autopilot's {name} ground-station link"))
+        except OSError:
+            for sock in socks:
+                sock.close()
+            raise
+    return [GcsLink(name, sock, remote or None) for name, sock, remote in zip(names, socks, remotes)]
+
+
 def _settings(path):
     path = path or configs_dir() / "autopilot.yaml"
     data = load_yaml(path)
     nav = require(data, "navigation", path, dict)
     links = require(data, "links", path, dict)
     keys = ("takeoff_alt_m", "climb_m_s", "cruise_m_s", "land_m_s", "acceptance_m", "rtl_alt_m",
-            "land_detect_s", "hil_timeout_s", "offboard_timeout_s", "preflight_disarm_s")
+            "land_detect_s", "hil_timeout_s", "offboard_timeout_s", "lockstep_timeout_s",
+            "preflight_disarm_s")
     settings = {k: require(nav, k, path, float, "navigation") for k in keys}
     for key, value in settings.items():
         if value <= 0:
@@ -59,10 +120,10 @@ def _settings(path):
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from . import native
-    from .daemon import Daemon, GcsLink
+    from .daemon import Daemon
     from .flight_controller import FlightController
     from .services.router import Router
-    from .vehicle import SimVehicle
+    from .vehicle import LOCKSTEP_SPEC, SimVehicle
     try:
         vehicle_params = load_vehicle(args.vehicle)
         controller_config = load_controller(args.controller)
@@ -74,11 +135,9 @@ def main(argv=None) -> int:
     n = args.instance
     log = open("/dev/null", "w") if args.quiet else sys.stderr
     try:
-        links = [GcsLink(name, local + n, remote + n) for name, local, remote in
-                 zip(("qgc", "api"), ports["local_ports"], ports["gcs_ports"])]
+        links = _links(args, ports)
     except OSError as exc:
-        print(f"autopilot: cannot bind the ground-station ports: {exc.strerror}; is another "
-              f"autopilot running? Use --instance N", file=sys.stderr)
+        print(f"autopilot: {exc.strerror or exc}", file=sys.stderr)
         return 2
     recorder = None
     if args.log:
@@ -88,13 +147,14 @@ def main(argv=None) -> int:
         except OSError as exc:
             print(f"autopilot: cannot write {args.log}: {exc.strerror}", file=sys.stderr)
             return 2
+    controller.params.add([LOCKSTEP_SPEC])
     vehicle = SimVehicle(controller, settings)
     daemon = None
 
     def send(msg):
         daemon.send_gcs(msg)
 
-    router = Router(vehicle, send, controller.params, uid=n)
+    router = Router(vehicle, send, controller.params, uid=n if args.uid is None else args.uid)
     vehicle.notify = router.statustext
     vehicle.listener = router.mission
     hil_port = args.sim_port if args.sim_port is not None else ports["hil_port"] + n
@@ -105,9 +165,11 @@ def main(argv=None) -> int:
 
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
-    daemon.say(f"observer {args.observer}; simulator at 127.0.0.1:{hil_port}; ground stations "
-               f"on {', '.join(str(p + n) for p in ports['gcs_ports'])}; "
-               + native.TWIN.describe(daemon.hil.compiled))
+    daemon.say(f"observer {args.observer}; simulator at 127.0.0.1:{hil_port}; ground-station "
+               "links " + ", ".join(f"{link.name} {link.sock.getsockname()[1]} -> "
+                                    f"{link.default[1] if link.default else '(first writer)'}"
+                                    for link in links)
+               + "; " + native.TWIN.describe(daemon.hil.compiled))
     try:
         daemon.run()
     finally:

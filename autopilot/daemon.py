@@ -33,19 +33,29 @@ sched_yield = os.sched_yield
 SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measured best)
 GREETING_S = 1.0
 GCS_CHECK_S = 0.002
+HELD_POLL_S = 0.01               # while a state waits for the offboard stream: its timeout's grain
 
 
 class GcsLink:
-    """One ground-station UDP link: sends to a default port and to every peer that wrote to us."""
+    """One ground-station UDP link: sends to a default port and to every peer that wrote to us.
 
-    def __init__(self, name: str, local_port: int, remote_port: int):
+    Parameters
+    ----------
+    name : str
+        For messages (``qgc``, ``api``).
+    sock : socket.socket
+        The link's bound UDP socket (:func:`bind_udp`, or one inherited from ``gcs --spawn``).
+    remote_port : int or None
+        Where to send before any ground station has written to us (QGroundControl's 14550);
+        None: nowhere until one does.
+    """
+
+    def __init__(self, name: str, sock: socket.socket, remote_port: int | None):
         self.name = name
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
-        self.sock.bind(("127.0.0.1", local_port))
+        self.sock = sock
         self.sock.setblocking(False)
-        self.default = ("127.0.0.1", remote_port)
-        self.peers = {self.default}
+        self.default = None if remote_port is None else ("127.0.0.1", remote_port)
+        self.peers = set() if self.default is None else {self.default}
         self.bad = 0
 
     def send(self, data: bytes) -> None:
@@ -107,6 +117,8 @@ class Daemon:
         self.steps = 0
         self.bad_hil = 0
         self.foreign_hil = 0
+        self.held = None            # (datagram, fields, wall time): a state the lockstep holds
+        self.hold_timeout_s = vehicle.settings["lockstep_timeout_s"]
 
     def say(self, text: str) -> None:
         print(f"autopilot: {text}", file=self.log, flush=True)
@@ -154,6 +166,34 @@ class Daemon:
                      "resetting the vehicle")
             vehicle.reset()
             vehicle.home = None
+            self.held = None
+        if vehicle.holds_step(t_us):
+            # The offboard lockstep: this state waits for the ground station's stream. A resend
+            # of it (the simulator's watchdog) keeps the first arrival's wall time.
+            if self.held is None or self.held[1][0] != t_us:
+                self.held = (data, fields, wall)
+            vehicle.last_hil_wall = vehicle.wall_now = wall
+            return False
+        self.held = None
+        self._step(data, fields, wall)
+        return True
+
+    def _release_held(self, wall: float) -> bool:
+        """Step the held state if the stream now covers it, or if it waited too long."""
+        data, fields, since = self.held
+        if self.vehicle.holds_step(fields[0]):
+            waited = wall - since
+            if waited < self.hold_timeout_s:
+                return False
+            self.vehicle.break_lockstep(fields[0], waited)
+        self.held = None
+        self._step(data, fields, wall)
+        return True
+
+    def _step(self, data: bytes, fields, wall: float) -> None:
+        """One control step for a new state, its answer, then the work that can follow it."""
+        t_us = fields[0]
+        hil, vehicle = self.hil, self.vehicle
         if vehicle.home is None:
             vehicle.set_home(fields[8] * 1e-7, fields[9] * 1e-7, fields[10] * 1e-3)
         meas, snapshot = hil.decode(fields, vehicle.home)
@@ -168,7 +208,6 @@ class Daemon:
             self.recorder.record("hil", "in", data, t_us)
             self.recorder.record("hil", "out", answer, t_us)
         self.router.poll(t_us, wall)
-        return True
 
     def _on_hil_other(self, data: bytes) -> None:
         """Ground truth and anything else from the simulator: relayed for logs, never used."""
@@ -216,15 +255,18 @@ class Daemon:
                     spin_until = now + SPIN_S
                     if now >= next_gcs:
                         # Ground-station messages are rare next to HIL states: look now and then.
-                        self._serve_gcs(now)
+                        if self._serve_gcs(now):
+                            spin_until = clock() + SPIN_S
                         next_gcs = now + GCS_CHECK_S
-            self._serve_gcs(clock())
+            if self._serve_gcs(clock()):
+                continue            # a held state was stepped: spin for the next one
             if not got_state:
                 self.vehicle.wall_now = clock()
                 self.router.poll(self.now_sim_us, clock())
-                select.select(sockets, [], [], 0.05)
+                select.select(sockets, [], [], HELD_POLL_S if self.held else 0.05)
 
-    def _serve_gcs(self, wall: float) -> None:
+    def _serve_gcs(self, wall: float) -> bool:
+        """Handle what the ground stations sent; True if that let a held state be stepped."""
         for link in self.links:
             for msg in link.receive():
                 if self.recorder is not None:
@@ -234,6 +276,7 @@ class Daemon:
                 except Exception:   # a service bug must not take the vehicle down with it
                     self.say(f"error handling {msg.get_type()} (ignored):\n"
                              + traceback.format_exc(limit=4))
+        return self.held is not None and self._release_held(wall)
 
     def close(self) -> None:
         self.hil_sock.close()

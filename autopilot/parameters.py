@@ -158,6 +158,17 @@ class ParameterTable:
         self._values = {name: spec.default for name, spec in self._specs.items()}
         self._listeners: list[Listener] = []
 
+    def add(self, specs: Iterable[ParamSpec]) -> None:
+        """Append more parameters (the services' own, at start-up: the set must be complete
+        before a ground station first downloads it, and never change after)."""
+        for spec in specs:
+            if spec.name in self._specs:
+                raise ValueError(f"parameter {spec.name} declared twice")
+            self._specs[spec.name] = spec
+            self._index[spec.name] = len(self._names)
+            self._names.append(spec.name)
+            self._values[spec.name] = spec.default
+
     def __len__(self) -> int:
         return len(self._names)
 

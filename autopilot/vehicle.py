@@ -20,6 +20,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from . import frames
 from .flight_controller import MeasuredState
+from .parameters import ParamSpec
 from .navigation.legs import elapsed_s
 from .navigation.mission import MissionItemError, resolve_positions
 from .navigation.mission_runner import MissionRunner
@@ -27,7 +28,7 @@ from .navigation.navigator import AttitudeStream, Hold, Land, PositionStream, Ta
 from .navigation.offboard import MAX_EXTRAPOLATION_S, AttitudeTarget, PositionTarget
 from .services.vehicle_api import AutoSubMode, MainMode, StateSnapshot, TargetSnapshot
 
-__all__ = ["SimVehicle"]
+__all__ = ["SimVehicle", "LOCKSTEP_SPEC"]
 
 ON_GROUND = mavlink.MAV_LANDED_STATE_ON_GROUND
 IN_AIR = mavlink.MAV_LANDED_STATE_IN_AIR
@@ -39,6 +40,14 @@ GROUND_IDLE_ALT_M = 0.1      # a reference below this over a landed vehicle mean
 AIRBORNE_ALT_M = 0.3         # above this the vehicle counts as in the air
 MAX_PENDING_SETPOINTS = 1000  # future-stamped offboard setpoints held at once (1 s at 1 kHz)
 STAMP_TOLERANCE_S = 1e-6      # a ms stamp and a us clock compare equal within rounding
+
+LOCKSTEP_PARAM = "COM_OF_LOCKSTEP"
+LOCKSTEP_SPEC = ParamSpec(
+    LOCKSTEP_PARAM, 0, 0, 1, "int",
+    "1: in OFFBOARD, answer the state of step t only once a setpoint stamped t or later has "
+    "arrived (a scripted stream holds the lockstep); back to 0 on disarming or when the stream "
+    "is late by more than the offboard timeout", "design")
+"""The offboard lockstep switch (docs/protocol.md, "Offboard lockstep")."""
 
 
 class _Listener:
@@ -74,6 +83,11 @@ class SimVehicle:
         self.mission_items = []
         self.mission_seq = 0
         self.home = None
+        self.lockstep_breaks = 0
+        self._lockstep = False
+        if LOCKSTEP_PARAM in controller.params:
+            self._lockstep = bool(controller.params.get(LOCKSTEP_PARAM))
+            controller.params.subscribe(self._on_param)
         self.reset()
 
     # -- state -------------------------------------------------------------------------------
@@ -96,6 +110,7 @@ class SimVehicle:
         self.offboard_att = None
         self._pending = []   # future-stamped setpoints: (stamp s, arrival no., apply, wall received)
         self._arrivals = 0
+        self._horizon = -math.inf   # newest stamp of this stream's setpoints, s
         self.last_setpoint_wall = -math.inf
         self._land_since = None
         self.wall_now = 0.0
@@ -154,6 +169,33 @@ class SimVehicle:
 
     def rotor_speed_cmd(self):
         return tuple(self.omega_cmd)
+
+    # -- offboard lockstep ---------------------------------------------------------------------
+    def _on_param(self, name: str, value) -> None:
+        if name == LOCKSTEP_PARAM:
+            self._lockstep = bool(value)
+
+    def holds_step(self, time_usec: int) -> bool:
+        """Must the state stamped ``time_usec`` wait for the offboard stream?
+
+        With ``COM_OF_LOCKSTEP`` on, in OFFBOARD: until a setpoint stamped at or after that
+        time has arrived. A ground station's stream is in stamp order, so every setpoint this
+        step needs is then in hand, and the step is the same however late the stream runs.
+        """
+        return (self._lockstep and self.main_mode == MainMode.OFFBOARD
+                and time_usec * 1e-6 > self._horizon + STAMP_TOLERANCE_S)
+
+    def break_lockstep(self, time_usec: int, waited_s: float) -> None:
+        """The stream did not reach ``time_usec`` in ``waited_s`` of wall time: fly on without it.
+
+        The lockstep is switched off (``COM_OF_LOCKSTEP`` back to 0), and the ground station is
+        told at CRITICAL severity: what follows is not the flight it scripted.
+        """
+        self.lockstep_breaks += 1
+        self.fc.params.set(LOCKSTEP_PARAM, 0)
+        self.notify(mavlink.MAV_SEVERITY_CRITICAL,
+                    f"Offboard lockstep broken at t={time_usec * 1e-6:.3f} s: no setpoint after "
+                    f"{waited_s:.1f} s; flying on without it")
 
     # -- the control step (hot path) ------------------------------------------------------------
     def step(self, meas: MeasuredState, snapshot, wall_now: float):
@@ -281,6 +323,9 @@ class SimVehicle:
         # A new flight starts from a new stream, never from this one's last setpoint.
         self.offboard_pos = self.offboard_att = None
         self._pending.clear()
+        self._horizon = -math.inf
+        if self._lockstep:
+            self.fc.params.set(LOCKSTEP_PARAM, 0)     # a scripted flight's lockstep ends with it
         self.notify(mavlink.MAV_SEVERITY_INFO, text)
         if self.runner is not None and self.runner.finished:
             self.runner = None
@@ -450,6 +495,7 @@ class SimVehicle:
         """
         if stamp <= self.meas.t + STAMP_TOLERANCE_S:
             self.last_setpoint_wall = self.wall_now
+            self._horizon = max(self._horizon, stamp)
             apply(self.wall_now)
             return True, ""
         pending = self._pending
@@ -459,6 +505,7 @@ class SimVehicle:
         elif len(pending) >= MAX_PENDING_SETPOINTS:
             return False, f"{MAX_PENDING_SETPOINTS} setpoints already queued ahead of time"
         self.last_setpoint_wall = self.wall_now
+        self._horizon = max(self._horizon, stamp)
         self._arrivals += 1
         bisect.insort(pending, (stamp, self._arrivals, apply, self.wall_now))
         return True, ""

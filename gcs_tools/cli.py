@@ -218,8 +218,13 @@ def _metrics_window(scenario, result) -> tuple[float, float] | None:
 
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
              spawn: bool = True, connect: str | None = None, instance: int | None = None,
-             quiet: bool = False, timeout: float = 10.0, taken=()) -> dict:
-    """Fly one scenario (spawning a SITL if asked) and return its metrics object."""
+             quiet: bool = False, timeout: float = 10.0) -> dict:
+    """Fly one scenario (spawning a SITL if asked) and return its metrics object.
+
+    The metrics' ``observer`` is the one the autopilot reports it flies (``DOB_OBSERVER``, read
+    over MAVLink before arming), not the one asked for; a spawned SITL must also report the
+    spawn's token as its AUTOPILOT_VERSION.uid, or the flight is refused.
+    """
     from autopilot.config import load_scenario
 
     from .analysis.metrics import flight_metrics
@@ -227,28 +232,30 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     from .link import GcsLink, connect_url
     from .logreader import read_log
     from .recorder import Recorder
-    from .spawn import Sitl, free_instance
+    from .spawn import Sitl
 
     scenario = load_scenario(scenario_name)
-    sitl = None
-    if spawn:
-        if instance is None:
-            instance = free_instance(taken=taken)
-        sitl = Sitl(scenario.path, observer, seed, speed, instance)
+    sitl = Sitl(scenario.path, observer, seed, speed) if spawn else None
     try:
         meta = {"scenario": scenario.name, "observer": observer, "seed": str(seed),
                 "speed": speed}
         with Recorder(log_path, metadata=meta) as recorder:
-            link = GcsLink(connect_url(connect, instance or 0), recorder=recorder)
+            if sitl is not None:
+                link = GcsLink(sitl.gcs_url, recorder=recorder, sock=sitl.gcs_socket)
+            else:
+                link = GcsLink(connect_url(connect, instance or 0), recorder=recorder)
             try:
-                result = fly_scenario(link, scenario, quiet=quiet, ready_timeout=max(timeout, 30.0))
+                result = fly_scenario(link, scenario, quiet=quiet, ready_timeout=max(timeout, 30.0),
+                                      expect_uid=None if sitl is None else sitl.token)
+                recorder.add_metadata("autopilot", {"observer": result.observer,
+                                                    "uid": result.uid})
             finally:
                 link.close()
     finally:
         if sitl is not None:
             sitl.stop()
     tables = read_log(log_path).tables_for("gcs")
-    metrics = flight_metrics(tables, scenario=scenario.name, observer=observer, seed=seed,
+    metrics = flight_metrics(tables, scenario=scenario.name, observer=result.observer, seed=seed,
                              completed=result.completed, wall_time_s=result.wall_time_s,
                              window_s=_metrics_window(scenario, result))
     metrics["sim_time_s"] = result.sim_time_s
@@ -301,9 +308,10 @@ def _cmd_log(args) -> int:
         log = read_log(args.file)
         meta = log.metadata.get("flight", {})
         seed = meta.get("seed")
+        # The observer the autopilot reported flying, where the log has it; else the one asked.
+        flown = log.metadata.get("autopilot", {}).get("observer", meta.get("observer", "?"))
         metrics = flight_metrics(log.tables_for("gcs" if "gcs" in log.tables else None),
-                                 scenario=meta.get("scenario", "?"),
-                                 observer=meta.get("observer", "?"),
+                                 scenario=meta.get("scenario", "?"), observer=flown,
                                  seed=int(seed) if seed not in (None, "") else None, completed=True)
         if args.json:
             print(json.dumps(metrics))

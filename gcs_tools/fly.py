@@ -28,6 +28,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot import frames
 from autopilot.signals import Profile
 
+from shared.observers import observer_name
+
 from .link import GcsLink, LinkError
 from .mission_files import MissionItem, item_to_message
 from .references import spiral
@@ -54,6 +56,9 @@ class FlightResult:
         self.t0_sim_s = 0.0
         self.t0_wall_s = None      # wall clock at arming
         self.flight_wall_s = 0.0   # wall time from arming to the end (no start-up)
+        self.observer = None       # what the autopilot reports flying (DOB_OBSERVER)
+        self.lockstep = None       # offboard flights: "held", or "broken" (not the scripted one)
+        self.uid = None            # the autopilot's AUTOPILOT_VERSION.uid
 
 
 def mission_for(scenario) -> list[MissionItem]:
@@ -113,6 +118,24 @@ class _Progress:
             self.stream.flush()
 
 
+def identify(link: GcsLink, expect_uid: int | None = None) -> tuple[str, int]:
+    """``(observer, uid)`` of the autopilot on ``link``, read over MAVLink.
+
+    ``expect_uid``: the token of the SITL this program spawned; an autopilot reporting another
+    uid is someone else's (its datagrams reach our port), and the flight is refused.
+    """
+    uid = link.autopilot_version().uid
+    if expect_uid is not None and uid != expect_uid:
+        raise LinkError(f"the autopilot on {link.url} reports uid {uid}, not {expect_uid}, the "
+                        "token of the SITL this program spawned: another autopilot's messages "
+                        "reach this port; not flying")
+    number = link.param_get("DOB_OBSERVER")
+    try:
+        return observer_name(number), uid
+    except ValueError as exc:
+        raise LinkError(f"the autopilot's {exc}") from None
+
+
 def wait_ready(link: GcsLink, timeout: float) -> None:
     """Wait for a heartbeat and for the pre-arm checks to pass (SYS_STATUS pre-arm bit)."""
     link.wait_heartbeat(timeout)
@@ -126,6 +149,8 @@ def wait_ready(link: GcsLink, timeout: float) -> None:
 # cores stays small at high speed-ups. Intervals in us of simulation time.
 REFERENCE_LEAD_S = 0.5   # reference start after arming, sim time; below the 1 s extrapolation limit
 LOOKAHEAD_S = 0.5        # setpoints are sent this far ahead of the simulation time they are for
+HOLD_LEAD_S = 0.05       # before arming, the lockstep holds the simulation this far ahead of it
+LOCKSTEP_PARAM = "COM_OF_LOCKSTEP"
 
 FLIGHT_RATES_US = {
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 100_000,
@@ -145,17 +170,21 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
     """Stream ``send(t)`` for the grid t = start + n period_s in [start, end), ahead of time.
 
     Each setpoint is sent up to ``LOOKAHEAD_S`` of simulation time before the time it is meant
-    for, stamped with that time; the autopilot holds it until then. So the vehicle sees the same
-    setpoints at the same simulation times whatever the speed of the simulation and however late
-    this program runs. The newest one is resent every 0.1 s of wall time, so a slow simulation
-    does not look like a lost stream. Returns once the simulation passes ``end``, or, with
-    ``then_more`` (another stream follows on at ``end``), once the last setpoint is sent, so that
-    the next stream's first setpoint goes out ahead of time too.
+    for, stamped with that time; the autopilot holds it until then, and with the offboard
+    lockstep on (:func:`_start_scripted`) it holds the simulation until the setpoint of each step
+    has arrived. So the vehicle sees the same setpoints at the same simulation times whatever
+    the speed of the simulation and however late this program runs. The newest one is resent
+    every 0.1 s of wall time, so a slow simulation does not look like a lost stream. With
+    ``then_more`` (another stream follows on at ``end``) it returns once the last setpoint is
+    sent, so that the next stream's first setpoint goes out ahead of time too; otherwise, once
+    the last setpoint is sent, the lockstep is released (the vehicle flies the rest of the
+    grid's last interval on its own) and it returns when the simulation passes ``end``.
     """
     n = 0
     last = None
     last_wall = time.monotonic()
     deadline = last_wall + wall_timeout
+    released = False
     while True:
         link.pump(timeout=0.005)
         t = link.sim_time_s()
@@ -168,8 +197,12 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
                 break
             send(g)
             last, last_wall, n = g, now, n + 1
-        if then_more and g >= end - 1e-9:     # g: the first grid time not sent
-            return
+        if g >= end - 1e-9:     # g: the first grid time not sent
+            if then_more:
+                return
+            if not released:
+                _release_lockstep(link, last)
+                released = True
         if now - last_wall > 0.1:
             # Keep-alive: the newest setpoint again (the autopilot replaces a queued one of the
             # same time), or this stream's first one, which is then queued for its time.
@@ -192,11 +225,16 @@ def _land_and_wait(link, progress, total_s, wall_timeout) -> None:
 
 
 def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: float = 1800.0,
-                 ready_timeout: float = 30.0) -> FlightResult:
-    """Fly ``scenario`` (a loaded :class:`autopilot.config.Scenario`) to its end."""
+                 ready_timeout: float = 30.0, expect_uid: int | None = None) -> FlightResult:
+    """Fly ``scenario`` (a loaded :class:`autopilot.config.Scenario`) to its end.
+
+    ``expect_uid``: refuse to fly unless the autopilot reports this AUTOPILOT_VERSION.uid (the
+    token of a spawned SITL, :func:`identify`).
+    """
     result = FlightResult()
     wall0 = time.monotonic()
     wait_ready(link, ready_timeout)
+    result.observer, result.uid = identify(link, expect_uid)
     _set_rates(link)
     progress = _Progress(scenario.duration_s, scenario.name, quiet=quiet)
     kind = scenario.kind
@@ -267,6 +305,12 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
             return
 
 
+def _grid_after(armed_at: float, t0: float, period_s: float) -> float:
+    """The first time at or after arming on the grid t0 + n period_s (n may be negative): where
+    a stream that starts at ``t0`` begins, so that its setpoints cover every step from arming."""
+    return t0 - math.floor((t0 - armed_at) / period_s + 1e-9) * period_s
+
+
 def _on_ms_grid(t_s: float) -> float:
     """``t_s`` rounded to the whole millisecond of the stamps, exactly representable as such."""
     return round(t_s * 1000.0) / 1000.0
@@ -305,38 +349,19 @@ def _position_sender(link, t0_ref, fn):
     return send
 
 
-def _reference_start(link, not_before: float, keepalive=None) -> float:
-    """Simulation time at which the reference starts: ``REFERENCE_LEAD_S`` after arming.
+def _armed_instant(link, not_before: float, wait_s: float = 30.0) -> float:
+    """Simulation time of the arming just commanded (a mission flight's start).
 
-    A SITL's truth stream says exactly when the vehicle armed, which is also when the scenario's
-    disturbances start; taking the reference from there makes the flight independent of how long
-    the arming command and its answer took in wall time, and so of the simulation speed. The lead
-    gives the stream time to reach the autopilot before the reference moves. Without a truth
-    stream (a real vehicle), or when the simulator's scenario clock started at an earlier arming
-    (before ``not_before``, the newest simulation time seen before arming), the lead counts from
-    the newest simulation time seen.
-    """
-    return _on_ms_grid(_armed_instant(link, not_before, keepalive) + REFERENCE_LEAD_S)
-
-
-def _armed_instant(link, not_before: float, keepalive=None, wait_s: float = 30.0) -> float:
-    """Simulation time of the arming just commanded.
-
-    Exact from a SITL's truth stream (every 20 ms of simulation time); else, once the simulation
-    has run 0.2 s further without it (or if its scenario clock started before ``not_before``, the
-    newest simulation time seen before arming), the newest simulation time seen.
-    ``keepalive(t)`` is called every 0.1 s of wall time while waiting, so a slow simulation does
-    not lose the offboard stream meanwhile.
+    Exact from a SITL's truth stream (every 20 ms of simulation time), which carries the scenario
+    time the simulator started at arming; else, once the simulation has run 0.2 s further without
+    it (or if its scenario clock started before ``not_before``, the newest simulation time seen
+    before arming), the newest simulation time seen.
     """
     deadline = time.monotonic() + wait_s
-    last_keepalive = time.monotonic()
     sim_limit = max(not_before, link.sim_time_s()) + 0.2
     while link.armed_at_sim_s is None and time.monotonic() < deadline \
             and link.sim_time_s() < sim_limit:
         link.recv(timeout=0.01)
-        if keepalive is not None and time.monotonic() - last_keepalive > 0.1:
-            keepalive(link.sim_time_s())
-            last_keepalive = time.monotonic()
     armed_at = link.armed_at_sim_s
     if armed_at is not None and armed_at >= not_before:
         return armed_at
@@ -347,26 +372,65 @@ def _armed_instant(link, not_before: float, keepalive=None, wait_s: float = 30.0
     return link.sim_time_s()
 
 
-def _start_offboard(link, send) -> float:
-    """Stream first (PX4 needs setpoints before OFFBOARD), then switch, then arm.
+def _wait_clock(link, t_s: float, wall_timeout: float = 30.0) -> None:
+    """Wait until the autopilot's clock (TIMESYNC) reads ``t_s``, where the lockstep holds it."""
+    want_us = round(t_s * 1e6)
+    deadline = time.monotonic() + wall_timeout
+    while True:
+        now_us = link.timesync()
+        if now_us == want_us:
+            return
+        if now_us > want_us:
+            raise LinkError(f"the autopilot ran past t = {t_s:.3f} s (at {now_us * 1e-6:.3f} s): "
+                            "the offboard lockstep did not hold it")
+        if time.monotonic() > deadline:
+            raise LinkError(f"the autopilot did not reach t = {t_s:.3f} s within "
+                            f"{wall_timeout:.0f} s (at {now_us * 1e-6:.3f} s)")
+        link.pump(timeout=0.002)
 
-    Returns the newest simulation time seen before the arming command.
+
+def _start_scripted(link, send) -> float:
+    """OFFBOARD with the offboard lockstep on, armed at a step this program chose.
+
+    PX4 needs a setpoint stream before OFFBOARD: ``send`` (the stream's start point, at rest)
+    first, on arrival. Then ``COM_OF_LOCKSTEP`` 1: the autopilot answers a state only once it
+    holds a setpoint stamped at or after it. One setpoint stamped ``hold`` lets the simulation run
+    to ``hold`` and stop there; the arming command, sent once TIMESYNC says the autopilot is
+    there, takes effect in the very next step. Returns that arming instant, s.
     """
     for _ in range(5):
         send(link.sim_time_s())
         link.recv(timeout=0.02)
     link.set_mode(OFFBOARD)
-    before = link.sim_time_s()
+    link.param_set(LOCKSTEP_PARAM, 1)
+    hold = _on_ms_grid(link.timesync() * 1e-6 + HOLD_LEAD_S)
+    send(hold)
+    _wait_clock(link, hold)
     link.arm()
-    return before
+    return _on_ms_grid(hold + 0.001)
+
+
+def _release_lockstep(link, last_s: float) -> None:
+    """The scripted stream has ended at ``last_s``: let the simulation run on without it."""
+    _wait_clock(link, last_s)
+    link.param_set(LOCKSTEP_PARAM, 0)
+
+
+def _lockstep_report(link, result) -> None:
+    """A flight whose lockstep broke is not the scripted one: say so (the autopilot did)."""
+    broken = [t for t in link.texts if t.startswith("Offboard lockstep broken")]
+    result.lockstep = "broken" if broken else "held"
+    if broken:
+        result.completed = False
+        result.reason = f"not the scripted flight: {broken[0]}"
 
 
 def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
     period = 1.0 / float(scenario.reference.get("setpoint_rate_hz", 50.0))
     t0 = [None]
     send = _position_sender(link, t0, spiral)
-    before = _start_offboard(link, send)
-    t0[0] = result.t0_sim_s = _reference_start(link, before, keepalive=send)
+    armed_at = _start_scripted(link, send)
+    t0[0] = result.t0_sim_s = _on_ms_grid(armed_at + REFERENCE_LEAD_S)
     result.t0_wall_s = time.monotonic()
     duration = scenario.duration_s
 
@@ -376,10 +440,11 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
             if 80.0 <= tau < 140.0 else 0.0      # eqs (27), (28)
         return f"spiral r={radius:4.1f} m"
 
-    _stream_until(link, t0[0], t0[0] + duration, send, period,
+    _stream_until(link, _grid_after(armed_at, t0[0], period), t0[0] + duration, send, period,
                   _Shifted(progress, t0), label, wall_timeout)
     _land_and_wait(link, _Shifted(progress, t0), duration, wall_timeout)
     result.completed = True
+    _lockstep_report(link, result)
 
 
 class _Shifted:
@@ -411,13 +476,14 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
                                      ATT_THRUST_IGNORE | ATT_RATES_IGNORE, list(q), 0.0, 0.0, 0.0,
                                      math.nan)
 
-    before = _start_offboard(link, climb)
-    t0[0] = result.t0_sim_s = _reference_start(link, before, keepalive=climb)
+    armed_at = _start_scripted(link, climb)
+    t0[0] = result.t0_sim_s = _on_ms_grid(armed_at + REFERENCE_LEAD_S)
     result.t0_wall_s = time.monotonic()
     shifted = _Shifted(progress, t0)
-    _stream_until(link, t0[0], t0[0] + climb_s, climb, 0.02, shifted,
-                  lambda t: "climb", wall_timeout, then_more=True)
+    _stream_until(link, _grid_after(armed_at, t0[0], 0.02), t0[0] + climb_s, climb, 0.02,
+                  shifted, lambda t: "climb", wall_timeout, then_more=True)
     _stream_until(link, t0[0] + climb_s, t0[0] + scenario.duration_s, attitude, 0.02, shifted,
                   lambda t: "attitude", wall_timeout)
     _land_and_wait(link, shifted, scenario.duration_s, wall_timeout)
     result.completed = True
+    _lockstep_report(link, result)

@@ -19,6 +19,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.hil_codec import decode_frame, frame_class, wire_fields, wire_index
+from shared import udp
 
 __all__ = ["GcsLink", "LinkError", "connect_url"]
 
@@ -81,6 +82,34 @@ def _widen_receive_buffer(sock) -> None:
         pass   # a platform that refuses keeps its default, as before
 
 
+def _open(url: str, sock=None):
+    """pymavlink's connection for ``url``; a ``udpin:`` one on a socket of our own.
+
+    pymavlink binds ``udpin:`` ports with SO_REUSEADDR, with which a second ground station on the
+    same port would share its datagrams with us, each getting some (``shared/udp.py``); our
+    socket binds the port exclusively (or is the one ``sock`` given).
+    """
+    host_port = url[len("udpin:"):] if url.startswith("udpin:") else None
+    try:
+        if host_port is None:
+            return mavutil.mavlink_connection(url, source_system=GCS_SYSID,
+                                              source_component=GCS_COMPID, dialect="common")
+        host, _, port = host_port.rpartition(":")
+        if sock is None:
+            sock = udp.bind(int(port), "the ground station's port", host=host,
+                            hint="another ground station listens there; use --connect or "
+                                 "--instance for another port")
+        conn = mavutil.mavlink_connection(f"udpin:{host}:0", source_system=GCS_SYSID,
+                                          source_component=GCS_COMPID, dialect="common")
+    except udp.PortInUse as exc:
+        raise LinkError(str(exc)) from None
+    except (OSError, ValueError) as exc:
+        raise LinkError(f"cannot open {url}: {getattr(exc, 'strerror', None) or exc}") from None
+    conn.port.close()
+    conn.port, conn.fd = sock, sock.fileno()
+    return conn
+
+
 class GcsLink:
     """A ground-station connection to one autopilot (system 1, component 1).
 
@@ -90,14 +119,13 @@ class GcsLink:
         pymavlink connection string, e.g. ``udpin:127.0.0.1:14550``.
     recorder : gcs_tools.recorder.Recorder, optional
         Records every received message.
+    sock : socket.socket, optional
+        A bound UDP socket to listen on instead of opening ``url`` (``gcs --spawn`` binds it
+        before it starts the SITL that sends to it); ``url`` then only names it.
     """
 
-    def __init__(self, url: str, recorder=None):
-        try:
-            self.conn = mavutil.mavlink_connection(url, source_system=GCS_SYSID,
-                                                   source_component=GCS_COMPID, dialect="common")
-        except OSError as exc:
-            raise LinkError(f"cannot open {url}: {exc.strerror or exc}; is the port in use?") from None
+    def __init__(self, url: str, recorder=None, sock=None):
+        self.conn = _open(url, sock)
         self.conn.mav.robust_parsing = True
         self._datagrams = isinstance(self.conn, mavutil.mavudp)
         if self._datagrams:
@@ -316,6 +344,32 @@ class GcsLink:
 
     def set_message_interval(self, msgid: int, interval_us: float):
         return self.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, msgid, interval_us)
+
+    def timesync(self, timeout: float = 0.5) -> int:
+        """The autopilot's clock (TIMESYNC), us: the simulation time of the last state it
+        answered."""
+        for _ in range(RETRIES):
+            token = time.monotonic_ns()
+            self.conn.mav.timesync_send(0, token)
+            try:
+                reply = self.wait_for(lambda m: m.get_type() == "TIMESYNC" and m.tc1 != 0
+                                      and m.ts1 == token, timeout, "TIMESYNC")
+            except LinkError:
+                continue
+            return reply.tc1 // 1000
+        raise LinkError("the autopilot does not answer TIMESYNC")
+
+    def autopilot_version(self, timeout: float = 1.0):
+        """The autopilot's AUTOPILOT_VERSION (REQUEST_MESSAGE 148), its identity and capabilities."""
+        msgid = mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
+        for _ in range(RETRIES):
+            self.command(mavlink.MAV_CMD_REQUEST_MESSAGE, msgid)
+            try:
+                return self.wait_for(lambda m: m.get_type() == "AUTOPILOT_VERSION", timeout,
+                                     "AUTOPILOT_VERSION")
+            except LinkError:
+                continue
+        raise LinkError("the autopilot sent no AUTOPILOT_VERSION")
 
     # -- parameters ---------------------------------------------------------------------------
     def params_list(self, timeout: float = 10.0) -> dict[str, float]:

@@ -324,6 +324,14 @@ class Recorder:
         self._channels[(msg_class, link)] = channel
         return channel
 
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        """One more MCAP metadata record (what became known during the flight, e.g. the
+        autopilot's identity), read back like ``"flight"``."""
+        with self._lock:
+            if self._finished:
+                raise RecorderClosedError(f"{self.path}: recorder already finished")
+            self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+
     # ----------------------------------------------------------- flush / finish
 
     def flush(self) -> None:

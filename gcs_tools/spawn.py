@@ -1,40 +1,30 @@
-"""Starting a simulator and an autopilot of our own, on free ports, and stopping them.
+"""Starting a simulator and an autopilot of our own, on ports nobody else holds, and stopping them.
 
-``gcs fly --spawn`` and ``gcs compare`` use this: each SITL gets an instance number N whose five
-ports (4560+N, 14550+N, 14540+N, 18570+N, 14580+N) are all free, so several run side by side.
+``gcs fly --spawn``, ``gcs compare`` and campaigns use this. The ports are not chosen by number:
+every socket of the SITL is bound here on port 0 (the kernel gives each a free port, atomically)
+and handed to the child that uses it as an inherited file descriptor (``simulator --socket-fd``,
+``autopilot --link-fds``), so two spawns started at the same instant by unrelated processes can
+never pick the same port, and there is no moment between choosing a port and binding it. The
+ground station's own socket is bound here too (:attr:`Sitl.gcs_socket`), and the autopilot's
+QGroundControl link is told to send there; its API link sends nowhere until a ground station
+writes to it.
+
+Each spawn also gets a random 64-bit token that the autopilot reports as AUTOPILOT_VERSION.uid,
+so the ground station can check it is talking to the autopilot it started (:func:`verify`).
 """
 from __future__ import annotations
 
 import ctypes
 import os
+import secrets
 import signal
-import socket
 import subprocess
 import sys
 import time
 
-__all__ = ["Sitl", "free_instance"]
+from shared import udp
 
-BASE_PORTS = (4560, 14550, 14540, 18570, 14580)
-
-
-def _port_free(port: int) -> bool:
-    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
-        try:
-            s.bind(("127.0.0.1", port))
-        except OSError:
-            return False
-    return True
-
-
-def free_instance(start: int = 1, taken=()) -> int:
-    """The lowest instance >= ``start`` (not in ``taken``) whose ports are all free."""
-    n = start
-    while n in taken or not all(_port_free(p + n) for p in BASE_PORTS):
-        n += 1
-        if n > start + 500:
-            raise RuntimeError("no free SITL instance: too many ports in use on 127.0.0.1")
-    return n
+__all__ = ["Sitl"]
 
 
 def _die_with_parent() -> None:
@@ -50,7 +40,7 @@ def _die_with_parent() -> None:
 
 
 class Sitl:
-    """A spawned simulator + autopilot pair.
+    """A spawned simulator + autopilot pair on private ports.
 
     Parameters
     ----------
@@ -58,31 +48,63 @@ class Sitl:
     seed : int
     speed : str
         ``max`` or a factor of real time, as the simulator takes it.
-    instance : int
     autopilot_log : str, optional
         ``autopilot --log`` file (both links at full rate).
+    extra_sim_args : sequence of str
+        More simulator options.
+    logdir : str, optional
+        Where the two processes' outputs go (``simulator.txt``, ``autopilot.txt``); default:
+        discarded.
+
+    Attributes
+    ----------
+    token : int
+        The autopilot's AUTOPILOT_VERSION.uid.
+    gcs_socket : socket.socket
+        The bound socket the autopilot's QGroundControl link sends to: give it to
+        :class:`gcs_tools.link.GcsLink` (``sock=``).
+    gcs_url : str
+        ``udpin:`` URL naming that socket (for messages; it is already bound).
     """
 
-    def __init__(self, scenario: str, observer: str, seed: int, speed: str, instance: int,
+    def __init__(self, scenario: str, observer: str, seed: int, speed: str,
                  autopilot_log: str | None = None, extra_sim_args=(), logdir: str | None = None):
-        self.instance = instance
+        self.token = secrets.randbits(64)
+        self._outputs = []
+        self.sim = self.autopilot = None
+        hil = udp.bind(0, "the spawned simulator's HIL port")
+        links = [udp.bind(0, f"the spawned autopilot's {name} link") for name in ("qgc", "api")]
+        self.gcs_socket = udp.bind(0, "the ground station's port")
+        gcs_port = self.gcs_socket.getsockname()[1]
+        self.gcs_url = f"udpin:{udp.LOOPBACK}:{gcs_port}"
         py = sys.executable
         sim_cmd = [py, "-m", "simulator.cli", "--scenario", scenario, "--seed", str(seed),
-                   "--speed", speed, "--instance", str(instance), *extra_sim_args]
-        ap_cmd = [py, "-m", "autopilot.cli", "--observer", observer, "--instance", str(instance)]
+                   "--speed", speed, "--socket-fd", str(hil.fileno()), *extra_sim_args]
+        ap_cmd = [py, "-m", "autopilot.cli", "--observer", observer,
+                  "--sim-port", str(hil.getsockname()[1]),
+                  "--link-fds", ",".join(str(s.fileno()) for s in links),
+                  "--gcs-ports", f"{gcs_port},0", "--uid", str(self.token)]
         if autopilot_log:
             ap_cmd += ["--log", autopilot_log]
-        self._outputs = []
-        self.sim = self._start(sim_cmd, logdir, "simulator")
-        self.autopilot = self._start(ap_cmd, logdir, "autopilot")
+        try:
+            self.sim = self._start(sim_cmd, logdir, "simulator", (hil,))
+            self.autopilot = self._start(ap_cmd, logdir, "autopilot", links)
+        except BaseException:
+            self.stop()
+            raise
+        finally:
+            # The children hold their own copies now; ours would keep the ports after they exit.
+            for sock in (hil, *links):
+                sock.close()
 
-    def _start(self, cmd, logdir, name):
+    def _start(self, cmd, logdir, name, socks):
         if logdir:
-            out = open(os.path.join(logdir, f"{name}-{self.instance}.txt"), "w")
+            out = open(os.path.join(logdir, f"{name}.txt"), "w")
             self._outputs.append(out)
         else:
             out = subprocess.DEVNULL
         return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                pass_fds=[s.fileno() for s in socks],
                                 preexec_fn=_die_with_parent if sys.platform == "linux" else None)
 
     def check(self) -> None:
@@ -94,11 +116,12 @@ class Sitl:
 
     def stop(self, timeout: float = 10.0) -> None:
         """SIGTERM both, wait, SIGKILL what is left."""
-        for proc in (self.autopilot, self.sim):
+        procs = [p for p in (self.autopilot, self.sim) if p is not None]
+        for proc in procs:
             if proc.poll() is None:
                 proc.terminate()
         deadline = time.monotonic() + timeout
-        for proc in (self.autopilot, self.sim):
+        for proc in procs:
             try:
                 proc.wait(timeout=max(0.1, deadline - time.monotonic()))
             except subprocess.TimeoutExpired:
@@ -106,6 +129,8 @@ class Sitl:
                 proc.wait()
         for out in self._outputs:
             out.close()
+        self._outputs.clear()
+        self.gcs_socket.close()
 
     def __enter__(self):
         return self

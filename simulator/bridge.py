@@ -61,8 +61,8 @@ class HilBridge:
         Scenario time (s) -> (d_phi, d_theta, d_psi, d_z).
     noise : simulator.noise.MeasurementNoise
     home : (lat_deg, lon_deg, alt_m)
-    port : int
-        UDP port to listen on (127.0.0.1).
+    sock : socket.socket
+        The bound UDP socket to listen on (``shared.udp``).
     lockstep : bool
         Wait for each answer (default) or run on the wall clock holding the latest command.
     speed : float or None
@@ -71,7 +71,7 @@ class HilBridge:
         Test aid: drop every N-th outgoing state datagram (0: none), to prove the watchdog.
     """
 
-    def __init__(self, plant, disturbance, noise, home, port: int, lockstep: bool = True,
+    def __init__(self, plant, disturbance, noise, home, sock, lockstep: bool = True,
                  speed: float | None = None, drop_every: int = 0, log=sys.stderr):
         self.plant = plant
         self.disturbance = disturbance
@@ -83,8 +83,7 @@ class HilBridge:
         self.drop_every = drop_every
         self.log = log
         self.stats = LinkStats()
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", port))
+        self.sock = sock
         self.sock.setblocking(False)
         self.peer = None
         self.mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)

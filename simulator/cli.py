@@ -12,6 +12,7 @@ import signal
 import sys
 
 from autopilot.config import ConfigError, load_scenario, load_vehicle
+from shared import udp
 
 from . import native
 from .bridge import HilBridge
@@ -49,6 +50,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--instance", type=int, default=0,
                         help="SITL instance N: listen on 4560+N (default 0)")
     parser.add_argument("--port", type=int, help="UDP port to listen on (default 4560 + instance)")
+    parser.add_argument("--socket-fd", type=int, metavar="FD",
+                        help="listen on this already-bound UDP socket, inherited from the process "
+                             "that started us (what 'gcs --spawn' passes), instead of --port")
     parser.add_argument("--speed", type=_speed, default=1.0,
                         help="'max' (as fast as the lockstep exchange allows) or a factor of real "
                              "time (default 1)")
@@ -74,16 +78,20 @@ def main(argv=None) -> int:
     noise = MeasurementNoise(args.seed, noise_cfg["var_pos_m2"], noise_cfg["var_vel_m2_s2"],
                              noise_cfg["hold_s"], noise_cfg["enabled"])
     home = (scenario.home["lat_deg"], scenario.home["lon_deg"], scenario.home["alt_m"])
-    port = args.port if args.port is not None else BASE_PORT + args.instance
     log = open("/dev/null", "w") if args.quiet else sys.stderr
     try:
-        bridge = HilBridge(Plant(vehicle), disturbance, noise, home, port,
-                           lockstep=not args.no_lockstep, speed=args.speed,
-                           drop_every=args.drop_every, log=log)
+        if args.socket_fd is not None:
+            sock = udp.inherited(args.socket_fd, "the HIL socket")
+        else:
+            sock = udp.bind(args.port if args.port is not None else BASE_PORT + args.instance,
+                            "the simulator's HIL port", "use --instance N or --port to move it")
     except OSError as exc:
-        print(f"simulator: cannot listen on 127.0.0.1:{port}: {exc.strerror}; is another simulator "
-              f"running? Use --instance N or --port", file=sys.stderr)
+        print(f"simulator: {exc.strerror or exc}", file=sys.stderr)
         return 2
+    port = sock.getsockname()[1]
+    bridge = HilBridge(Plant(vehicle), disturbance, noise, home, sock,
+                       lockstep=not args.no_lockstep, speed=args.speed,
+                       drop_every=args.drop_every, log=log)
 
     def stop(*_):
         bridge.running = False

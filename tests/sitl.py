@@ -18,6 +18,7 @@ from __future__ import annotations
 import random
 import re
 import signal
+import socket
 import struct
 import subprocess
 import sys
@@ -31,9 +32,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot import frames
 from gcs_tools.link import GcsLink, LinkError
 from gcs_tools.mission_files import MissionItem
-from gcs_tools.spawn import free_instance
 
-__all__ = ["Sitl", "Client", "spawned", "pick_instance", "truth_rows", "short_mission", "log_tail",
+__all__ = ["Sitl", "Client", "spawned", "pick_instance", "free_instance", "truth_rows", "short_mission", "log_tail",
            "LinkError", "ROOT", "ARMED", "PREARM", "AUTO", "LOITER", "MISSION"]
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,8 +44,37 @@ MIN_RTF = 0.3            # wall guard of every wait: this slow a SITL is a failu
 WALL_MARGIN_S = 15.0
 
 
+BASE_PORTS = (4560, 14550, 14540, 18570, 14580)
+
+
+def _port_free(port: int) -> bool:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        try:
+            s.bind(("127.0.0.1", port))
+        except OSError:
+            return False
+    return True
+
+
+def free_instance(start: int = 1) -> int:
+    """The lowest instance >= ``start`` whose five ports are free now.
+
+    For the tests that need a SITL on known port numbers (a client such as MAVSDK binds its own
+    port, or the test restarts a process on the same ports). The check is not a reservation: a
+    program taking a port between the check and the bind makes that process fail with a clear
+    error (no socket of ours shares a port). ``gcs --spawn`` does not work this way: it binds
+    every port itself and hands the sockets over (``gcs_tools/spawn.py``).
+    """
+    n = start
+    while not all(_port_free(p + n) for p in BASE_PORTS):
+        n += 1
+        if n > start + 500:
+            raise RuntimeError("no free SITL instance: too many ports in use on 127.0.0.1")
+    return n
+
+
 def pick_instance() -> int:
-    """A free SITL instance, away from the low numbers that ``gcs fly --spawn`` picks first."""
+    """A free SITL instance at a random place, so concurrent test runs rarely meet."""
     return free_instance(start=random.randrange(100, 400))
 
 

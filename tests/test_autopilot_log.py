@@ -9,7 +9,7 @@ from mcap.reader import make_reader
 
 from gcs_tools.fly import wait_ready
 from gcs_tools.link import GcsLink, connect_url
-from gcs_tools.spawn import free_instance
+from sitl import free_instance
 
 
 def test_autopilot_log_has_both_links_at_full_rate(tmp_path):

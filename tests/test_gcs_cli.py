@@ -8,7 +8,7 @@ import pytest
 from gcs_tools.fly import wait_ready
 from gcs_tools.link import GcsLink, connect_url
 from gcs_tools.mission_files import Mission, MissionItem, read_mission, write_mission
-from gcs_tools.spawn import Sitl, free_instance
+from sitl import Sitl, free_instance
 
 HOME = (47.397742, 8.545594)
 
@@ -19,15 +19,17 @@ def gcs(*args, timeout=120):
 
 
 @pytest.fixture(scope="module")
-def sitl():
-    instance = free_instance(start=60)
-    with Sitl("waypoint", "cdobc", 0, "max", instance) as running:
-        link = GcsLink(connect_url(None, instance))
+def sitl(tmp_path_factory):
+    running = Sitl(tmp_path_factory.mktemp("gcs-cli"), scenario="waypoint").start()
+    try:
+        link = GcsLink(connect_url(None, running.instance))
         try:
             wait_ready(link, 30.0)      # HIL data flowing, home set, pre-arm checks pass
         finally:
             link.close()
         yield running
+    finally:
+        running.stop()
 
 
 def _mission():

@@ -111,6 +111,14 @@ class ParamService:
         self._ids = [n.encode("ascii") for n in self._names]
         self._next_index = len(self._names)      # next index of the list stream; len = idle
         self._next_batch_s = -float("inf")
+        self._setting = False
+        table.subscribe(self._on_change)
+
+    def _on_change(self, name: str, value) -> None:
+        """A value the autopilot changed itself (not by a PARAM_SET): tell the ground stations,
+        as PX4 does, so their copies stay true."""
+        if not self._setting:
+            self._send_value(self._table.index(name))
 
     @property
     def streaming(self) -> bool:
@@ -153,11 +161,14 @@ class ParamService:
         if name not in self._table:
             self._text(mavlink.MAV_SEVERITY_WARNING, f"Unknown parameter {name[:16]}")
             return
+        self._setting = True
         try:
             self._table.set(name, decode_value(msg.param_value, msg.param_type))
         except ParamError as err:
             reason = err.reason if err.reason.startswith(name) else f"{name}: {err.reason}"
             self._text(mavlink.MAV_SEVERITY_WARNING, reason)
+        finally:
+            self._setting = False
         self._send_value(self._table.index(name))     # the value in force, new or old
 
     def _send_value(self, index: int) -> None:

@@ -27,6 +27,7 @@ from autopilot.services.offboard import OffboardService
 from autopilot.services.params import ParamService
 from autopilot.services.statustext import StatusText
 from autopilot.services.telemetry import MessageBuilders, Telemetry
+from autopilot.services.timesync import TimeSync
 from autopilot.services.vehicle_api import Vehicle
 
 __all__ = ["Router"]
@@ -72,7 +73,7 @@ class Router:
         The navigator reports progress here (``on_current``, ``on_reached``, ``on_complete``).
     statustext : StatusText
         For other parts that want to tell the ground station something.
-    heartbeat, params, telemetry, commands, offboard
+    heartbeat, params, telemetry, commands, offboard, timesync
         The other services.
     """
 
@@ -96,10 +97,11 @@ class Router:
         self.commands = CommandService(vehicle, ordered, self.statustext, self.telemetry,
                                        self.mission)
         self.offboard = OffboardService(vehicle, self.statustext)
+        self.timesync = TimeSync(ordered)
         components = frozenset({0, compid})
         mission_components = components | {mavlink.MAV_COMP_ID_MISSIONPLANNER}
         self._routes = {}
-        for service in (self.params, self.mission, self.commands, self.offboard):
+        for service in (self.params, self.mission, self.commands, self.offboard, self.timesync):
             accepted = mission_components if service is self.mission else components
             for kind in service.HANDLED:
                 self._routes[kind] = (service.handle, accepted)
@@ -120,7 +122,9 @@ class Router:
         if route is None or msg.get_srcSystem() == self.sysid:
             return
         handler, components = route
-        if msg.target_system not in (0, self.sysid) or msg.target_component not in components:
+        # Messages without target fields (TIMESYNC) are for everyone.
+        if getattr(msg, "target_system", 0) not in (0, self.sysid) \
+                or getattr(msg, "target_component", 0) not in components:
             return
         handler(msg, now_sim_us, now_wall_s)
 

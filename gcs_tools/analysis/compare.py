@@ -1,7 +1,7 @@
 """``gcs compare``: fly every observer x scenario x seed through spawned SITLs and report.
 
-Each flight runs in its own worker process with its own simulator and autopilot on an instance
-number reserved for it, so ``--jobs N`` flights proceed side by side (on this 2-core machine two
+Each flight runs in its own worker process with its own simulator and autopilot on private ports
+(``gcs_tools/spawn.py``), so ``--jobs N`` flights proceed side by side (on this 2-core machine two
 at once is the useful maximum: each SITL keeps two processes busy in lockstep). Outputs in DIR:
 ``logs/<scenario>-<observer>-s<seed>.mcap``, ``figures/<scenario>/*.png`` (one line per observer,
 first seed), ``report.md`` and ``metrics.json``.
@@ -15,9 +15,10 @@ import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
+from shared.observers import OBSERVERS
+
 __all__ = ["run_comparison", "OBSERVERS", "SCENARIOS"]
 
-OBSERVERS = ("none", "cdobc", "oebdobc", "eidbc", "tddobc", "udebc")
 SCENARIOS = ("attitude", "waypoint", "trajectory")
 
 
@@ -35,10 +36,9 @@ def _choose(text: str, known: tuple[str, ...], what: str) -> list[str]:
 def _fly(job):
     """Worker: one flight; returns its metrics (or a failed record with the reason)."""
     from ..cli import fly_once
-    scenario, observer, seed, speed, log_path, instance = job
+    scenario, observer, seed, speed, log_path = job
     try:
-        return fly_once(scenario, observer, seed, speed, log_path, spawn=True,
-                        instance=instance, quiet=True)
+        return fly_once(scenario, observer, seed, speed, log_path, spawn=True, quiet=True)
     except Exception as exc:   # one failed flight must not lose the others: record it
         return {"scenario": Path(scenario).stem, "observer": observer, "seed": seed,
                 "completed": False, "reason": f"{type(exc).__name__}: {exc}", "log": log_path}
@@ -50,7 +50,6 @@ def run_comparison(observers: str, scenarios: str, seeds: int, jobs: int, speed:
 
     Returns the list of metrics objects, in a stable order (scenario, observer, seed).
     """
-    from ..spawn import free_instance
     chosen_obs = _choose(observers, OBSERVERS, "observer")
     chosen_sc = _choose(scenarios, SCENARIOS, "scenario")
     if seeds < 1 or jobs < 1:
@@ -58,28 +57,15 @@ def run_comparison(observers: str, scenarios: str, seeds: int, jobs: int, speed:
     out = Path(out_dir)
     (out / "logs").mkdir(parents=True, exist_ok=True)
     combos = [(sc, ob, seed) for sc in chosen_sc for ob in chosen_obs for seed in range(seeds)]
-    instances: list[int] = []
-    for _ in range(min(jobs, len(combos))):
-        instances.append(free_instance(start=(instances[-1] + 1) if instances else 20,
-                                       taken=set(instances)))
     results: dict[tuple, dict] = {}
     wall0 = time.monotonic()
-    with ProcessPoolExecutor(max_workers=len(instances)) as pool:
+    with ProcessPoolExecutor(max_workers=min(jobs, len(combos))) as pool:
         pending = {}
-        queue = list(combos)
-
-        def submit(instance):
-            sc, ob, seed = queue.pop(0)
+        for sc, ob, seed in combos:
             log = str(out / "logs" / f"{Path(sc).stem}-{ob}-s{seed}.mcap")
-            future = pool.submit(_fly, (sc, ob, seed, speed, log, instance))
-            pending[future] = ((sc, ob, seed), instance)
-
-        for instance in instances:
-            if queue:
-                submit(instance)
-        while pending:
-            future = next(as_completed(pending))
-            key, instance = pending.pop(future)
+            pending[pool.submit(_fly, (sc, ob, seed, speed, log))] = (sc, ob, seed)
+        for future in as_completed(pending):
+            key = pending[future]
             results[key] = metrics = future.result()
             done = len(results)
             pos = (metrics.get("rms_position_error_m") or {}).get("norm")
@@ -92,8 +78,6 @@ def run_comparison(observers: str, scenarios: str, seeds: int, jobs: int, speed:
                   file=stream, flush=True)
             # Written as flights finish, so an interrupted comparison keeps what it flew.
             (out / "metrics.partial.json").write_text(json.dumps(list(results.values()), indent=1))
-            if queue:
-                submit(instance)
     ordered = [results[k] for k in combos]
     figures = _figures(ordered, out)
     from .report import write_report
