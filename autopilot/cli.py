@@ -78,10 +78,11 @@ def _uid(text: str) -> int:
 def _links(args, ports):
     """The two ground-station links: inherited sockets, or our instance's ports bound here."""
     from shared import udp
+    from shared.protocol import LINK_NAMES
 
     from .daemon import GcsLink
     n = args.instance
-    names, local_ports = ("qgc", "api"), [p + n for p in ports["local_ports"]]
+    names, local_ports = LINK_NAMES, [p + n for p in ports["local_ports"]]
     remotes = args.gcs_ports or [p + n for p in ports["gcs_ports"]]
     if args.link_fds:
         socks = [udp.inherited(fd, f"the {name} link") for fd, name in zip(args.link_fds, names)]
@@ -95,6 +96,7 @@ def _links(args, ports):
                 sock.close()
             raise
     return [GcsLink(name, sock, remote or None) for name, sock, remote in zip(names, socks, remotes)]
+
 
 
 def _settings(path):
@@ -111,16 +113,23 @@ def _settings(path):
             raise ConfigError(path, f"navigation.{key}", "must be positive")
     ports = {"hil_port": require(links, "hil_port", path, int, "links"),
              "gcs_ports": require(links, "gcs_ports", path, list, "links"),
-             "local_ports": require(links, "local_ports", path, list, "links")}
-    if len(ports["gcs_ports"]) != len(ports["local_ports"]):
-        raise ConfigError(path, "links.local_ports", "needs one entry per gcs_ports entry")
+             "local_ports": require(links, "local_ports", path, list, "links"),
+             "rate_bytes_s": require(links, "rate_bytes_s", path, list, "links")}
+    for key in ("local_ports", "rate_bytes_s"):
+        if len(ports["gcs_ports"]) != len(ports[key]):
+            raise ConfigError(path, f"links.{key}", "needs one entry per gcs_ports entry")
+    for key in ("gcs_ports", "local_ports", "rate_bytes_s"):
+        if not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in ports[key]):
+            raise ConfigError(path, f"links.{key}", "expected a list of whole numbers >= 0")
     return settings, ports
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from . import native
-    from .daemon import Daemon
+    from shared.protocol import rate_param
+
+    from .daemon import Daemon, rate_specs
     from .flight_controller import FlightController
     from .services.router import Router
     from .vehicle import LOCKSTEP_SPEC, SimVehicle
@@ -147,18 +156,25 @@ def main(argv=None) -> int:
         except OSError as exc:
             print(f"autopilot: cannot write {args.log}: {exc.strerror}", file=sys.stderr)
             return 2
-    controller.params.add([LOCKSTEP_SPEC])
+    controller.params.add([LOCKSTEP_SPEC, *rate_specs(ports["rate_bytes_s"])])
+    for i, link in enumerate(links):
+        link.set_rate(controller.params.get(rate_param(i)))
     vehicle = SimVehicle(controller, settings)
     daemon = None
 
     def send(msg):
         daemon.send_gcs(msg)
 
-    router = Router(vehicle, send, controller.params, uid=n if args.uid is None else args.uid)
+    def send_stream(msg):
+        daemon.send_stream(msg)
+
+    router = Router(vehicle, send, controller.params, uid=n if args.uid is None else args.uid,
+                    send_stream=send_stream)
     vehicle.notify = router.statustext
     vehicle.listener = router.mission
     hil_port = args.sim_port if args.sim_port is not None else ports["hil_port"] + n
     daemon = Daemon(vehicle, router, hil_port, links, recorder=recorder, log=log)
+    controller.params.subscribe(daemon.on_param)
 
     def stop(*_):
         daemon.running = False

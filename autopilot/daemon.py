@@ -24,10 +24,22 @@ import traceback
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from shared.protocol import rate_param
+
 from .hil_codec import is_one_frame, pack_message, parse_datagram
+from .link_budget import LinkBudget
+from .parameters import ParamSpec
 from .services.hil import HilLink
 
-__all__ = ["Daemon", "GcsLink"]
+__all__ = ["Daemon", "GcsLink", "rate_specs"]
+
+
+def rate_specs(defaults) -> list[ParamSpec]:
+    """The budget parameters of the links, with their defaults (``configs/autopilot.yaml``)."""
+    return [ParamSpec(rate_param(i), int(d), 0, 100_000_000, "int",
+                      f"ground-station link {i}'s telemetry budget, bytes per second of wall time "
+                      "(streams are thinned to fit; replies never); 0: no limit", "design (PX4)")
+            for i, d in enumerate(defaults)]
 
 sched_yield = os.sched_yield
 SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measured best)
@@ -50,15 +62,33 @@ class GcsLink:
         None: nowhere until one does.
     """
 
-    def __init__(self, name: str, sock: socket.socket, remote_port: int | None):
+    def __init__(self, name: str, sock: socket.socket, remote_port: int | None,
+                 rate_bytes_s: int = 0):
         self.name = name
         self.sock = sock
         self.sock.setblocking(False)
         self.default = None if remote_port is None else ("127.0.0.1", remote_port)
         self.peers = set() if self.default is None else {self.default}
         self.bad = 0
+        self.budget = None
+        self.set_rate(rate_bytes_s)
+
+    def set_rate(self, rate_bytes_s: int) -> None:
+        """The link's budget, bytes per second of wall time; 0: no limit (``MAV_x_RATE``)."""
+        self.budget = LinkBudget(rate_bytes_s) if rate_bytes_s > 0 else None
 
     def send(self, data: bytes) -> None:
+        """A reply or a heartbeat: always sent, at once."""
+        if self.budget is not None:
+            self.budget.reply(len(data))
+        self._sendto(data)
+
+    def send_stream(self, data: bytes, key) -> None:
+        """A telemetry sample of stream ``key``: sent if the link's budget admits it."""
+        if self.budget is None or self.budget.admit(key, len(data)):
+            self._sendto(data)
+
+    def _sendto(self, data: bytes) -> None:
         for peer in self.peers:
             try:
                 self.sock.sendto(data, peer)
@@ -124,13 +154,30 @@ class Daemon:
         print(f"autopilot: {text}", file=self.log, flush=True)
 
     def send_gcs(self, msg) -> None:
-        """Pack ``msg`` once and send it on every ground-station link."""
-        data = pack_message(msg, self.mav)
-        self.mav.seq = (self.mav.seq + 1) & 0xFF
+        """Pack ``msg`` once and send it on every ground-station link (a reply: never thinned)."""
+        data = self._pack(msg)
         for link in self.links:
             link.send(data)
+
+    def send_stream(self, msg) -> None:
+        """Pack a telemetry sample once; each link sends it if its budget admits it."""
+        data = self._pack(msg)
+        key = msg.id
+        for link in self.links:
+            link.send_stream(data, key)
+
+    def _pack(self, msg) -> bytes:
+        data = pack_message(msg, self.mav)
+        self.mav.seq = (self.mav.seq + 1) & 0xFF
         if self.recorder is not None:
-            self.recorder.record("gcs", "out", data, self.now_sim_us)
+            self.recorder.record("gcs", "out", data, self.now_sim_us)   # every sample, unthinned
+        return data
+
+    def on_param(self, name: str, value) -> None:
+        """``MAV_<i>_RATE`` changed: link i's budget."""
+        for i, link in enumerate(self.links):
+            if name == rate_param(i):
+                link.set_rate(value)
 
     # -- HIL ----------------------------------------------------------------------------------
     def _greet(self, wall: float) -> None:
@@ -216,8 +263,10 @@ class Daemon:
             if self.bad_hil in (1, 10, 100, 1000):
                 self.say(f"ignored {self.bad_hil} malformed HIL datagram(s)")
             return
+        # A stream of its own per message id (TRUTH 50 Hz, SIM_STATE 10 Hz), thinned like ours.
+        key = ("relay", data[7:10] if data[0] == 0xFD else data[5:6])
         for link in self.links:
-            link.send(data)
+            link.send_stream(data, key)
         if self.recorder is not None:
             self.recorder.record("hil", "in", data, self.now_sim_us)
 

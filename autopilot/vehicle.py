@@ -20,6 +20,8 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from . import frames
 from .flight_controller import MeasuredState
+from shared.protocol import LOCKSTEP_PARAM
+
 from .parameters import ParamSpec
 from .navigation.legs import elapsed_s
 from .navigation.mission import MissionItemError, resolve_positions
@@ -41,7 +43,6 @@ AIRBORNE_ALT_M = 0.3         # above this the vehicle counts as in the air
 MAX_PENDING_SETPOINTS = 1000  # future-stamped offboard setpoints held at once (1 s at 1 kHz)
 STAMP_TOLERANCE_S = 1e-6      # a ms stamp and a us clock compare equal within rounding
 
-LOCKSTEP_PARAM = "COM_OF_LOCKSTEP"
 LOCKSTEP_SPEC = ParamSpec(
     LOCKSTEP_PARAM, 0, 0, 1, "int",
     "1: in OFFBOARD, answer the state of step t only once a setpoint stamped t or later has "
@@ -106,6 +107,7 @@ class SimVehicle:
         self.idle = True
         self.last_hil_wall = -math.inf
         self.armed_wall = 0.0
+        self.armed_t = 0.0
         self.offboard_pos = None
         self.offboard_att = None
         self._pending = []   # future-stamped setpoints: (stamp s, arrival no., apply, wall received)
@@ -236,7 +238,10 @@ class SimVehicle:
         self.fc.finish_step()
 
     def _current_task(self, t, meas, wall_now):
-        if self.main_mode == MainMode.OFFBOARD:
+        if self.main_mode == MainMode.OFFBOARD and not self._lockstep:
+            # Under the offboard lockstep the stream cannot fall behind (the step waits for it):
+            # judging it on the wall clock would make a slowed autopilot drop a stream that is
+            # on time, and the flight depend on the machine's load.
             if not self._offboard_fresh():
                 self.notify(mavlink.MAV_SEVERITY_WARNING, "Offboard setpoints lost: holding")
                 self._enter_hold(t, meas, int(MainMode.AUTO), int(AutoSubMode.LOITER))
@@ -258,7 +263,11 @@ class SimVehicle:
         if self.landed_state == ON_GROUND:
             if sp.pos_m[2] >= GROUND_IDLE_ALT_M:
                 self.landed_state = TAKEOFF
-            elif wall_now - self.armed_wall > self.settings["preflight_disarm_s"]:
+            elif (wall_now - self.armed_wall > self.settings["preflight_disarm_s"]
+                  and elapsed_s(t, self.armed_t) > self.settings["preflight_disarm_s"]):
+                # On both clocks: a person who armed and walked away is caught on the wall
+                # clock at any speed-up, and a script on a slowed machine, whose take-off comes
+                # a second of simulation time after arming, is not disarmed by the load.
                 self._disarm("Disarmed: no takeoff")
         elif self.landed_state == TAKEOFF and z > AIRBORNE_ALT_M:
             self.landed_state = IN_AIR
@@ -298,6 +307,7 @@ class SimVehicle:
             return False, "Arming denied: no HIL data from the simulator"
         self.armed = True
         self.armed_wall = self.wall_now
+        self.armed_t = self.meas.t
         self.fc.reset()
         # A mission, take-off, landing or return chosen while disarmed starts now, so the
         # flight does not depend on how long the vehicle waited to be armed.

@@ -17,3 +17,8 @@ links:
   hil_port: 4560            # the simulator's port (+ instance)
   gcs_ports: [14550, 14540] # ground stations (QGroundControl, MAVSDK/offboard APIs) (+ instance)
   local_ports: [18570, 14580]  # our own ports for those two links (PX4 SITL's) (+ instance)
+  # Telemetry budget of each link, bytes per second of wall time (parameters MAV_0_RATE,
+  # MAV_1_RATE; 0: no limit). Streams run on the simulation clock, so a fast SITL thins them to
+  # this; replies never are. A stock MAVProxy keeps up with about 40 kB/s beside a SITL on this
+  # 2-core machine; real time needs about 25 kB/s (docs/protocol.md, "Link budgets").
+  rate_bytes_s: [30000, 30000]

@@ -119,8 +119,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _connect(args, recorder=None):
-    from .link import GcsLink, connect_url
-    link = GcsLink(connect_url(args.connect, args.instance), recorder=recorder)
+    from .link import GcsLink, autopilot_link_of, connect_url
+    url = connect_url(args.connect, args.instance)
+    link = GcsLink(url, recorder=recorder, autopilot_link=autopilot_link_of(url, args.instance))
     link.wait_heartbeat(args.timeout)
     return link
 
@@ -229,7 +230,7 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
 
     from .analysis.metrics import flight_metrics
     from .fly import fly_scenario
-    from .link import GcsLink, connect_url
+    from .link import GcsLink, autopilot_link_of, connect_url
     from .logreader import read_log
     from .recorder import Recorder
     from .spawn import Sitl
@@ -243,7 +244,9 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
             if sitl is not None:
                 link = GcsLink(sitl.gcs_url, recorder=recorder, sock=sitl.gcs_socket)
             else:
-                link = GcsLink(connect_url(connect, instance or 0), recorder=recorder)
+                url = connect_url(connect, instance or 0)
+                link = GcsLink(url, recorder=recorder,
+                               autopilot_link=autopilot_link_of(url, instance or 0))
             try:
                 result = fly_scenario(link, scenario, quiet=quiet, ready_timeout=max(timeout, 30.0),
                                       expect_uid=None if sitl is None else sitl.token)

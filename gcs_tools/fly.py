@@ -29,6 +29,7 @@ from autopilot import frames
 from autopilot.signals import Profile
 
 from shared.observers import observer_name
+from shared.protocol import LOCKSTEP_PARAM, rate_param
 
 from .link import GcsLink, LinkError
 from .mission_files import MissionItem, item_to_message
@@ -150,7 +151,6 @@ def wait_ready(link: GcsLink, timeout: float) -> None:
 REFERENCE_LEAD_S = 0.5   # reference start after arming, sim time; below the 1 s extrapolation limit
 LOOKAHEAD_S = 0.5        # setpoints are sent this far ahead of the simulation time they are for
 HOLD_LEAD_S = 0.05       # before arming, the lockstep holds the simulation this far ahead of it
-LOCKSTEP_PARAM = "COM_OF_LOCKSTEP"
 
 FLIGHT_RATES_US = {
     mavlink.MAVLINK_MSG_ID_ATTITUDE: 100_000,
@@ -167,42 +167,40 @@ def _set_rates(link) -> None:
 
 def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_timeout,
                   then_more: bool = False):
-    """Stream ``send(t)`` for the grid t = start + n period_s in [start, end), ahead of time.
+    """Stream ``send(t)`` for the grid t = start + n period_s up to ``end``, ahead of time.
 
     Each setpoint is sent up to ``LOOKAHEAD_S`` of simulation time before the time it is meant
     for, stamped with that time; the autopilot holds it until then, and with the offboard
     lockstep on (:func:`_start_scripted`) it holds the simulation until the setpoint of each step
     has arrived. So the vehicle sees the same setpoints at the same simulation times whatever
     the speed of the simulation and however late this program runs. The newest one is resent
-    every 0.1 s of wall time, so a slow simulation does not look like a lost stream. With
-    ``then_more`` (another stream follows on at ``end``) it returns once the last setpoint is
-    sent, so that the next stream's first setpoint goes out ahead of time too; otherwise, once
-    the last setpoint is sent, the lockstep is released (the vehicle flies the rest of the
-    grid's last interval on its own) and it returns when the simulation passes ``end``.
+    every 0.1 s of wall time, so a slow simulation does not look like a lost stream.
+
+    With ``then_more`` (another stream follows on at ``end``) the grid stops before ``end`` and
+    this returns once its last setpoint is sent, so that the next stream's first setpoint goes
+    out ahead of time too. Otherwise the grid includes ``end``, and this returns once the
+    autopilot has answered the state at ``end`` and waits, held by the lockstep, for what comes
+    next (a landing then starts in the step after ``end``, however late it is commanded).
     """
     n = 0
     last = None
     last_wall = time.monotonic()
     deadline = last_wall + wall_timeout
-    released = False
+    stop = end - 1e-9 if then_more else end + 1e-9      # the grid's last point: before, or at end
     while True:
         link.pump(timeout=0.005)
         t = link.sim_time_s()
-        if t >= end:
-            return
         now = time.monotonic()
         while True:
             g = start + n * period_s
-            if g >= end - 1e-9 or g > t + LOOKAHEAD_S:
+            if g >= stop or g > t + LOOKAHEAD_S:
                 break
             send(g)
             last, last_wall, n = g, now, n + 1
-        if g >= end - 1e-9:     # g: the first grid time not sent
-            if then_more:
-                return
-            if not released:
-                _release_lockstep(link, last)
-                released = True
+        if g >= stop:     # g: the first grid time not sent; the stream has gone out
+            if not then_more:
+                _wait_clock(link, end, max(30.0, deadline - now))
+            return
         if now - last_wall > 0.1:
             # Keep-alive: the newest setpoint again (the autopilot replaces a queued one of the
             # same time), or this stream's first one, which is then queued for its time.
@@ -235,18 +233,26 @@ def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: flo
     wall0 = time.monotonic()
     wait_ready(link, ready_timeout)
     result.observer, result.uid = identify(link, expect_uid)
+    # The metrics need every sample: lift this link's budget for the flight (docs/protocol.md,
+    # "Link budgets"), and set it back after, for whoever uses the link next.
+    budget = rate_param(link.autopilot_link)
+    previous = link.param_get(budget)
+    link.param_set(budget, 0)
     _set_rates(link)
     progress = _Progress(scenario.duration_s, scenario.name, quiet=quiet)
     kind = scenario.kind
-    if kind == "waypoint":
-        _fly_mission(link, scenario, progress, result, wall_timeout)
-    elif kind == "trajectory":
-        _fly_trajectory(link, scenario, progress, result, wall_timeout)
-    else:
-        _fly_attitude(link, scenario, progress, result, wall_timeout)
-    progress.done()
+    try:
+        if kind == "waypoint":
+            _fly_mission(link, scenario, progress, result, wall_timeout)
+        elif kind == "trajectory":
+            _fly_trajectory(link, scenario, progress, result, wall_timeout)
+        else:
+            _fly_attitude(link, scenario, progress, result, wall_timeout)
+    finally:
+        progress.done()
     result.sim_time_s = link.sim_time_s() - result.t0_sim_s
     _drain(link)
+    link.param_set(budget, previous)
     result.wall_time_s = time.monotonic() - wall0
     if result.t0_wall_s is not None:
         result.flight_wall_s = time.monotonic() - result.t0_wall_s
@@ -406,14 +412,9 @@ def _start_scripted(link, send) -> float:
     hold = _on_ms_grid(link.timesync() * 1e-6 + HOLD_LEAD_S)
     send(hold)
     _wait_clock(link, hold)
+    send(hold)      # again: arming in OFFBOARD wants a setpoint heard within the last second
     link.arm()
     return _on_ms_grid(hold + 0.001)
-
-
-def _release_lockstep(link, last_s: float) -> None:
-    """The scripted stream has ended at ``last_s``: let the simulation run on without it."""
-    _wait_clock(link, last_s)
-    link.param_set(LOCKSTEP_PARAM, 0)
 
 
 def _lockstep_report(link, result) -> None:

@@ -66,6 +66,12 @@ def connect_url(url: str | None, instance: int) -> str:
     return url or f"udpin:127.0.0.1:{14550 + instance}"
 
 
+def autopilot_link_of(url: str, instance: int) -> int:
+    """Which of the autopilot's links (0 QGroundControl's, 1 the API one) sends to ``url``:
+    1 for the API link's default port (14540 + instance), else 0."""
+    return 1 if url.rpartition(":")[2] == str(14540 + instance) else 0
+
+
 RECEIVE_BUFFER_BYTES = 4 << 20
 """The UDP receive buffer asked for (the kernel caps it at net.core.rmem_max).
 
@@ -122,10 +128,14 @@ class GcsLink:
     sock : socket.socket, optional
         A bound UDP socket to listen on instead of opening ``url`` (``gcs --spawn`` binds it
         before it starts the SITL that sends to it); ``url`` then only names it.
+    autopilot_link : int
+        Which of the autopilot's links this is (:func:`autopilot_link_of`): whose budget
+        (``MAV_<i>_RATE``) a flight lifts.
     """
 
-    def __init__(self, url: str, recorder=None, sock=None):
+    def __init__(self, url: str, recorder=None, sock=None, autopilot_link: int = 0):
         self.conn = _open(url, sock)
+        self.autopilot_link = autopilot_link
         self.conn.mav.robust_parsing = True
         self._datagrams = isinstance(self.conn, mavutil.mavudp)
         if self._datagrams:

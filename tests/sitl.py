@@ -32,6 +32,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from autopilot import frames
 from gcs_tools.link import GcsLink, LinkError
 from gcs_tools.mission_files import MissionItem
+from shared.protocol import rate_param
 
 __all__ = ["Sitl", "Client", "spawned", "pick_instance", "free_instance", "truth_rows", "short_mission", "log_tail",
            "LinkError", "ROOT", "ARMED", "PREARM", "AUTO", "LOITER", "MISSION"]
@@ -327,11 +328,14 @@ class Client:
             self.link.listeners.remove(listener)
 
     def wait_ready(self, wall_s: float = 30.0) -> None:
-        """Heartbeat seen and the pre-arm checks passing (SYS_STATUS), i.e. HIL data flows."""
+        """Heartbeat seen and the pre-arm checks passing (SYS_STATUS), i.e. HIL data flows; then
+        this link's telemetry budget lifted (MAV_0_RATE 0), as ``gcs`` does: the tests read
+        every sample."""
         self.wait(lambda: self.link.heartbeat is not None, "autopilot heartbeat", None, wall_s)
         self.wait(lambda: self.sys_status is not None
                   and self.sys_status.onboard_control_sensors_health & PREARM,
                   "passing pre-arm checks", None, wall_s)
+        self.link.param_set(rate_param(0), 0)
 
     def wait_heartbeat(self, condition, what: str, wall_s: float = 10.0):
         """The next heartbeat (1 Hz of wall time) for which ``condition(msg)`` holds."""

@@ -77,6 +77,11 @@ def test_mavsdk_params_mission_round_trip_and_flight(connected):
     mission, telemetry = MissionRaw(system), Telemetry(system)
 
     # Parameters: bytewise int (PX4 encoding) and float, read, set, refused.
+    assert param.get_param_int("MAV_1_RATE") == 30_000         # the API link's default budget
+    # At 30x real time the budget thins the streams 20-fold, and a landed state that lasts a
+    # second of simulation time can fall between two samples: a program that reacts to every
+    # state lifts its link's budget, as here (docs/protocol.md, "Link budgets").
+    param.set_param_int("MAV_1_RATE", 0)
     assert param.get_param_int("DOB_OBSERVER") == 1            # --observer cdobc
     param.set_param_int("DOB_OBSERVER", 4)
     assert param.get_param_int("DOB_OBSERVER") == 4

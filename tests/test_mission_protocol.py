@@ -358,9 +358,11 @@ def test_download_request_out_of_range_and_timeout(link):
     mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_int_message(AP_SYS, AP_COMP, 2, 0)), 0, 0.1)
     assert wire.take("MISSION_ACK")[0].type == mavlink.MAV_MISSION_INVALID_SEQUENCE
     mission.handle(wire.from_gcs(mavlink.MAVLink_mission_request_list_message(AP_SYS, AP_COMP, 0)), 0, 1.0)
-    mission.poll(2.4)
+    mission.poll(3.5)              # MAVProxy re-requests a lost item after 2 to 4 s: still here
     assert mission.busy
-    mission.poll(2.5)                                                # 1.5 s without a request
+    mission.poll(5.9)
+    assert mission.busy
+    mission.poll(6.0)                                                # 5 s without a request
     assert not mission.busy
 
 

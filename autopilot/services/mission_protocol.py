@@ -20,7 +20,7 @@ Download (vehicle -> GCS)
     MISSION_REQUEST_LIST -> MISSION_COUNT -> MISSION_REQUEST_INT(seq) -> MISSION_ITEM_INT(seq) ...
     -> MISSION_ACK. Items are returned exactly as uploaded (raw fields), MISSION_REQUEST answered
     with MISSION_ITEM. The GCS drives retries; the vehicle drops the transfer after
-    ``protocol_timeout_s`` without a request.
+    ``download_timeout_s`` (5 s, PX4's) without a request.
 Clear
     MISSION_CLEAR_ALL -> MISSION_ACK.
 Set current
@@ -91,8 +91,12 @@ class MissionProtocol:
     statustext : StatusText
         Where refusals are explained.
     item_timeout_s, protocol_timeout_s : float
-        Re-request delay for an item, and the time without progress after which a transfer is
+        Re-request delay for an item, and the time without progress after which an upload is
         abandoned, wall seconds.
+    download_timeout_s : float
+        The time without a request after which a download is abandoned, wall seconds. The
+        ground station drives a download and re-requests at its own pace (MAVProxy after 2 to
+        4 s), so this is PX4's 5 s, not the upload's 1.5 s.
     max_retries : int
         Re-requests of one item before the upload is cancelled.
     max_items : int
@@ -106,12 +110,14 @@ class MissionProtocol:
 
     def __init__(self, vehicle: Vehicle, send: Callable[[mavlink.MAVLink_message], None],
                  statustext: StatusText, *, item_timeout_s: float = 0.25,
-                 protocol_timeout_s: float = 1.5, max_retries: int = 5, max_items: int = 1000):
+                 protocol_timeout_s: float = 1.5, download_timeout_s: float = 5.0,
+                 max_retries: int = 5, max_items: int = 1000):
         self._vehicle = vehicle
         self._send = send
         self._text = statustext
         self._item_timeout_s = item_timeout_s
         self._protocol_timeout_s = protocol_timeout_s
+        self._download_timeout_s = download_timeout_s
         self._max_retries = max_retries
         self._max_items = max_items
         self._handlers = {
@@ -164,7 +170,7 @@ class MissionProtocol:
         if self._state is _IDLE:
             return
         if self._state is _SENDING:
-            if now_wall_s - self._last_progress_s >= self._protocol_timeout_s:
+            if now_wall_s - self._last_progress_s >= self._download_timeout_s:
                 self._state = _IDLE      # the GCS drives downloads: it gave up or forgot the ACK
             return
         stalled = now_wall_s - self._last_progress_s >= self._protocol_timeout_s

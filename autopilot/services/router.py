@@ -59,7 +59,9 @@ class Router:
         The vehicle the services act on.
     send : callable
         ``send(msg)`` with a pymavlink message object: the daemon packs it with our system and
-        component ids and transmits it to every ground-station link.
+        component ids and transmits it to every ground-station link (replies, heartbeats).
+    send_stream : callable, optional
+        The same for telemetry samples, which each link may thin to its budget; default ``send``.
     params : ParameterTable
         The parameters served.
     sysid, compid : int
@@ -78,12 +80,14 @@ class Router:
     """
 
     def __init__(self, vehicle: Vehicle, send: Callable[[mavlink.MAVLink_message], None],
-                 params: ParameterTable, *, sysid: int = 1, compid: int = 1, uid: int = 0):
+                 params: ParameterTable, *, sysid: int = 1, compid: int = 1, uid: int = 0,
+                 send_stream: Callable[[mavlink.MAVLink_message], None] | None = None):
         self.sysid, self.compid = sysid, compid
         self._vehicle = vehicle
         self._was_armed = False
         self._last_poll_us = -1
         self._send = send
+        self._send_stream = send if send_stream is None else send_stream
         self._outbox = deque()
         ordered = self._send_in_order
         self.statustext = StatusText(ordered)
@@ -137,7 +141,7 @@ class Router:
         """
         outbox = self._outbox
         while outbox:
-            self._send(outbox.popleft())
+            self._send_stream(outbox.popleft())
         self._send(msg)
 
     def poll(self, now_sim_us: int, now_wall_s: float) -> None:
@@ -159,6 +163,6 @@ class Router:
             # Paced during steps; a poll between steps (the simulation waits) sends everything.
             n = OUTBOX_PER_STEP if new_step and len(outbox) <= OUTBOX_FLUSH_AT else len(outbox)
             for _ in range(n):
-                self._send(outbox.popleft())
+                self._send_stream(outbox.popleft())
         self.params.poll(now_wall_s)
         self.mission.poll(now_wall_s)

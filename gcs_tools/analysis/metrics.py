@@ -291,6 +291,28 @@ def analysis_window(tables: dict[str, Table]) -> tuple[float, float] | None:
     return (start, end) if start < end else None
 
 
+def _from_window_start(
+    tables: dict[str, Table], window_s: tuple[float, float] | None
+) -> tuple[dict[str, Table], tuple[float, float] | None]:
+    """The tables with their times counted from the window's start, exactly, and the window.
+
+    Log times are whole nanoseconds; counted from the window's start in whole nanoseconds before
+    they become seconds again, the same flight gives the same times to the bit whenever it was
+    armed, and so the same window edges and interpolation weights: its metrics do not depend on
+    how long the vehicle sat on the ground first (in absolute float seconds they did, in the last
+    digits, and at a reference step by a whole sample).
+    """
+    if window_s is None:
+        return tables, None
+    start_ns = round(window_s[0] * 1e9)
+
+    def since_start(t_s: np.ndarray) -> np.ndarray:
+        return (np.round(t_s * 1e9) - start_ns) / 1e9
+
+    shifted = {name: {**table, "t_s": since_start(table["t_s"])} for name, table in tables.items()}
+    return shifted, (0.0, (round(window_s[1] * 1e9) - start_ns) / 1e9)
+
+
 def _span_s(tables: dict[str, Table], column: str) -> float:
     values = [t[column] for t in tables.values() if len(t[column])]
     return float(max(v.max() for v in values) - min(v.min() for v in values)) if values else 0.0
@@ -344,7 +366,9 @@ def flight_metrics(
         disturbance_estimate_rms_error {roll, pitch, yaw} (N m),
         actuator_hf_rms (rad/s), actuator_hf_rms_per_rotor, actuator_hf_cutoff_hz``.
     """
-    window = window_s if window_s is not None else analysis_window(tables)
+    absolute = window_s if window_s is not None else analysis_window(tables)
+    all_tables = tables
+    tables, window = _from_window_start(tables, absolute)
 
     def attitude() -> list[float | None]:
         error = attitude_errors(tables, window)[1]
@@ -370,11 +394,11 @@ def flight_metrics(
         "seed": seed,
         "completed": bool(completed) and not violations,
         "envelope_violations": violations,
-        "sim_time_s": _span_s(tables, "t_s"),
+        "sim_time_s": _span_s(all_tables, "t_s"),
         "wall_time_s": float(wall_time_s)
         if wall_time_s is not None
-        else _span_s(tables, "wall_time_s"),
-        "window_s": None if window is None else list(window),
+        else _span_s(all_tables, "wall_time_s"),
+        "window_s": None if absolute is None else list(absolute),
         "rms_attitude_error_deg": _by_axis(_optional(attitude), _AXES_ATT),
         "rms_position_error_m": None
         if pos is None
