@@ -128,6 +128,13 @@ class HilBridge:
         return STATE.encode(SYSID, COMPID, *state_fields(time_usec, s, noise, thrust, v.m, v.g,
                                                           self.home))
 
+    def _truth_on_grid(self, time_usec: int, dist) -> None:
+        """TRUTH every TRUTH_EVERY steps and SIM_STATE every SIM_STATE_EVERY, counted from the
+        arming step (from 0 before it)."""
+        phase = self.k - (self.armed_k or 0)
+        if phase % TRUTH_EVERY == 0:
+            self._send_truth(time_usec, dist, phase % SIM_STATE_EVERY == 0)
+
     def _send_truth(self, time_usec: int, dist, with_sim_state: bool) -> None:
         s = self.plant.state
         data = truth_array(s, dist, self.scenario_time()) + [0.0] * 37
@@ -253,14 +260,18 @@ class HilBridge:
             ts = self.scenario_time()
             dist = self.disturbance(ts) if ts >= 0.0 else zero
             plant.prepare(dist)
-            # Truth on the scenario clock's grid once armed, so two runs sample the same instants.
-            phase = k - (self.armed_k or 0)
-            if phase % TRUTH_EVERY == 0:
-                self._send_truth(time_usec, dist, phase % SIM_STATE_EVERY == 0)
+            # Truth on the scenario clock's grid once armed, so two runs sample the same instants,
+            # the arming step first of all. While disarmed, whether this is the arming step is
+            # known only from the answer, so the truth then waits for it.
+            armed = self.armed_k is not None
+            if armed:
+                self._truth_on_grid(time_usec, dist)
             if self.lockstep:
                 self._wait_answer(frame, time_usec)
             else:
                 self._receive(time_usec)
+            if not armed:
+                self._truth_on_grid(time_usec, dist)
             plant.step(self.omega_cmd, dist)
             k += 1
             self.stats.steps += 1
