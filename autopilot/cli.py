@@ -11,7 +11,7 @@ import argparse
 import signal
 import sys
 
-from .config import ConfigError, configs_dir, load_controller, load_vehicle, load_yaml, require
+from shared.config import ConfigError, configs_dir, load_controller, load_vehicle, load_yaml, require
 
 __all__ = ["main", "build_parser"]
 

@@ -26,7 +26,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from shared.protocol import rate_param
 
-from .hil_codec import is_one_frame, pack_message, parse_datagram
+from shared.hil_codec import is_one_frame, pack_message, parse_datagram
 from .link_budget import LinkBudget
 from .parameters import ParamSpec
 from .services.hil import HilLink

@@ -29,7 +29,7 @@ import math
 from math import cos, sin, tan
 from typing import NamedTuple
 
-from .config import ConfigError, VehicleParams, require
+from shared.config import ConfigError, VehicleParams, require
 from .control import backstepping, position
 from .control.allocation import Allocator
 from .control.backstepping import Backstepping
@@ -131,7 +131,7 @@ class FlightController:
     vehicle : VehicleParams
         Table A1.
     controller_config : dict
-        ``autopilot.config.load_controller()``: sections ``backstepping``, ``position`` and
+        ``shared.config.load_controller()``: sections ``backstepping``, ``position`` and
         ``observers`` (one file each in ``configs/controllers``, or one file with the three).
     observer : str, optional
         Registry name of the observer to start with; default ``observers.default`` of the YAML.

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from collections.abc import Callable, Iterable
 
-from .config import ConfigError, require
+from shared.config import ConfigError, require
 
 __all__ = ["ParamError", "ParamSpec", "ParameterTable", "spec_from_config", "NAME_MAX"]
 

@@ -18,7 +18,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from . import frames
+from shared import frames
 from .flight_controller import MeasuredState
 from shared.protocol import LOCKSTEP_PARAM
 

@@ -17,10 +17,11 @@ import sys
 import tempfile
 import time
 
+from shared import px4_modes
+
 __all__ = ["main", "build_parser"]
 
-MODES = {"POSCTL": (3, 0), "HOLD": (4, 3), "LOITER": (4, 3), "TAKEOFF": (4, 2), "MISSION": (4, 4),
-         "RTL": (4, 5), "LAND": (4, 6), "OFFBOARD": (6, 0)}
+MODES = px4_modes.BY_NAME
 
 
 class CliError(Exception):
@@ -226,13 +227,13 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     over MAVLink before arming), not the one asked for; a spawned SITL must also report the
     spawn's token as its AUTOPILOT_VERSION.uid, or the flight is refused.
     """
-    from autopilot.config import load_scenario
+    from shared.config import load_scenario
 
     from .analysis.metrics import flight_metrics
     from .fly import fly_scenario
     from .link import GcsLink, autopilot_link_of, connect_url
     from .logreader import read_log
-    from .recorder import Recorder
+    from shared.recorder import Recorder
     from .spawn import Sitl
 
     scenario = load_scenario(scenario_name)
@@ -291,7 +292,7 @@ def _cmd_fly(args) -> int:
 
 def _cmd_log(args) -> int:
     if args.action == "record":
-        from .recorder import Recorder, finish_on_signals
+        from shared.recorder import Recorder, finish_on_signals
         recorder = Recorder(args.out)
         finish_on_signals(recorder)
         link = _connect(args, recorder)
@@ -354,7 +355,7 @@ def _cmd_compare(args) -> int:
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    from autopilot.config import ConfigError
+    from shared.config import ConfigError
 
     from .link import LinkError
     handlers = {"params": _cmd_params, "arm": _cmd_simple, "disarm": _cmd_simple,

@@ -25,11 +25,12 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot import frames
-from autopilot.signals import Profile
+from shared import frames
+from shared.signals import Profile
 
 from shared.observers import observer_name
 from shared.protocol import LOCKSTEP_PARAM, rate_param
+from shared.px4_modes import AutoSubMode, MainMode
 
 from .link import GcsLink, LinkError
 from .mission_files import MissionItem, item_to_message
@@ -37,8 +38,8 @@ from .references import spiral
 
 __all__ = ["fly_scenario", "mission_for", "wait_ready", "FlightResult"]
 
-AUTO, LOITER, MISSION, LAND = 4, 3, 4, 6
-OFFBOARD = 6
+AUTO, OFFBOARD = MainMode.AUTO, MainMode.OFFBOARD
+LOITER, MISSION, LAND = AutoSubMode.LOITER, AutoSubMode.MISSION, AutoSubMode.LAND
 POSITION_MASK = 0        # position, velocity, acceleration, yaw all used; yaw rate ignored below
 YAW_RATE_IGNORE = 2048
 ATT_THRUST_IGNORE = 64
@@ -224,7 +225,7 @@ def _land_and_wait(link, progress, total_s, wall_timeout) -> None:
 
 def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: float = 1800.0,
                  ready_timeout: float = 30.0, expect_uid: int | None = None) -> FlightResult:
-    """Fly ``scenario`` (a loaded :class:`autopilot.config.Scenario`) to its end.
+    """Fly ``scenario`` (a loaded :class:`shared.config.Scenario`) to its end.
 
     ``expect_uid``: refuse to fly unless the autopilot reports this AUTOPILOT_VERSION.uid (the
     token of a spawned SITL, :func:`identify`).

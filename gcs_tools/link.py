@@ -18,8 +18,10 @@ from collections import deque
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.hil_codec import decode_frame, frame_class, wire_fields, wire_index
+from shared.hil_codec import decode_frame, frame_class, wire_fields, wire_index
 from shared import udp
+from shared.arrays import TRUTH_ARRAY_ID, TRUTH_SCENARIO_TIME
+from shared.px4_modes import split_custom_mode
 
 __all__ = ["GcsLink", "LinkError", "connect_url"]
 
@@ -34,7 +36,7 @@ _TRACKED = frozenset({mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_S
                       mavlink.MAVLINK_MSG_ID_MISSION_ITEM_REACHED,
                       mavlink.MAVLINK_MSG_ID_MISSION_CURRENT})
 _DFA = mavlink.MAVLink_debug_float_array_message
-_DFA_SCENARIO_TIME = 3 + 20       # TRUTH data[20] in the wire tuple (time_usec, array_id, name)
+_DFA_SCENARIO_TIME = 3 + TRUTH_SCENARIO_TIME   # in the wire tuple (time_usec, array_id, name, data)
 _STAMPS: dict = {}                # message class -> (index in the wire tuple, factor to us)
 
 
@@ -123,7 +125,7 @@ class GcsLink:
     ----------
     url : str
         pymavlink connection string, e.g. ``udpin:127.0.0.1:14550``.
-    recorder : gcs_tools.recorder.Recorder, optional
+    recorder : shared.recorder.Recorder, optional
         Records every received message.
     sock : socket.socket, optional
         A bound UDP socket to listen on instead of opening ``url`` (``gcs --spawn`` binds it
@@ -248,7 +250,7 @@ class GcsLink:
         if stamp is not None:
             if stamp > self.sim_time_us:
                 self.sim_time_us = stamp
-            if cls is _DFA and fields[1] == 1 and self.armed_at_sim_s is None \
+            if cls is _DFA and fields[1] == TRUTH_ARRAY_ID and self.armed_at_sim_s is None \
                     and fields[_DFA_SCENARIO_TIME] >= 0.0:
                 self.armed_at_sim_s = _armed_at(stamp, fields[_DFA_SCENARIO_TIME])
 
@@ -261,9 +263,9 @@ class GcsLink:
         # Simulation time: the newest stamp the autopilot has sent (all its stamps are sim time).
         if kind == "DEBUG_FLOAT_ARRAY":
             stamp = msg.time_usec
-            if msg.array_id == 1 and self.armed_at_sim_s is None and len(msg.data) > 20 \
-                    and msg.data[20] >= 0.0:
-                self.armed_at_sim_s = _armed_at(stamp, msg.data[20])
+            if msg.array_id == TRUTH_ARRAY_ID and self.armed_at_sim_s is None \
+                    and len(msg.data) > TRUTH_SCENARIO_TIME and msg.data[TRUTH_SCENARIO_TIME] >= 0.0:
+                self.armed_at_sim_s = _armed_at(stamp, msg.data[TRUTH_SCENARIO_TIME])
         else:
             ms = getattr(msg, "time_boot_ms", None)
             stamp = None if ms is None else ms * 1000
@@ -313,8 +315,7 @@ class GcsLink:
         """(main, sub) of the PX4 custom mode in the last heartbeat."""
         if self.heartbeat is None:
             return (0, 0)
-        cm = self.heartbeat.custom_mode
-        return ((cm >> 16) & 0xFF, (cm >> 24) & 0xFF)
+        return split_custom_mode(self.heartbeat.custom_mode)
 
     # -- commands -----------------------------------------------------------------------------
     def command(self, command: int, *params: float, timeout: float = 1.0, retries: int = 3):

@@ -1,6 +1,6 @@
 /* The simulator's per-step arithmetic in C: the plant's RK4 step (simulator/plant.py and
  * dynamics.py, eqs 1 to 7) and the measured state's HIL fields (simulator/sensors.py with the
- * frame and geodetic conversions of autopilot/frames.py). Each function is a transcription of its
+ * frame and geodetic conversions of shared/frames.py). Each function is a transcription of its
  * Python reference, operation for operation in the same order, so the results are the same to
  * the bit (tests/test_simulator_native.py checks both on random and chained inputs).
  *
@@ -16,7 +16,7 @@
 #include <Python.h>
 #include <math.h>
 
-#include "../autopilot/_cpython_float.h"
+#include "../shared/_cpython_float.h"
 
 #define NS 16   /* x y z vx vy vz phi theta psi p q r Omega1..4 (simulator/dynamics.py) */
 #define NC 15   /* the constants tuple: Derivative._constants, then Omega_min, Omega_max */

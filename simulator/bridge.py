@@ -24,11 +24,12 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot import frames
-from autopilot.hil_codec import ACTUATORS, STATE, clamp_unit, pack_message, parse_datagram
+from shared import frames
+from shared.arrays import TRUTH_ARRAY_ID, TRUTH_LENGTH, TRUTH_NAME, truth_array
+from shared.hil_codec import ACTUATORS, STATE, clamp_unit, pack_message, parse_datagram
 
 from . import native
-from .sensors import state_fields, truth_array
+from .sensors import state_fields
 
 __all__ = ["HilBridge", "LinkStats"]
 
@@ -37,6 +38,8 @@ ARMED_FLAG = mavlink.MAV_MODE_FLAG_SAFETY_ARMED
 sched_yield = os.sched_yield
 SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measured best)
 WATCHDOG_S = 0.05                # resend the state if no answer within this wall time
+_TRUTH_NAME = TRUTH_NAME.encode()
+_TRUTH_PADDING = [0.0] * (58 - TRUTH_LENGTH)
 TRUTH_EVERY = 20                 # ground truth (TRUTH array) at 50 Hz of simulation time
 SIM_STATE_EVERY = 100            # SIM_STATE (for other tools' displays) at 10 Hz
 
@@ -137,8 +140,9 @@ class HilBridge:
 
     def _send_truth(self, time_usec: int, dist, with_sim_state: bool) -> None:
         s = self.plant.state
-        data = truth_array(s, dist, self.scenario_time()) + [0.0] * 37
-        self._send_message(self.mav.debug_float_array_encode(time_usec, b"TRUTH", 1, data))
+        data = truth_array(s, dist, self.scenario_time()) + _TRUTH_PADDING
+        self._send_message(self.mav.debug_float_array_encode(time_usec, _TRUTH_NAME, TRUTH_ARRAY_ID,
+                                                             data))
         if not with_sim_state:
             return
         roll, pitch, yaw = frames.euler_enu_flu_to_ned_frd(s[6], s[7], s[8])

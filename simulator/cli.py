@@ -11,7 +11,7 @@ import argparse
 import signal
 import sys
 
-from autopilot.config import ConfigError, load_scenario, load_vehicle
+from shared.config import ConfigError, load_scenario, load_vehicle
 from shared import udp
 
 from . import native

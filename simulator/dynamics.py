@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from math import cos, sin
 
-from autopilot.config import VehicleParams
+from shared.config import VehicleParams
 
 __all__ = ["Derivative"]
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 
-from autopilot.config import VehicleParams
+from shared.config import VehicleParams
 
 __all__ = ["mix", "hover_speed"]
 

@@ -1,5 +1,5 @@
 """What the simulator tells the autopilot: the measured state in HIL_STATE_QUATERNION units, and
-the ground truth for logs.
+the ground truth for logs (its layout: ``shared/arrays.py``).
 
 Measured state: the true state plus the scenario's position and velocity noise (Table 1), turned
 into MAVLink's frames (NED world, FRD body) and units (quaternion, rad/s, degE7, mm, cm/s, mG)
@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import math
 
-from autopilot import frames
+from shared import frames
 
-__all__ = ["state_fields", "truth_array"]
+__all__ = ["state_fields"]
 
 
 def _i16(value: float) -> int:
@@ -23,7 +23,7 @@ def _i16(value: float) -> int:
 
 def state_fields(time_usec: int, s, noise, thrust_n: float, mass_kg: float, g: float,
                  home: tuple[float, float, float]) -> tuple:
-    """HIL_STATE_QUATERNION fields in wire order (see autopilot/hil_codec.py).
+    """HIL_STATE_QUATERNION fields in wire order (see shared/hil_codec.py).
 
     Parameters
     ----------
@@ -50,10 +50,3 @@ def state_fields(time_usec: int, s, noise, thrust_n: float, mass_kg: float, g: f
             round(lat * 1e7), round(lon * 1e7), round(alt * 1000.0),
             _i16(vn * 100.0), _i16(ve * 100.0), _i16(vd * 100.0), speed, speed,
             0, 0, _i16(zacc))
-
-
-def truth_array(s, dist, scenario_time_s: float) -> list[float]:
-    """The DEBUG_FLOAT_ARRAY 'TRUTH' payload (docs/contracts.md): paper frames, SI units."""
-    return [dist[0], dist[1], dist[2], dist[3], s[12], s[13], s[14], s[15],
-            s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], s[10], s[11],
-            scenario_time_s]

@@ -10,9 +10,9 @@ from dataclasses import dataclass
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot import frames
+from shared import frames
 from gcs_tools.logreader import read_log
-from gcs_tools.recorder import Recorder
+from shared.recorder import Recorder
 
 HOVER_RAD_S = 1500.0
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from autopilot.config import load_controller, load_vehicle
+from shared.config import load_controller, load_vehicle
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint
 from simulator.plant import Plant
 from simulator.rotors import hover_speed

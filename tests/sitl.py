@@ -29,7 +29,7 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot import frames
+from shared import frames
 from gcs_tools.link import GcsLink, LinkError
 from gcs_tools.mission_files import MissionItem
 from shared.protocol import rate_param

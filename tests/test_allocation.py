@@ -6,7 +6,7 @@ import random
 
 import pytest
 
-from autopilot.config import load_vehicle
+from shared.config import load_vehicle
 from autopilot.control.allocation import Allocator
 from autopilot.control.rotor_model import RotorModel
 from simulator.plant import Plant

@@ -10,14 +10,17 @@ import random
 
 import pytest
 
-from autopilot import frames, native
+from shared import frames
+
+from autopilot import native
+from shared import twins
 from autopilot.flight_controller import MeasuredState
-from autopilot.hil_codec import STATE
+from shared.hil_codec import STATE
 from autopilot.services.hil import HilLink, decode_state
 from simulator.sensors import state_fields
 
 if native.module is None:
-    if not native.enabled():
+    if not twins.enabled():
         pytest.skip("DOBC_PURE_PYTHON is set: the C twin is not built here", allow_module_level=True)
     pytest.fail("autopilot/_native.c is not built: `pip install -e .` with a C compiler at hand "
                 "builds it (or set DOBC_PURE_PYTHON=1 to run the Python reference knowingly)",
@@ -108,8 +111,8 @@ def test_start_up_messages_say_which_code_runs():
     from simulator import native as simulator_native
 
     assert "in C (autopilot/_native.c" in native.TWIN.describe(True)
-    off = native.Twin(native.module, "x", "autopilot/_native.c").describe(False)
+    off = twins.Twin(native.module, "x", "autopilot/_native.c").describe(False)
     assert "in Python" in off and native.PURE_PYTHON_ENV in off
-    missing = native.Twin(None, "x", "autopilot/_native.c").describe(False)
+    missing = twins.Twin(None, "x", "autopilot/_native.c").describe(False)
     assert "not built" in missing and "C compiler" in missing
     assert simulator_native.TWIN.describe(True).startswith("plant and state frame in C")

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.config import load_controller, load_vehicle
+from shared.config import load_controller, load_vehicle
 from autopilot.control import backstepping
 from autopilot.control.backstepping import Backstepping, steady_state_error
 from autopilot.flight_controller import Setpoint

@@ -3,8 +3,8 @@ import math
 
 import pytest
 
-from autopilot.config import ConfigError, load_scenario, load_vehicle
-from autopilot.signals import Profile
+from shared.config import ConfigError, load_scenario, load_vehicle
+from shared.signals import Profile
 
 
 def _write(tmp_path, name, text):

@@ -11,7 +11,7 @@ from pymavlink import mavutil
 
 from gcs_tools.export import export_csv, export_tlog
 from gcs_tools.logreader import LogError
-from gcs_tools.recorder import Recorder
+from shared.recorder import Recorder
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.config import load_controller, load_vehicle
+from shared.config import load_controller, load_vehicle
 from autopilot.control.allocation import Allocator
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint
 from autopilot.observers.base import REGISTRY

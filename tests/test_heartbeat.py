@@ -2,7 +2,8 @@
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.services.heartbeat import Heartbeat, px4_custom_mode
+from autopilot.services.heartbeat import Heartbeat
+from shared.px4_modes import custom_mode as px4_custom_mode
 from autopilot.services.vehicle_api import AutoSubMode, MainMode
 from fake_vehicle import FakeVehicle
 from gcs_wire import Wire

@@ -6,7 +6,7 @@ from mavlink_samples import parsed, sample_messages
 from pymavlink.dialects.v20 import common as mavlink
 
 from gcs_tools.logreader import LogError, debug_array, read_log
-from gcs_tools.recorder import Recorder
+from shared.recorder import Recorder
 
 
 @pytest.fixture(scope="module")

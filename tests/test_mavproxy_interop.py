@@ -46,7 +46,7 @@ pytest.importorskip("MAVProxy", reason="MAVProxy is needed: pip install --no-dep
                     "pyserial")
 
 from autopilot import frames  # noqa: E402
-from autopilot.config import load_scenario  # noqa: E402
+from shared.config import load_scenario  # noqa: E402
 from mavproxy_driver import Mavproxy, MavproxyTimeout, udp_socket_stats  # noqa: E402
 from sitl import Sitl  # noqa: E402
 

@@ -13,8 +13,8 @@ import time
 import numpy as np
 import pytest
 
-from autopilot import frames
-from autopilot.config import load_scenario
+from shared import frames
+from shared.config import load_scenario
 from sitl import Sitl, log_tail, short_mission
 
 mavsdk = pytest.importorskip("mavsdk", reason="the mavsdk package (pip install mavsdk) is needed")

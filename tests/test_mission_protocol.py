@@ -4,7 +4,7 @@ import math
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.frames import geodetic_to_ned
+from shared.frames import geodetic_to_ned
 from autopilot.navigation.mission import MissionItemError, item_from_wire, resolve_positions
 from autopilot.services.mission_protocol import MissionProtocol
 from autopilot.services.statustext import StatusText

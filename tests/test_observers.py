@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.signal import lti, step
 
-from autopilot.config import load_controller, load_vehicle
+from shared.config import load_controller, load_vehicle
 from autopilot.control.backstepping import steady_state_error
 from autopilot.flight_controller import FlightController, Setpoint
 from autopilot.observers.base import REGISTRY, AttitudeSignals

@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 import yaml
 
-from autopilot.config import ConfigError, configs_dir, load_controller, load_vehicle
+from shared.config import ConfigError, configs_dir, load_controller, load_vehicle
 from autopilot.flight_controller import FlightController
 from autopilot.observers.base import REGISTRY
 from autopilot.parameters import ParamError, ParameterTable, ParamSpec, spec_from_config

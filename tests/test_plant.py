@@ -4,7 +4,7 @@ import math
 import pytest
 from plant_inputs import hopping_inputs
 
-from autopilot.config import load_vehicle
+from shared.config import load_vehicle
 from simulator.plant import Plant
 from simulator.rotors import hover_speed, mix
 

@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from autopilot.config import load_controller
+from shared.config import load_controller
 from autopilot.control import position
 from autopilot.control.command_filter import CommandFilter
 from autopilot.control.position import PositionController

@@ -12,8 +12,8 @@ import random
 import pytest
 from plant_inputs import hopping_inputs
 
-from autopilot import frames
-from autopilot.config import load_vehicle
+from shared import frames
+from shared.config import load_vehicle
 from simulator import native
 from simulator.plant import Plant
 from simulator.rotors import hover_speed

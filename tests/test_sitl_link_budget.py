@@ -11,9 +11,11 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from shared.protocol import rate_param
 from sitl import spawned
 
-BUDGET = 30_000            # configs/autopilot.yaml, links.rate_bytes_s
+BUDGET = 8_000             # set for the API link below (the default is 30 kB/s, links.rate_bytes_s)
+STREAMS_BYTES_PER_SIM_S = 25_000   # the telemetry a SITL at rest offers a link, about
 
 
 def _receive(sock, seconds):
@@ -33,6 +35,9 @@ def test_a_slow_ground_station_gets_its_budget_and_every_reply(tmp_path):
         api.bind(("127.0.0.1", sitl.api_port))
         api.settimeout(0.01)
         try:
+            # A small budget, so the streams exceed it twice over even where this machine runs
+            # the SITL only at real time.
+            gcs.link.param_set(rate_param(1), BUDGET)
             gcs.pump(0.3)
             sim0, wall0 = gcs.sim_s, time.monotonic()
             _receive(api, 0.3)                 # the budget's first windows
@@ -40,9 +45,8 @@ def test_a_slow_ground_station_gets_its_budget_and_every_reply(tmp_path):
             gcs.pump(0.05)
             speed = (gcs.sim_s - sim0) / (time.monotonic() - wall0)
             rate = sum(len(d) for d in got) / 2.0
-            # The SITL ran fast enough that its streams (about 25 kB per simulated second at
-            # rest) were more than twice the budget...
-            assert speed > 2.5, speed
+            # The SITL ran fast enough that its streams were more than twice the budget...
+            assert speed * STREAMS_BYTES_PER_SIM_S > 2 * BUDGET, speed
             # ... and this link got the budget, not the streams.
             assert 0.5 * BUDGET < rate < 1.15 * BUDGET, rate
             # The QGroundControl link, its budget lifted, got every DIST_EST sample (50 Hz).

@@ -9,7 +9,7 @@ import time
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.config import load_scenario
+from shared.config import load_scenario
 from gcs_tools.fly import mission_for
 from gcs_tools.mission_files import item_to_message
 from sitl import ARMED, AUTO, MISSION, LinkError, short_mission, spawned, truth_rows

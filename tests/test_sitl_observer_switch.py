@@ -13,7 +13,7 @@ import pytest
 import yaml
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.config import configs_dir
+from shared.config import configs_dir
 from gcs_tools.link import param_value
 from sitl import spawned
 

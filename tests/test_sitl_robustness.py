@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.config import load_scenario
+from shared.config import load_scenario
 from gcs_tools.mission_files import MissionItem, item_to_message
 from sitl import ARMED, AUTO, LOITER, MISSION, Sitl, spawned, truth_rows
 

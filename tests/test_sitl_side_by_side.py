@@ -20,7 +20,7 @@ import time
 import pytest
 import yaml
 
-from autopilot.config import configs_dir
+from shared.config import configs_dir
 from gcs_tools.fly import fly_scenario
 from gcs_tools.link import GcsLink, LinkError, connect_url
 from shared.observers import OBSERVERS
@@ -137,7 +137,7 @@ def test_a_ground_station_refuses_an_autopilot_that_is_not_the_one_it_spawned(tm
     try:
         link = GcsLink(connect_url(None, sitl.instance))
         try:
-            from autopilot.config import load_scenario
+            from shared.config import load_scenario
             with pytest.raises(LinkError, match=f"reports uid {sitl.instance}, not 12345"):
                 fly_scenario(link, load_scenario("waypoint"), quiet=True, expect_uid=12345)
             assert not link.armed

@@ -1,7 +1,7 @@
 """Trajectory tracking does not depend on the simulation speed (setpoints stamped in sim time)."""
 import yaml
 
-from autopilot.config import configs_dir
+from shared.config import configs_dir
 from gcs_tools.cli import fly_once
 
 

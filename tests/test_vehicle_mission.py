@@ -5,7 +5,7 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.cli import _settings
-from autopilot.config import load_controller, load_vehicle
+from shared.config import load_controller, load_vehicle
 from autopilot.flight_controller import FlightController, MeasuredState
 from autopilot.navigation.mission import item_from_wire
 from autopilot.vehicle import SimVehicle

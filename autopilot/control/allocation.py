@@ -28,7 +28,7 @@ from __future__ import annotations
 
 import math
 
-from ..config import VehicleParams
+from shared.config import VehicleParams
 
 __all__ = ["Allocator"]
 

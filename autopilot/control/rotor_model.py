@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from ..config import VehicleParams
+from shared.config import VehicleParams
 from .allocation import Allocator
 
 __all__ = ["RotorModel"]

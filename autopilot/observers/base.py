@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from typing import ClassVar
 
-from ..config import VehicleParams
+from shared.config import VehicleParams
 from ..parameters import ParamSpec, ParameterTable, spec_from_config
 
 __all__ = ["AttitudeSignals", "Observer", "NoObserver", "REGISTRY", "ZERO3", "AXES", "axis_param",

@@ -18,8 +18,9 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.services.vehicle_api import MainMode, Vehicle
+from shared.px4_modes import custom_mode
 
-__all__ = ["Heartbeat", "px4_custom_mode", "base_mode", "system_status", "HEARTBEAT_PERIOD_S",
+__all__ = ["Heartbeat", "base_mode", "system_status", "HEARTBEAT_PERIOD_S",
            "CHANGE_MIN_S"]
 
 HEARTBEAT_PERIOD_S = 1.0
@@ -42,17 +43,6 @@ _MODE_FLAGS = {
     MainMode.OFFBOARD: (_F.MAV_MODE_FLAG_AUTO_ENABLED | _F.MAV_MODE_FLAG_STABILIZE_ENABLED
                         | _F.MAV_MODE_FLAG_GUIDED_ENABLED),
 }
-
-
-def px4_custom_mode(main: int, sub: int) -> int:
-    """PX4's ``custom_mode``: main mode in bits 16-23, sub mode in bits 24-31.
-
-    Examples
-    --------
-    >>> hex(px4_custom_mode(MainMode.AUTO, 4))      # AUTO.MISSION
-    '0x4040000'
-    """
-    return (main & 0xFF) << 16 | (sub & 0xFF) << 24
 
 
 def base_mode(vehicle: Vehicle) -> int:
@@ -97,7 +87,7 @@ class Heartbeat:
         v = self._vehicle
         return mavlink.MAVLink_heartbeat_message(
             mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_PX4, base_mode(v),
-            px4_custom_mode(v.main_mode, v.sub_mode), system_status(v), 3)
+            custom_mode(v.main_mode, v.sub_mode), system_status(v), 3)
 
     def poll(self, now_wall_s: float) -> None:
         """Send a heartbeat if one is due at wall time ``now_wall_s``, s.

@@ -12,9 +12,11 @@ import struct
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from .. import frames, native
+from shared import frames
+
+from .. import native
 from ..flight_controller import MeasuredState
-from ..hil_codec import ACTUATORS, STATE, clamp_unit
+from shared.hil_codec import ACTUATORS, STATE, clamp_unit
 
 __all__ = ["HilLink", "decode_state"]
 

@@ -35,7 +35,7 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.frames import wrap_pi
+from shared.frames import wrap_pi
 from autopilot.services.statustext import StatusText
 from autopilot.services.vehicle_api import Vehicle
 

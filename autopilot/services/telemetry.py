@@ -21,6 +21,7 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.services.vehicle_api import Vehicle
+from shared.arrays import DIST_EST_ARRAY_ID, DIST_EST_NAME
 
 __all__ = ["Telemetry", "MessageBuilders", "DEFAULT_INTERVALS_US", "CAPABILITIES", "Builder"]
 
@@ -82,8 +83,7 @@ _RATE_IGNORE = (_M.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE,
                 _M.ATTITUDE_TARGET_TYPEMASK_BODY_YAW_RATE_IGNORE)
 _DEBUG_ARRAY_LEN = 58
 _ACTUATOR_LEN = 32
-_DIST_EST_NAME = b"DIST_EST"
-_DIST_EST_ARRAY_ID = 2
+_DIST_EST_NAME = DIST_EST_NAME.encode()
 
 
 def _ms(time_usec: int) -> int:
@@ -234,7 +234,7 @@ class MessageBuilders:
         """DEBUG_FLOAT_ARRAY 'DIST_EST' (array_id 2): [d_phi, d_theta, d_psi] estimates, N m."""
         data = [*self._v.dist_estimate(), *([0.0] * (_DEBUG_ARRAY_LEN - 3))]
         return _M.MAVLink_debug_float_array_message(now_sim_us, _DIST_EST_NAME,
-                                                    _DIST_EST_ARRAY_ID, data)
+                                                    DIST_EST_ARRAY_ID, data)
 
     def actuator_output_status(self, now_sim_us: int):
         """ACTUATOR_OUTPUT_STATUS: commanded rotor speeds 1..4, rad/s."""

@@ -2,7 +2,7 @@
 
 The services (``autopilot/services``) read the vehicle's state and ask it to act; they never
 reach into the flight controller or the navigator. Everything here is in MAVLink's frames and
-units, already converted (``autopilot/frames.py`` is where the vehicle converts): world NED
+units, already converted (``shared/frames.py`` is where the vehicle converts): world NED
 (x North, y East, z Down) about home, body FRD (x forward, y right, z down), radians, metres,
 seconds. The only exception is the disturbance estimate, which stays in the paper's axes as the
 ``DIST_EST`` array of ``docs/contracts.md`` documents.
@@ -17,14 +17,15 @@ clock of the HIL link); ``time_boot_ms`` arguments are the same clock in millise
 """
 from __future__ import annotations
 
-from enum import IntEnum
 from typing import TYPE_CHECKING, NamedTuple, Protocol, Sequence
+
+from shared.px4_modes import AutoSubMode, MainMode
 
 if TYPE_CHECKING:
     from autopilot.navigation.mission import MissionItem
 
 __all__ = [
-    "MainMode",
+    "MainMode",       # re-exported from shared.px4_modes, their home
     "AutoSubMode",
     "StateSnapshot",
     "TargetSnapshot",
@@ -33,29 +34,6 @@ __all__ = [
 
 Vec3 = tuple[float, float, float]
 Quat = tuple[float, float, float, float]
-
-
-class MainMode(IntEnum):
-    """PX4 main modes: ``HEARTBEAT.custom_mode = main << 16 | sub << 24``."""
-
-    MANUAL = 1
-    ALTCTL = 2
-    POSCTL = 3
-    AUTO = 4
-    ACRO = 5
-    OFFBOARD = 6
-    STABILIZED = 7
-
-
-class AutoSubMode(IntEnum):
-    """PX4 sub modes of :attr:`MainMode.AUTO` (other main modes have sub mode 0)."""
-
-    READY = 1
-    TAKEOFF = 2
-    LOITER = 3
-    MISSION = 4
-    RTL = 5
-    LAND = 6
 
 
 class StateSnapshot(NamedTuple):

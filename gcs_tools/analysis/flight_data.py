@@ -27,7 +27,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from autopilot import frames
+from shared import frames
+from shared.arrays import DIST_EST, DIST_EST_NAME, TRUTH_DIST, TRUTH_NAME, TRUTH_OMEGA, TRUTH_POS_ENU
 from gcs_tools.logreader import LogError, Table, debug_array
 
 __all__ = [
@@ -55,9 +56,6 @@ MESSAGES = (
     "ACTUATOR_OUTPUT_STATUS",
 )
 
-_TRUTH_DIST = slice(0, 3)
-_TRUTH_OMEGA = slice(4, 8)
-_TRUTH_POS_ENU = slice(8, 11)
 _ROTORS = 4
 _ATTITUDE_IGNORE = 128  # ATTITUDE_TARGET_TYPEMASK_ATTITUDE_IGNORE
 _POSITION_IGNORE_BITS = (1, 2, 4)  # POSITION_TARGET_TYPEMASK X, Y, Z ignore (NED order)
@@ -134,8 +132,8 @@ def attitude_reference(tables: dict[str, Table]) -> Signal:
 
 def truth_position(tables: dict[str, Table]) -> Signal:
     """True position from the TRUTH array: (x East, y North, z Up), m."""
-    t_s, data = _debug(tables, "TRUTH")
-    return _sorted(t_s, data[:, _TRUTH_POS_ENU])
+    t_s, data = _debug(tables, TRUTH_NAME)
+    return _sorted(t_s, data[:, TRUTH_POS_ENU])
 
 
 def position_reference(tables: dict[str, Table]) -> Signal:
@@ -156,14 +154,14 @@ def position_reference(tables: dict[str, Table]) -> Signal:
 
 def true_disturbance(tables: dict[str, Table]) -> Signal:
     """Applied rotational disturbance (d_phi, d_theta, d_psi) from TRUTH, N m."""
-    t_s, data = _debug(tables, "TRUTH")
-    return _sorted(t_s, data[:, _TRUTH_DIST])
+    t_s, data = _debug(tables, TRUTH_NAME)
+    return _sorted(t_s, data[:, TRUTH_DIST])
 
 
 def disturbance_estimate(tables: dict[str, Table]) -> Signal:
     """The observer's estimate (d_phi_hat, d_theta_hat, d_psi_hat) from DIST_EST, N m."""
-    t_s, data = _debug(tables, "DIST_EST")
-    return _sorted(t_s, data[:, 0:3])
+    t_s, data = _debug(tables, DIST_EST_NAME)
+    return _sorted(t_s, data[:, DIST_EST])
 
 
 def rotor_commands(tables: dict[str, Table]) -> Signal:
@@ -174,8 +172,8 @@ def rotor_commands(tables: dict[str, Table]) -> Signal:
 
 def true_rotor_speeds(tables: dict[str, Table]) -> Signal:
     """Actual rotor speeds 1..4 from TRUTH (after the rotor lag, eq. 7), rad/s."""
-    t_s, data = _debug(tables, "TRUTH")
-    return _sorted(t_s, data[:, _TRUTH_OMEGA])
+    t_s, data = _debug(tables, TRUTH_NAME)
+    return _sorted(t_s, data[:, TRUTH_OMEGA])
 
 
 def _debug(tables: dict[str, Table], name: str) -> tuple[np.ndarray, np.ndarray]:

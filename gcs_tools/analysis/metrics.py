@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from scipy import signal as sps
 
-from autopilot import frames
+from shared import frames
 from gcs_tools.analysis import flight_data as fd
 from gcs_tools.logreader import Table
 

@@ -19,7 +19,7 @@ from operator import attrgetter, itemgetter
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from . import native
+from .twins import Twin, load
 
 try:
     from fastcrc.crc16 import mcrf4xx as _crc
@@ -34,10 +34,11 @@ __all__ = ["FastFrame", "STATE", "ACTUATORS", "clamp_unit", "decode_frame", "fra
 
 _HEADER = struct.Struct("<BBBBBBBHB")   # magic, len, incompat, compat, seq, sys, comp, msgid lo16, hi8
 _CRC = struct.Struct("<H")
-# The C twins of the framing below (autopilot/_native.c, the same bytes; tests/test_hil_codec.py
+# The C twin of the framing below (shared/_framing.c, the same bytes; tests/test_hil_codec.py
 # compares them), or None for the Python reference.
-_native_frame = native.module.frame if native.TWIN.available() else None
-_native_check = native.module.check if _native_frame is not None else None
+TWIN = Twin(load("shared._framing"), "MAVLink framing", "shared/_framing.c")
+_native_frame = TWIN.module.frame if TWIN.available() else None
+_native_check = TWIN.module.check if _native_frame is not None else None
 
 
 class FastFrame:

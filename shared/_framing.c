@@ -1,0 +1,151 @@
+/* The MAVLink 2 framing of shared/hil_codec.py's FastFrame in C: frame (FastFrame.frame_py) and
+ * check (FastFrame.decode_py's checks), byte for byte (tests/test_hil_codec.py compares them).
+ *
+ * Why it exists: both ends of the HIL link frame and check two messages a millisecond, on the
+ * lockstep's critical path (docs/performance.md). The Python code stays the reference and the
+ * fallback where no compiler is at hand (DOBC_PURE_PYTHON=1 selects it).
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <string.h>
+
+/* CRC-16/MCRF4XX (MAVLink's X.25 checksum), as fastcrc.crc16.mcrf4xx computes it. */
+static unsigned int crc_x25(const unsigned char *p, Py_ssize_t n, unsigned int crc)
+{
+    for (Py_ssize_t i = 0; i < n; i++) {
+        unsigned int tmp = (p[i] ^ (crc & 0xFF)) & 0xFF;
+        tmp = (tmp ^ (tmp << 4)) & 0xFF;
+        crc = ((crc >> 8) ^ (tmp << 8) ^ (tmp << 3) ^ (tmp >> 4)) & 0xFFFF;
+    }
+    return crc;
+}
+
+static int read_byte(PyObject *obj, const char *what, unsigned char *out)
+{
+    long v = PyLong_AsLong(obj);
+    if (v == -1 && PyErr_Occurred())
+        return -1;
+    if (v < 0 || v > 255) {
+        PyErr_Format(PyExc_ValueError, "%s must be 0..255, got %ld", what, v);
+        return -1;
+    }
+    *out = (unsigned char)v;
+    return 0;
+}
+
+/* frame(payload, seq, sysid, compid, msgid, crc_extra) -> bytes: an unsigned MAVLink 2 frame of
+ * a full-length payload, its trailing zero bytes cut (one kept if all are zero). */
+static PyObject *frame(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    unsigned char seq, sysid, compid, extra;
+    if (nargs != 6 || !PyBytes_Check(args[0])) {
+        PyErr_SetString(PyExc_TypeError,
+                        "frame(payload: bytes, seq, sysid, compid, msgid, crc_extra)");
+        return NULL;
+    }
+    long msgid = PyLong_AsLong(args[4]);
+    if (msgid == -1 && PyErr_Occurred())
+        return NULL;
+    if (msgid < 0 || msgid > 0xFFFFFF) {
+        PyErr_Format(PyExc_ValueError, "msgid must be 0..16777215, got %ld", msgid);
+        return NULL;
+    }
+    if (read_byte(args[1], "seq", &seq) < 0 || read_byte(args[2], "sysid", &sysid) < 0
+        || read_byte(args[3], "compid", &compid) < 0 || read_byte(args[5], "crc_extra", &extra) < 0)
+        return NULL;
+    const unsigned char *payload = (const unsigned char *)PyBytes_AS_STRING(args[0]);
+    Py_ssize_t plen = PyBytes_GET_SIZE(args[0]);
+    while (plen > 0 && payload[plen - 1] == 0)
+        plen--;
+    const int empty = plen == 0;   /* all zeros: one zero byte goes */
+    if (empty)
+        plen = 1;
+    if (plen > 255) {
+        PyErr_Format(PyExc_ValueError, "payload of %zd bytes is longer than MAVLink's 255", plen);
+        return NULL;
+    }
+    PyObject *out = PyBytes_FromStringAndSize(NULL, plen + 12);
+    if (out == NULL)
+        return NULL;
+    unsigned char *f = (unsigned char *)PyBytes_AS_STRING(out);
+    f[0] = 0xFD;
+    f[1] = (unsigned char)plen;
+    f[2] = 0;
+    f[3] = 0;
+    f[4] = seq;
+    f[5] = sysid;
+    f[6] = compid;
+    f[7] = msgid & 0xFF;
+    f[8] = (msgid >> 8) & 0xFF;
+    f[9] = (msgid >> 16) & 0xFF;
+    if (empty)
+        f[10] = 0;
+    else
+        memcpy(f + 10, payload, plen);
+    unsigned int crc = crc_x25(f + 1, 9 + plen, 0xFFFF);
+    crc = crc_x25(&extra, 1, crc);
+    f[10 + plen] = crc & 0xFF;
+    f[11 + plen] = crc >> 8;
+    return out;
+}
+
+/* check(data, msgid, size, crc_extra) -> the payload, zero-padded to size, if data is exactly one
+ * valid unsigned frame of that message; else None. */
+static PyObject *check(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    unsigned char extra;
+    if (nargs != 4 || !PyBytes_Check(args[0])) {
+        PyErr_SetString(PyExc_TypeError, "check(data: bytes, msgid, size, crc_extra)");
+        return NULL;
+    }
+    const long msgid = PyLong_AsLong(args[1]);
+    if (msgid == -1 && PyErr_Occurred())
+        return NULL;
+    const Py_ssize_t size = PyLong_AsSsize_t(args[2]);
+    if ((size == -1 && PyErr_Occurred()) || read_byte(args[3], "crc_extra", &extra) < 0)
+        return NULL;
+    if (size < 0 || size > 255) {
+        PyErr_Format(PyExc_ValueError, "size must be 0..255, got %zd", size);
+        return NULL;
+    }
+    const unsigned char *d = (const unsigned char *)PyBytes_AS_STRING(args[0]);
+    const Py_ssize_t n = PyBytes_GET_SIZE(args[0]);
+    if (n < 12 || d[0] != 0xFD || d[2] != 0)
+        Py_RETURN_NONE;
+    const Py_ssize_t plen = d[1];
+    if (n != plen + 12 || plen > size)
+        Py_RETURN_NONE;
+    if ((d[7] | (d[8] << 8) | (d[9] << 16)) != msgid)
+        Py_RETURN_NONE;
+    unsigned int crc = crc_x25(d + 1, 9 + plen, 0xFFFF);
+    crc = crc_x25(&extra, 1, crc);
+    if (crc != (unsigned int)(d[10 + plen] | (d[11 + plen] << 8)))
+        Py_RETURN_NONE;
+    PyObject *out = PyBytes_FromStringAndSize(NULL, size);
+    if (out == NULL)
+        return NULL;
+    unsigned char *p = (unsigned char *)PyBytes_AS_STRING(out);
+    memcpy(p, d + 10, plen);
+    memset(p + plen, 0, size - plen);
+    return out;
+}
+
+static PyMethodDef methods[] = {
+    {"frame", (PyCFunction)(void (*)(void))frame, METH_FASTCALL,
+     "frame(payload, seq, sysid, compid, msgid, crc_extra) -> bytes: hil_codec.FastFrame.frame's\n"
+     "unsigned MAVLink 2 frame of a full-length payload."},
+    {"check", (PyCFunction)(void (*)(void))check, METH_FASTCALL,
+     "check(data, msgid, size, crc_extra) -> payload or None: hil_codec.FastFrame.decode's frame\n"
+     "checks; the payload is zero-padded to the message's full size."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module_def = {
+    PyModuleDef_HEAD_INIT, "shared._framing",
+    "MAVLink 2 framing of the HIL hot path in C, byte for byte its Python reference.", -1, methods,
+};
+
+PyMODINIT_FUNC PyInit__framing(void)
+{
+    return PyModule_Create(&module_def);
+}
