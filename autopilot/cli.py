@@ -17,7 +17,7 @@ __all__ = ["main", "build_parser"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .observers.base import REGISTRY
+    from .observers.registry import REGISTRY
     parser = argparse.ArgumentParser(
         prog="autopilot", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Example: autopilot --observer cdobc   (with 'simulator' running; then connect "

@@ -19,7 +19,7 @@ import math
 from pymavlink.dialects.v20 import common as mavlink
 
 from shared import frames
-from .flight_controller import MeasuredState
+from .core_types import MeasuredState
 from shared.protocol import LOCKSTEP_PARAM
 
 from .parameters import ParamSpec

@@ -23,9 +23,9 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from autopilot import frames as frame_maps  # noqa: E402
+from shared import frames as frame_maps  # noqa: E402
 from shared.config import load_controller, load_vehicle  # noqa: E402
-from autopilot.flight_controller import MeasuredState  # noqa: E402
+from autopilot.core_types import MeasuredState  # noqa: E402
 from shared.hil_codec import STATE  # noqa: E402
 from autopilot.services.hil import decode_state  # noqa: E402
 from controller_step import best_time, record  # noqa: E402

@@ -201,80 +201,12 @@ def _print_summary(metrics: dict, stream=sys.stdout) -> None:
           file=stream)
 
 
-def _metrics_window(scenario, result) -> tuple[float, float] | None:
-    """The simulation-time window the paper's figures show: the scenario's reference phase.
-
-    Attitude: from the end of the climb to the end of the manoeuvres (its horizontal position is
-    not controlled, so the landing that follows says nothing about the observers). Trajectory: the
-    140 s of eqs (27)-(29). Way-point: from arming to the end of the mission, which ends with the
-    vehicle disarmed on the ground: None, the metrics' own armed span (exact in simulation time,
-    where the moment this program noticed the disarming is not).
-    """
-    t0 = result.t0_sim_s
-    if scenario.kind == "attitude":
-        return (t0 + float(scenario.reference["climb_s"]), t0 + scenario.duration_s)
-    if scenario.kind == "trajectory":
-        return (t0, t0 + scenario.duration_s)
-    return None
-
-
-def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
-             spawn: bool = True, connect: str | None = None, instance: int | None = None,
-             quiet: bool = False, timeout: float = 10.0) -> dict:
-    """Fly one scenario (spawning a SITL if asked) and return its metrics object.
-
-    The metrics' ``observer`` is the one the autopilot reports it flies (``DOB_OBSERVER``, read
-    over MAVLink before arming), not the one asked for; a spawned SITL must also report the
-    spawn's token as its AUTOPILOT_VERSION.uid, or the flight is refused.
-    """
-    from shared.config import load_scenario
-
-    from .analysis.metrics import flight_metrics
-    from .fly import fly_scenario
-    from .link import GcsLink, autopilot_link_of, connect_url
-    from .logreader import read_log
-    from shared.recorder import Recorder
-    from .spawn import Sitl
-
-    scenario = load_scenario(scenario_name)
-    sitl = Sitl(scenario.path, observer, seed, speed) if spawn else None
-    try:
-        meta = {"scenario": scenario.name, "observer": observer, "seed": str(seed),
-                "speed": speed}
-        with Recorder(log_path, metadata=meta) as recorder:
-            if sitl is not None:
-                link = GcsLink(sitl.gcs_url, recorder=recorder, sock=sitl.gcs_socket)
-            else:
-                url = connect_url(connect, instance or 0)
-                link = GcsLink(url, recorder=recorder,
-                               autopilot_link=autopilot_link_of(url, instance or 0))
-            try:
-                result = fly_scenario(link, scenario, quiet=quiet, ready_timeout=max(timeout, 30.0),
-                                      expect_uid=None if sitl is None else sitl.token)
-                recorder.add_metadata("autopilot", {"observer": result.observer,
-                                                    "uid": result.uid})
-            finally:
-                link.close()
-    finally:
-        if sitl is not None:
-            sitl.stop()
-    tables = read_log(log_path).tables_for("gcs")
-    metrics = flight_metrics(tables, scenario=scenario.name, observer=result.observer, seed=seed,
-                             completed=result.completed, wall_time_s=result.wall_time_s,
-                             window_s=_metrics_window(scenario, result))
-    metrics["sim_time_s"] = result.sim_time_s
-    metrics["flight_wall_time_s"] = result.flight_wall_s
-    if result.reason:
-        metrics["reason"] = result.reason
-    metrics["log"] = log_path
-    return metrics
-
-
 def _cmd_fly(args) -> int:
     log_path = args.log
     if log_path is None:
         fd, log_path = tempfile.mkstemp(suffix=".mcap", prefix="gcs-fly-")
         os.close(fd)
+    from .run_flight import fly_once
     metrics = fly_once(args.scenario, args.observer, args.seed, args.speed, log_path,
                        spawn=args.spawn, connect=args.connect,
                        instance=None if args.spawn else args.instance,
@@ -344,7 +276,7 @@ def _cmd_log(args) -> int:
 
 
 def _cmd_compare(args) -> int:
-    from .analysis.compare import run_comparison
+    from .compare import run_comparison
     metrics = run_comparison(args.observers, args.scenarios, args.seeds, args.jobs, args.speed,
                              args.out)
     print(f"report: {os.path.join(args.out, 'report.md')}")

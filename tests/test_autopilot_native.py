@@ -14,7 +14,7 @@ from shared import frames
 
 from autopilot import native
 from shared import twins
-from autopilot.flight_controller import MeasuredState
+from autopilot.core_types import MeasuredState
 from shared.hil_codec import STATE
 from autopilot.services.hil import HilLink, decode_state
 from simulator.sensors import state_fields

@@ -9,7 +9,7 @@ import pytest
 from shared.config import load_controller, load_vehicle
 from autopilot.control import backstepping
 from autopilot.control.backstepping import Backstepping, steady_state_error
-from autopilot.flight_controller import Setpoint
+from autopilot.core_types import Setpoint
 from autopilot.parameters import ParameterTable
 from harness import fly, hover_setpoint
 

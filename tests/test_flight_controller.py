@@ -9,7 +9,7 @@ import pytest
 from shared.config import load_controller, load_vehicle
 from autopilot.control.allocation import Allocator
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint
-from autopilot.observers.base import REGISTRY
+from autopilot.observers.registry import REGISTRY
 from autopilot.parameters import ParamError
 from harness import fly, hover_setpoint
 from simulator.plant import Plant

@@ -10,8 +10,9 @@ from scipy.signal import lti, step
 from shared.config import load_controller, load_vehicle
 from autopilot.control.backstepping import steady_state_error
 from autopilot.flight_controller import FlightController, Setpoint
-from autopilot.observers.base import REGISTRY, AttitudeSignals
-from autopilot.observers.discrete import discretise, miso_from_tf
+from autopilot.observers.base import AttitudeSignals
+from autopilot.observers.registry import REGISTRY
+from autopilot.discrete_lti import discretise, miso_from_tf
 from autopilot.observers.linear import LinearObserver
 from autopilot.parameters import ParamError
 from harness import fly

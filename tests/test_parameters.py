@@ -6,7 +6,7 @@ import yaml
 
 from shared.config import ConfigError, configs_dir, load_controller, load_vehicle
 from autopilot.flight_controller import FlightController
-from autopilot.observers.base import REGISTRY
+from autopilot.observers.registry import REGISTRY
 from autopilot.parameters import ParamError, ParameterTable, ParamSpec, spec_from_config
 
 

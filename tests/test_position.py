@@ -10,7 +10,7 @@ from shared.config import load_controller
 from autopilot.control import position
 from autopilot.control.command_filter import CommandFilter
 from autopilot.control.position import PositionController
-from autopilot.flight_controller import Setpoint
+from autopilot.core_types import Setpoint
 from autopilot.parameters import ParameterTable
 from harness import fly
 

@@ -2,7 +2,7 @@
 import yaml
 
 from shared.config import configs_dir
-from gcs_tools.cli import fly_once
+from gcs_tools.run_flight import fly_once
 
 
 def test_tracking_error_same_at_max_speed_and_real_time(tmp_path):

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from autopilot.flight_controller import MeasuredState
+from autopilot.core_types import MeasuredState
 from autopilot.vehicle import MAX_PENDING_SETPOINTS
 from test_vehicle_mission import _vehicle
 

@@ -18,7 +18,7 @@ between).
 """
 from __future__ import annotations
 
-from ..observers.discrete import discretise
+from ..discrete_lti import discretise
 
 __all__ = ["CommandFilter"]
 

@@ -11,7 +11,7 @@ saturation, so the model also sees what the limits took away).
 Timing: the command computed at step k is held by the plant from t_k to t_k+1 (ZOH), and each
 rotor then follows ``Omega(tau) = c + (Omega_k - c) exp(-tau / T_rot)`` exactly. The model
 reports the *mean* of the resulting torques over that step, which is what a zero-order-hold
-discretisation of the observers' torque input needs (``autopilot/observers/discrete.py``). The
+discretisation of the observers' torque input needs (``autopilot/discrete_lti.py``). The
 mean of Omega^2 has a closed form, so no sub-stepping is needed.
 """
 from __future__ import annotations

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from ..flight_controller import Setpoint
+from ..core_types import Setpoint
 from .legs import Leg
 
 __all__ = ["Hold", "Goto", "Takeoff", "Land", "PositionStream", "AttitudeStream", "wrap_near"]

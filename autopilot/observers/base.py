@@ -1,4 +1,4 @@
-"""The disturbance-observer interface, the trivial ``none`` observer, and the registry.
+"""The disturbance-observer interface and the trivial ``none`` observer.
 
 An observer estimates, per attitude axis, the matched disturbance torque ``d`` of eq. (2) (N m)
 from the measured attitude and the torque the rotors apply (``autopilot/control/rotor_model.py``).
@@ -11,9 +11,11 @@ bring their own attitude law (the UDE of eq. 19 replaces backstepping rather tha
 :meth:`Observer.nominal_torque`). The altitude channel of every observer is zero, as in the
 paper (section 2.2: only rotational disturbances are considered).
 
-Adding an observer: write one module with a subclass of :class:`Observer` (usually of
-``autopilot.observers.linear.LinearObserver``, which only needs the continuous design) and add
-one line to :data:`REGISTRY`. Its index in the registry is its ``DOB_OBSERVER`` value.
+Adding an observer: write one module ``autopilot/observers/<name>.py`` with a subclass of
+:class:`Observer` (usually of ``autopilot.observers.linear.LinearObserver``, which only needs the
+continuous design) whose ``name`` is ``<name>``, add ``<name>`` to ``shared/observers.py`` (its
+index there is its ``DOB_OBSERVER`` value) and its gains to ``configs/controller.yaml``;
+``registry.py`` finds it.
 """
 from __future__ import annotations
 
@@ -22,7 +24,7 @@ from typing import ClassVar
 from shared.config import VehicleParams
 from ..parameters import ParamSpec, ParameterTable, spec_from_config
 
-__all__ = ["AttitudeSignals", "Observer", "NoObserver", "REGISTRY", "ZERO3", "AXES", "axis_param",
+__all__ = ["AttitudeSignals", "Observer", "NoObserver", "ZERO3", "AXES", "axis_param",
            "axis_specs"]
 
 ZERO3 = (0.0, 0.0, 0.0)
@@ -143,21 +145,3 @@ class NoObserver(Observer):
 
     name = "none"
     estimates = False
-
-
-# The observer modules import this one for Observer, so they are imported after it is defined.
-from .cdobc import Cdobc  # noqa: E402
-from .eidbc import Eidbc  # noqa: E402
-from .oebdobc import Oebdobc  # noqa: E402
-from .tddobc import Tddobc  # noqa: E402
-from .udebc import Udebc  # noqa: E402
-
-REGISTRY: dict[str, type[Observer]] = {
-    "none": NoObserver,
-    "cdobc": Cdobc,
-    "oebdobc": Oebdobc,
-    "eidbc": Eidbc,
-    "tddobc": Tddobc,
-    "udebc": Udebc,
-}
-"""Observer classes by name; the order is the ``DOB_OBSERVER`` parameter's numbering."""

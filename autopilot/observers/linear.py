@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from ..parameters import ParamError
 from .base import AXES, ZERO3, AttitudeSignals, Observer
-from .discrete import discretise
+from ..discrete_lti import discretise
 
 __all__ = ["LinearObserver", "INPUTS", "HOLDS"]
 

@@ -15,7 +15,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from shared import frames
 
 from .. import native
-from ..flight_controller import MeasuredState
+from ..core_types import MeasuredState
 from shared.hil_codec import ACTUATORS, STATE, clamp_unit
 
 __all__ = ["HilLink", "decode_state"]

@@ -17,6 +17,8 @@ from pathlib import Path
 
 from shared.observers import OBSERVERS
 
+from .run_flight import fly_once
+
 __all__ = ["run_comparison", "OBSERVERS", "SCENARIOS"]
 
 SCENARIOS = ("attitude", "waypoint", "trajectory")
@@ -35,7 +37,6 @@ def _choose(text: str, known: tuple[str, ...], what: str) -> list[str]:
 
 def _fly(job):
     """Worker: one flight; returns its metrics (or a failed record with the reason)."""
-    from ..cli import fly_once
     scenario, observer, seed, speed, log_path = job
     try:
         return fly_once(scenario, observer, seed, speed, log_path, spawn=True, quiet=True)
@@ -80,15 +81,15 @@ def run_comparison(observers: str, scenarios: str, seeds: int, jobs: int, speed:
             (out / "metrics.partial.json").write_text(json.dumps(list(results.values()), indent=1))
     ordered = [results[k] for k in combos]
     figures = _figures(ordered, out)
-    from .report import write_report
+    from .analysis.report import write_report
     write_report(ordered, figures, out, title="Observer comparison")
     return ordered
 
 
 def _figures(metrics: list[dict], out: Path) -> dict[str, list]:
     """Per scenario, the paper's figures with one line per observer (first seed of each)."""
-    from ..logreader import read_log
-    from .plots import plot_all
+    from .analysis.plots import plot_all
+    from .logreader import read_log
     by_scenario: dict[str, dict] = {}
     for m in metrics:
         if m.get("log") and os.path.exists(m["log"]) and m["observer"] not in \
