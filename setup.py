@@ -12,9 +12,9 @@ FLAGS = ["-O2", "-ffp-contract=off", "-fno-builtin", "-fno-fast-math"]
 HEADER = "shared/_cpython_float.h"   # CPython's float semantics, shared by both
 
 setup(ext_modules=[
-    Extension("simulator._native", ["simulator/_native.c"], depends=[HEADER], optional=True,
-              extra_compile_args=FLAGS),
-    Extension("autopilot._native", ["autopilot/_native.c"], depends=[HEADER], optional=True,
-              extra_compile_args=FLAGS),
+    Extension("simulator._native", ["simulator/_native.c"], depends=[HEADER],
+              include_dirs=["shared"], optional=True, extra_compile_args=FLAGS),
+    Extension("autopilot._native", ["autopilot/_native.c"], depends=[HEADER],
+              include_dirs=["shared"], optional=True, extra_compile_args=FLAGS),
     Extension("shared._framing", ["shared/_framing.c"], optional=True, extra_compile_args=FLAGS),
 ])

@@ -132,7 +132,7 @@ def main(argv=None) -> int:
     from .daemon import Daemon, rate_specs
     from .flight_controller import FlightController
     from .services.router import Router
-    from .vehicle import LOCKSTEP_SPEC, SimVehicle
+    from .commander import LOCKSTEP_SPEC, Commander
     try:
         vehicle_params = load_vehicle(args.vehicle)
         controller_config = load_controller(args.controller)
@@ -159,7 +159,7 @@ def main(argv=None) -> int:
     controller.params.add([LOCKSTEP_SPEC, *rate_specs(ports["rate_bytes_s"])])
     for i, link in enumerate(links):
         link.set_rate(controller.params.get(rate_param(i)))
-    vehicle = SimVehicle(controller, settings)
+    commander = Commander(controller, settings)
     daemon = None
 
     def send(msg):
@@ -168,12 +168,12 @@ def main(argv=None) -> int:
     def send_stream(msg):
         daemon.send_stream(msg)
 
-    router = Router(vehicle, send, controller.params, uid=n if args.uid is None else args.uid,
+    router = Router(commander, send, controller.params, uid=n if args.uid is None else args.uid,
                     send_stream=send_stream)
-    vehicle.notify = router.statustext
-    vehicle.listener = router.mission
+    commander.notify = router.statustext
+    commander.listener = router.mission
     hil_port = args.sim_port if args.sim_port is not None else ports["hil_port"] + n
-    daemon = Daemon(vehicle, router, hil_port, links, recorder=recorder, log=log)
+    daemon = Daemon(commander, router, hil_port, links, recorder=recorder, log=log)
     controller.params.subscribe(daemon.on_param)
 
     def stop(*_):

@@ -118,7 +118,7 @@ class Daemon:
 
     Parameters
     ----------
-    vehicle : SimVehicle
+    commander : Commander
     router : object
         ``handle(msg, now_sim_us, now_wall_s)`` and ``poll(now_sim_us, now_wall_s)``: the services.
     hil_port : int
@@ -128,14 +128,14 @@ class Daemon:
         ``record(link, direction, data, log_time_us)``: every datagram of both links.
     """
 
-    def __init__(self, vehicle, router, hil_port: int, links, recorder=None, log=sys.stderr,
+    def __init__(self, commander, router, hil_port: int, links, recorder=None, log=sys.stderr,
                  sysid: int = 1, compid: int = 1):
-        self.vehicle = vehicle
+        self.commander = commander
         self.router = router
         self.links = links
         self.recorder = recorder
         self.log = log
-        self.hil = HilLink(vehicle.fc.vehicle.omega_max, sysid, compid)
+        self.hil = HilLink(commander.fc.airframe.omega_max, sysid, compid)
         self.hil_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self.hil_sock.bind(("127.0.0.1", 0))
         self.hil_sock.setblocking(False)
@@ -148,7 +148,7 @@ class Daemon:
         self.bad_hil = 0
         self.foreign_hil = 0
         self.held = None            # (datagram, fields, wall time): a state the lockstep holds
-        self.hold_timeout_s = vehicle.settings["lockstep_timeout_s"]
+        self.hold_timeout_s = commander.settings["lockstep_timeout_s"]
 
     def say(self, text: str) -> None:
         print(f"autopilot: {text}", file=self.log, flush=True)
@@ -204,22 +204,22 @@ class Daemon:
             self._on_hil_other(data)
             return False
         t_us = fields[0]
-        hil, vehicle = self.hil, self.vehicle
+        hil, commander = self.hil, self.commander
         if hil.is_repeat(t_us):
             self.hil_sock.sendto(hil.answer, self.sim_addr)
             return True
         if t_us < hil.last_usec:
             self.say(f"simulator time went back ({hil.last_usec} -> {t_us} us): it restarted; "
                      "resetting the vehicle")
-            vehicle.reset()
-            vehicle.home = None
+            commander.reset()
+            commander.home = None
             self.held = None
-        if vehicle.holds_step(t_us):
+        if commander.holds_step(t_us):
             # The offboard lockstep: this state waits for the ground station's stream. A resend
             # of it (the simulator's watchdog) keeps the first arrival's wall time.
             if self.held is None or self.held[1][0] != t_us:
                 self.held = (data, fields, wall)
-            vehicle.last_hil_wall = vehicle.wall_now = wall
+            commander.last_hil_wall = commander.wall_now = wall
             return False
         self.held = None
         self._step(data, fields, wall)
@@ -228,11 +228,11 @@ class Daemon:
     def _release_held(self, wall: float) -> bool:
         """Step the held state if the stream now covers it, or if it waited too long."""
         data, fields, since = self.held
-        if self.vehicle.holds_step(fields[0]):
+        if self.commander.holds_step(fields[0]):
             waited = wall - since
             if waited < self.hold_timeout_s:
                 return False
-            self.vehicle.break_lockstep(fields[0], waited)
+            self.commander.break_lockstep(fields[0], waited)
         self.held = None
         self._step(data, fields, wall)
         return True
@@ -240,15 +240,15 @@ class Daemon:
     def _step(self, data: bytes, fields, wall: float) -> None:
         """One control step for a new state, its answer, then the work that can follow it."""
         t_us = fields[0]
-        hil, vehicle = self.hil, self.vehicle
-        if vehicle.home is None:
-            vehicle.set_home(fields[8] * 1e-7, fields[9] * 1e-7, fields[10] * 1e-3)
-        meas, snapshot = hil.decode(fields, vehicle.home)
-        omega = vehicle.step(meas, snapshot, wall)
-        answer = hil.encode(t_us, omega, vehicle.armed)
+        hil, commander = self.hil, self.commander
+        if commander.home is None:
+            commander.set_home(fields[8] * 1e-7, fields[9] * 1e-7, fields[10] * 1e-3)
+        meas, snapshot = hil.decode(fields, commander.home)
+        omega = commander.step(meas, snapshot, wall)
+        answer = hil.encode(t_us, omega, commander.armed)
         self.hil_sock.sendto(answer, self.sim_addr)
         # Everything below runs while the simulator integrates the next step.
-        vehicle.finish_step()
+        commander.finish_step()
         self.now_sim_us = t_us
         self.steps += 1
         if self.recorder is not None:
@@ -310,7 +310,7 @@ class Daemon:
             if self._serve_gcs(clock()):
                 continue            # a held state was stepped: spin for the next one
             if not got_state:
-                self.vehicle.wall_now = clock()
+                self.commander.wall_now = clock()
                 self.router.poll(self.now_sim_us, clock())
                 select.select(sockets, [], [], HELD_POLL_S if self.held else 0.05)
 

@@ -102,7 +102,7 @@ class FlightController:
 
     def __init__(self, vehicle: VehicleParams, controller_config: dict,
                  observer: str | None = None, dt: float = 0.001):
-        self.vehicle = vehicle
+        self.airframe = vehicle
         self.dt = dt
         observers = controller_config.get("observers", {})
         specs = (backstepping.param_specs(controller_config.get("backstepping", {}))
@@ -259,7 +259,7 @@ class FlightController:
             raise ParamError(f"unknown observer {name!r}; one of {', '.join(REGISTRY)}")
 
     def _build(self, name: str) -> Observer:
-        return REGISTRY[name](self.vehicle, self.params, self.dt)
+        return REGISTRY[name](self.airframe, self.params, self.dt)
 
     def _command_filters(self) -> tuple[CommandFilter, CommandFilter]:
         wn, zeta = self.params.get("POS_CF_WN"), self.params.get("POS_CF_ZETA")
@@ -305,6 +305,6 @@ class FlightController:
             self._backstepping.configure(self.params)
         elif name in self._owner:
             # Building validates the gains (ParamError if unstable) even for an inactive observer.
-            observer = self._owner[name](self.vehicle, self.params, self.dt)
+            observer = self._owner[name](self.airframe, self.params, self.dt)
             if observer.name == self.observer_name:
                 self._switch(observer)

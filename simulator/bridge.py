@@ -122,9 +122,9 @@ class HilBridge:
         ts = self.scenario_time()
         noise = self.noise.sample(ts) if ts >= 0.0 else (0.0,) * 6
         s = self.plant.state
-        kf = self.plant.vehicle.k_f
+        kf = self.plant.airframe.k_f
         thrust = kf * (s[12] * s[12] + s[13] * s[13] + s[14] * s[14] + s[15] * s[15])
-        v = self.plant.vehicle
+        v = self.plant.airframe
         if self._native_fields is not None:
             return STATE.encode(SYSID, COMPID, *self._native_fields(time_usec, s, noise, thrust,
                                                                      v.m, v.g, self._geo))
@@ -189,7 +189,7 @@ class HilBridge:
             self._adopt(addr)
         if fields[0] != want_usec and self.lockstep:
             return False       # the answer to an earlier (resent) state
-        omega_max = self.plant.vehicle.omega_max
+        omega_max = self.plant.airframe.omega_max
         self.omega_cmd = [clamp_unit(fields[2]) * omega_max, clamp_unit(fields[3]) * omega_max,
                           clamp_unit(fields[4]) * omega_max, clamp_unit(fields[5]) * omega_max]
         if self.armed_k is None and fields[18] & ARMED_FLAG:

@@ -47,7 +47,7 @@ class Plant:
     """
 
     def __init__(self, vehicle: VehicleParams, dt: float = 0.001, compiled: bool | None = None):
-        self.vehicle = vehicle
+        self.airframe = vehicle
         self.dt = dt
         self.compiled = native.TWIN.choose(compiled)
         self._native_step = native.module.rk4_step if self.compiled else None
@@ -113,7 +113,7 @@ class Plant:
             self.state = s
             self.t += self.dt
             return
-        lo, hi = self.vehicle.omega_min, self.vehicle.omega_max
+        lo, hi = self.airframe.omega_min, self.airframe.omega_max
         c1, c2, c3, c4 = omega_cmd
         cmd = (lo if c1 < lo else hi if c1 > hi else c1, lo if c2 < lo else hi if c2 > hi else c2,
                lo if c3 < lo else hi if c3 > hi else c3, lo if c4 < lo else hi if c4 > hi else c4)

@@ -49,7 +49,7 @@ class Allocator:
 
     def __init__(self, vehicle: VehicleParams):
         v = vehicle
-        self.vehicle = vehicle
+        self.airframe = vehicle
         self._arm = v.l / math.sqrt(2.0)
         # Coefficients of eq. (6): 1/(4 K_F), sqrt(2)/(4 K_F l), 1/(4 kappa K_F).
         self._cz = 1.0 / (4.0 * v.k_f)
@@ -73,7 +73,7 @@ class Allocator:
 
         Applies the three saturation steps of the module docstring.
         """
-        v = self.vehicle
+        v = self.airframe
         u_z = v.u1_min if u_z < v.u1_min else v.u1_max if u_z > v.u1_max else u_z
         lo, hi = v.tau_min, v.tau_max
         u_phi = lo if u_phi < lo else hi if u_phi > hi else u_phi
@@ -91,17 +91,17 @@ class Allocator:
             w2 = [w + shift for w in w2]
             w2 = [w2_min if w < w2_min else w2_max if w > w2_max else w for w in w2]
         s1, s2, s3, s4 = w2
-        self.thrust_n = self.vehicle.k_f * (s1 + s2 + s3 + s4)
+        self.thrust_n = self.airframe.k_f * (s1 + s2 + s3 + s4)
         sqrt = math.sqrt
         return [sqrt(s1), sqrt(s2), sqrt(s3), sqrt(s4)]
 
     def wrench(self, omega_sq) -> tuple[float, float, float, float]:
         """Eq. (5) corrected: Omega_1..4^2 (rad^2/s^2) -> (U_z N, U_phi, U_theta, U_psi N m)."""
-        kf = self.vehicle.k_f
+        kf = self.airframe.k_f
         w1, w2, w3, w4 = omega_sq
         f1, f2, f3, f4 = kf * w1, kf * w2, kf * w3, kf * w4
         arm = self._arm
         return (f1 + f2 + f3 + f4,
                 arm * (-f1 - f2 + f3 + f4),
                 arm * (-f1 + f2 + f3 - f4),
-                self.vehicle.kappa * (-f1 + f2 - f3 + f4))
+                self.airframe.kappa * (-f1 + f2 - f3 + f4))

@@ -87,7 +87,7 @@ class Backstepping:
 
     def __init__(self, vehicle: VehicleParams, params: ParameterTable):
         v = vehicle
-        self.vehicle = v
+        self.airframe = v
         self._a1 = (v.iy - v.iz) / v.ix
         self._a2 = -v.j / v.ix
         self._a3 = (v.iz - v.ix) / v.iy
@@ -115,7 +115,7 @@ class Backstepping:
             cos(phi) cos(theta) of the measured attitude.
         """
         a1, a2 = self._gains[0]
-        v = self.vehicle
+        v = self.airframe
         e_b = vz - zd_dot - a1 * e_z
         lift = v.m * (zd_ddot + e_z + v.g - a1 * (e_b + a1 * e_z) - a2 * e_b)
         if lift <= 0.0:
@@ -138,7 +138,7 @@ class Backstepping:
         omega_s : float
             Omega_S of eq. (2) from the rotor model, rad/s.
         """
-        v = self.vehicle
+        v = self.airframe
         phid, thed, psid = y_dot
         (_, (a1_phi, a2_phi), (a1_the, a2_the), (a1_psi, a2_psi)) = self._gains
         return (_law(v.ix, a1_phi, a2_phi, e[0], phid, rd_dot[0], rd_ddot[0],

@@ -4,12 +4,12 @@ A ground station streams setpoints on its wall clock while the simulation may ru
 faster. Each setpoint carries the simulation time it is meant for (``time_boot_ms``; 0 means "on
 arrival"); between setpoints the reference is extrapolated from that stamp with the setpoint's own
 feed-forward terms: p(t) = p0 + v0 (t - t0) + a0 (t - t0)^2 / 2. A setpoint stamped ahead of the
-simulation is held by the vehicle until its time (``SimVehicle._schedule``), so a sender that
+simulation is held by the vehicle until its time (``navigation/offboard_queue.py``), so a sender that
 keeps ahead gives the same reference at any speed-up. Components a setpoint leaves out are
 anchored to the measured state when it takes effect (velocity-only setpoints integrate from
 where the vehicle is).
 Extrapolation is capped at ``MAX_EXTRAPOLATION_S``; a stream that stops for ``timeout_s`` of wall
-time is lost, and the vehicle falls back to holding position (the Vehicle decides).
+time is lost, and the vehicle falls back to holding position (the commander decides).
 
 Frames: everything here is the paper's ENU, SI units.
 """

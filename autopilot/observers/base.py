@@ -106,7 +106,7 @@ class Observer:
     from the torque the rotors apply instead (see ``FlightController``)."""
 
     def __init__(self, vehicle: VehicleParams, params: ParameterTable, dt: float):
-        self.vehicle = vehicle
+        self.airframe = vehicle
         self.dt = dt
 
     @classmethod

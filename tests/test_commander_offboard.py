@@ -1,11 +1,11 @@
-"""SimVehicle's offboard setpoints: stamps ahead of the simulation take effect at their stamp."""
+"""The commander's offboard setpoints (its OffboardQueue): stamps ahead of the simulation take effect at their stamp."""
 import math
 
 import pytest
 
 from autopilot.core_types import MeasuredState
-from autopilot.vehicle import MAX_PENDING_SETPOINTS
-from test_vehicle_mission import _vehicle
+from autopilot.navigation.offboard_queue import MAX_PENDING_SETPOINTS
+from test_commander_mission import _vehicle
 
 NAN3 = (math.nan, math.nan, math.nan)
 
@@ -23,24 +23,24 @@ def test_a_setpoint_stamped_ahead_takes_effect_at_its_stamp():
     vehicle = _vehicle()
     _at(vehicle, 10.0)
     assert _position(vehicle, 10_000, 1.0) == (True, "")        # now: in force at once
-    assert vehicle.offboard_pos.pos[1] == 1.0
+    assert vehicle.offboard.position.pos[1] == 1.0
     assert _position(vehicle, 10_300, 2.0) == (True, "")        # 0.3 s ahead: queued
     assert _position(vehicle, 10_200, 3.0) == (True, "")        # arrives later, due earlier
     _at(vehicle, 10.199)
-    assert vehicle.offboard_pos.pos[1] == 1.0
+    assert vehicle.offboard.position.pos[1] == 1.0
     _at(vehicle, 10.2)
-    assert vehicle.offboard_pos.pos[1] == 3.0 and vehicle.offboard_pos.t0 == pytest.approx(10.2)
+    assert vehicle.offboard.position.pos[1] == 3.0 and vehicle.offboard.position.t0 == pytest.approx(10.2)
     _at(vehicle, 10.35)                                           # a step past the stamp
-    assert vehicle.offboard_pos.pos[1] == 2.0 and vehicle.offboard_pos.t0 == pytest.approx(10.3)
+    assert vehicle.offboard.position.pos[1] == 2.0 and vehicle.offboard.position.t0 == pytest.approx(10.3)
 
 
 def test_a_stamp_far_from_our_clock_is_taken_as_now():
     vehicle = _vehicle()
     _at(vehicle, 10.0)
     _position(vehicle, 5_000, 1.0)                               # e.g. MAVSDK's own uptime
-    assert vehicle.offboard_pos.t0 == 10.0
+    assert vehicle.offboard.position.t0 == 10.0
     _position(vehicle, 12_000, 2.0)                              # 2 s ahead: not our clock either
-    assert vehicle.offboard_pos.pos[1] == 2.0 and vehicle.offboard_pos.t0 == 10.0
+    assert vehicle.offboard.position.pos[1] == 2.0 and vehicle.offboard.position.t0 == 10.0
 
 
 def test_queued_setpoints_keep_the_stream_fresh():
@@ -64,17 +64,17 @@ def test_a_resend_replaces_the_queued_setpoint_and_the_queue_is_bounded():
     _position(vehicle, 10_000, 1.0)
     for north in (2.0, 3.0):                                      # the same time, sent twice
         assert _position(vehicle, 10_500, north) == (True, "")
-    assert len(vehicle._pending) == 1
+    assert len(vehicle.offboard.pending) == 1
     _at(vehicle, 10.5)
-    assert vehicle.offboard_pos.pos[1] == 3.0
+    assert vehicle.offboard.position.pos[1] == 3.0
     for k in range(MAX_PENDING_SETPOINTS):                         # distinct stamps up to 11.0 s
         assert _position(vehicle, 10_501 + k // 2, 0.0)[0]          # (and each one resent)
-    assert len(vehicle._pending) == 500
-    vehicle.last_setpoint_wall = -1.0
-    vehicle._pending.extend([(11.0, 0, None, 0.0)] * 500)         # fill it up to the bound
+    assert len(vehicle.offboard.pending) == 500
+    vehicle.offboard.last_heard_wall = -1.0
+    vehicle.offboard.pending.extend([(11.0, 0, None, 0.0)] * 500)         # fill it up to the bound
     ok, reason = _position(vehicle, 11_200, 0.0)                  # a new time: no room
     assert not ok and "queued" in reason
-    assert vehicle.last_setpoint_wall == -1.0                     # a refused one is not heard
+    assert vehicle.offboard.last_heard_wall == -1.0                     # a refused one is not heard
 
 
 def test_disarming_forgets_the_stream():
@@ -84,4 +84,4 @@ def test_disarming_forgets_the_stream():
     _position(vehicle, 10_400, 2.0)
     vehicle.armed = True
     vehicle._disarm("Disarmed")
-    assert vehicle.offboard_pos is None and vehicle._pending == []
+    assert vehicle.offboard.position is None and vehicle.offboard.pending == []

@@ -1,4 +1,4 @@
-"""SimVehicle's mission start: global items uploaded before home are converted when it starts."""
+"""Commander's mission start: global items uploaded before home are converted when it starts."""
 import math
 
 import pytest
@@ -8,7 +8,7 @@ from autopilot.cli import _settings
 from shared.config import load_controller, load_vehicle
 from autopilot.flight_controller import FlightController, MeasuredState
 from autopilot.navigation.mission import item_from_wire
-from autopilot.vehicle import SimVehicle
+from autopilot.commander import Commander
 
 HOME = (47.397742, 8.545594, 488.0)
 REL = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT
@@ -17,7 +17,7 @@ REL = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT
 def _vehicle():
     settings, _ = _settings(None)
     fc = FlightController(load_vehicle(None), load_controller(None), observer="none")
-    return SimVehicle(fc, settings)
+    return Commander(fc, settings)
 
 
 def _item(seq, lat, lon, alt, command=mavlink.MAV_CMD_NAV_WAYPOINT):

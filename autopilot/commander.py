@@ -1,8 +1,11 @@
-"""The vehicle: arming, modes, navigation and the flight controller behind one object.
+"""The commander: arming and its pre-arm checks, the flight modes and the navigation task each
+one flies, in front of the flight controller.
 
-This is what the ground-station services talk to (it implements
+PX4's commander and navigator in small. What the ground-station services talk to (it implements
 ``autopilot.services.vehicle_api.Vehicle``) and what the daemon steps once per HIL state. It knows
-nothing about sockets. Simulation time (the HIL state's stamp) drives control and navigation;
+nothing about sockets. Its parts, each in a module of its own: the land detector
+(``land_detector.py``), the offboard setpoint queue (``navigation/offboard_queue.py``), the
+navigation tasks (``navigation/``), and the snapshots the services read (``vehicle_status.py``). Simulation time (the HIL state's stamp) drives control and navigation;
 wall time is used only where a person or a ground station on the wall clock is involved: the
 HIL-data freshness check, the offboard stream timeout and the pre-flight auto-disarm.
 
@@ -13,35 +16,28 @@ pilot's sticks (MANUAL, ALTCTL, STABILIZED, ACRO) are refused: there is no RC in
 """
 from __future__ import annotations
 
-import bisect
 import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
 from shared import frames
-from .core_types import MeasuredState
 from shared.protocol import LOCKSTEP_PARAM
+from shared.px4_modes import AutoSubMode, MainMode
 
-from .parameters import ParamSpec
+from .core_types import MeasuredState
+from .land_detector import AIRBORNE_ALT_M, GROUND_IDLE_ALT_M, ON_GROUND, LandDetector
 from .navigation.legs import elapsed_s
 from .navigation.mission import MissionItemError, resolve_positions
 from .navigation.mission_runner import MissionRunner
-from .navigation.navigator import AttitudeStream, Hold, Land, PositionStream, Takeoff, Goto
-from .navigation.offboard import MAX_EXTRAPOLATION_S, AttitudeTarget, PositionTarget
-from .services.vehicle_api import AutoSubMode, MainMode, StateSnapshot, TargetSnapshot
+from .navigation.navigator import AttitudeStream, Goto, Hold, Land, PositionStream, Takeoff
+from .navigation.offboard import AttitudeTarget, PositionTarget
+from .navigation.offboard_queue import OffboardQueue
+from .parameters import ParamSpec
+from .vehicle_status import state_snapshot, target_snapshot
 
-__all__ = ["SimVehicle", "LOCKSTEP_SPEC"]
+__all__ = ["Commander", "LOCKSTEP_SPEC"]
 
-ON_GROUND = mavlink.MAV_LANDED_STATE_ON_GROUND
-IN_AIR = mavlink.MAV_LANDED_STATE_IN_AIR
-TAKEOFF = mavlink.MAV_LANDED_STATE_TAKEOFF
-LANDING = mavlink.MAV_LANDED_STATE_LANDING
-NAN3 = (math.nan, math.nan, math.nan)
 ZERO4 = (0.0, 0.0, 0.0, 0.0)
-GROUND_IDLE_ALT_M = 0.1      # a reference below this over a landed vehicle means "stay down"
-AIRBORNE_ALT_M = 0.3         # above this the vehicle counts as in the air
-MAX_PENDING_SETPOINTS = 1000  # future-stamped offboard setpoints held at once (1 s at 1 kHz)
-STAMP_TOLERANCE_S = 1e-6      # a ms stamp and a us clock compare equal within rounding
 
 LOCKSTEP_SPEC = ParamSpec(
     LOCKSTEP_PARAM, 0, 0, 1, "int",
@@ -64,8 +60,8 @@ class _Listener:
         pass
 
 
-class SimVehicle:
-    """The autopilot's vehicle model of the world.
+class Commander:
+    """Arming, modes and navigation for one vehicle, in front of its flight controller.
 
     Parameters
     ----------
@@ -96,7 +92,7 @@ class SimVehicle:
         """Back to power-on: disarmed, landed, no task (also when the simulator restarts)."""
         self.armed = False
         self.main_mode, self.sub_mode = int(MainMode.POSCTL), 0
-        self.landed_state = ON_GROUND
+        self.land_detector = LandDetector(self.settings["land_detect_s"])
         self.task = None
         self.runner = None
         self.meas = None
@@ -108,14 +104,13 @@ class SimVehicle:
         self.last_hil_wall = -math.inf
         self.armed_wall = 0.0
         self.armed_t = 0.0
-        self.offboard_pos = None
-        self.offboard_att = None
-        self._pending = []   # future-stamped setpoints: (stamp s, arrival no., apply, wall received)
-        self._arrivals = 0
-        self._horizon = -math.inf   # newest stamp of this stream's setpoints, s
-        self.last_setpoint_wall = -math.inf
-        self._land_since = None
+        self.offboard = OffboardQueue()
         self.wall_now = 0.0
+
+    @property
+    def landed_state(self) -> int:
+        """``MAV_LANDED_STATE_*``, from the land detector."""
+        return self.land_detector.state
 
     @property
     def has_hil_data(self) -> bool:
@@ -137,34 +132,11 @@ class SimVehicle:
         return ""
 
     def state(self):
-        snap = self._snapshot
-        if snap is None:
-            return None
-        t_us, qw, qx, qy, qz, p, q, r, lat, lon, alt_mm, vn, ve, vd, n, e, d = snap
-        euler = frames.quat_to_euler(qw, qx, qy, qz)
-        return StateSnapshot(t_us, (n, e, d), (vn, ve, vd), (qw, qx, qy, qz), euler, (p, q, r),
-                             lat * 1e-7, lon * 1e-7, alt_mm * 1e-3)
+        return None if self._snapshot is None else state_snapshot(self._snapshot)
 
     def targets(self):
         sp = self._sp
-        if sp is None:
-            return None
-        fc = self.fc
-        phi_d, theta_d, psi_d = fc.attitude_target
-        roll, pitch, yaw = frames.euler_enu_flu_to_ned_frd(phi_d, theta_d, psi_d)
-        q = frames.euler_to_quat(roll, pitch, yaw)
-        thrust = fc.thrust_n / self.fc.vehicle.u1_max if self.armed else 0.0
-        if sp.mode == "position":
-            pos = frames.enu_to_ned(*sp.pos_m)
-            vel = frames.enu_to_ned(*sp.vel_m_s)
-            acc = frames.enu_to_ned(*sp.acc_m_s2)
-            yaw_ref = frames.wrap_pi(math.pi / 2 - sp.yaw_rad)
-            rate = -sp.yaw_rate_rad_s
-        else:
-            pos = (math.nan, math.nan, -sp.pos_m[2])
-            vel = acc = NAN3
-            yaw_ref, rate = yaw, math.nan
-        return TargetSnapshot(self._t_us, pos, vel, acc, yaw_ref, rate, q, NAN3, thrust)
+        return None if sp is None else target_snapshot(self._t_us, sp, self.fc, self.armed)
 
     def dist_estimate(self):
         return tuple(self.fc.dist_estimate)
@@ -185,7 +157,7 @@ class SimVehicle:
         step needs is then in hand, and the step is the same however late the stream runs.
         """
         return (self._lockstep and self.main_mode == MainMode.OFFBOARD
-                and time_usec * 1e-6 > self._horizon + STAMP_TOLERANCE_S)
+                and not self.offboard.reaches(time_usec * 1e-6))
 
     def break_lockstep(self, time_usec: int, waited_s: float) -> None:
         """The stream did not reach ``time_usec`` in ``waited_s`` of wall time: fly on without it.
@@ -204,8 +176,8 @@ class SimVehicle:
         """One control step for the HIL state ``meas``; returns the rotor commands (rad/s)."""
         self.meas, self._snapshot, self._t_us = meas, snapshot, snapshot[0]
         self.wall_now = self.last_hil_wall = wall_now
-        if self._pending and self._pending[0][0] <= meas.t + STAMP_TOLERANCE_S:
-            self._activate_due(meas.t)
+        if self.offboard.due(meas.t):
+            self.offboard.activate_due(meas.t)
         if self.home is None or not self.armed:
             # Navigation waits for arming, as PX4's does: a mission or take-off chosen while
             # disarmed neither progresses nor runs its clock until then (see arm).
@@ -221,7 +193,7 @@ class SimVehicle:
         self._update_landed_state(t, meas, sp, wall_now)
         if not self.armed:
             return ZERO4
-        if self.landed_state == ON_GROUND and sp.pos_m[2] < GROUND_IDLE_ALT_M:
+        if self.land_detector.on_ground and sp.pos_m[2] < GROUND_IDLE_ALT_M:
             # Armed on the ground with nothing to climb to: spin at idle without running the
             # controller, so the flight starts from the same state however long the vehicle waited.
             self.idle = True
@@ -259,40 +231,25 @@ class SimVehicle:
         return self.task
 
     def _update_landed_state(self, t, meas, sp, wall_now) -> None:
-        z, vz = meas.pos_m[2], meas.vel_m_s[2]
-        if self.landed_state == ON_GROUND:
-            if sp.pos_m[2] >= GROUND_IDLE_ALT_M:
-                self.landed_state = TAKEOFF
-            elif (wall_now - self.armed_wall > self.settings["preflight_disarm_s"]
-                  and elapsed_s(t, self.armed_t) > self.settings["preflight_disarm_s"]):
+        if self.land_detector.on_ground and sp.pos_m[2] < GROUND_IDLE_ALT_M:
+            if (wall_now - self.armed_wall > self.settings["preflight_disarm_s"]
+                    and elapsed_s(t, self.armed_t) > self.settings["preflight_disarm_s"]):
                 # On both clocks: a person who armed and walked away is caught on the wall
                 # clock at any speed-up, and a script on a slowed machine, whose take-off comes
                 # a second of simulation time after arming, is not disarmed by the load.
                 self._disarm("Disarmed: no takeoff")
-        elif self.landed_state == TAKEOFF and z > AIRBORNE_ALT_M:
-            self.landed_state = IN_AIR
-        elif self.landed_state in (IN_AIR, TAKEOFF) and isinstance(self._task_now(), Land):
-            self.landed_state = LANDING
-        if self.landed_state == LANDING:
-            # Land detector: low, not moving vertically, for a while (simulation time).
-            if z < 0.15 and abs(vz) < 0.25:
-                if self._land_since is None:
-                    self._land_since = t
-                elif elapsed_s(t, self._land_since) > self.settings["land_detect_s"]:
-                    self.landed_state = ON_GROUND
-                    self._land_since = None
-                    if self.runner is not None:
-                        self.runner.on_landed()
-                    self._disarm("Landed: disarmed")
-            else:
-                self._land_since = None
+            return
+        if self.land_detector.update(t, meas, sp, isinstance(self._task_now(), Land)):
+            if self.runner is not None:
+                self.runner.on_landed()
+            self._disarm("Landed: disarmed")
 
     def _task_now(self):
         return self.runner.task if self.runner is not None else self.task
 
     @property
     def _idle_cmd(self):
-        v = self.fc.vehicle
+        v = self.fc.airframe
         w = math.sqrt(v.u1_min / (4.0 * v.k_f))     # idle: the minimum total thrust of Table A1
         return (w, w, w, w)
 
@@ -315,7 +272,7 @@ class SimVehicle:
             self.start_mission(self.mission_seq)
         elif isinstance(self.task, Goto):
             self.task.start_at(self.meas.t)
-        self.landed_state = ON_GROUND if self.meas.pos_m[2] < AIRBORNE_ALT_M else IN_AIR
+        self.land_detector.reset(in_air=self.meas.pos_m[2] >= AIRBORNE_ALT_M)
         self.notify(mavlink.MAV_SEVERITY_INFO, "Armed")
         return True, ""
 
@@ -331,9 +288,7 @@ class SimVehicle:
         self.armed = False
         self.omega_cmd = ZERO4
         # A new flight starts from a new stream, never from this one's last setpoint.
-        self.offboard_pos = self.offboard_att = None
-        self._pending.clear()
-        self._horizon = -math.inf
+        self.offboard.clear()
         if self._lockstep:
             self.fc.params.set(LOCKSTEP_PARAM, 0)     # a scripted flight's lockstep ends with it
         self.notify(mavlink.MAV_SEVERITY_INFO, text)
@@ -466,65 +421,16 @@ class SimVehicle:
 
     # -- offboard -----------------------------------------------------------------------------
     def _offboard_fresh(self, entering: bool = False) -> bool:
-        """Is the offboard stream alive (wall clock, ``offboard_timeout_s``)?
-
-        Staying in OFFBOARD: a setpoint is in force and one arrived (queued ones count) within the
-        timeout. Entering it: the setpoint in force itself arrived within the timeout, so a
-        vehicle never flies off towards a target left over from an earlier stream.
-        """
-        pos, att = self.offboard_pos, self.offboard_att
-        if pos is None and att is None:
-            return False
-        if entering:
-            heard = max(tg.wall_received for tg in (pos, att) if tg is not None)
-        else:
-            heard = self.last_setpoint_wall
-        return self.wall_now - heard < self.settings["offboard_timeout_s"]
+        """Is the offboard stream alive (wall clock, ``offboard_timeout_s``)?"""
+        return self.offboard.fresh(self.wall_now, self.settings["offboard_timeout_s"], entering)
 
     def _offboard_task(self):
-        pos, att = self.offboard_pos, self.offboard_att
-        if att is not None and (pos is None or att.wall_received >= pos.wall_received):
-            return AttitudeStream(att)
-        return PositionStream(pos)
-
-    def _stamp(self, time_boot_ms: int) -> float:
-        """The simulation time a setpoint is meant for: its stamp, or now for 0 and for a stamp
-        more than MAX_EXTRAPOLATION_S away from our clock (a sender on its own clock, such as
-        MAVSDK, which stamps with its own uptime)."""
-        t = time_boot_ms / 1000.0
-        if time_boot_ms <= 0 or abs(t - self.meas.t) > MAX_EXTRAPOLATION_S:
-            return self.meas.t
-        return t
+        target = self.offboard.newest_target()
+        return AttitudeStream(target) if isinstance(target, AttitudeTarget) else \
+            PositionStream(target)
 
     def _schedule(self, stamp: float, apply) -> tuple[bool, str]:
-        """Apply a setpoint now, or at its stamp if that lies ahead (within MAX_EXTRAPOLATION_S).
-
-        A stamp ahead of the simulation is the time the sender means the setpoint for: queued,
-        it takes effect in the first step at or after that time. A sender that keeps ahead of a
-        faster-than-real-time simulation thus gives the same flight at any speed.
-        """
-        if stamp <= self.meas.t + STAMP_TOLERANCE_S:
-            self.last_setpoint_wall = self.wall_now
-            self._horizon = max(self._horizon, stamp)
-            apply(self.wall_now)
-            return True, ""
-        pending = self._pending
-        i = bisect.bisect_left(pending, (stamp,))
-        if i < len(pending) and abs(pending[i][0] - stamp) <= STAMP_TOLERANCE_S:
-            del pending[i]          # a resend for the same time replaces the one queued
-        elif len(pending) >= MAX_PENDING_SETPOINTS:
-            return False, f"{MAX_PENDING_SETPOINTS} setpoints already queued ahead of time"
-        self.last_setpoint_wall = self.wall_now
-        self._horizon = max(self._horizon, stamp)
-        self._arrivals += 1
-        bisect.insort(pending, (stamp, self._arrivals, apply, self.wall_now))
-        return True, ""
-
-    def _activate_due(self, t: float) -> None:
-        pending = self._pending
-        while pending and pending[0][0] <= t + STAMP_TOLERANCE_S:
-            _, _, apply, wall_received = pending.pop(0)
-            apply(wall_received)
+        return self.offboard.schedule(stamp, apply, self.meas.t, self.wall_now)
 
     def position_target(self, time_boot_ms, type_mask, pos_ned_m, vel_ned_m_s, acc_ned_m_s2,
                         yaw_rad, yaw_rate_rad_s):
@@ -535,14 +441,14 @@ class SimVehicle:
         acc = frames.ned_to_enu(*acc_ned_m_s2)
         yaw = math.pi / 2 - yaw_rad if math.isfinite(yaw_rad) else math.nan
         rate = -yaw_rate_rad_s if math.isfinite(yaw_rate_rad_s) else math.nan
-        stamp = self._stamp(time_boot_ms)
+        stamp = self.offboard.stamp(time_boot_ms, self.meas.t)
 
         def apply(wall_received):
             # Ignored components are anchored to the state when the setpoint takes effect.
-            self.offboard_pos = PositionTarget.anchored(stamp, pos, vel, acc, yaw, rate,
-                                                        self.meas, wall_received)
+            self.offboard.position = PositionTarget.anchored(stamp, pos, vel, acc, yaw, rate,
+                                                             self.meas, wall_received)
             if self.main_mode == MainMode.OFFBOARD:
-                self.task = PositionStream(self.offboard_pos)
+                self.task = PositionStream(self.offboard.position)
         return self._schedule(stamp, apply)
 
     def attitude_target(self, time_boot_ms, type_mask, q_ned_frd, rates_frd_rad_s, thrust):
@@ -550,20 +456,20 @@ class SimVehicle:
             return False, "no HIL data yet"
         euler_given = (None if q_ned_frd is None else
                        frames.euler_ned_frd_to_enu_flu(*frames.quat_to_euler(*q_ned_frd)))
-        thrust_n = thrust * self.fc.vehicle.u1_max if math.isfinite(thrust) else None
-        stamp = self._stamp(time_boot_ms)
+        thrust_n = thrust * self.fc.airframe.u1_max if math.isfinite(thrust) else None
+        stamp = self.offboard.stamp(time_boot_ms, self.meas.t)
 
         def apply(wall_received):
             euler = self.meas.euler_rad if euler_given is None else euler_given
-            previous = self.offboard_att
+            previous = self.offboard.attitude
             if previous is not None and self.main_mode == MainMode.OFFBOARD:
                 hold_z = previous.hold_z
             else:
                 ref = self._ref_pos()
                 hold_z = ref[2] if ref is not None else self.meas.pos_m[2]
-            self.offboard_att = AttitudeTarget(stamp, euler, thrust_n, hold_z, wall_received)
+            self.offboard.attitude = AttitudeTarget(stamp, euler, thrust_n, hold_z, wall_received)
             if self.main_mode == MainMode.OFFBOARD:
-                self.task = AttitudeStream(self.offboard_att)
+                self.task = AttitudeStream(self.offboard.attitude)
         return self._schedule(stamp, apply)
 
     # -- home ---------------------------------------------------------------------------------
