@@ -188,7 +188,7 @@ class GcsLink:
         messages were taken. The messages themselves are not returned, so a frame that only
         needs logging and the simulation-time bookkeeping (all but the few :meth:`_track`
         reads) is not made into a message object at all: it is recorded from its unpacked
-        fields (``Recorder.record_wire``, the same record), 2 to 3 us a message less.
+        fields (``Recorder.record_wire``, the same record).
         """
         n = 0
         got = self._next(bulk=True)
@@ -207,8 +207,7 @@ class GcsLink:
 
         Over UDP each datagram holds whole frames, and nearly always one: that frame is decoded
         directly (``decode_frame``: the same message object, without pymavlink's byte-by-byte
-        framing and generic field loops; 3 us instead of 13, and a fast SITL sends a few thousand
-        a second). Anything else (several frames, garbage, a bad CRC, a parser holding bytes from
+        framing and generic field loops; a fast SITL sends a few thousand a second). Anything else (several frames, garbage, a bad CRC, a parser holding bytes from
         before) goes through the parser as before; streams (TCP, serial) always do. Every
         microsecond this program spends here is taken from the lockstep pair on a 2-core machine
         (docs/performance.md).

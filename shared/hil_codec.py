@@ -1,9 +1,8 @@
 """A fast MAVLink 2 codec for the two messages of the HIL hot path.
 
 HIL_STATE_QUATERNION (115) and HIL_ACTUATOR_CONTROLS (93) cross the HIL link once per 1 ms step in
-each direction. pymavlink's generic encode and parse cost about 7 and 12 to 17 us a message here;
-this codec builds and reads exactly the same bytes (the tests compare them with pymavlink's) in a
-few microseconds, taking the field layout and CRC_EXTRA from pymavlink's own message classes so
+each direction. This codec builds and reads exactly the same bytes as pymavlink's generic encode
+and parse (the tests compare them), with less work per message (``docs/performance.md``), taking the field layout and CRC_EXTRA from pymavlink's own message classes so
 the wire format has a single source. Anything else, and any frame this fast path does not
 recognise (signed, truncated, other message), goes to pymavlink's parser.
 
@@ -148,9 +147,8 @@ _PACKERS: dict = {}
 def pack_message(msg, mav) -> bytes:
     """``msg.pack(mav)``'s bytes (unsigned MAVLink 2), without its byte-by-byte trailing-zero loop.
 
-    pymavlink strips a payload's trailing zero bytes one at a time in Python: 7 us for an
-    ACTUATOR_OUTPUT_STATUS with four rotors of 32, 11 us for a three-value DEBUG_FLOAT_ARRAY of
-    58. This takes 2 to 3 for any message. The frame carries ``mav``'s identity and its sequence
+    pymavlink strips a payload's trailing zero bytes one at a time in Python; this strips them
+    in one step. The frame carries ``mav``'s identity and its sequence
     number (the caller advances it, as after ``msg.pack``); a signing link goes to pymavlink.
     """
     if mav.signing.sign_outgoing:
@@ -239,7 +237,7 @@ def decode_frame(data: bytes, cls=None, fields: tuple | None = None):
     ``data`` must be exactly one unsigned MAVLink 2 frame (a ground station's UDP datagram);
     None for anything else, an unknown message or a bad CRC (pymavlink's parser then says what
     it is). Field values, header, payload, CRC and frame bytes are those pymavlink's decoder
-    gives (tested on every common message), in about 2.5 us instead of 7. A caller that has
+    gives (tested on every common message), without its generic field loops. A caller that has
     already checked the frame (:func:`frame_class`) and unpacked it (:func:`wire_fields`) passes
     both.
     """
@@ -279,7 +277,7 @@ def clamp_unit(c: float) -> float:
 def is_one_frame(data: bytes) -> bool:
     """True if ``data`` is exactly one unsigned MAVLink 2 frame of a known message, CRC correct.
 
-    The cheap test (about 1 us against pymavlink's 15 to 25) of a datagram the autopilot relays
+    The cheap test (no parser, no message object) of a datagram the autopilot relays
     without reading it: the simulator's ground truth. False says nothing more: ask
     :func:`parse_datagram`.
     """
@@ -290,7 +288,7 @@ def is_one_frame(data: bytes) -> bool:
 def parse_datagram(data: bytes) -> list:
     """The valid MAVLink messages of one UDP datagram, through pymavlink; [] for garbage.
 
-    A fresh parser for every datagram (2 to 3 us): a datagram holds whole frames, and a parser
+    A fresh parser for every datagram: a datagram holds whole frames, and a parser
     kept from one datagram to the next would keep a truncated frame's bytes and swallow the start
     of the next datagram with them, from any sender. Frames that fail their CRC (pymavlink's
     BAD_DATA) and parser errors are dropped.

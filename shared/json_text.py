@@ -3,10 +3,9 @@
 The recorder stores each message as the JSON object ``{field: value, ..., "_raw": base64}``,
 exactly what ``json.JSONEncoder(separators=(",", ":")).encode`` makes of the message's field
 values, NaN and infinities as ``null`` (:func:`generic_json_text`). That generic path, a dict
-and then the encoder, costs 8 to 20 us a message, most of it in arrays such as
-DEBUG_FLOAT_ARRAY's 58 floats and ACTUATOR_OUTPUT_STATUS's 32, nearly all zeros.
-:func:`text_builder` compiles, per message type, a builder of the same text that is several
-times cheaper:
+and then the encoder, spends most of its time in arrays such as DEBUG_FLOAT_ARRAY's 58 floats
+and ACTUATOR_OUTPUT_STATUS's 32, nearly all zeros. :func:`text_builder` compiles, per message
+type, a builder of the same text that does less (``docs/performance.md`` has the numbers):
 
 * one format string per message type with the keys already in it;
 * an array's tail that MAVLink 2 truncated off the wire (the payload ends before it, so those

@@ -7,10 +7,9 @@ indexes and metadata indexes, with summary offsets, the footer and the summary C
 record but the message is written with the library's record classes.
 
 Why not the library's writer: its ``add_message`` builds a record object and writes it field by
-field, about 4 us a message here. The ground station records a few thousand messages a second
-on a machine whose two cores a lockstep SITL keeps busy, and each of its microseconds is taken
-from the SITL (docs/performance.md). Here a message is one ``struct`` pack appended to the
-chunk's buffer, about 1 us. ``tests/test_mcap_writer.py`` checks that the files are the
+field. The ground station records a few thousand messages a second on a machine whose two cores
+a lockstep SITL keeps busy, and its time is taken from the SITL (``docs/performance.md`` has the
+measurements). Here a message is one ``struct`` pack appended to the chunk's buffer. ``tests/test_mcap_writer.py`` checks that the files are the
 library's writer's byte for byte and read back with its indexed and streaming readers.
 """
 

@@ -99,17 +99,3 @@ class Profile:
             elif kind == "ramp" and abs(a * (t - start)) < b:
                 total += a
         return total
-
-    def second_derivative(self, t: float) -> float:
-        """Second time derivative at ``t``."""
-        total = 0.0
-        for comp in self.components:
-            kind, start, end, a, b, c = comp[:6]
-            if kind == "sine" and start <= t < end:
-                total -= a * b * b * math.sin(b * (t - start) + c)
-        return total
-
-    @property
-    def is_zero(self) -> bool:
-        """True when the profile has no components (lets callers skip evaluation)."""
-        return not self.components

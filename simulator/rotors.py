@@ -1,4 +1,6 @@
-"""Rotors: the X-configuration mixer of eq. (5); the rotor lag of eq. (7) is in dynamics.py.
+"""Rotors: the hover speed, and why the plant's eq. (5) differs from the printed one (the mixer
+and the rotor lag of eq. (7) are in ``dynamics.py``; ``tests/plant_wrench.py`` reads the mixer
+back for the tests).
 
 Rotor numbering is the paper's: 1 front-right, 2 rear-right, 3 rear-left, 4 front-left, body FLU.
 Eq. (5) as printed has a sign error in its third row: with ``+ + + -`` equal thrusts would pitch
@@ -12,18 +14,7 @@ import math
 
 from shared.config import VehicleParams
 
-__all__ = ["mix", "hover_speed"]
-
-
-def mix(vehicle: VehicleParams, omega_sq: tuple[float, float, float, float]):
-    """Eq. (5), corrected: squared rotor speeds (rad^2/s^2) -> (U_z N, U_phi, U_theta, U_psi N m)."""
-    kf = vehicle.k_f
-    f1, f2, f3, f4 = (kf * w for w in omega_sq)
-    arm = vehicle.l / math.sqrt(2.0)
-    return (f1 + f2 + f3 + f4,
-            arm * (-f1 - f2 + f3 + f4),
-            arm * (-f1 + f2 + f3 - f4),
-            vehicle.kappa * (-f1 + f2 - f3 + f4))
+__all__ = ["hover_speed"]
 
 
 def hover_speed(vehicle: VehicleParams) -> float:

@@ -10,7 +10,8 @@ from shared.config import load_vehicle
 from autopilot.control.allocation import Allocator
 from autopilot.control.rotor_model import RotorModel
 from simulator.plant import Plant
-from simulator.rotors import hover_speed, mix
+from plant_wrench import wrench as mix
+from simulator.rotors import hover_speed
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,8 @@ from plant_inputs import hopping_inputs
 
 from shared.config import load_vehicle
 from simulator.plant import Plant
-from simulator.rotors import hover_speed, mix
+from plant_wrench import wrench as mix
+from simulator.rotors import hover_speed
 
 
 @pytest.fixture(scope="module")
