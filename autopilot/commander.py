@@ -5,8 +5,8 @@ PX4's commander and navigator in small. What the ground-station services talk to
 ``autopilot.services.vehicle_api.Vehicle``) and what the daemon steps once per HIL state. It knows
 nothing about sockets. Its parts, each in a module of its own: the land detector
 (``land_detector.py``), the offboard setpoint queue (``navigation/offboard_queue.py``), the
-navigation tasks (``navigation/``), and the snapshots the services read (``vehicle_status.py``). Simulation time (the HIL state's stamp) drives control and navigation;
-wall time is used only where a person or a ground station on the wall clock is involved: the
+navigation tasks (``navigation/``), and the snapshots the services read (``vehicle_status.py``).
+Simulation time (the HIL state's stamp) drives control and navigation; wall time is used only where a person or a ground station on the wall clock is involved: the
 HIL-data freshness check, the offboard stream timeout and the pre-flight auto-disarm.
 
 Modes follow PX4: POSCTL and AUTO.LOITER hold position, AUTO.TAKEOFF climbs to the take-off

@@ -119,7 +119,7 @@ class VehicleParams:
     """Physical parameters of the quadrotor (Table A1), SI units."""
 
     m: float
-    l: float
+    l: float  # noqa: E741 - the paper's symbol for the arm length
     k_f: float
     kappa: float
     ix: float

@@ -2,8 +2,9 @@
 
 HIL_STATE_QUATERNION (115) and HIL_ACTUATOR_CONTROLS (93) cross the HIL link once per 1 ms step in
 each direction. This codec builds and reads exactly the same bytes as pymavlink's generic encode
-and parse (the tests compare them), with less work per message (``docs/performance.md``), taking the field layout and CRC_EXTRA from pymavlink's own message classes so
-the wire format has a single source. Anything else, and any frame this fast path does not
+and parse (the tests compare them), with less work per message (``docs/performance.md``), taking
+the field layout and CRC_EXTRA from pymavlink's own message classes so the wire format has a
+single source. Anything else, and any frame this fast path does not
 recognise (signed, truncated, other message), goes to pymavlink's parser.
 
 Beyond the hot path, :func:`pack_message` and :func:`decode_frame` give pymavlink's bytes and

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import os
 import select
-import socket
 import sys
 import time
 

@@ -99,7 +99,8 @@ def test_set_float_accepted(link):
 def test_set_int_bytewise(link):
     wire, table, service = link
     value, ptype = encode_value(4, True)
-    service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(AP_SYS, AP_COMP, b"DOB_OBSERVER", value, ptype)), 0, 0.0)
+    service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(AP_SYS, AP_COMP, b"DOB_OBSERVER",
+                                                                   value, ptype)), 0, 0.0)
     (pv,) = wire.take()
     assert pv.param_type == mavlink.MAV_PARAM_TYPE_INT32 and as_int(pv) == 4
     assert table.get("DOB_OBSERVER") == 4 and isinstance(table.get("DOB_OBSERVER"), int)
@@ -110,7 +111,8 @@ def test_set_int_bytewise(link):
 def test_set_int_with_16_char_name_and_negative_value(link):
     wire, table, service = link
     value, ptype = encode_value(-42, True)
-    service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(AP_SYS, AP_COMP, LONG.encode(), value, ptype)), 0, 0.0)
+    service.handle(wire.from_gcs(mavlink.MAVLink_param_set_message(AP_SYS, AP_COMP, LONG.encode(),
+                                                                   value, ptype)), 0, 0.0)
     (pv,) = wire.take()
     assert pv.param_id == LONG and as_int(pv) == -42 and table.get(LONG) == -42
 
