@@ -6,8 +6,9 @@ PX4's commander and navigator in small. What the ground-station services talk to
 nothing about sockets. Its parts, each in a module of its own: the land detector
 (``land_detector.py``), the offboard setpoint queue (``navigation/offboard_queue.py``), the
 navigation tasks (``navigation/``), and the snapshots the services read (``vehicle_status.py``).
-Simulation time (the HIL state's stamp) drives control and navigation; wall time is used only where a person or a ground station on the wall clock is involved: the
-HIL-data freshness check, the offboard stream timeout and the pre-flight auto-disarm.
+Simulation time (the HIL state's stamp) drives control and navigation; wall time is used only
+where a person or a ground station on the wall clock is involved: the HIL-data freshness check,
+the offboard stream timeout and the pre-flight auto-disarm.
 
 Modes follow PX4: POSCTL and AUTO.LOITER hold position, AUTO.TAKEOFF climbs to the take-off
 altitude and then loiters, AUTO.LAND lands and disarms, AUTO.RTL climbs, flies home and lands,

@@ -208,8 +208,8 @@ class GcsLink:
         Over UDP each datagram holds whole frames, and nearly always one: that frame is decoded
         directly (``decode_frame``: the same message object, without pymavlink's byte-by-byte
         framing and generic field loops; a fast SITL sends a few thousand a second). Anything
-        else (several frames, garbage, a bad CRC, a parser holding bytes from before) goes through the parser as before; streams (TCP, serial) always do. Every
-        microsecond this program spends here is taken from the lockstep pair on a 2-core machine
+        else (several frames, garbage, a bad CRC, a parser holding bytes from before) goes
+        through the parser as before; streams (TCP, serial) always do. Every microsecond this program spends here is taken from the lockstep pair on a 2-core machine
         (docs/performance.md).
 
         With ``bulk`` (for :meth:`pump`, which drops the messages), a frame that needs no object

@@ -10,7 +10,8 @@ Why not the library's writer: its ``add_message`` builds a record object and wri
 field. The ground station records a few thousand messages a second on a machine whose two cores
 a lockstep SITL keeps busy, and its time is taken from the SITL (``docs/performance.md`` has the
 measurements). Here a message is one ``struct`` pack appended to the chunk's buffer.
-``tests/test_mcap_writer.py`` checks that the files are the library's writer's byte for byte and read back with its indexed and streaming readers.
+``tests/test_mcap_writer.py`` checks that the files are the library's writer's byte for byte
+and read back with its indexed and streaming readers.
 """
 
 from __future__ import annotations
