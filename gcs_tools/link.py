@@ -209,7 +209,8 @@ class GcsLink:
         directly (``decode_frame``: the same message object, without pymavlink's byte-by-byte
         framing and generic field loops; a fast SITL sends a few thousand a second). Anything
         else (several frames, garbage, a bad CRC, a parser holding bytes from before) goes
-        through the parser as before; streams (TCP, serial) always do. Every microsecond this program spends here is taken from the lockstep pair on a 2-core machine
+        through the parser as before; streams (TCP, serial) always do. Every microsecond this
+        program spends here is taken from the lockstep pair on a 2-core machine
         (docs/performance.md).
 
         With ``bulk`` (for :meth:`pump`, which drops the messages), a frame that needs no object
