@@ -18,8 +18,28 @@
 
 #include "../shared/_cpython_float.h"
 
-#define NT 15   /* frames.geodetic_to_ned_terms: tangent origin (7), a, e^2, 1 - e^2, radians(1),
-                   pi / 2, 2 pi, pi, the gimbal-lock sine */
+/* The Python this file transcribes: each reference with the digest of its code (and of the
+ * module-level code it reads) when this C was last brought in line with it (shared/twin_digest.py).
+ * A build whose digests differ from today's Python is not used: the Python runs, and the program
+ * says so at start-up. After changing the C to follow the Python, record the new digests with
+ * `python -m shared.twin_digest --write autopilot/_native.c` and rebuild (pip install -e .). */
+#define TRANSCRIBES \
+    "autopilot/services/hil.py decode_state 18c43aa2e6d6a6f6\n" \
+    "autopilot/core_types.py MeasuredState ec9aad88958644be\n" \
+    "shared/frames.py quat_to_euler 455abe2a573844a9\n" \
+    "shared/frames.py geodetic_to_ned 87cd7dcf8c92dd59\n" \
+    "shared/frames.py ned_to_enu 349a20684de41d95\n" \
+    "shared/frames.py euler_ned_frd_to_enu_flu dbe1b219ab5de952\n" \
+    "shared/frames.py frd_to_flu 6238e0936a3bce54\n"
+
+/* The hashes of the referenced files as they were built, set by setup.py when the digests above
+ * held then: the start-up check need not parse a file that has not changed since. */
+#ifndef BUILT_FROM
+#define BUILT_FROM ""
+#endif
+
+#define NT 15   /* autopilot/native.py:geodetic_to_ned_terms: tangent origin (7), a, e^2, 1 - e^2,
+                   radians(1), pi / 2, 2 pi, pi, the gimbal-lock sine */
 
 /* A tuple of n new floats. */
 static PyObject *floats(int n, const double *v)
@@ -152,7 +172,7 @@ static PyObject *decode_state(PyObject *module, PyObject *const *args, Py_ssize_
 static PyMethodDef methods[] = {
     {"decode_state", (PyCFunction)(void (*)(void))decode_state, METH_FASTCALL,
      "decode_state(fields, terms, MeasuredState) -> (MeasuredState, snapshot): hil.decode_state\n"
-     "for HIL_STATE_QUATERNION's wire tuple; terms is frames.geodetic_to_ned_terms(*home)."},
+     "for HIL_STATE_QUATERNION's wire tuple; terms is native.geodetic_to_ned_terms(*home)."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -163,5 +183,9 @@ static struct PyModuleDef module_def = {
 
 PyMODINIT_FUNC PyInit__native(void)
 {
-    return PyModule_Create(&module_def);
+    PyObject *module = PyModule_Create(&module_def);
+    if (module != NULL && (PyModule_AddStringConstant(module, "TRANSCRIBES", TRANSCRIBES) < 0
+                           || PyModule_AddStringConstant(module, "BUILT_FROM", BUILT_FROM) < 0))
+        Py_CLEAR(module);
+    return module;
 }

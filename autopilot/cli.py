@@ -127,6 +127,7 @@ def _settings(path):
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from . import native
+    from shared import hil_codec
     from shared.protocol import rate_param
 
     from .daemon import Daemon, rate_specs
@@ -185,7 +186,8 @@ def main(argv=None) -> int:
                "links " + ", ".join(f"{link.name} {link.sock.getsockname()[1]} -> "
                                     f"{link.default[1] if link.default else '(first writer)'}"
                                     for link in links)
-               + "; " + native.TWIN.describe(daemon.hil.compiled))
+               + "; " + native.TWIN.describe(daemon.hil.compiled) + "; "
+               + hil_codec.TWIN.describe(hil_codec.TWIN.available()))
     try:
         daemon.run()
     finally:

@@ -1,14 +1,41 @@
-"""The optional C twin of the autopilot's HIL state decoding (``TWIN``).
+"""The optional C twin of the autopilot's HIL state decoding (``TWIN``), and what it is given.
 
 ``autopilot/_native.c`` transcribes ``services/hil.py``'s ``decode_state`` (with the conversions of
 ``shared/frames.py`` it calls) operation for operation, so the controller sees the same numbers to
-the bit with it or without it (``shared/twins.py`` loads it and holds the switch).
+the bit with it or without it (``shared/twins.py`` loads it and holds the switch; a twin written
+for another version of its Python is not used). The C computes with exactly the floats the Python
+computes with: :func:`geodetic_to_ned_terms` hands it them.
 """
 from __future__ import annotations
 
+import math
+
+from shared import frames
 from shared.twins import PURE_PYTHON_ENV, Twin, load
 
-__all__ = ["PURE_PYTHON_ENV", "TWIN", "module"]
+__all__ = ["PURE_PYTHON_ENV", "TWIN", "geodetic_to_ned_terms", "module"]
 
 module = load("autopilot._native")
 TWIN = Twin(module, "HIL state decoding", "autopilot/_native.c")
+
+
+def geodetic_to_ned_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
+    """The ``terms`` of the twin's ``decode_state``: every float ``frames.geodetic_to_ned``,
+    ``frames.quat_to_euler`` and the attitude maps use for a home.
+
+    Parameters
+    ----------
+    home_lat_deg, home_lon_deg : float
+        Latitude and longitude of the origin, degrees.
+    home_alt_m : float
+        Altitude of the origin, m.
+
+    Returns
+    -------
+    tuple of 15 floats
+        The home's ECEF origin and rotation terms (7), a, e^2, 1 - e^2, ``radians(1.0)``, pi / 2,
+        2 pi, pi and the gimbal-lock sine of ``quat_to_euler``.
+    """
+    f = frames
+    return (*f._tangent_origin(home_lat_deg, home_lon_deg, home_alt_m), f.WGS84_A_M, f._E2,
+            f._ONE_M_E2, math.radians(1.0), f._HALF_PI, f._TWO_PI, math.pi, f._GIMBAL_LOCK_SIN)

@@ -23,13 +23,13 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from shared import frames as frame_maps  # noqa: E402
 from shared.config import load_controller, load_vehicle  # noqa: E402
 from autopilot.core_types import MeasuredState  # noqa: E402
 from shared.hil_codec import STATE  # noqa: E402
 from autopilot.services.hil import decode_state  # noqa: E402
 from controller_step import best_time, record  # noqa: E402
 from simulator import native  # noqa: E402
+from autopilot import native as autopilot_native  # noqa: E402
 from simulator.plant import Plant  # noqa: E402
 from simulator.sensors import state_fields  # noqa: E402
 
@@ -70,7 +70,7 @@ def main() -> None:
         for t_us, s, thrust in chunk:
             state_fields(t_us, s, NOISE, thrust, m, g, HOME)
 
-    geo = frame_maps.ned_to_geodetic_terms(*HOME)
+    geo = native.ned_to_geodetic_terms(*HOME)
 
     def fast_sensors(chunk):
         fields_c = native.module.state_fields
@@ -93,10 +93,9 @@ def main() -> None:
         for f in chunk:
             decode_state(f, HOME)
 
-    terms = frame_maps.geodetic_to_ned_terms(*HOME)
+    terms = autopilot_native.geodetic_to_ned_terms(*HOME)
 
     def fast_states(chunk):
-        from autopilot import native as autopilot_native
         decode_c = autopilot_native.module.decode_state
         for f in chunk:
             decode_c(f, terms, MeasuredState)

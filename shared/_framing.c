@@ -9,6 +9,22 @@
 #include <Python.h>
 #include <string.h>
 
+/* The Python this file transcribes: each reference with the digest of its code (and of the
+ * module-level code it reads) when this C was last brought in line with it (shared/twin_digest.py).
+ * A build whose digests differ from today's Python is not used: the Python runs, and the program
+ * says so at start-up. After changing the C to follow the Python, record the new digests with
+ * `python -m shared.twin_digest --write shared/_framing.c` and rebuild (pip install -e .). */
+#define TRANSCRIBES \
+    "shared/hil_codec.py FastFrame.__init__ 9d71cba3019828b2\n" \
+    "shared/hil_codec.py FastFrame.frame_py c9038f6911019a0c\n" \
+    "shared/hil_codec.py FastFrame.decode_py 41179c25755e1f6b\n"
+
+/* The hashes of the referenced files as they were built, set by setup.py when the digests above
+ * held then: the start-up check need not parse a file that has not changed since. */
+#ifndef BUILT_FROM
+#define BUILT_FROM ""
+#endif
+
 /* CRC-16/MCRF4XX (MAVLink's X.25 checksum), as fastcrc.crc16.mcrf4xx computes it. */
 static unsigned int crc_x25(const unsigned char *p, Py_ssize_t n, unsigned int crc)
 {
@@ -147,5 +163,9 @@ static struct PyModuleDef module_def = {
 
 PyMODINIT_FUNC PyInit__framing(void)
 {
-    return PyModule_Create(&module_def);
+    PyObject *module = PyModule_Create(&module_def);
+    if (module != NULL && (PyModule_AddStringConstant(module, "TRANSCRIBES", TRANSCRIBES) < 0
+                           || PyModule_AddStringConstant(module, "BUILT_FROM", BUILT_FROM) < 0))
+        Py_CLEAR(module);
+    return module;
 }

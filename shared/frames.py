@@ -50,8 +50,6 @@ __all__ = [
     "quat_ned_frd_to_enu_flu",
     "geodetic_to_ned",
     "ned_to_geodetic",
-    "ned_to_geodetic_terms",
-    "geodetic_to_ned_terms",
     "WGS84_A_M",
     "WGS84_F",
 ]
@@ -417,27 +415,3 @@ def ned_to_geodetic(north: float, east: float, down: float,
     lat = atan2(z + _EP2 * zv, p)
     lon = atan2(y, x)
     return (degrees(lat), degrees(lon), alt)
-
-
-def ned_to_geodetic_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
-    """Every float :func:`ned_to_geodetic` and :func:`euler_enu_flu_to_ned_frd` use for a home.
-
-    For a compiled twin of those conversions (``simulator/_native.c``), which must compute with
-    exactly these floats to give the same results to the bit: the home's ECEF origin and rotation
-    terms (7), the WGS-84 terms (a, e^2, e'^2, 1 - e^2, b^2, e^4, 2 e^4, e^2 (a^2 - b^2), a^2 / 2),
-    then pi / 2, 2 pi, ``degrees(1.0)`` and pi.
-    """
-    return (*_tangent_origin(home_lat_deg, home_lon_deg, home_alt_m),
-            WGS84_A_M, _E2, _EP2, _ONE_M_E2, _B2, _E4, _TWO_E4, _E2_A2_M_B2, _HALF_A2,
-            _HALF_PI, _TWO_PI, degrees(1.0), math.pi)
-
-
-def geodetic_to_ned_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
-    """Every float :func:`geodetic_to_ned`, :func:`quat_to_euler` and the attitude maps use.
-
-    For the compiled twin of the HIL state decoding (``autopilot/_native.c``), which must compute
-    with exactly these floats: the home's ECEF origin and rotation terms (7), a, e^2, 1 - e^2,
-    ``radians(1.0)``, pi / 2, 2 pi, pi and the gimbal-lock sine of :func:`quat_to_euler`.
-    """
-    return (*_tangent_origin(home_lat_deg, home_lon_deg, home_alt_m), WGS84_A_M, _E2, _ONE_M_E2,
-            radians(1.0), _HALF_PI, _TWO_PI, math.pi, _GIMBAL_LOCK_SIN)

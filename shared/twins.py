@@ -8,12 +8,21 @@ twin: the controller, the observers and the navigation are Python, the code a us
 and carries to hardware. ``pip install`` builds the twins where a C compiler is at hand; without
 one the build is skipped and the Python reference runs. ``DOBC_PURE_PYTHON=1`` selects the
 reference everywhere, to check a result or to change the code in Python.
+
+A twin is used only while it transcribes today's Python. Each C source names the Python it
+transcribes, with a digest of that code (its ``TRANSCRIBES`` block, compiled into the extension;
+``shared/twin_digest.py``). When a program makes its first choice, :meth:`Twin.available`
+compares those digests with today's Python, once, and refuses a twin whose Python has been edited
+since: the edited Python runs, and :meth:`Twin.describe` says so in the program's start-up line.
+The check is never on the per-step path.
 """
 from __future__ import annotations
 
-import os
-
 import importlib
+import os
+from pathlib import Path
+
+from . import twin_digest
 
 __all__ = ["PURE_PYTHON_ENV", "Twin", "enabled", "load"]
 
@@ -39,31 +48,59 @@ class Twin:
     Parameters
     ----------
     module : module or None
-        The compiled extension.
+        The compiled extension; its ``TRANSCRIBES`` names the Python it was written for.
     what : str
         What it computes, for messages ("HIL state decoding").
     source : str
-        Its C source, for messages ("autopilot/_native.c").
+        Its C source relative to the project root, for messages ("autopilot/_native.c").
+    root : str or Path, optional
+        The project root its references are relative to (default: the one holding ``shared/``).
     """
 
-    def __init__(self, module, what: str, source: str):
+    def __init__(self, module, what: str, source: str, root=None):
         self.module, self.what, self.source = module, what, source
+        self.root = Path(root) if root is not None else twin_digest.ROOT
+        self._stale = None
+
+    def stale(self) -> tuple[str, ...]:
+        """The Python references edited since the twin was written (``"path:qualname"``).
+
+        Empty if the twin transcribes today's Python or is not built. Computed on the first
+        call and kept: the files unchanged since the build are only hashed (microseconds), the
+        others parsed (milliseconds).
+        """
+        if self._stale is None:
+            recorded = getattr(self.module, "TRANSCRIBES", None)
+            if self.module is None:
+                self._stale = ()
+            elif recorded is None:   # built before the twins carried their references
+                self._stale = ("(its references: the build predates them)",)
+            else:
+                unchanged = twin_digest.unchanged_files(getattr(self.module, "BUILT_FROM", ""),
+                                                        self.root)
+                refs = twin_digest.stale(twin_digest.parse(recorded), self.root, unchanged)
+                self._stale = tuple(str(ref) for ref in refs)
+        return self._stale
 
     def available(self) -> bool:
-        """True if the twin is built and DOBC_PURE_PYTHON does not switch it off."""
-        return self.module is not None and enabled()
+        """True if the twin is built, DOBC_PURE_PYTHON does not switch it off and it transcribes
+        today's Python (:meth:`stale` is empty)."""
+        return self.module is not None and enabled() and not self.stale()
 
     def require(self):
-        """The C module, or a RuntimeError that says how to get it."""
+        """The C module, or a RuntimeError that says how to get it (or why it is refused)."""
         if self.module is None:
             raise RuntimeError(f"{self.source} is not built: reinstall with a C compiler at hand "
                                "(pip install -e .), or run the Python reference "
                                f"({PURE_PYTHON_ENV}=1, or compiled=False)")
+        if self.stale():
+            raise RuntimeError(f"the C twin is stale: {self._why()}; {self._remedy()}; or run "
+                               f"the Python reference ({PURE_PYTHON_ENV}=1, or compiled=False)")
         return self.module
 
     def choose(self, compiled: bool | None) -> bool:
         """A ``compiled`` argument resolved: None takes the twin if :meth:`available`; True
-        without a built twin is the :meth:`require` error."""
+        without a usable twin is the :meth:`require` error."""
         if compiled is None:
             return self.available()
         if compiled:
@@ -77,4 +114,24 @@ class Twin:
         if self.module is None:
             return (f"{self.what} in Python: {self.source} is not built (no C compiler at install "
                     "time? reinstall with one for a faster SITL; the results are the same)")
+        if enabled() and self.stale():
+            return (f"{self.what} in Python, as edited: the C twin is stale ({self._why()}; "
+                    f"{self._remedy()})")
         return f"{self.what} in Python ({PURE_PYTHON_ENV} is set; the same results, slower)"
+
+    def _why(self) -> str:
+        stale = self.stale()
+        names = stale[0] if len(stale) == 1 else ", ".join(stale[:-1]) + " and " + stale[-1]
+        return f"{self.source} transcribes another version of {names}"
+
+    def _remedy(self) -> str:
+        """What brings the twin back: a rebuild, if the C source already names today's Python."""
+        try:
+            source_ok = not twin_digest.stale(twin_digest.read_source(self.root / self.source),
+                                              self.root)
+        except (OSError, ValueError):   # an installation without its C sources
+            source_ok = False
+        if source_ok:
+            return f"{self.source} itself is up to date: rebuild it with pip install -e ."
+        return (f"to run in C again, update the C to match, then python -m shared.twin_digest "
+                f"--write {self.source} and pip install -e .")

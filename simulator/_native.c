@@ -18,8 +18,29 @@
 
 #include "../shared/_cpython_float.h"
 
+/* The Python this file transcribes: each reference with the digest of its code (and of the
+ * module-level code it reads) when this C was last brought in line with it (shared/twin_digest.py).
+ * A build whose digests differ from today's Python is not used: the Python runs, and the program
+ * says so at start-up. After changing the C to follow the Python, record the new digests with
+ * `python -m shared.twin_digest --write simulator/_native.c` and rebuild (pip install -e .). */
+#define TRANSCRIBES \
+    "simulator/plant.py Plant.prepare 8b707db853e7b23d\n" \
+    "simulator/plant.py Plant.step df03b96791623329\n" \
+    "simulator/dynamics.py Derivative f584f9d61cd10791\n" \
+    "simulator/sensors.py state_fields 3a12e0b34dbf4ec0\n" \
+    "shared/frames.py euler_enu_flu_to_ned_frd 867b4a48777260c5\n" \
+    "shared/frames.py euler_to_quat 70fa1500b0543155\n" \
+    "shared/frames.py enu_to_ned ad4a18642de7efc7\n" \
+    "shared/frames.py ned_to_geodetic ec4ae70708c9f20c\n"
+
+/* The hashes of the referenced files as they were built, set by setup.py when the digests above
+ * held then: the start-up check need not parse a file that has not changed since. */
+#ifndef BUILT_FROM
+#define BUILT_FROM ""
+#endif
+
 #define NS 16   /* x y z vx vy vz phi theta psi p q r Omega1..4 (simulator/dynamics.py) */
-#define NC 15   /* the constants tuple: Derivative._constants, then Omega_min, Omega_max */
+#define NC 15   /* the constants tuple: simulator/native.py:rk4_constants, the Consts below */
 
 typedef struct {
     double kf, arm, kappa, m, weight, ix, iy, iz, j, iyz, izx, ixy, k, lo, hi;
@@ -159,7 +180,7 @@ static PyObject *py_i16(double value)
     return PyLong_FromLong(r < -32767.0 ? -32767 : r > 32767.0 ? 32767 : (long)r);
 }
 
-#define NG 20   /* the geo tuple: frames' tangent origin (7), its constants (11), radToDeg, pi */
+#define NG 20   /* the geo tuple: simulator/native.py:ned_to_geodetic_terms */
 
 /* frames.ned_to_geodetic: the home's tangent plane to ECEF, then Heikkinen's closed form. */
 static int ned_to_geodetic(double north, double east, double down, const double *geo,
@@ -199,7 +220,7 @@ static int ned_to_geodetic(double north, double east, double down, const double 
 }
 
 /* state_fields(time_usec, state, noise, thrust_n, mass_kg, g, geo) -> the 19 HIL_STATE_QUATERNION
- * fields of sensors.state_fields, in wire order. geo: sensors.native_geo(home). */
+ * fields of sensors.state_fields, in wire order. geo: native.ned_to_geodetic_terms(*home). */
 static PyObject *state_fields(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
     double s[NS], n[6], geo[NG];
@@ -312,11 +333,12 @@ static PyObject *py_ned_to_geodetic(PyObject *module, PyObject *const *args, Py_
 static PyMethodDef methods[] = {
     {"rk4_step", (PyCFunction)(void (*)(void))rk4_step, METH_FASTCALL,
      "rk4_step(state, omega_cmd, dist, constants, h) -> list: one RK4 step of eqs (1) to (7).\n\n"
-     "constants: dynamics.Derivative's constants tuple, then Omega_min and Omega_max (the\n"
-     "command clamp). Ground contact is left to the caller, as in plant.Plant.step."},
+     "constants: simulator.native.rk4_constants(vehicle), Derivative's constants and the\n"
+     "command clamp. Ground contact is left to the caller, as in plant.Plant.step."},
     {"state_fields", (PyCFunction)(void (*)(void))state_fields, METH_FASTCALL,
      "state_fields(time_usec, state, noise, thrust_n, mass_kg, g, geo) -> tuple: the\n"
-     "HIL_STATE_QUATERNION fields of sensors.state_fields; geo is sensors.native_geo(home)."},
+     "HIL_STATE_QUATERNION fields of sensors.state_fields; geo is\n"
+     "simulator.native.ned_to_geodetic_terms(*home)."},
     {"ned_to_geodetic", (PyCFunction)(void (*)(void))py_ned_to_geodetic, METH_FASTCALL,
      "ned_to_geodetic(north, east, down, geo) -> (lat_deg, lon_deg, alt_m): the conversion\n"
      "state_fields uses (frames.ned_to_geodetic's twin), exposed for the tests."},
@@ -337,5 +359,9 @@ PyMODINIT_FUNC PyInit__native(void)
     Py_DECREF(math);
     if (py_hypot == NULL)
         return NULL;
-    return PyModule_Create(&module_def);
+    PyObject *module = PyModule_Create(&module_def);
+    if (module != NULL && (PyModule_AddStringConstant(module, "TRANSCRIBES", TRANSCRIBES) < 0
+                           || PyModule_AddStringConstant(module, "BUILT_FROM", BUILT_FROM) < 0))
+        Py_CLEAR(module);
+    return module;
 }

@@ -92,7 +92,7 @@ class HilBridge:
         self.mav = mavlink.MAVLink(None, srcSystem=SYSID, srcComponent=COMPID)
         # The C twin of state_fields when the plant runs compiled (the same fields to the bit).
         self._native_fields = native.module.state_fields if plant.compiled else None
-        self._geo = frames.ned_to_geodetic_terms(*self.home)
+        self._geo = native.ned_to_geodetic_terms(*self.home)
         self.omega_cmd = [0.0, 0.0, 0.0, 0.0]
         self.k = 0                  # the step being exchanged: its state is at k * dt
         self.armed_k = None         # the step of the first armed answer: scenario t = 0

@@ -12,7 +12,7 @@ import signal
 import sys
 
 from shared.config import ConfigError, load_scenario, load_vehicle
-from shared import udp
+from shared import hil_codec, udp
 
 from . import native
 from .bridge import HilBridge
@@ -101,7 +101,8 @@ def main(argv=None) -> int:
     print(f"simulator: scenario {scenario.name}, seed {args.seed}, listening on 127.0.0.1:{port}, "
           f"{'lockstep' if not args.no_lockstep else 'wall clock'}, speed "
           f"{'max' if args.speed is None else args.speed}; {native.TWIN.describe(bridge.plant.compiled)}; "
-          "waiting for the autopilot", file=log, flush=True)
+          f"{hil_codec.TWIN.describe(hil_codec.TWIN.available())}; waiting for the autopilot",
+          file=log, flush=True)
     stats = bridge.run(args.duration)
     print(f"simulator: stopped at t={bridge.plant.t:.3f}s after {stats.steps} steps, "
           f"{stats.resends} resends, {stats.bad_datagrams} malformed datagrams", file=log, flush=True)

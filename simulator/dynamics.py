@@ -28,8 +28,8 @@ class Derivative:
         self.v = vehicle
         self.arm = vehicle.l / math.sqrt(2.0)
         self.k_rot = 1.0 / v.t_rot        # eq. (7): dOmega/dt = (Omega_d - Omega) k_rot
-        # Everything the call needs, computed once and unpacked into locals per call (RK4 calls
-        # it four times a step); each is the sub-expression the equations below had in its place.
+        # The symbols of the equations below, computed once (RK4 calls the derivative four times a
+        # step) and unpacked into locals by each call.
         self._constants = (v.k_f, self.arm, v.kappa, v.m, v.m * v.g, v.ix, v.iy, v.iz, v.j,
                            v.iy - v.iz, v.iz - v.ix, v.ix - v.iy, self.k_rot)
 

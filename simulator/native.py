@@ -1,17 +1,71 @@
-"""The optional C twin of the simulator's per-step arithmetic (``TWIN``).
+"""The optional C twin of the simulator's per-step arithmetic (``TWIN``), and what it is given.
 
 ``simulator/_native.c`` transcribes the plant's RK4 step (``plant.py``, ``dynamics.py``) and the
 measured state's HIL fields (``sensors.py`` with ``shared/frames.py``'s conversions) operation
 for operation, so a flight gives the same numbers to the bit with it or without it, about ten
 times faster in those two places. ``pip install`` builds it where a C compiler is at hand; without
 one the build is skipped and the Python reference runs. ``DOBC_PURE_PYTHON=1`` selects the
-reference even where the twin is built (``shared/twins.py`` holds the switch for every twin).
+reference even where the twin is built, and a twin written for another version of its Python
+(its ``TRANSCRIBES`` block, ``shared/twin_digest.py``) is not used (``shared/twins.py`` holds the
+switch for every twin).
+
+The C computes with exactly the floats the Python computes with, so it is handed them: the
+plant's constants (:func:`rk4_constants`) and the geodetic conversion's (:func:`ned_to_geodetic_terms`),
+each built by the same expressions, from the same module constants, as its Python reference.
 """
 from __future__ import annotations
 
+import math
+
+from shared import frames
+from shared.config import VehicleParams
 from shared.twins import PURE_PYTHON_ENV, Twin, load
 
-__all__ = ["PURE_PYTHON_ENV", "TWIN", "module"]
+__all__ = ["PURE_PYTHON_ENV", "TWIN", "module", "ned_to_geodetic_terms", "rk4_constants"]
 
 module = load("simulator._native")
 TWIN = Twin(module, "plant and state frame", "simulator/_native.c")
+
+
+def rk4_constants(vehicle: VehicleParams) -> tuple:
+    """The ``constants`` of the twin's ``rk4_step``, in the order of its ``Consts``.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        Table A1.
+
+    Returns
+    -------
+    tuple of 15 floats
+        ``dynamics.Derivative``'s constants (k_f, the arm l / sqrt(2), kappa, m, the weight m g,
+        Ix, Iy, Iz, J, Iy - Iz, Iz - Ix, Ix - Iy, 1 / t_rot: the sub-expressions of eqs 1 to 7,
+        evaluated as Derivative evaluates them), then Omega_min and Omega_max (the command clamp
+        of ``Plant.step``).
+    """
+    v = vehicle
+    return (v.k_f, v.l / math.sqrt(2.0), v.kappa, v.m, v.m * v.g, v.ix, v.iy, v.iz, v.j,
+            v.iy - v.iz, v.iz - v.ix, v.ix - v.iy, 1.0 / v.t_rot, v.omega_min, v.omega_max)
+
+
+def ned_to_geodetic_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
+    """The ``geo`` of the twin's ``state_fields`` and ``ned_to_geodetic``: every float
+    ``frames.ned_to_geodetic`` and ``frames.euler_enu_flu_to_ned_frd`` use for a home.
+
+    Parameters
+    ----------
+    home_lat_deg, home_lon_deg : float
+        Latitude and longitude of the origin, degrees.
+    home_alt_m : float
+        Altitude of the origin, m.
+
+    Returns
+    -------
+    tuple of 20 floats
+        The home's ECEF origin and rotation terms (7), the WGS-84 terms (a, e^2, e'^2, 1 - e^2,
+        b^2, e^4, 2 e^4, e^2 (a^2 - b^2), a^2 / 2), then pi / 2, 2 pi, ``degrees(1.0)`` and pi.
+    """
+    f = frames
+    return (*f._tangent_origin(home_lat_deg, home_lon_deg, home_alt_m),
+            f.WGS84_A_M, f._E2, f._EP2, f._ONE_M_E2, f._B2, f._E4, f._TWO_E4, f._E2_A2_M_B2,
+            f._HALF_A2, f._HALF_PI, f._TWO_PI, math.degrees(1.0), math.pi)

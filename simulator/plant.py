@@ -56,7 +56,7 @@ class Plant:
         derivative = Derivative(vehicle)
         self._f = derivative.__call__
         self._k_rot = derivative.k_rot
-        self._c_constants = (*derivative._constants, vehicle.omega_min, vehicle.omega_max)
+        self._c_constants = native.rk4_constants(vehicle) if self.compiled else None
         self._prepared = None
         self.reset()
 

@@ -60,7 +60,7 @@ def random_fields(rng, home, i):
 @pytest.mark.parametrize("home", HOMES)
 def test_decoded_state_and_snapshot_are_the_reference_to_the_bit(home):
     rng = random.Random(int(abs(home[1]) * 100))
-    terms = frames.geodetic_to_ned_terms(*home)
+    terms = native.geodetic_to_ned_terms(*home)
     twin = native.module.decode_state
     gimbal = 0
     for i in range(3000):
@@ -84,7 +84,7 @@ def test_the_wire_round_trip_decodes_alike():
 
 
 def test_bad_input_is_refused_with_a_clear_error():
-    terms = frames.geodetic_to_ned_terms(*HOMES[0])
+    terms = native.geodetic_to_ned_terms(*HOMES[0])
     with pytest.raises(ValueError, match="wire tuple"):
         native.module.decode_state((1, 2, 3), terms, MeasuredState)
     with pytest.raises(ValueError, match="terms: expected 15"):

@@ -120,7 +120,7 @@ def test_state_fields_are_the_reference_fields_to_the_bit(vehicle, home):
     with noise and without."""
     rng = random.Random(hash(home) & 0xFFFF)
     fast = native.module.state_fields
-    geo = frames.ned_to_geodetic_terms(*home)
+    geo = native.ned_to_geodetic_terms(*home)
     m, g = vehicle.m, vehicle.g
     for i in range(2000):
         span = (1.0, 100.0, 3000.0)[i % 3]
@@ -141,7 +141,7 @@ def test_state_fields_are_the_reference_fields_to_the_bit(vehicle, home):
 def test_state_fields_refuse_what_the_reference_refuses(vehicle):
     """A NaN in the state is an error in both (round() of NaN), never a silent garbage frame."""
     home = HOMES[0]
-    geo = frames.ned_to_geodetic_terms(*home)
+    geo = native.ned_to_geodetic_terms(*home)
     s = [0.0] * 16
     s[0] = math.nan
     with pytest.raises(ValueError):
@@ -157,7 +157,7 @@ def test_the_geodetic_conversion_is_the_reference_to_the_bit(home):
     """ned_to_geodetic's floats themselves (state_fields quantises them, which would hide a last
     bit): offsets from centimetres to hundreds of kilometres, in every direction."""
     rng = random.Random(int(abs(home[0]) * 1000))
-    geo = frames.ned_to_geodetic_terms(*home)
+    geo = native.ned_to_geodetic_terms(*home)
     twin = native.module.ned_to_geodetic
     for i in range(20_000):
         span = 10.0 ** rng.uniform(-2, 5.5)
@@ -177,7 +177,7 @@ def test_what_the_reference_refuses_the_twins_refuse_alike(vehicle):
     """Infinite angles (math.sin raises), infinite thrust, a zero weight, a speed past the
     ground-speed field's ceiling: the same result or the same exception from both."""
     home = HOMES[0]
-    geo = frames.ned_to_geodetic_terms(*home)
+    geo = native.ned_to_geodetic_terms(*home)
     base = [1.0, 2.0, 3.0, 0.1, 0.2, 0.3, 0.1, 0.2, 0.3, 0.01, 0.02, 0.03, 1500.0, 1500.0,
             1500.0, 1500.0]
     cases = []

@@ -77,7 +77,7 @@ class HilLink:
         if self._native_decode is None:
             return decode_state(fields, home)
         if home is not self._home:
-            self._home, self._terms = home, frames.geodetic_to_ned_terms(*home)
+            self._home, self._terms = home, native.geodetic_to_ned_terms(*home)
         return self._native_decode(fields, self._terms, MeasuredState)
 
     @staticmethod
