@@ -26,7 +26,8 @@ HEADER = "shared/_cpython_float.h"   # CPython's float semantics, shared by both
 
 def _twin_digest():
     """shared/twin_digest.py, loaded by path: it needs only the standard library."""
-    spec = importlib.util.spec_from_file_location("_twin_digest", ROOT / "shared" / "twin_digest.py")
+    path = ROOT / "shared" / "twin_digest.py"
+    spec = importlib.util.spec_from_file_location("_twin_digest", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     return module

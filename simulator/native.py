@@ -10,8 +10,9 @@ reference even where the twin is built, and a twin written for another version o
 switch for every twin).
 
 The C computes with exactly the floats the Python computes with, so it is handed them: the
-plant's constants (:func:`rk4_constants`) and the geodetic conversion's (:func:`ned_to_geodetic_terms`),
-each built by the same expressions, from the same module constants, as its Python reference.
+plant's constants (:func:`rk4_constants`) and the geodetic conversion's
+(:func:`ned_to_geodetic_terms`), each built by the same expressions, from the same module
+constants, as in its Python reference.
 """
 from __future__ import annotations
 
