@@ -36,7 +36,8 @@ class Plant:
     compiled : bool or None
         Step with the C twin of the RK4 step (``simulator/_native.c``: the same arithmetic in the
         same order, so the same state to the bit, about ten times faster), or with the Python
-        reference below. None: the C twin if it is built (``simulator.native.TWIN.available()``).
+        reference below. None: the C twin if it is built and transcribes today's Python
+        (``simulator.native.TWIN.available()``).
 
     Attributes
     ----------

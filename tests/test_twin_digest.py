@@ -25,13 +25,20 @@ from simulator import native as simulator_native
 ROOT = twin_digest.ROOT
 TWINS = {"simulator/_native.c": simulator_native.TWIN, "autopilot/_native.c": autopilot_native.TWIN,
          "shared/_framing.c": hil_codec.TWIN}
+PURE_PYTHON = not twins.enabled()   # as the run was started, before the fixture below
+
+
+@pytest.fixture(autouse=True)
+def _twins_switched_on(monkeypatch):
+    """These tests are about the digests: DOBC_PURE_PYTHON would refuse every twin anyway."""
+    monkeypatch.delenv(twins.PURE_PYTHON_ENV, raising=False)
 
 
 def built(source):
     """The built module of a twin, or a skip when DOBC_PURE_PYTHON says the build may be missing."""
     module = TWINS[source].module
     if module is None:
-        if not twins.enabled():
+        if PURE_PYTHON:
             pytest.skip("DOBC_PURE_PYTHON is set: the C twins are not built here")
         pytest.fail(f"{source} is not built (pip install -e . with a C compiler at hand)")
     return module
@@ -68,8 +75,7 @@ def test_the_built_twins_transcribe_todays_python(source):
     changed = twin_digest.stale(twin_digest.read_source(ROOT / source))
     assert not changed, (f"{source} transcribes another version of {', '.join(map(str, changed))}:"
                          " bring the C in line, then python -m shared.twin_digest --write")
-    assert TWINS[source].stale() == ()
-    assert twins.enabled() and TWINS[source].available()
+    assert TWINS[source].stale() == () and TWINS[source].available()
 
 
 def test_the_checking_command_agrees(capsys):

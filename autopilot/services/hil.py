@@ -58,8 +58,8 @@ class HilLink:
         Rotor speed (rad/s) that maps to control 1.0.
     compiled : bool or None
         Decode states with the C twin of :func:`decode_state` (``autopilot/_native.c``, the same
-        numbers to the bit) or with the Python reference. None: the twin if it is built and
-        DOBC_PURE_PYTHON does not say otherwise (``autopilot/native.py``).
+        numbers to the bit) or with the Python reference. None: the twin if it is built, transcribes
+        today's Python and DOBC_PURE_PYTHON does not say otherwise (``autopilot/native.py``).
     """
 
     def __init__(self, omega_max: float, sysid: int = 1, compid: int = 1,
