@@ -73,8 +73,8 @@ class Twin:
             recorded = getattr(self.module, "TRANSCRIBES", None)
             if self.module is None:
                 self._stale = ()
-            elif recorded is None:   # built before the twins carried their references
-                self._stale = ("(its references: the build predates them)",)
+            elif recorded is None:   # built before the twins named their Python: unknown
+                self._stale = ("its Python",)
             else:
                 unchanged = twin_digest.unchanged_files(getattr(self.module, "BUILT_FROM", ""),
                                                         self.root)
@@ -120,6 +120,8 @@ class Twin:
         return f"{self.what} in Python ({PURE_PYTHON_ENV} is set; the same results, slower)"
 
     def _why(self) -> str:
+        if getattr(self.module, "TRANSCRIBES", None) is None:
+            return f"{self.source} was built before the twins named the Python they transcribe"
         stale = self.stale()
         names = stale[0] if len(stale) == 1 else ", ".join(stale[:-1]) + " and " + stale[-1]
         return f"{self.source} transcribes another version of {names}"

@@ -178,7 +178,9 @@ def test_a_build_without_references_is_refused():
     old = types.SimpleNamespace()   # an extension built before the twins carried digests
     twin = twins.Twin(old, "plant and state frame", "simulator/_native.c")
     assert twin.stale() and not twin.available()
-    assert "stale" in twin.describe(False)
+    line = twin.describe(False)
+    assert "the C twin is stale (simulator/_native.c was built before the twins named" in line
+    assert "rebuild it with pip install -e ." in line
 
 
 def test_the_transcribes_format_is_strict(tmp_path):
