@@ -254,10 +254,21 @@ def digest(root, path: str, qualname: str) -> str:
 
 
 def covered(refs, root=ROOT) -> set[tuple[str, str]]:
-    """Every function and class (``(path, qualname)``) whose code the references' digests include.
+    """Every function and class whose code the references' digests include.
 
     For a test that a twin's references are complete: whatever the Python reference executes
     must be among these.
+
+    Parameters
+    ----------
+    refs : iterable of Reference
+    root : str or Path
+        The project root.
+
+    Returns
+    -------
+    set of (str, str)
+        ``(path, qualname)``, methods and nested functions included.
     """
     out = set()
     for ref in refs:

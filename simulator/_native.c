@@ -24,6 +24,7 @@
  * says so at start-up. After changing the C to follow the Python, record the new digests with
  * `python -m shared.twin_digest --write simulator/_native.c` and rebuild (pip install -e .). */
 #define TRANSCRIBES \
+    "simulator/plant.py Plant.__init__ f7bb89d444900547\n" \
     "simulator/plant.py Plant.prepare 8b707db853e7b23d\n" \
     "simulator/plant.py Plant.step df03b96791623329\n" \
     "simulator/dynamics.py Derivative f584f9d61cd10791\n" \

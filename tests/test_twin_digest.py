@@ -228,11 +228,11 @@ def test_the_plant_twins_references_cover_what_the_python_runs():
     from simulator.sensors import state_fields
 
     vehicle = load_vehicle()
-    plant = Plant(vehicle, compiled=False)
     hover = (hover_speed(vehicle),) * 4
-    plant.reset(pos_enu=(1.0, 2.0, 0.001), omega=hover)
 
     def fly():
+        plant = Plant(vehicle, compiled=False)
+        plant.reset(pos_enu=(1.0, 2.0, 0.001), omega=hover)
         for k in range(50):   # the prepared first stage, then a touchdown (rotors cut)
             dist = (1e-4, -1e-4, 0.0, 0.01)
             plant.prepare(dist)
@@ -243,8 +243,9 @@ def test_the_plant_twins_references_cover_what_the_python_runs():
     ran = executed(fly)
     assert ("simulator/dynamics.py", "Derivative.__call__") in ran
     assert ("simulator/plant.py", "Plant._ground_contact") in ran
-    # Ground contact runs in Python after either step: it has no twin.
-    both = {("simulator/plant.py", "Plant._ground_contact")}
+    # Run by both: placing the state, the ground contact after either step, the switch itself.
+    both = {("simulator/plant.py", "Plant.reset"), ("simulator/plant.py", "Plant._ground_contact"),
+            ("shared/twins.py", "Twin.choose")}
     assert not ran - covered("simulator/_native.c") - both
 
 
