@@ -36,7 +36,8 @@ class Plant:
     compiled : bool or None
         Step with the C twin of the RK4 step (``simulator/_native.c``: the same arithmetic in the
         same order, so the same state to the bit, about ten times faster), or with the Python
-        reference below. None: the C twin if it is built (``simulator.native.TWIN.available()``).
+        reference below. None: the C twin if it is built and transcribes today's Python
+        (``simulator.native.TWIN.available()``).
 
     Attributes
     ----------
@@ -56,7 +57,7 @@ class Plant:
         derivative = Derivative(vehicle)
         self._f = derivative.__call__
         self._k_rot = derivative.k_rot
-        self._c_constants = (*derivative._constants, vehicle.omega_min, vehicle.omega_max)
+        self._c_constants = native.rk4_constants(vehicle) if self.compiled else None
         self._prepared = None
         self.reset()
 
