@@ -24,9 +24,9 @@
  * says so at start-up. After changing the C to follow the Python, record the new digests with
  * `python -m shared.twin_digest --write simulator/_native.c` and rebuild (pip install -e .). */
 #define TRANSCRIBES \
-    "simulator/plant.py Plant.__init__ f7bb89d444900547\n" \
+    "simulator/plant.py Plant.__init__ cf35adc45e09d630\n" \
     "simulator/plant.py Plant.prepare 8b707db853e7b23d\n" \
-    "simulator/plant.py Plant.step df03b96791623329\n" \
+    "simulator/plant.py Plant.step e9a7d11d44f2e79e\n" \
     "simulator/dynamics.py Derivative f584f9d61cd10791\n" \
     "simulator/sensors.py state_fields 3a12e0b34dbf4ec0\n" \
     "shared/frames.py euler_enu_flu_to_ned_frd 867b4a48777260c5\n" \
