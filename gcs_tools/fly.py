@@ -224,16 +224,21 @@ def _land_and_wait(link, progress, total_s, wall_timeout) -> None:
 
 
 def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: float = 1800.0,
-                 ready_timeout: float = 30.0, expect_uid: int | None = None) -> FlightResult:
+                 ready_timeout: float = 30.0, expect_uid: int | None = None,
+                 params: dict | None = None) -> FlightResult:
     """Fly ``scenario`` (a loaded :class:`shared.config.Scenario`) to its end.
 
     ``expect_uid``: refuse to fly unless the autopilot reports this AUTOPILOT_VERSION.uid (the
-    token of a spawned SITL, :func:`identify`).
+    token of a spawned SITL, :func:`identify`). ``params``: autopilot parameters ``{NAME:
+    value}`` set over MAVLink (PARAM_SET, checked against the echo) before arming, in the order
+    given, as a ground station would (a refused one raises :class:`LinkError`).
     """
     result = FlightResult()
     wall0 = time.monotonic()
     wait_ready(link, ready_timeout)
     result.observer, result.uid = identify(link, expect_uid)
+    for name, value in (params or {}).items():
+        link.param_set(name, value)
     # The metrics need every sample: lift this link's budget for the flight (docs/protocol.md,
     # "Link budgets"), and set it back after, for whoever uses the link next.
     budget = rate_param(link.autopilot_link)

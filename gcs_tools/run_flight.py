@@ -36,15 +36,21 @@ def metrics_window(scenario, result) -> tuple[float, float] | None:
 
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
              spawn: bool = True, connect: str | None = None, instance: int | None = None,
-             quiet: bool = False, timeout: float = 10.0) -> dict:
+             quiet: bool = False, timeout: float = 10.0, params: dict | None = None,
+             sim_args=(), autopilot_log: str | None = None) -> dict:
     """Fly one scenario (spawning a SITL if asked) and return its metrics object.
 
     The metrics' ``observer`` is the one the autopilot reports it flies (``DOB_OBSERVER``, read
     over MAVLink before arming), not the one asked for; a spawned SITL must also report the
     spawn's token as its AUTOPILOT_VERSION.uid, or the flight is refused.
+
+    ``params``: autopilot parameters set over MAVLink before arming (``fly_scenario``).
+    ``sim_args`` (more ``simulator`` options) and ``autopilot_log`` (``autopilot --log``) apply
+    to a spawned SITL only.
     """
     scenario = load_scenario(scenario_name)
-    sitl = Sitl(scenario.path, observer, seed, speed) if spawn else None
+    sitl = Sitl(scenario.path, observer, seed, speed, autopilot_log=autopilot_log,
+                extra_sim_args=sim_args) if spawn else None
     try:
         meta = {"scenario": scenario.name, "observer": observer, "seed": str(seed),
                 "speed": speed}
@@ -57,7 +63,8 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
                                autopilot_link=autopilot_link_of(url, instance or 0))
             try:
                 result = fly_scenario(link, scenario, quiet=quiet, ready_timeout=max(timeout, 30.0),
-                                      expect_uid=None if sitl is None else sitl.token)
+                                      expect_uid=None if sitl is None else sitl.token,
+                                      params=params)
                 recorder.add_metadata("autopilot", {"observer": result.observer,
                                                     "uid": result.uid})
             finally:

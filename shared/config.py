@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import os
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +25,9 @@ __all__ = [
     "load_controller",
     "load_scenario",
     "scenario_names",
+    "MODEL_ERROR_KEYS",
+    "apply_model_error",
+    "check_model_error",
 ]
 
 
@@ -170,6 +173,46 @@ def load_controller(path: str | Path | None = None) -> dict:
 
 SCENARIO_KINDS = ("attitude", "waypoint", "trajectory")
 
+MODEL_ERROR_KEYS = ("m", "ix", "iy", "iz", "k_f", "kappa", "t_rot", "l")
+"""The :class:`VehicleParams` a scenario's ``model_error`` (and ``simulator --model-error``) may
+scale: mass, the three inertias, thrust coefficient K_F, drag coefficient kappa, rotor time
+constant T_rot and arm length."""
+
+
+def check_model_error(scales: Any, path: str | Path, key: str = "model_error") -> dict:
+    """Validate a ``{name: scale}`` mapping of :data:`MODEL_ERROR_KEYS` to positive numbers."""
+    if not isinstance(scales, dict):
+        raise ConfigError(path, key, f"must be a mapping of {', '.join(MODEL_ERROR_KEYS)} to "
+                          f"scale factors, got {scales!r}")
+    _reject_unknown(scales, set(MODEL_ERROR_KEYS), path, key)
+    out = {}
+    for name in MODEL_ERROR_KEYS:
+        if name in scales:
+            value = require(scales, name, path, float, key)
+            if value <= 0.0:
+                raise ConfigError(path, f"{key}.{name}", f"must be a positive scale factor "
+                                  f"(1 = no error), got {value!r}")
+            out[name] = value
+    return out
+
+
+def apply_model_error(vehicle: VehicleParams, scales: dict) -> VehicleParams:
+    """``vehicle`` with each parameter named in ``scales`` multiplied by its factor.
+
+    An empty mapping returns ``vehicle`` itself (no arithmetic at all, so a flight without model
+    error is the same to the bit).
+
+    Examples
+    --------
+    >>> v = load_vehicle()
+    >>> round(apply_model_error(v, {"m": 1.2}).m / v.m, 12), apply_model_error(v, {}) is v
+    (1.2, True)
+    """
+    if not scales:
+        return vehicle
+    return replace(vehicle, **{name: getattr(vehicle, name) * float(scale)
+                               for name, scale in scales.items()})
+
 
 @dataclass(frozen=True)
 class Scenario:
@@ -193,6 +236,15 @@ class Scenario:
         ``lat_deg``, ``lon_deg``, ``alt_m``: the geodetic origin of the local frame.
     path : str
         The file it came from.
+    model_error : dict
+        Scale factors of the simulated vehicle against the one the autopilot is tuned for, by
+        :data:`MODEL_ERROR_KEYS` (``{m: 1.2}``: 20 % heavier); empty: none. Simulator only.
+    loop_delay_steps : int
+        Extra whole steps between the autopilot's answer and the plant applying it (0: none).
+    disturbance_scale : float
+        Every disturbance component multiplied by this (1: as written).
+    noise_scale : float
+        The position and velocity noise variances multiplied by this (1: as written).
     """
 
     name: str
@@ -204,6 +256,10 @@ class Scenario:
     reference: dict
     home: dict = field(default_factory=dict)
     path: str = ""
+    model_error: dict = field(default_factory=dict)
+    loop_delay_steps: int = 0
+    disturbance_scale: float = 1.0
+    noise_scale: float = 1.0
 
 
 def scenario_names() -> list[str]:
@@ -223,7 +279,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                               f"choose one of {', '.join(scenario_names())} or give a YAML path")
     data = load_yaml(path)
     _reject_unknown(data, {"name", "description", "kind", "duration_s", "disturbance", "noise",
-                           "reference", "home"}, path)
+                           "reference", "home", "model_error", "loop_delay_steps",
+                           "disturbance_scale", "noise_scale"}, path)
     kind = require(data, "kind", path, str)
     if kind not in SCENARIO_KINDS:
         raise ConfigError(path, "kind", f"must be one of {', '.join(SCENARIO_KINDS)}, got {kind!r}")
@@ -248,6 +305,15 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     home = require(data, "home", path, dict, default={"lat_deg": 47.397742, "lon_deg": 8.545594,
                                                        "alt_m": 488.0})
     home = {k: require(home, k, path, float, "home") for k in ("lat_deg", "lon_deg", "alt_m")}
+    model_error = check_model_error(data.get("model_error", {}), path)
+    delay = require(data, "loop_delay_steps", path, int, default=0)
+    if delay < 0:
+        raise ConfigError(path, "loop_delay_steps", f"must be 0 or more whole steps, got {delay}")
+    scales = {}
+    for key in ("disturbance_scale", "noise_scale"):
+        scales[key] = require(data, key, path, float, default=1.0)
+        if scales[key] < 0:
+            raise ConfigError(path, key, f"must be 0 or more, got {scales[key]!r}")
     return Scenario(
         name=require(data, "name", path, str, default=path.stem),
         description=require(data, "description", path, str, default=""),
@@ -258,4 +324,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         reference=require(data, "reference", path, dict),
         home=home,
         path=str(path),
+        model_error=model_error,
+        loop_delay_steps=delay,
+        **scales,
     )

@@ -2,7 +2,8 @@
 
 Each physics step k the simulator sends HIL_STATE_QUATERNION stamped with t_k and, in lockstep,
 waits for the HIL_ACTUATOR_CONTROLS that echoes t_k; that answer is applied from t_k to t_k+1 (no
-extra sample of delay: the UDE's margin has none to spare, see docs/design.md). A lost datagram in
+extra sample of delay: the UDE's margin has none to spare, see docs/design.md; a scenario's
+``loop_delay_steps`` adds whole steps on purpose, for robustness campaigns). A lost datagram in
 either direction is repaired by the watchdog, which resends the state: the autopilot answers a
 repeated state with its cached answer, so a resend never changes the flight.
 
@@ -21,6 +22,7 @@ import select
 import socket
 import sys
 import time
+from collections import deque
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -72,10 +74,16 @@ class HilBridge:
         Pace to this many times real time; None runs as fast as the exchange allows.
     drop_every : int
         Test aid: drop every N-th outgoing state datagram (0: none), to prove the watchdog.
+    loop_delay_steps : int
+        Extra whole steps of latency (a scenario's ``loop_delay_steps``, a campaign factor): the
+        answer to step k is held in a first-in first-out queue and applied from step k + N to
+        k + N + 1 instead of from k to k + 1; the queue starts full of stopped-rotor commands.
+        Still lockstep, so still deterministic. 0 (the default) applies each answer at once.
     """
 
     def __init__(self, plant, disturbance, noise, home, sock, lockstep: bool = True,
-                 speed: float | None = None, drop_every: int = 0, log=sys.stderr):
+                 speed: float | None = None, drop_every: int = 0, log=sys.stderr,
+                 loop_delay_steps: int = 0):
         self.plant = plant
         self.disturbance = disturbance
         self.noise = noise
@@ -94,6 +102,10 @@ class HilBridge:
         self._native_fields = native.module.state_fields if plant.compiled else None
         self._geo = frames.ned_to_geodetic_terms(*self.home)
         self.omega_cmd = [0.0, 0.0, 0.0, 0.0]
+        if loop_delay_steps < 0:
+            raise ValueError(f"loop_delay_steps must be 0 or more, got {loop_delay_steps}")
+        self.loop_delay_steps = int(loop_delay_steps)
+        self._delay_line = deque([[0.0, 0.0, 0.0, 0.0]] * self.loop_delay_steps)
         self.k = 0                  # the step being exchanged: its state is at k * dt
         self.armed_k = None         # the step of the first armed answer: scenario t = 0
         self.running = True
@@ -254,6 +266,7 @@ class HilBridge:
         k = int(round(plant.t / plant.dt))
         end_k = None if duration_s is None else int(round(duration_s / plant.dt))
         zero = (0.0, 0.0, 0.0, 0.0)
+        delayed = self._delay_line if self.loop_delay_steps else None
         while self.running and (end_k is None or k < end_k):
             self.k = k
             time_usec = k * dt_us
@@ -276,7 +289,11 @@ class HilBridge:
                 self._receive(time_usec)
             if not armed:
                 self._truth_on_grid(time_usec, dist)
-            plant.step(self.omega_cmd, dist)
+            if delayed is None:
+                plant.step(self.omega_cmd, dist)
+            else:           # the answer of N steps ago; this one waits its turn
+                delayed.append(self.omega_cmd)
+                plant.step(delayed.popleft(), dist)
             k += 1
             self.stats.steps += 1
             now = time.perf_counter()

@@ -11,7 +11,8 @@ import argparse
 import signal
 import sys
 
-from shared.config import ConfigError, load_scenario, load_vehicle
+from shared.config import (MODEL_ERROR_KEYS, ConfigError, apply_model_error, check_model_error,
+                           load_scenario, load_vehicle)
 from shared import udp
 
 from . import native
@@ -35,6 +36,38 @@ def _speed(text: str):
     if value <= 0:
         raise argparse.ArgumentTypeError("must be positive")
     return value
+
+
+def _model_error(text: str) -> dict:
+    """``m=1.2,ix=0.8`` -> ``{"m": 1.2, "ix": 0.8}``, checked as a scenario's ``model_error``."""
+    scales = {}
+    for item in (t.strip() for t in text.split(",")):
+        name, sep, value = item.partition("=")
+        try:
+            scales[name.strip()] = float(value) if sep else None
+        except ValueError:
+            scales[name.strip()] = value
+        if not sep:
+            raise argparse.ArgumentTypeError(f"{item!r} is not NAME=SCALE (names: "
+                                             f"{', '.join(MODEL_ERROR_KEYS)})")
+    try:
+        return check_model_error(scales, "--model-error", "value")
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(str(exc).removeprefix("--model-error: value")
+                                         .lstrip(".: ")) from None
+
+
+def _non_negative(kind):
+    def parse(text: str):
+        try:
+            value = kind(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"must be a {'whole ' if kind is int else ''}number, "
+                                             f"got {text!r}") from None
+        if not value >= 0:
+            raise argparse.ArgumentTypeError(f"must be 0 or more, got {text}")
+        return value
+    return parse
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -62,21 +95,47 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--drop-every", type=int, default=0, metavar="N",
                         help="testing aid: drop every N-th state datagram (0: none)")
     parser.add_argument("--quiet", action="store_true", help="no status lines on stderr")
+    robust = parser.add_argument_group(
+        "robustness factors", "each overrides the scenario key of the same name (defaults: the "
+        "scenario's, which default to none); the autopilot is not told")
+    robust.add_argument("--model-error", type=_model_error, metavar="NAME=SCALE[,...]",
+                        help="simulate a vehicle whose parameters are scaled against the one the "
+                             f"autopilot is tuned for; names: {', '.join(MODEL_ERROR_KEYS)} "
+                             "(e.g. m=1.2,ix=0.8: 20 %% heavier, 20 %% less roll inertia)")
+    robust.add_argument("--loop-delay", type=_non_negative(int), metavar="STEPS",
+                        help="extra whole steps between the autopilot's answer and the plant "
+                             "applying it (scenario key loop_delay_steps)")
+    robust.add_argument("--disturbance-scale", type=_non_negative(float), metavar="K",
+                        help="multiply every disturbance component by K")
+    robust.add_argument("--noise-scale", type=_non_negative(float), metavar="K",
+                        help="multiply the position and velocity noise variances by K")
     return parser
+
+
+def _override(option, scenario_value):
+    """The command-line value where given, else the scenario's."""
+    return scenario_value if option is None else option
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        vehicle = load_vehicle(args.vehicle)
         scenario = load_scenario(args.scenario)
-        disturbance = DisturbanceProfile.from_config(scenario.disturbance, scenario.path)
+        model_error = scenario.model_error if args.model_error is None else args.model_error
+        vehicle = apply_model_error(load_vehicle(args.vehicle), model_error)
+        disturbance_scale = _override(args.disturbance_scale, scenario.disturbance_scale)
+        disturbance = DisturbanceProfile.from_config(scenario.disturbance, scenario.path,
+                                                     disturbance_scale)
     except ConfigError as exc:
         print(f"simulator: {exc}", file=sys.stderr)
         return 2
     noise_cfg = scenario.noise
-    noise = MeasurementNoise(args.seed, noise_cfg["var_pos_m2"], noise_cfg["var_vel_m2_s2"],
-                             noise_cfg["hold_s"], noise_cfg["enabled"])
+    noise_scale = _override(args.noise_scale, scenario.noise_scale)
+    var_pos, var_vel = noise_cfg["var_pos_m2"], noise_cfg["var_vel_m2_s2"]
+    if noise_scale != 1.0:
+        var_pos, var_vel = var_pos * noise_scale, var_vel * noise_scale
+    noise = MeasurementNoise(args.seed, var_pos, var_vel, noise_cfg["hold_s"], noise_cfg["enabled"])
+    delay = _override(args.loop_delay, scenario.loop_delay_steps)
     home = (scenario.home["lat_deg"], scenario.home["lon_deg"], scenario.home["alt_m"])
     log = open("/dev/null", "w") if args.quiet else sys.stderr
     try:
@@ -91,7 +150,7 @@ def main(argv=None) -> int:
     port = sock.getsockname()[1]
     bridge = HilBridge(Plant(vehicle), disturbance, noise, home, sock,
                        lockstep=not args.no_lockstep, speed=args.speed,
-                       drop_every=args.drop_every, log=log)
+                       drop_every=args.drop_every, log=log, loop_delay_steps=delay)
 
     def stop(*_):
         bridge.running = False
@@ -102,6 +161,13 @@ def main(argv=None) -> int:
           f"{'lockstep' if not args.no_lockstep else 'wall clock'}, speed "
           f"{'max' if args.speed is None else args.speed}; {native.TWIN.describe(bridge.plant.compiled)}; "
           "waiting for the autopilot", file=log, flush=True)
+    factors = [f"model error {model_error}" if model_error else "",
+               f"loop delay {delay} steps" if delay else "",
+               f"disturbances x{disturbance_scale:g}" if disturbance_scale != 1.0 else "",
+               f"noise variances x{noise_scale:g}" if noise_scale != 1.0 else ""]
+    if any(factors):
+        print(f"simulator: robustness factors: {', '.join(f for f in factors if f)}", file=log,
+              flush=True)
     stats = bridge.run(args.duration)
     print(f"simulator: stopped at t={bridge.plant.t:.3f}s after {stats.steps} steps, "
           f"{stats.resends} resends, {stats.bad_datagrams} malformed datagrams", file=log, flush=True)

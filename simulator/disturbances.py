@@ -15,17 +15,35 @@ AXES = ("roll", "pitch", "yaw", "z")
 
 
 class DisturbanceProfile:
-    """Callable ``t -> (d_phi, d_theta, d_psi, d_z)``."""
+    """Callable ``t -> (d_phi, d_theta, d_psi, d_z)``.
 
-    def __init__(self, profiles: dict[str, Profile]):
+    Parameters
+    ----------
+    profiles : dict of str to Profile
+        By axis (``roll``, ``pitch``, ``yaw``, ``z``); axes left out are zero.
+    scale : float
+        Every component multiplied by this (a scenario's ``disturbance_scale``, a campaign
+        factor). At 1 the profiles are evaluated exactly as written (no multiplication).
+    """
+
+    def __init__(self, profiles: dict[str, Profile], scale: float = 1.0):
         self.profiles = [profiles.get(axis, Profile([])) for axis in AXES]
+        self.scale = float(scale)
 
     @classmethod
-    def from_config(cls, section: dict, path: str | Path = "<config>") -> "DisturbanceProfile":
-        """Build from a scenario's ``disturbance`` mapping."""
+    def from_config(cls, section: dict, path: str | Path = "<config>",
+                    scale: float = 1.0) -> "DisturbanceProfile":
+        """Build from a scenario's ``disturbance`` mapping, scaled by ``scale``."""
         return cls({axis: Profile.from_config(items, path, f"disturbance.{axis}")
-                    for axis, items in section.items()})
+                    for axis, items in section.items()}, scale)
 
     def __call__(self, t: float) -> tuple[float, float, float, float]:
+        if self.scale != 1.0:
+            return self._scaled(t)
         a, b, c, d = self.profiles
         return a(t), b(t), c(t), d(t)
+
+    def _scaled(self, t: float) -> tuple[float, float, float, float]:
+        k = self.scale
+        a, b, c, d = self.profiles
+        return a(t) * k, b(t) * k, c(t) * k, d(t) * k
