@@ -116,6 +116,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", default="max", help="simulation speed (default max)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--json", action="store_true", help="print the list of metrics as the last line")
+
+    p = sub.add_parser("campaign", help="fly a robustness campaign (SPEC.yaml) on Dask and report",
+                       description="Fly every task of a campaign SPEC (docs/campaigns.md) through "
+                                   "spawned SITLs on a Dask cluster; write DIR/results.parquet, "
+                                   "results.csv, report.md and figures. Rerunning skips the "
+                                   "flights already in DIR.")
+    p.add_argument("spec", help="the campaign's SPEC YAML (e.g. configs/campaigns/smoke.yaml)")
+    p.add_argument("--out", required=True, help="output directory (an existing one is resumed)")
+    p.add_argument("--scheduler", default="local",
+                   help="'local' (a LocalCluster on this machine, the default) or the address of "
+                        "a running 'dask scheduler', e.g. tcp://10.0.0.5:8786")
+    p.add_argument("--workers", type=int, help="LocalCluster worker processes (default: one per "
+                                               "core)")
+    p.add_argument("--dry-run", action="store_true",
+                   help="print the task count and a wall-time estimate; fly nothing")
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
     return parser
 
 
@@ -285,6 +301,20 @@ def _cmd_compare(args) -> int:
     return 0
 
 
+def _cmd_campaign(args) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise CliError("--workers must be at least 1")
+    from .campaign import run_campaign
+    frame = run_campaign(args.spec, args.out, scheduler=args.scheduler, workers=args.workers,
+                         dry_run=args.dry_run, quiet=args.quiet)
+    if frame is not None:
+        failed = int(frame["failed"].fillna(False).astype(bool).sum())
+        print(f"{len(frame)} flights ({failed} failed); results: "
+              f"{os.path.join(args.out, 'results.parquet')}, report: "
+              f"{os.path.join(args.out, 'report.md')}")
+    return 0
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from shared.config import ConfigError
@@ -293,7 +323,7 @@ def main(argv=None) -> int:
     handlers = {"params": _cmd_params, "arm": _cmd_simple, "disarm": _cmd_simple,
                 "land": _cmd_simple, "mode": _cmd_simple, "takeoff": _cmd_simple,
                 "mission": _cmd_mission, "fly": _cmd_fly, "log": _cmd_log,
-                "compare": _cmd_compare}
+                "compare": _cmd_compare, "campaign": _cmd_campaign}
     try:
         return handlers[args.command](args)
     except (LinkError, ConfigError, CliError, OSError, ValueError, RuntimeError) as exc:

@@ -1,5 +1,5 @@
 # A short way-point flight for smoke tests and first campaigns (not one of the paper's): take off
-# to 2 m, one way-point 1 m East held 2 s under a roll disturbance step, land. About 12 s of
+# to 2 m, one way-point 1 m East held 2 s under a roll disturbance step, land (a 1 m acceptance radius, so that backstepping alone, whose steady roll error under the step moves it tens of centimetres off, still completes the mission). About 12 s of
 # simulation time, a few seconds of wall time at --speed max. Noise of Table 1.
 name: short
 description: "Short smoke-test flight: one way-point under a roll disturbance step"
@@ -12,5 +12,5 @@ noise: {enabled: true, var_pos_m2: 0.001, var_vel_m2_s2: 0.001, hold_s: 0.1}   #
 reference:
   takeoff_alt_m: 2.0
   waypoints:
-    - {enu_m: [1.0, 0.0, 2.0], hold_s: 2.0, acceptance_m: 0.3}
+    - {enu_m: [1.0, 0.0, 2.0], hold_s: 2.0, acceptance_m: 1.0}
   land: true

@@ -1,0 +1,251 @@
+"""Running a campaign's tasks on Dask (``dask.distributed``), resumably, and collecting the table.
+
+No scheduler of our own: ``local`` starts a :class:`distributed.LocalCluster` (one single-threaded
+worker process per core, since one lockstep SITL keeps about one core busy), an address connects
+to a running ``dask scheduler`` whose workers may be on other machines. Tasks go out with
+``client.submit`` and come back through ``as_completed``; a worker that dies takes only its
+running task with it, which the scheduler gives to another worker (``allowed-failures``), and a
+task whose function raises is retried (``retries``) -- the task function itself turns a failed
+flight into a row, so that is for failures around it.
+
+Every row is written to ``DIR/rows/<task_id>.json`` as it arrives, and the table
+(``results.parquet``, ``results.csv``) is rebuilt from those files, so an interrupted campaign
+keeps what it flew and a rerun flies only the tasks without a row.
+"""
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+from .spec import CampaignSpec, Task, expand, load_spec
+
+__all__ = ["run_campaign", "load_rows", "write_table", "estimate_wall_s", "Progress",
+           "SECONDS_PER_SIM_SECOND", "STARTUP_S", "TASK_RETRIES"]
+
+SECONDS_PER_SIM_SECOND = 0.2
+"""Wall seconds per simulated second of one flight at ``--speed max`` with one flight per core
+(measured on this 2-core machine: the 140 s way-point flight in 27 to 29 s): for ``--dry-run``."""
+STARTUP_S = 3.0
+"""Wall seconds a flight spends starting its SITL, preparing and analysing its log."""
+TASK_RETRIES = 2
+"""Dask retries of a task whose function raised (a killed worker is rescheduled regardless)."""
+
+
+def estimate_wall_s(tasks: list[Task], workers: int) -> float:
+    """A rough wall time of ``tasks`` on ``workers`` single-flight workers, s."""
+    per = [float(t.scenario_yaml.get("duration_s", 60.0)) * 1.2 * SECONDS_PER_SIM_SECOND
+           + STARTUP_S for t in tasks]
+    return sum(per) / max(1, min(workers, len(tasks))) if tasks else 0.0
+
+
+class Progress:
+    """Done, failed, remaining and time left: a redrawn bar on a terminal, lines otherwise.
+
+    Parameters
+    ----------
+    total : int
+        Tasks to run in this invocation.
+    stream : file
+    quiet : bool
+    """
+
+    def __init__(self, total: int, stream=sys.stderr, quiet: bool = False):
+        self.total, self.stream, self.quiet = total, stream, quiet
+        self.tty = hasattr(stream, "isatty") and stream.isatty()
+        self.done = self.failed = self.diverged = 0
+        self.t0 = time.monotonic()
+
+    def line(self) -> str:
+        """The status text."""
+        elapsed = time.monotonic() - self.t0
+        left = self.total - self.done
+        eta = "-" if not self.done else f"{elapsed / self.done * left:.0f} s"
+        bar = "#" * int(30 * self.done / max(1, self.total))
+        return (f"campaign [{bar:<30}] {self.done}/{self.total} done, {self.failed} failed, "
+                f"{self.diverged} diverged, {left} remaining, {elapsed:.0f} s elapsed, "
+                f"about {eta} left")
+
+    def update(self, row: dict) -> None:
+        """Count one finished row and show the status."""
+        self.done += 1
+        self.failed += bool(row.get("failed"))
+        self.diverged += bool(row.get("diverged"))
+        if self.quiet:
+            return
+        if self.tty:
+            self.stream.write("\r" + self.line()[:150].ljust(150))
+            if self.done == self.total:
+                self.stream.write("\n")
+        else:
+            what = "FAILED: " + str(row.get("reason")) if row.get("failed") else \
+                ("diverged" if row.get("diverged") else
+                 "completed" if row.get("completed") else f"not completed: {row.get('reason')}")
+            self.stream.write(f"[{self.done}/{self.total}] {row['scenario']} / {row['observer']} "
+                              f"/ seed {row['seed']}: {what}  ({self.line()})\n")
+        self.stream.flush()
+
+
+def load_rows(out_dir: str | Path) -> dict[str, dict]:
+    """The rows already in a campaign folder, by task id."""
+    rows = {}
+    folder = Path(out_dir) / "rows"
+    if folder.is_dir():
+        for f in sorted(folder.glob("*.json")):
+            try:
+                row = json.loads(f.read_text())
+            except (OSError, ValueError):
+                continue        # a row cut short by a kill: flown again
+            rows[row["task_id"]] = row
+    return rows
+
+
+def _save_row(out_dir: Path, row: dict) -> None:
+    folder = out_dir / "rows"
+    folder.mkdir(parents=True, exist_ok=True)
+    tmp = folder / f".{row['task_id']}.tmp"
+    tmp.write_text(json.dumps(row, sort_keys=True))
+    os.replace(tmp, folder / f"{row['task_id']}.json")    # atomic: a row is whole or absent
+
+
+def write_table(rows: list[dict], out_dir: str | Path, factor_names=()):
+    """``results.parquet`` and ``results.csv`` of ``rows``; returns the :class:`pandas.DataFrame`.
+
+    Columns: ``task_id, scenario, observer, seed``, the factors (SPEC order), ``completed,
+    diverged, failed, reason``, then the metrics and the rest, sorted.
+    """
+    import pandas as pd
+    frame = pd.DataFrame(rows)
+    first = ["task_id", "scenario", "observer", "seed", *factor_names, "completed", "diverged",
+             "failed", "reason"]
+    first = [c for c in first if c in frame.columns]
+    frame = frame[first + sorted(c for c in frame.columns if c not in first)]
+    out = Path(out_dir)
+    frame.to_parquet(out / "results.parquet", index=False)
+    frame.to_csv(out / "results.csv", index=False, float_format="%.17g")
+    return frame
+
+
+def _client(scheduler: str, workers: int | None):
+    """A :class:`distributed.Client` and the cluster it started (None for an address)."""
+    from distributed import Client, LocalCluster
+    if scheduler == "local":
+        n = workers or os.cpu_count() or 1
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=":0", silence_logs=40)
+        return Client(cluster), cluster
+    if not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+        raise ValueError(f"--scheduler must be 'local' or an address like tcp://HOST:8786, "
+                         f"got {scheduler!r}")
+    return Client(scheduler, timeout=10), None
+
+
+def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler: str = "local",
+                 workers: int | None = None, dry_run: bool = False, stream=sys.stderr,
+                 quiet: bool = False, on_row=None, report: bool = True):
+    """Fly a campaign's missing tasks, write the table and the report; return the table.
+
+    Parameters
+    ----------
+    spec : CampaignSpec or path
+    out_dir : path
+        The campaign's folder (created; an existing one is resumed).
+    scheduler : str
+        ``local`` (a LocalCluster of ``workers`` processes, default one per core) or the address
+        of a running ``dask scheduler``.
+    workers : int, optional
+        LocalCluster size; for an address, only the dry run's estimate uses it.
+    dry_run : bool
+        Print the task count and a wall-time estimate; fly nothing, return None.
+    on_row : callable, optional
+        Called with each new row as it arrives, on this process (the tests kill a worker there).
+    report : bool
+        Write ``report.md`` and its figures at the end.
+
+    Returns
+    -------
+    pandas.DataFrame or None
+    """
+    if not isinstance(spec, CampaignSpec):
+        spec = load_spec(spec)
+    tasks = expand(spec)
+    out = Path(out_dir)
+    done = load_rows(out) if out.exists() else {}
+    todo = [t for t in tasks if t.task_id not in done]
+    if dry_run:
+        n = workers or (os.cpu_count() or 1)
+        est = estimate_wall_s(todo, n)
+        print(f"campaign {spec.name}: {len(tasks)} tasks ({len(spec.scenarios)} scenarios x "
+              f"{len(tasks) // max(1, len(spec.scenarios) * len(spec.observers) * len(spec.seeds))}"
+              f" factor points x {len(spec.observers)} observers x {len(spec.seeds)} seeds), "
+              f"{len(tasks) - len(todo)} already in {out}, {len(todo)} to fly; about "
+              f"{_duration(est)} on {n} workers", file=stream)
+        return None
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "spec.json").write_text(json.dumps(_spec_record(spec), indent=1))
+    if todo:
+        _fly(todo, out, scheduler, workers, stream, quiet, on_row)
+    elif not quiet:
+        print(f"campaign {spec.name}: all {len(tasks)} tasks already in {out}; nothing to fly",
+              file=stream)
+    rows = load_rows(out)
+    ordered = [rows[t.task_id] for t in tasks if t.task_id in rows]
+    frame = write_table(ordered, out, [f.name for f in spec.factors])
+    if report:
+        from .report import write_report
+        write_report(frame, spec, out)
+    return frame
+
+
+def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row) -> None:
+    from distributed import as_completed
+    t_start = time.monotonic()
+    client, cluster = _client(scheduler, workers)
+    try:
+        if not quiet:
+            n = len(client.scheduler_info()["workers"])
+            print(f"campaign: {len(todo)} flights on {n} Dask workers at {client.scheduler.address}"
+                  f" (started in {time.monotonic() - t_start:.1f} s)", file=stream)
+            if "dashboard" in client.scheduler_info().get("services", {}):
+                print(f"campaign: Dask dashboard at {client.dashboard_link}", file=stream)
+        from .task import run_task
+        futures = [client.submit(run_task, task, str(out.resolve()), key=f"flight-{task.task_id}",
+                                 pure=False, retries=TASK_RETRIES) for task in todo]
+        progress = Progress(len(todo), stream, quiet)
+        for future in as_completed(futures):
+            try:
+                row = future.result()
+            except Exception as exc:      # the task itself failed every retry: say so, go on
+                task = todo[futures.index(future)]
+                row = {"task_id": task.task_id, "scenario": task.scenario,
+                       "observer": task.observer, "seed": task.seed, **task.factors,
+                       "completed": False, "diverged": False, "failed": True,
+                       "reason": f"task failed on the cluster: {type(exc).__name__}: {exc}"}
+            _save_row(out, row)
+            progress.update(row)
+            if on_row is not None:
+                on_row(row, client)
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _duration(seconds: float) -> str:
+    if seconds < 120:
+        return f"{seconds:.0f} s"
+    if seconds < 7200:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
+
+
+def _spec_record(spec: CampaignSpec) -> dict:
+    return {"name": spec.name, "path": spec.path, "scenarios": list(spec.scenarios),
+            "observers": list(spec.observers), "seeds": list(spec.seeds),
+            "factors": {f.name: list(f.values) if f.values is not None else [f.low, f.high]
+                        for f in spec.factors},
+            "design": spec.design, "samples": spec.samples, "sampling_seed": spec.sampling_seed,
+            "metrics": list(spec.metrics)}
+

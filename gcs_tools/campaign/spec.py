@@ -1,0 +1,381 @@
+"""A campaign's SPEC file: what to fly (``docs/campaigns.md``), loaded, checked and expanded into
+tasks.
+
+A task is one flight: a scenario, an observer, a seed, and one value of every factor. Factors are
+crossed as a full grid, or sampled by a seeded Latin hypercube
+(:class:`scipy.stats.qmc.LatinHypercube`). Each task is keyed on a hash of everything that decides
+its flight (the scenario file's contents with the factors applied, the observer, the seed, the
+autopilot parameters, the simulation speed) and the project's version, so a rerun of a campaign
+knows which flights it already has.
+"""
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass, field
+from importlib import metadata
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from shared.config import (MODEL_ERROR_KEYS, ConfigError, load_scenario, load_yaml, require)
+from shared.observers import OBSERVERS
+
+__all__ = ["CampaignSpec", "Factor", "Task", "load_spec", "expand", "project_version",
+           "FACTOR_KINDS", "KEEP_LOGS", "DEFAULT_METRICS"]
+
+KEEP_LOGS = ("all", "failed", "none")
+DESIGNS = ("grid", "lhs")
+DEFAULT_METRICS = ("rms_position_error_m.norm", "rms_attitude_error_deg.roll",
+                   "rms_attitude_error_deg.pitch")
+"""Headline metrics of a report when the SPEC names none (columns of the results table)."""
+
+FACTOR_KINDS = {
+    **{f"model_error.{k}": "positive" for k in MODEL_ERROR_KEYS},
+    "loop_delay_steps": "count",
+    "disturbance_scale": "non-negative",
+    "noise_scale": "non-negative",
+    "noise.var_pos_m2": "non-negative",
+    "noise.var_vel_m2_s2": "non-negative",
+}
+"""The simulator's factors by name, with the values each takes. Besides these, ``param.NAME``
+sets the autopilot parameter NAME (any number) over MAVLink before arming."""
+
+
+def project_version() -> str:
+    """The installed project's version (part of every task's key)."""
+    try:
+        return metadata.version("dobc-sitl")
+    except metadata.PackageNotFoundError:     # pragma: no cover - running from a bare checkout
+        return "unknown"
+
+
+@dataclass(frozen=True)
+class Factor:
+    """One factor of a campaign.
+
+    Attributes
+    ----------
+    name : str
+        As in the SPEC (``model_error.m``, ``loop_delay_steps``, ``param.DOB_TD_R``...): the
+        results table's column.
+    values : tuple or None
+        Explicit values (a list in the SPEC, or a range with ``num``/``step``, expanded).
+    low, high : float or None
+        A range given as bounds only (``{from: a, to: b}``): sampled designs draw in it.
+    integer : bool
+        Values are whole numbers (``loop_delay_steps``).
+    """
+
+    name: str
+    values: tuple | None
+    low: float | None = None
+    high: float | None = None
+    integer: bool = False
+
+    def value_at(self, u: float):
+        """The factor's value at the unit-interval coordinate ``u`` of a sampled design."""
+        if self.values is not None:
+            return self.values[min(int(u * len(self.values)), len(self.values) - 1)]
+        x = self.low + u * (self.high - self.low)
+        return int(round(x)) if self.integer else float(x)
+
+
+@dataclass(frozen=True)
+class CampaignSpec:
+    """A loaded, checked SPEC (see ``docs/campaigns.md`` for the file)."""
+
+    name: str
+    path: str
+    scenarios: tuple[str, ...]
+    observers: tuple[str, ...]
+    seeds: tuple[int, ...]
+    factors: tuple[Factor, ...]
+    design: str = "grid"
+    samples: int = 0
+    sampling_seed: int = 0
+    keep_logs: str = "failed"
+    speed: str = "max"
+    metrics: tuple[str, ...] = DEFAULT_METRICS
+    params: dict = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class Task:
+    """One flight of a campaign: what a Dask worker receives (plain data, picklable).
+
+    Attributes
+    ----------
+    task_id : str
+        Hash of the inputs and the project version (the resume key).
+    scenario : str
+        The scenario's name (the table's ``scenario``).
+    scenario_yaml : dict
+        The scenario file's contents with the simulator factors applied: the worker writes it
+        to a file of its own and flies that.
+    observer : str
+    seed : int
+    factors : dict
+        Factor name -> value, as in the SPEC (the table's factor columns).
+    params : dict
+        Autopilot parameters set before arming (the SPEC's ``params`` and ``param.*`` factors).
+    speed : str
+    keep_logs : str
+    """
+
+    task_id: str
+    scenario: str
+    scenario_yaml: dict
+    observer: str
+    seed: int
+    factors: dict
+    params: dict
+    speed: str
+    keep_logs: str
+
+
+def _err(path, key, message):
+    return ConfigError(path, key, message)
+
+
+def _names(value, known, path, key, what) -> tuple[str, ...]:
+    if value == "all" and known is not None:
+        return tuple(known)
+    items = [value] if isinstance(value, str) else value
+    if not isinstance(items, list) or not items or not all(isinstance(v, str) for v in items):
+        raise _err(path, key, f"must be a list of {what} names" + (" or 'all'" if known else ""))
+    if known is not None:
+        unknown = [v for v in items if v not in known]
+        if unknown:
+            raise _err(path, key, f"unknown {what} {unknown[0]!r}; choose from "
+                       f"{', '.join(known)} or 'all'")
+    if len(set(items)) != len(items):
+        raise _err(path, key, "lists a name twice")
+    return tuple(items)
+
+
+def _check_value(name: str, value, path, key):
+    kind = "number" if name.startswith("param.") else FACTOR_KINDS[name]
+    if kind == "count":
+        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+            raise _err(path, key, f"must be a whole number of steps, 0 or more, got {value!r}")
+        return value
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise _err(path, key, f"must be a finite number, got {value!r}")
+    if kind == "positive" and value <= 0:
+        raise _err(path, key, f"must be a positive scale factor (1 = no error), got {value!r}")
+    if kind == "non-negative" and value < 0:
+        raise _err(path, key, f"must be 0 or more, got {value!r}")
+    return value
+
+
+def _factor(name: str, raw, path, design: str) -> Factor:
+    key = f"factors.{name}"
+    if not (name in FACTOR_KINDS or (name.startswith("param.") and len(name) > 6)):
+        raise _err(path, key, "unknown factor (known: " + ", ".join(FACTOR_KINDS) +
+                   ", or param.NAME for an autopilot parameter)")
+    integer = FACTOR_KINDS.get(name) == "count"
+    if isinstance(raw, list):
+        if not raw:
+            raise _err(path, key, "needs at least one value")
+        values = tuple(_check_value(name, v, path, f"{key}[{i}]") for i, v in enumerate(raw))
+        if len(set(values)) != len(values):
+            raise _err(path, key, "lists a value twice")
+        return Factor(name, values, integer=integer)
+    if not isinstance(raw, dict):
+        raise _err(path, key, "must be a list of values or a range {from: A, to: B, num: N} "
+                   "(or step: S; a Latin hypercube may leave both out)")
+    unknown = sorted(set(raw) - {"from", "to", "num", "step"})
+    if unknown:
+        raise _err(path, f"{key}.{unknown[0]}", "unknown key (known: from, num, step, to)")
+    low = _check_value(name, require(raw, "from", path, int if integer else float, key), path,
+                       f"{key}.from")
+    high = _check_value(name, require(raw, "to", path, int if integer else float, key), path,
+                        f"{key}.to")
+    if high <= low:
+        raise _err(path, f"{key}.to", f"must be above from ({low})")
+    if "num" in raw and "step" in raw:
+        raise _err(path, key, "give num or step, not both")
+    if "num" in raw:
+        num = require(raw, "num", path, int, key)
+        if num < 2:
+            raise _err(path, f"{key}.num", "must be 2 or more")
+        values = np.linspace(low, high, num)
+        values = tuple(int(round(v)) for v in values) if integer else tuple(float(v) for v in values)
+        if len(set(values)) != len(values):
+            raise _err(path, f"{key}.num", "gives repeated whole numbers; use fewer values")
+        return Factor(name, values, integer=integer)
+    if "step" in raw:
+        step = require(raw, "step", path, int if integer else float, key)
+        if step <= 0:
+            raise _err(path, f"{key}.step", "must be positive")
+        n = int(math.floor((high - low) / step + 1e-9))
+        values = tuple(low + i * step for i in range(n + 1))
+        if not integer:
+            values = tuple(float(v) for v in values)
+        return Factor(name, values, integer=integer)
+    if design == "grid":
+        raise _err(path, key, "a range in a grid needs num or step (a Latin hypercube samples "
+                   "bounds alone)")
+    return Factor(name, None, float(low), float(high), integer)
+
+
+def load_spec(path: str | Path) -> CampaignSpec:
+    """Load and check a SPEC file; every error names the file and the key.
+
+    Scenarios are resolved here (names from ``configs/scenarios``, or paths relative to the
+    SPEC's folder, then to the working directory), so a bad one fails before anything flies.
+    """
+    path = Path(path)
+    data = load_yaml(path)
+    known = {"name", "description", "scenarios", "observers", "seeds", "factors", "design",
+             "samples", "sampling_seed", "keep_logs", "speed", "metrics", "params"}
+    unknown = sorted(set(data) - known)
+    if unknown:
+        raise _err(path, unknown[0], f"unknown key (known: {', '.join(sorted(known))})")
+    name = require(data, "name", path, str, default=path.stem)
+    if "scenarios" not in data:
+        raise _err(path, "scenarios", "missing key")
+    scenarios = []
+    for i, item in enumerate(_names(data["scenarios"], None, path, "scenarios", "scenario")):
+        scenarios.append(_resolve_scenario(item, path, f"scenarios[{i}]"))
+    if "observers" not in data:
+        raise _err(path, "observers", "missing key")
+    observers = _names(data["observers"], OBSERVERS, path, "observers", "observer")
+    seeds_raw = data.get("seeds")
+    if seeds_raw is None:
+        raise _err(path, "seeds", "missing key (a number of seeds, 0..N-1, or a list of seeds)")
+    if isinstance(seeds_raw, list):
+        if not seeds_raw or not all(isinstance(s, int) and not isinstance(s, bool) and s >= 0
+                                    for s in seeds_raw) or len(set(seeds_raw)) != len(seeds_raw):
+            raise _err(path, "seeds", "a list of seeds must hold distinct whole numbers >= 0")
+        seeds = tuple(seeds_raw)
+    else:
+        n = require(data, "seeds", path, int)
+        if n < 1:
+            raise _err(path, "seeds", f"must be 1 or more, got {n}")
+        seeds = tuple(range(n))
+    design = require(data, "design", path, str, default="grid")
+    if design not in DESIGNS:
+        raise _err(path, "design", f"must be one of {', '.join(DESIGNS)}, got {design!r}")
+    factors_raw = require(data, "factors", path, dict, default={})
+    factors = tuple(_factor(str(k), v, path, design) for k, v in factors_raw.items())
+    samples = require(data, "samples", path, int, default=0)
+    if design == "lhs":
+        if samples < 1:
+            raise _err(path, "samples", "a Latin hypercube needs samples: N (1 or more)")
+        if not factors:
+            raise _err(path, "factors", "a Latin hypercube needs at least one factor")
+    elif "samples" in data:
+        raise _err(path, "samples", "only for design: lhs")
+    keep = require(data, "keep_logs", path, str, default="failed")
+    if keep not in KEEP_LOGS:
+        raise _err(path, "keep_logs", f"must be one of {', '.join(KEEP_LOGS)}, got {keep!r}")
+    speed = data.get("speed", "max")
+    if speed != "max" and (isinstance(speed, bool) or not isinstance(speed, (int, float))
+                           or not speed > 0):
+        raise _err(path, "speed", f"must be 'max' or a positive number, got {speed!r}")
+    metrics = data.get("metrics", list(DEFAULT_METRICS))
+    if not isinstance(metrics, list) or not metrics or not all(isinstance(m, str) for m in metrics):
+        raise _err(path, "metrics", "must be a list of metric column names, e.g. "
+                   "rms_position_error_m.norm")
+    params = require(data, "params", path, dict, default={})
+    for pname, value in params.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise _err(path, f"params.{pname}", f"must be a number, got {value!r}")
+    return CampaignSpec(name=name, path=str(path), scenarios=tuple(scenarios),
+                        observers=observers, seeds=seeds, factors=factors, design=design,
+                        samples=samples,
+                        sampling_seed=require(data, "sampling_seed", path, int, default=0),
+                        keep_logs=keep, speed=str(speed), metrics=tuple(metrics),
+                        params=dict(params))
+
+
+def _resolve_scenario(item: str, spec_path: Path, key: str) -> str:
+    """A scenario name, or a path made absolute (relative to the SPEC, else to the cwd)."""
+    if not item.endswith((".yaml", ".yml")):
+        try:
+            load_scenario(item)
+        except ConfigError as exc:
+            raise _err(spec_path, key, str(exc)) from None
+        return item
+    for base in (spec_path.parent, Path.cwd()):
+        candidate = (base / item).resolve()
+        if candidate.exists():
+            try:
+                load_scenario(candidate)
+            except ConfigError as exc:
+                raise _err(spec_path, key, str(exc)) from None
+            return str(candidate)
+    raise _err(spec_path, key, f"no scenario file {item!r} (relative to the SPEC's folder or "
+               "the working directory)")
+
+
+def _scenario_file(scenario: str) -> tuple[str, dict]:
+    """``(name, contents)`` of a scenario given as a name or a path."""
+    loaded = load_scenario(scenario)
+    return loaded.name, load_yaml(loaded.path)
+
+
+def _apply(data: dict, factors: dict) -> tuple[dict, dict]:
+    """The scenario contents with the simulator factors set, and the autopilot parameters."""
+    data = copy.deepcopy(data)
+    params = {}
+    for name, value in factors.items():
+        if name.startswith("param."):
+            params[name[6:]] = value
+        elif name.startswith("model_error."):
+            data.setdefault("model_error", {})[name.split(".", 1)[1]] = value
+        elif name.startswith("noise."):
+            noise = data.setdefault("noise", {"enabled": True})
+            noise[name.split(".", 1)[1]] = value
+            noise["enabled"] = True
+        else:
+            data[name] = value
+    return data, params
+
+
+def _points(spec: CampaignSpec) -> list[dict]:
+    """The factor combinations: the full grid, or the Latin hypercube's samples."""
+    if not spec.factors:
+        return [{}]
+    if spec.design == "grid":
+        return [dict(zip((f.name for f in spec.factors), combo))
+                for combo in itertools.product(*(f.values for f in spec.factors))]
+    from scipy.stats import qmc
+    sampler = qmc.LatinHypercube(d=len(spec.factors), seed=spec.sampling_seed)
+    return [{f.name: f.value_at(float(u)) for f, u in zip(spec.factors, row)}
+            for row in sampler.random(spec.samples)]
+
+
+def _task_id(scenario_yaml: dict, observer: str, seed: int, params: dict, speed: str,
+             version: str) -> str:
+    text = json.dumps({"scenario": scenario_yaml, "observer": observer, "seed": seed,
+                       "params": params, "speed": speed, "version": version},
+                      sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def expand(spec: CampaignSpec) -> list[Task]:
+    """Every task of the campaign, in a stable order: scenario, factor point, observer, seed."""
+    version = project_version()
+    tasks = []
+    for scenario in spec.scenarios:
+        name, contents = _scenario_file(scenario)
+        for point in _points(spec):
+            scenario_yaml, factor_params = _apply(contents, point)
+            params = {**spec.params, **factor_params}
+            for observer in spec.observers:
+                for seed in spec.seeds:
+                    tasks.append(Task(_task_id(scenario_yaml, observer, seed, params, spec.speed,
+                                               version), name, scenario_yaml, observer, seed,
+                                      dict(point), params, spec.speed, spec.keep_logs))
+    # A sampled design can draw the same point twice (a whole-number factor): fly it once.
+    unique = {}
+    for t in tasks:
+        unique.setdefault(t.task_id, t)
+    return list(unique.values())
