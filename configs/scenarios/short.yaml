@@ -1,6 +1,8 @@
 # A short way-point flight for smoke tests and first campaigns (not one of the paper's): take off
-# to 2 m, one way-point 1 m East held 2 s under a roll disturbance step, land (a 1 m acceptance radius, so that backstepping alone, whose steady roll error under the step moves it tens of centimetres off, still completes the mission). About 12 s of
-# simulation time, a few seconds of wall time at --speed max. Noise of Table 1.
+# to 2 m, one way-point 1 m East held 2 s under a roll disturbance step, land. The 1 m acceptance
+# radius lets backstepping alone (whose steady roll error under the step holds it tens of
+# centimetres off the way-point) complete the mission too. About 12 s of simulation time, a few
+# seconds of wall time at --speed max on an idle machine. Noise of Table 1.
 name: short
 description: "Short smoke-test flight: one way-point under a roll disturbance step"
 kind: waypoint

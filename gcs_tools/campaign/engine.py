@@ -48,11 +48,13 @@ class Progress:
     ----------
     total : int
         Tasks to run in this invocation.
-    stream : file
+    stream : file, optional
+        Default: standard error.
     quiet : bool
     """
 
-    def __init__(self, total: int, stream=sys.stderr, quiet: bool = False):
+    def __init__(self, total: int, stream=None, quiet: bool = False):
+        stream = sys.stderr if stream is None else stream
         self.total, self.stream, self.quiet = total, stream, quiet
         self.tty = hasattr(stream, "isatty") and stream.isatty()
         self.done = self.failed = self.diverged = 0
@@ -143,7 +145,7 @@ def _client(scheduler: str, workers: int | None):
 
 
 def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler: str = "local",
-                 workers: int | None = None, dry_run: bool = False, stream=sys.stderr,
+                 workers: int | None = None, dry_run: bool = False, stream=None,
                  quiet: bool = False, on_row=None, report: bool = True):
     """Fly a campaign's missing tasks, write the table and the report; return the table.
 
@@ -168,6 +170,7 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     -------
     pandas.DataFrame or None
     """
+    stream = sys.stderr if stream is None else stream
     if not isinstance(spec, CampaignSpec):
         spec = load_spec(spec)
     tasks = expand(spec)

@@ -1,0 +1,295 @@
+"""``gcs campaign`` (issue 13): SPEC validation, task expansion, and real campaigns on Dask.
+
+The campaigns fly real SITLs (a simulator and an autopilot process per flight, spawned by the Dask
+worker on kernel-chosen ports) on a 3 s test scenario: a LocalCluster, then a ``dask scheduler``
+and two ``dask worker`` processes started here on loopback, one of them killed mid-campaign.
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from gcs_tools import cli
+from gcs_tools.campaign import expand, load_spec, run_campaign
+from gcs_tools.campaign.spec import project_version
+from shared.config import ConfigError
+
+TINY = str(Path(__file__).parent / "scenarios" / "tiny.yaml")
+METRICS = ["rms_attitude_error_deg.roll", "rms_position_error_m.z"]
+# Inputs that decide a flight and everything a flight measures, less what depends on the wall
+# clock and the machine.
+NOT_COMPARED = {"wall_time_s", "flight_wall_time_s", "task_wall_time_s", "host", "log"}
+
+
+def _spec(tmp_path, text: str, name: str = "c.yaml") -> Path:
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+SMALL = f"""
+name: small
+scenarios: [{TINY}]
+observers: [none, tddobc]
+seeds: 2
+factors:
+  disturbance_scale: [1.0, 2.0]
+keep_logs: none
+metrics: {json.dumps(METRICS)}
+"""
+
+
+# -- SPEC ----------------------------------------------------------------------------------------
+
+@pytest.mark.parametrize("text, key, message", [
+    ("observers: [none]\nseeds: 1\n", "scenarios", "missing key"),
+    ("scenarios: [nowhere]\nobservers: [none]\nseeds: 1\n", "scenarios[0]", "no scenario named"),
+    ("scenarios: [short]\nobservers: [kalman]\nseeds: 1\n", "observers", "unknown observer"),
+    ("scenarios: [short]\nobservers: all\nseeds: 0\n", "seeds", "must be 1 or more"),
+    ("scenarios: [short]\nobservers: all\nseeds: 1\nfactors: {mass: [1]}\n", "factors.mass",
+     "unknown factor"),
+    ("scenarios: [short]\nobservers: all\nseeds: 1\nfactors: {model_error.m: [0, 1]}\n",
+     "factors.model_error.m[0]", "must be a positive scale factor"),
+    ("scenarios: [short]\nobservers: all\nseeds: 1\nfactors: {loop_delay_steps: [0.5]}\n",
+     "factors.loop_delay_steps[0]", "whole number"),
+    ("scenarios: [short]\nobservers: all\nseeds: 1\nfactors: {noise_scale: {from: 0, to: 2}}\n",
+     "factors.noise_scale", "needs num or step"),
+    ("scenarios: [short]\nobservers: all\nseeds: 1\ndesign: lhs\nfactors: {noise_scale: [1]}\n",
+     "samples", "needs samples"),
+    ("scenarios: [short]\nobservers: all\nseeds: 1\nkeep_logs: some\n", "keep_logs",
+     "must be one of all, failed, none"),
+    ("scenarios: [short]\nobservers: all\nseeds: 1\nsped: max\n", "sped", "unknown key"),
+])
+def test_bad_spec_names_file_and_key(tmp_path, text, key, message):
+    path = _spec(tmp_path, text)
+    with pytest.raises(ConfigError) as err:
+        load_spec(path)
+    assert err.value.path == str(path) and err.value.key == key and message in str(err.value)
+
+
+def test_grid_expands_to_every_combination_with_stable_ids(tmp_path):
+    spec = load_spec(_spec(tmp_path, """
+scenarios: [short]
+observers: [none, cdobc, udebc]
+seeds: [3, 7]
+factors:
+  model_error.m: {from: 0.5, to: 2.0, num: 4}
+  loop_delay_steps: {from: 0, to: 4, step: 2}
+  param.DOB_OBSERVER: [1]
+"""))
+    tasks = expand(spec)
+    assert len(tasks) == 3 * 2 * 4 * 3
+    assert spec.factors[0].values == (0.5, 1.0, 1.5, 2.0)
+    assert spec.factors[1].values == (0, 2, 4)
+    assert len({t.task_id for t in tasks}) == len(tasks)
+    assert [t.task_id for t in expand(spec)] == [t.task_id for t in tasks]
+    t = next(t for t in tasks if t.factors == {"model_error.m": 1.5, "loop_delay_steps": 2,
+                                               "param.DOB_OBSERVER": 1} and t.seed == 7)
+    assert t.scenario_yaml["model_error"] == {"m": 1.5}
+    assert t.scenario_yaml["loop_delay_steps"] == 2
+    assert t.params == {"DOB_OBSERVER": 1}
+    assert t.scenario == "short" and t.speed == "max"
+
+
+def test_latin_hypercube_is_seeded_and_stratified(tmp_path):
+    text = """
+scenarios: [short]
+observers: [none]
+seeds: 1
+design: lhs
+samples: 10
+sampling_seed: {seed}
+factors:
+  model_error.ix: {{from: 0.5, to: 2.0}}
+  noise_scale: {{from: 0, to: 4}}
+"""
+    a = expand(load_spec(_spec(tmp_path, text.format(seed=1), "a.yaml")))
+    b = expand(load_spec(_spec(tmp_path, text.format(seed=1), "b.yaml")))
+    c = expand(load_spec(_spec(tmp_path, text.format(seed=2), "c.yaml")))
+    assert [t.factors for t in a] == [t.factors for t in b] != [t.factors for t in c]
+    assert len(a) == 10
+    # One sample in each tenth of every factor's range: a Latin hypercube.
+    ix = sorted(t.factors["model_error.ix"] for t in a)
+    assert [int((v - 0.5) / 0.15) for v in ix] == list(range(10))
+    assert sorted(int(t.factors["noise_scale"] / 0.4) for t in a) == list(range(10))
+
+
+def test_dry_run_counts_and_flies_nothing(tmp_path, capsys):
+    spec = _spec(tmp_path, SMALL)
+    assert cli.main(["campaign", str(spec), "--out", str(tmp_path / "out"), "--dry-run",
+                     "--workers", "2"]) == 0
+    err = capsys.readouterr().err
+    assert "8 tasks" in err and "8 to fly" in err and "on 2 workers" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_bad_scheduler_address_is_refused(tmp_path, capsys):
+    spec = _spec(tmp_path, SMALL)
+    assert cli.main(["campaign", str(spec), "--out", str(tmp_path / "o"), "--scheduler",
+                     "localhost:8786"]) == 1
+    assert "must be 'local' or an address like tcp://" in capsys.readouterr().err
+
+
+# -- real campaigns --------------------------------------------------------------------------------
+
+@pytest.fixture(scope="module")
+def local_campaign(tmp_path_factory):
+    """The small campaign flown on a LocalCluster of two workers."""
+    d = tmp_path_factory.mktemp("local")
+    spec = _spec(d, SMALL)
+    out = d / "out"
+    frame = run_campaign(spec, out, scheduler="local", workers=2, quiet=True)
+    return spec, out, frame
+
+
+def test_local_campaign_table_has_one_row_per_flight(local_campaign):
+    _, out, frame = local_campaign
+    table = pd.read_parquet(out / "results.parquet")
+    csv = pd.read_csv(out / "results.csv")
+    assert len(table) == len(csv) == 8
+    assert list(table.columns[:9]) == ["task_id", "scenario", "observer", "seed",
+                                       "disturbance_scale", "completed", "diverged", "failed",
+                                       "reason"]
+    assert sorted(zip(table.observer, table.seed, table.disturbance_scale)) == sorted(
+        (o, s, k) for o in ("none", "tddobc") for s in (0, 1) for k in (1.0, 2.0))
+    assert table.completed.all() and not table.diverged.any() and not table.failed.any()
+    assert (table.scenario == "tiny").all() and (table.version == project_version()).all()
+    # The CSV carries the floats to the last digit.
+    assert np.array_equal(csv[METRICS[0]].to_numpy(), table[METRICS[0]].to_numpy())
+    # The factor did what it says: twice the disturbance, a larger roll error without observer.
+    none = table[table.observer == "none"].set_index(["seed", "disturbance_scale"])[METRICS[0]]
+    assert all(none[(s, 2.0)] > 1.5 * none[(s, 1.0)] for s in (0, 1))
+    tdd = table[table.observer == "tddobc"][METRICS[0]]
+    assert tdd.max() < none.min()
+    assert not (out / "logs").exists()            # keep_logs: none
+
+
+def test_local_campaign_statistics_match_a_hand_computation(local_campaign):
+    _, out, _ = local_campaign
+    table = pd.read_csv(out / "results.csv")
+    summary = pd.read_csv(out / "summary.csv")
+    pairs = pd.read_csv(out / "pairwise.csv")
+    metric = METRICS[0]
+    for observer in ("none", "tddobc"):
+        for k in (1.0, 2.0):
+            x = [float(v) for v in table[(table.observer == observer) &
+                                         (table.disturbance_scale == k)][metric]]
+            assert len(x) == 2
+            mean = (x[0] + x[1]) / 2
+            std = math.sqrt(((x[0] - mean) ** 2 + (x[1] - mean) ** 2) / (2 - 1))
+            row = summary[(summary.observer == observer) & (summary.disturbance_scale == k) &
+                          (summary.metric == metric)].iloc[0]
+            assert row["n"] == 2 and row["flights"] == 2
+            assert row["mean"] == pytest.approx(mean, rel=1e-12)
+            assert row["std"] == pytest.approx(std, rel=1e-12)
+            # The bootstrap mean of two values can only be x0, their mean, or x1: the 95 %
+            # percentile interval is [min, max].
+            assert row["ci_low"] == pytest.approx(min(x), rel=1e-12)
+            assert row["ci_high"] == pytest.approx(max(x), rel=1e-12)
+            # Paired by seed: with 2 pairs, the exact two-sided p-value is 0.5 if both
+            # differences have the same sign, else 1.
+            if observer == "none":
+                a = table[(table.observer == "none") & (table.disturbance_scale == k)] \
+                    .set_index("seed")[metric]
+                b = table[(table.observer == "tddobc") & (table.disturbance_scale == k)] \
+                    .set_index("seed")[metric]
+                d = [a[s] - b[s] for s in (0, 1)]
+                p = pairs[(pairs.disturbance_scale == k) & (pairs.metric == metric)].iloc[0]
+                assert (p["a"], p["b"], p["pairs"]) == ("none", "tddobc", 2)
+                assert p["median_a_minus_b"] == pytest.approx((d[0] + d[1]) / 2, rel=1e-12)
+                assert p["p_value"] == (0.5 if d[0] * d[1] > 0 else 1.0)
+                assert p["lower"] == ("tddobc" if d[0] + d[1] > 0 else "none")
+    report = (out / "report.md").read_text()
+    assert "Wilcoxon" in report and "bootstrap" in report
+    assert f"{summary['mean'].iloc[0]:.4g}" in report
+    figures = sorted(p.name for p in (out / "figures").glob("*.png"))
+    assert "box-tiny-rms_attitude_error_deg_roll.png" in figures
+    assert "line-tiny-rms_attitude_error_deg_roll.png" in figures
+
+
+def test_rerun_of_a_completed_campaign_flies_nothing(local_campaign, capsys):
+    spec, out, frame = local_campaign
+    before = {p.name: p.stat().st_mtime_ns for p in (out / "rows").glob("*.json")}
+    t0 = time.monotonic()
+    assert cli.main(["campaign", str(spec), "--out", str(out)]) == 0
+    assert time.monotonic() - t0 < 10.0          # no cluster started, no flight
+    err = capsys.readouterr().err
+    assert "all 8 tasks already in" in err and "nothing to fly" in err
+    assert {p.name: p.stat().st_mtime_ns for p in (out / "rows").glob("*.json")} == before
+    again = pd.read_parquet(out / "results.parquet")
+    pd.testing.assert_frame_equal(again, frame.reset_index(drop=True), check_dtype=False)
+
+
+def _flight_columns(frame) -> pd.DataFrame:
+    keep = [c for c in frame.columns if c not in NOT_COMPARED]
+    return frame[keep].sort_values("task_id").reset_index(drop=True)
+
+
+def _start(cmd, log):
+    return subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+
+
+def test_scheduler_and_workers_as_processes_same_metrics_and_a_killed_worker(local_campaign,
+                                                                            tmp_path):
+    """A ``dask scheduler`` and two ``dask worker`` processes on loopback; one worker is killed
+    (SIGKILL) while it flies. The campaign still completes with every row, and every metric
+    equals the LocalCluster's to the last digit."""
+    spec, _, local = local_campaign
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    sched_file = tmp_path / "scheduler.json"
+    log = open(tmp_path / "dask.txt", "w")
+    procs = [_start(dask + ["--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                            "--scheduler-file", str(sched_file)], log)]
+    try:
+        deadline = time.monotonic() + 30
+        while not sched_file.exists() and time.monotonic() < deadline:
+            time.sleep(0.2)
+        time.sleep(0.5)
+        address = json.loads(sched_file.read_text())["address"]
+        assert address.startswith("tcp://127.0.0.1:")
+        workers = [_start([sys.executable, "-m", "distributed.cli.dask_worker", address,
+                           "--nthreads", "1", "--no-nanny", "--no-dashboard",
+                           "--host", "127.0.0.1"], log) for _ in range(2)]
+        procs += workers
+        killed = []
+
+        def kill_a_busy_worker(row, client):
+            if killed:
+                return
+            by_pid = {pid: addr for addr, pid in client.run(os.getpid).items()}
+            busy = {addr for addr, keys in client.processing().items() if keys}
+            for proc in workers:
+                if by_pid.get(proc.pid) in busy:
+                    proc.send_signal(signal.SIGKILL)
+                    killed.append(proc.pid)
+                    return
+
+        from distributed import Client
+        with Client(address, timeout=10) as c:
+            c.wait_for_workers(2, timeout=30)
+        frame = run_campaign(spec, tmp_path / "out", scheduler=address, quiet=True,
+                             on_row=kill_a_busy_worker)
+        assert len(killed) == 1 and workers[[p.pid for p in workers].index(killed[0])].wait(5)
+        assert len(frame) == 8 and frame.completed.all() and not frame.failed.any()
+        pd.testing.assert_frame_equal(_flight_columns(frame), _flight_columns(local),
+                                      check_exact=True, check_dtype=False)
+    finally:
+        for proc in reversed(procs):
+            if proc.poll() is None:
+                proc.terminate()
+        for proc in procs:
+            try:
+                proc.wait(10)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+        log.close()
