@@ -27,8 +27,10 @@ from shared.config import ConfigError
 TINY = str(Path(__file__).parent / "scenarios" / "tiny.yaml")
 METRICS = ["rms_attitude_error_deg.roll", "rms_position_error_m.z"]
 # Inputs that decide a flight and everything a flight measures, less what depends on the wall
-# clock and the machine.
-NOT_COMPARED = {"wall_time_s", "flight_wall_time_s", "task_wall_time_s", "host", "log"}
+# clock and the machine: the wall times, and sim_time_s, the simulation time at which the ground
+# station noticed the end (the metrics' window is exact; when the disarming was seen is not).
+NOT_COMPARED = {"wall_time_s", "flight_wall_time_s", "task_wall_time_s", "sim_time_s", "host",
+                "log"}
 
 
 def _spec(tmp_path, text: str, name: str = "c.yaml") -> Path:
