@@ -1,8 +1,10 @@
 """``gcs compare``: fly every observer x scenario x seed through spawned SITLs and report.
 
-Each flight runs in its own worker process with its own simulator and autopilot on private ports
-(``gcs_tools/spawn.py``), so ``--jobs N`` flights proceed side by side (on this 2-core machine two
-at once is the useful maximum: each SITL keeps two processes busy in lockstep). Outputs in DIR:
+A small campaign on the campaign engine (:func:`gcs_tools.campaign.engine.run_on_cluster`: a Dask
+LocalCluster of ``--jobs`` worker processes), so there is one way to fly many flights. Each
+flight has its own simulator and autopilot on private ports (``gcs_tools/spawn.py``), so ``--jobs
+N`` flights proceed side by side (on this 2-core machine two at once is the useful maximum: each
+SITL keeps about one core busy in lockstep). Outputs in DIR:
 ``logs/<scenario>-<observer>-s<seed>.mcap``, ``figures/<scenario>/*.png`` (one line per observer,
 first seed), ``report.md`` and ``metrics.json``.
 """
@@ -12,7 +14,6 @@ import json
 import os
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 
 from shared.observers import OBSERVERS
@@ -60,25 +61,31 @@ def run_comparison(observers: str, scenarios: str, seeds: int, jobs: int, speed:
     combos = [(sc, ob, seed) for sc in chosen_sc for ob in chosen_obs for seed in range(seeds)]
     results: dict[tuple, dict] = {}
     wall0 = time.monotonic()
-    with ProcessPoolExecutor(max_workers=min(jobs, len(combos))) as pool:
-        pending = {}
-        for sc, ob, seed in combos:
-            log = str(out / "logs" / f"{Path(sc).stem}-{ob}-s{seed}.mcap")
-            pending[pool.submit(_fly, (sc, ob, seed, speed, log))] = (sc, ob, seed)
-        for future in as_completed(pending):
-            key = pending[future]
-            results[key] = metrics = future.result()
-            done = len(results)
-            pos = (metrics.get("rms_position_error_m") or {}).get("norm")
-            att = (metrics.get("rms_attitude_error_deg") or {}).get("roll")
-            state = "completed" if metrics.get("completed") else \
-                f"NOT completed ({metrics.get('reason', 'see metrics')})"
-            print(f"[{done}/{len(combos)}] {key[0]} / {key[1]} / seed {key[2]}: {state}; "
-                  f"rms roll {att if att is None else round(att, 3)} deg, rms position "
-                  f"{pos if pos is None else round(pos, 3)} m  ({time.monotonic() - wall0:.0f} s)",
-                  file=stream, flush=True)
-            # Written as flights finish, so an interrupted comparison keeps what it flew.
-            (out / "metrics.partial.json").write_text(json.dumps(list(results.values()), indent=1))
+    jobs_list = [(sc, ob, seed, speed, str(out / "logs" / f"{Path(sc).stem}-{ob}-s{seed}.mcap"))
+                 for sc, ob, seed in combos]
+
+    def collect(i, metrics, client):
+        key = combos[i]
+        if isinstance(metrics, Exception):     # _fly records failures itself; this is the cluster
+            metrics = {"scenario": Path(key[0]).stem, "observer": key[1], "seed": key[2],
+                       "completed": False, "reason": f"{type(metrics).__name__}: {metrics}",
+                       "log": jobs_list[i][4]}
+        results[key] = metrics
+        done = len(results)
+        pos = (metrics.get("rms_position_error_m") or {}).get("norm")
+        att = (metrics.get("rms_attitude_error_deg") or {}).get("roll")
+        state = "completed" if metrics.get("completed") else \
+            f"NOT completed ({metrics.get('reason', 'see metrics')})"
+        print(f"[{done}/{len(combos)}] {key[0]} / {key[1]} / seed {key[2]}: {state}; "
+              f"rms roll {att if att is None else round(att, 3)} deg, rms position "
+              f"{pos if pos is None else round(pos, 3)} m  ({time.monotonic() - wall0:.0f} s)",
+              file=stream, flush=True)
+        # Written as flights finish, so an interrupted comparison keeps what it flew.
+        (out / "metrics.partial.json").write_text(json.dumps(list(results.values()), indent=1))
+
+    from .campaign.engine import run_on_cluster
+    run_on_cluster(_fly, jobs_list, "local", min(jobs, len(combos)), stream=stream,
+                   on_result=collect)
     ordered = [results[k] for k in combos]
     figures = _figures(ordered, out)
     from .analysis.report import write_report

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from .spec import CampaignSpec, Task, expand, load_spec
 
-__all__ = ["run_campaign", "load_rows", "write_table", "estimate_wall_s", "Progress",
+__all__ = ["run_campaign", "run_on_cluster", "load_rows", "write_table", "estimate_wall_s", "Progress",
            "SECONDS_PER_SIM_SECOND", "STARTUP_S", "TASK_RETRIES"]
 
 SECONDS_PER_SIM_SECOND = 0.2
@@ -138,10 +138,15 @@ def _client(scheduler: str, workers: int | None):
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
                                dashboard_address=":0", silence_logs=40)
         return Client(cluster), cluster
-    if not scheduler.startswith(("tcp://", "tls://", "inproc://", "ucx://")):
+    _check_scheduler(scheduler)
+    return Client(scheduler, timeout=10), None
+
+
+def _check_scheduler(scheduler: str) -> None:
+    if scheduler != "local" and not scheduler.startswith(("tcp://", "tls://", "inproc://",
+                                                          "ucx://")):
         raise ValueError(f"--scheduler must be 'local' or an address like tcp://HOST:8786, "
                          f"got {scheduler!r}")
-    return Client(scheduler, timeout=10), None
 
 
 def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler: str = "local",
@@ -171,6 +176,7 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     pandas.DataFrame or None
     """
     stream = sys.stderr if stream is None else stream
+    _check_scheduler(scheduler)
     if not isinstance(spec, CampaignSpec):
         spec = load_spec(spec)
     tasks = expand(spec)
@@ -202,38 +208,77 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     return frame
 
 
-def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row) -> None:
+def run_on_cluster(fn, jobs: list, scheduler: str = "local", workers: int | None = None,
+                   stream=None, quiet: bool = False, on_result=None, keys=None) -> None:
+    """Run ``fn(job)`` for every job on a Dask cluster: the one way this project flies many.
+
+    Parameters
+    ----------
+    fn : callable
+        A module-level function (workers import it), one job -> a result.
+    jobs : list
+        Picklable arguments, one per task.
+    scheduler : str
+        ``local`` (a LocalCluster of ``workers`` single-threaded processes, default one per core)
+        or a scheduler address.
+    workers : int, optional
+    stream : file, optional
+        Where the start-up lines go (default standard error).
+    quiet : bool
+    on_result : callable
+        ``on_result(index, result_or_exception, client)`` as each task finishes, in the order they
+        finish, on this process; a task that raised on every retry gives its exception.
+    keys : list of str, optional
+        Dask keys of the tasks (default: Dask's own).
+    """
     from distributed import as_completed
+    stream = sys.stderr if stream is None else stream
     t_start = time.monotonic()
     client, cluster = _client(scheduler, workers)
     try:
         if not quiet:
             n = len(client.scheduler_info()["workers"])
-            print(f"campaign: {len(todo)} flights on {n} Dask workers at {client.scheduler.address}"
-                  f" (started in {time.monotonic() - t_start:.1f} s)", file=stream)
+            print(f"{len(jobs)} flights on {n} Dask workers at {client.scheduler.address} "
+                  f"(cluster ready in {time.monotonic() - t_start:.1f} s)", file=stream)
             if "dashboard" in client.scheduler_info().get("services", {}):
-                print(f"campaign: Dask dashboard at {client.dashboard_link}", file=stream)
-        from .task import run_task
-        futures = [client.submit(run_task, task, str(out.resolve()), key=f"flight-{task.task_id}",
-                                 pure=False, retries=TASK_RETRIES) for task in todo]
-        progress = Progress(len(todo), stream, quiet)
+                print(f"Dask dashboard at {client.dashboard_link}", file=stream)
+        futures = [client.submit(fn, job, pure=False, retries=TASK_RETRIES,
+                                 **({"key": keys[i]} if keys else {}))
+                   for i, job in enumerate(jobs)]
+        index = {f.key: i for i, f in enumerate(futures)}
         for future in as_completed(futures):
             try:
-                row = future.result()
-            except Exception as exc:      # the task itself failed every retry: say so, go on
-                task = todo[futures.index(future)]
-                row = {"task_id": task.task_id, "scenario": task.scenario,
-                       "observer": task.observer, "seed": task.seed, **task.factors,
-                       "completed": False, "diverged": False, "failed": True,
-                       "reason": f"task failed on the cluster: {type(exc).__name__}: {exc}"}
-            _save_row(out, row)
-            progress.update(row)
-            if on_row is not None:
-                on_row(row, client)
+                result = future.result()
+            except Exception as exc:       # the task itself failed every retry
+                result = exc
+            if on_result is not None:
+                on_result(index[future.key], result, client)
     finally:
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row) -> None:
+    from functools import partial
+
+    from .task import run_task
+    progress = Progress(len(todo), stream, quiet)
+
+    def collect(i, row, client):
+        if isinstance(row, Exception):
+            task = todo[i]
+            row = {"task_id": task.task_id, "scenario": task.scenario,
+                   "observer": task.observer, "seed": task.seed, **task.factors,
+                   "completed": False, "diverged": False, "failed": True,
+                   "reason": f"task failed on the cluster: {type(row).__name__}: {row}"}
+        _save_row(out, row)
+        progress.update(row)
+        if on_row is not None:
+            on_row(row, client)
+
+    run_on_cluster(partial(run_task, out_dir=str(out.resolve())), todo, scheduler, workers,
+                   stream, quiet, collect, keys=[f"flight-{t.task_id}" for t in todo])
 
 
 def _duration(seconds: float) -> str:
