@@ -3,11 +3,11 @@
 #   gcs campaign configs/campaigns/smoke.yaml --out out/smoke
 # See docs/campaigns.md for every key.
 name: smoke
-description: "Backstepping alone against TDDOBC, under the scenario's disturbance and under twice it"
+description: "Backstepping alone against TDDOBC, without disturbance and under the scenario's"
 scenarios: [short]
 observers: [none, tddobc]
 seeds: 2
 factors:
-  disturbance_scale: [1.0, 2.0]
+  disturbance_scale: [0.0, 1.0]
 keep_logs: failed
 metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m]
