@@ -6,6 +6,7 @@ and two ``dask worker`` processes started here on loopback, one of them killed m
 """
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
@@ -295,3 +296,46 @@ def test_scheduler_and_workers_as_processes_same_metrics_and_a_killed_worker(loc
             except subprocess.TimeoutExpired:
                 proc.kill()
         log.close()
+
+
+def test_report_of_a_two_factor_grid_marks_divergence(tmp_path):
+    """The report's statistics and figures from a table written here (no flight): a 2 x 3 grid,
+    3 seeds, where one observer diverges at the largest delay."""
+    spec = load_spec(_spec(tmp_path, """
+scenarios: [short]
+observers: [none, udebc]
+seeds: 3
+factors:
+  model_error.m: [1.0, 1.5]
+  loop_delay_steps: [0, 2, 4]
+metrics: [rms_position_error_m.norm]
+"""))
+    rows = []
+    for m, delay, observer, seed in itertools.product((1.0, 1.5), (0, 2, 4), ("none", "udebc"),
+                                                       range(3)):
+        diverged = observer == "udebc" and delay == 4
+        value = (10.0 + seed) if diverged else m + 0.1 * delay + 0.01 * seed + \
+            (0.5 if observer == "none" else 0.0)
+        rows.append({"task_id": f"{m}-{delay}-{observer}-{seed}", "scenario": "short",
+                     "observer": observer, "seed": seed, "model_error.m": m,
+                     "loop_delay_steps": delay, "completed": not diverged, "diverged": diverged,
+                     "failed": False, "reason": "", "rms_position_error_m.norm": value})
+    from gcs_tools.campaign.engine import write_table
+    from gcs_tools.campaign.report import summarise, write_report
+    frame = write_table(rows, tmp_path, ["model_error.m", "loop_delay_steps"])
+    write_report(frame, spec, tmp_path)
+    summary = summarise(frame, spec)
+    row = summary[(summary.observer == "none") & (summary["model_error.m"] == 1.5) &
+                  (summary.loop_delay_steps == 2)].iloc[0]
+    assert row["mean"] == pytest.approx(1.5 + 0.2 + 0.01 + 0.5, rel=1e-12)
+    assert row["std"] == pytest.approx(0.01, rel=1e-9)
+    assert row["ci_low"] >= 2.2 - 1e-12 and row["ci_high"] <= 2.22 + 1e-12
+    div = summary[(summary.observer == "udebc") & (summary.loop_delay_steps == 4)]
+    assert list(div["diverged"]) == [3, 3]
+    pairs = pd.read_csv(tmp_path / "pairwise.csv")
+    # none is 0.5 above udebc in every seed where udebc holds: exact p with 3 pairs is 0.25.
+    held = pairs[pairs.loop_delay_steps < 4]
+    assert len(held) == 4 and (held.p_value == 0.25).all() and (held.lower == "udebc").all()
+    assert ((pairs[pairs.loop_delay_steps == 4].lower) == "none").all()
+    assert (tmp_path / "figures" / "heat-short-rms_position_error_m_norm.png").stat().st_size > 0
+    assert "heat-short-rms_position_error_m_norm.png" in (tmp_path / "report.md").read_text()
