@@ -165,7 +165,8 @@ def test_local_campaign_table_has_one_row_per_flight(local_campaign):
                                        "reason"]
     assert sorted(zip(table.observer, table.seed, table.disturbance_scale)) == sorted(
         (o, s, k) for o in ("none", "tddobc") for s in (0, 1) for k in (1.0, 2.0))
-    assert table.completed.all() and not table.diverged.any() and not table.failed.any()
+    assert table.completed.all() and not table.diverged.any() and not table.failed.any(), \
+        list(table.reason)
     assert (table.scenario == "tiny").all() and (table.version == project_version()).all()
     # The CSV carries the floats to the last digit.
     assert np.array_equal(csv[METRICS[0]].to_numpy(), table[METRICS[0]].to_numpy())
