@@ -340,3 +340,11 @@ metrics: [rms_position_error_m.norm]
     assert ((pairs[pairs.loop_delay_steps == 4].lower) == "none").all()
     assert (tmp_path / "figures" / "heat-short-rms_position_error_m_norm.png").stat().st_size > 0
     assert "heat-short-rms_position_error_m_norm.png" in (tmp_path / "report.md").read_text()
+
+
+@pytest.mark.parametrize("name, flights", [("smoke", 8), ("paper-claims", 540),
+                                           ("model-error", 4500), ("model-error-kf", 1260),
+                                           ("delay", 1980)])
+def test_shipped_specs_load_and_expand(name, flights):
+    spec = load_spec(Path(__file__).parent.parent / "configs" / "campaigns" / f"{name}.yaml")
+    assert len(expand(spec)) == flights
