@@ -1,0 +1,361 @@
+"""The closed loop about hover, linearised from the code that flies: one step, differentiated.
+
+Nothing here restates a control law. The discrete closed loop is the composition of
+
+- one step of the real ``autopilot.flight_controller.FlightController`` (its observer with the
+  discretised systems it built, the backstepping gains of its parameter table, its allocation
+  and internal rotor model; eqs 3, 6, 7, 9 to 23), in attitude mode at the 1 ms it flies at, and
+- one step of the real ``simulator.plant.Plant`` (eqs 1 to 7, RK4 over 1 ms with the command
+  held: the plant's own discretisation, the rotor lag of eq. 7 included),
+
+joined as the SITL joins them: the state measured at step k is answered by a command that the
+plant holds from k to k+1 (``simulator/bridge.py``), so the loop has the delay of one sample in
+it. Its Jacobian about hover at 1 m, taken by central differences of that one composed step
+(:class:`HoverLoop`), is a discrete state space whose frequency response is the prediction
+(``predict.py``). The test ``tests/test_frequency.py`` runs the nonlinear code and this linear
+model side by side and checks they agree.
+
+State. The closed loop's state is the plant's (minus x, y, v_x, v_y: in attitude mode nothing
+depends on them, which :meth:`HoverLoop.linearise` checks) and the controller's: what one
+``step`` hands to the next. The controller keeps that in attributes of its own, which
+:class:`ControllerState` reads and writes: the internal rotor model's four speeds, and the
+observer's state (the discretised systems' ``x`` of a linear observer, the integrals of e_s of
+UDEBC, nothing for ``none``). Everything else is recomputed each step (the command filters are
+held on the attitude reference in attitude mode, the bumpless fade is zero outside a switch).
+The yaw unwrapping is set so the unwrapped yaw equals the measured one. An observer of another
+kind raises ``NotImplementedError`` until :class:`ControllerState` learns where it keeps its
+state.
+
+Inputs (:data:`INPUTS`): the disturbance torques and vertical force (the simulator's, held over
+the step), the attitude reference (as an offboard attitude setpoint carries it: angles, no rate
+or acceleration feed-forward, altitude held), measurement noise on the angles and on the body
+rates, and test inputs ``w_*`` added to the rotor commands along the allocation's directions
+(thrust, roll, pitch, yaw torque), to break the loop at the plant input. Outputs
+(:data:`OUTPUTS`): the plant state, the four rotor commands, the observer's estimate and the
+commands in the allocation's coordinates (``v_*``, the inverse of those directions).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from autopilot.core_types import MeasuredState, Setpoint
+from autopilot.flight_controller import FlightController
+from autopilot.observers.base import NoObserver
+from autopilot.observers.linear import LinearObserver
+from autopilot.observers.udebc import Udebc
+from shared.config import load_controller, load_vehicle
+from simulator.plant import Plant
+
+from .lti import DiscreteSystem
+
+__all__ = ["HoverLoop", "ControllerState", "PLANT_STATES", "KEPT_STATES", "INPUTS", "OUTPUTS",
+           "AXES", "ANGLE_OF", "hover_speed"]
+
+PLANT_STATES = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
+                "omega1", "omega2", "omega3", "omega4")
+"""The simulator's 16 states (``simulator/dynamics.py``), ENU / FLU, SI units."""
+_DROPPED = ("x", "y", "vx", "vy")
+KEPT_STATES = tuple(s for s in PLANT_STATES if s not in _DROPPED)
+AXES = ("phi", "theta", "psi")
+ANGLE_OF = {"roll": "phi", "pitch": "theta", "yaw": "psi"}
+INPUTS = ("d_phi", "d_theta", "d_psi", "d_z",
+          "r_phi", "r_theta", "r_psi",
+          "n_phi", "n_theta", "n_psi", "n_p", "n_q", "n_r",
+          "w_z", "w_phi", "w_theta", "w_psi")
+"""Disturbance (N m, N), reference (rad), angle noise (rad), rate noise (rad/s), and test inputs
+at the plant input in the allocation's coordinates (N, N m)."""
+OUTPUTS = KEPT_STATES + ("u1", "u2", "u3", "u4", "dhat_phi", "dhat_theta", "dhat_psi",
+                         "v_z", "v_phi", "v_theta", "v_psi")
+"""Plant states, rotor commands Omega_d (rad/s), the estimate d_hat (N m) and the commands in
+the allocation's coordinates (N, N m)."""
+
+# Central-difference steps: a thousandth of how far each state moves in a flight-sized
+# excursion (see HoverLoop._steps), and never below these.
+_INPUT_STEPS = {"d": 1e-7, "d_z": 1e-6, "r": 1e-6, "n_ang": 1e-6, "n_rate": 1e-5,
+                "w_z": 1e-6, "w": 1e-7}
+_PLANT_FLOOR = {"z": 1e-7, "vz": 1e-7, "phi": 1e-7, "theta": 1e-7, "psi": 1e-7,
+                "p": 1e-6, "q": 1e-6, "r": 1e-6}
+_OMEGA_FLOOR = 1e-4
+
+
+def hover_speed(vehicle) -> float:
+    """Rotor speed of hover, ``sqrt(m g / (4 K_F))`` (eq. 5 with equal rotors), rad/s."""
+    return math.sqrt(vehicle.m * vehicle.g / (4.0 * vehicle.k_f))
+
+
+class ControllerState:
+    """Read and write the state one ``FlightController.step`` hands to the next, as a vector.
+
+    Layout: the internal rotor model's four speeds (rad/s), then the observer's state per axis
+    (phi, theta, psi): the ``x`` of each discretised system of a linear observer, or the integral
+    of e_s of UDEBC, or nothing for ``none``.
+
+    Parameters
+    ----------
+    fc : FlightController
+        A controller that has stepped at least once (so it is flying, not fresh).
+
+    Raises
+    ------
+    NotImplementedError
+        For an observer class this adapter does not know.
+    """
+
+    def __init__(self, fc: FlightController):
+        self.fc = fc
+        obs = fc._observer
+        names = [f"model_omega{i}" for i in range(1, 5)]
+        if isinstance(obs, LinearObserver):
+            self.kind = "linear"
+            self._sizes = [len(system.x) for system in obs._systems]
+            names += [f"{obs.name}_{axis}_x{i}" for axis, n in zip(AXES, self._sizes)
+                      for i in range(n)]
+        elif isinstance(obs, Udebc):
+            self.kind = "udebc"
+            names += [f"udebc_{axis}_integral" for axis in AXES]
+        elif isinstance(obs, NoObserver):
+            self.kind = "none"
+        else:
+            raise NotImplementedError(
+                f"gcs_tools.frequency.linearise.ControllerState does not know where the "
+                f"{type(obs).__name__} observer keeps its state")
+        self.names = tuple(names)
+
+    def read(self) -> np.ndarray:
+        """The state after ``finish_step``, as a float vector."""
+        fc = self.fc
+        values = list(fc._rotors.omega)
+        obs = fc._observer
+        if self.kind == "linear":
+            for system in obs._systems:
+                values.extend(system.x)
+        elif self.kind == "udebc":
+            values.extend(obs._integral)
+        return np.array(values, float)
+
+    def load(self, c) -> None:
+        """Put the controller in the state ``c``, ready for its next ``step``."""
+        fc = self.fc
+        if fc._pending is not None:
+            raise RuntimeError("an observer switch is pending; linearise a settled controller")
+        c = [float(v) for v in c]
+        fc._unadvanced = None
+        fc._fresh = False
+        fc._fade = (0.0, 0.0, 0.0)
+        fc._psi_prev = fc._psi_unwrapped = 0.0     # so the unwrapped yaw is the measured one
+        rotors = fc._rotors
+        rotors.omega = c[:4]
+        torque = (0.0, 0.0, 0.0)
+        rotors.torque = torque
+        obs = fc._observer
+        if self.kind == "linear":
+            k = 4
+            states = []
+            for system, n in zip(obs._systems, self._sizes):
+                system.x = tuple(c[k:k + n])
+                states.append(system.x)
+                k += n
+            # "Already advanced over the last step with this torque": the next update only forms
+            # its output from x and the new measurement (autopilot/observers/linear.py).
+            obs._advanced = (torque, tuple(states))
+            obs._prev = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        elif self.kind == "udebc":
+            obs._integral = c[4:7]
+
+
+class HoverLoop:
+    """The SITL's closed loop about hover, stepped with the real controller and plant.
+
+    Parameters
+    ----------
+    observer : str
+        Registry name (``none``, ``cdobc``, ...).
+    vehicle : VehicleParams, optional
+        Default ``shared.config.load_vehicle()``.
+    controller_config : dict, optional
+        Default ``shared.config.load_controller()`` (the paper's gains).
+    altitude_m : float
+        Hover altitude, m.
+    dt : float
+        Control period and plant step, s.
+
+    Attributes
+    ----------
+    fc : FlightController
+    plant : Plant
+    state : ControllerState
+    x0 : ndarray
+        The equilibrium: kept plant states, then the controller's state.
+    omega_hover : float
+        Hover rotor speed, rad/s.
+    directions : ndarray, shape (4, 4)
+        Columns: change of the four rotor commands per unit thrust (N) and per unit roll, pitch
+        and yaw torque (N m) at hover, from the allocation itself (central differences of
+        ``Allocator.speeds``).
+    """
+
+    def __init__(self, observer: str, vehicle=None, controller_config=None,
+                 altitude_m: float = 1.0, dt: float = 0.001):
+        self.vehicle = vehicle = vehicle or load_vehicle()
+        self.observer = observer
+        self.dt = dt
+        self.altitude_m = altitude_m
+        self.fc = FlightController(vehicle, controller_config or load_controller(),
+                                   observer=observer, dt=dt)
+        self.plant = Plant(vehicle, dt)
+        w = self.omega_hover = hover_speed(vehicle)
+        self.fc.reset((w, w, w, w))
+        self._sp0 = Setpoint(mode="attitude", pos_m=(0.0, 0.0, altitude_m))
+        s0 = [0.0] * 16
+        s0[2] = altitude_m
+        s0[12:16] = [w] * 4
+        self._s0 = np.array(s0)
+        # One step at the equilibrium: the controller is then flying (not fresh).
+        self.fc.step(self._measure(self._s0, np.zeros(6)), self._sp0)
+        self.fc.finish_step()
+        self.state = ControllerState(self.fc)
+        self._kept = [PLANT_STATES.index(s) for s in KEPT_STATES]
+        self.x0 = np.concatenate([self._s0[self._kept], self.state.read()])
+        self.directions = self._allocation_directions()
+        self._inverse = np.linalg.inv(self.directions)
+        self.state_names = KEPT_STATES + self.state.names
+
+    # ------------------------------------------------------------------ one step
+    def _measure(self, s, noise) -> MeasuredState:
+        return MeasuredState(0.0, (s[0], s[1], s[2]), (s[3], s[4], s[5]),
+                             (s[6] + noise[0], s[7] + noise[1], s[8] + noise[2]),
+                             (s[9] + noise[3], s[10] + noise[4], s[11] + noise[5]))
+
+    def _allocation_directions(self) -> np.ndarray:
+        alloc = self.fc._allocator
+        base = (self.vehicle.m * self.vehicle.g, 0.0, 0.0, 0.0)
+        cols = []
+        for j, h in enumerate((1e-6, 1e-8, 1e-8, 1e-8)):
+            up, down = list(base), list(base)
+            up[j] += h
+            down[j] -= h
+            cols.append((np.array(alloc.speeds(*up)) - np.array(alloc.speeds(*down))) / (2 * h))
+        return np.column_stack(cols)
+
+    def full_state(self, x) -> np.ndarray:
+        """The plant's 16 states of a closed-loop state vector (x, y, v_x, v_y at zero)."""
+        s = np.zeros(16)
+        s[self._kept] = x[:len(self._kept)]
+        return s
+
+    def step(self, x, w) -> tuple[np.ndarray, np.ndarray]:
+        """One step of the nonlinear closed loop: ``(x_next, outputs)``.
+
+        Parameters
+        ----------
+        x : array_like
+            Closed-loop state (:attr:`state_names`).
+        w : array_like
+            Inputs (:data:`INPUTS`), in SI units.
+        """
+        w = np.asarray(w, float)
+        nk = len(self._kept)
+        s = self.full_state(x)
+        return self._step_full(s, np.asarray(x[nk:], float), w)
+
+    def _step_full(self, s, c, w):
+        fc = self.fc
+        self.state.load(c)
+        sp = self._sp0._replace(euler_rad=(float(w[4]), float(w[5]), float(w[6])))
+        u = np.array(fc.step(self._measure(s, w[7:13]), sp))
+        d_hat = np.array(fc.dist_estimate, float)
+        fc.finish_step()
+        c_next = self.state.read()
+        u_plant = u + self.directions @ w[13:17]
+        plant = self.plant
+        plant.state = [float(v) for v in s]
+        plant.t = 0.0
+        plant.step([float(v) for v in u_plant], (float(w[0]), float(w[1]), float(w[2]),
+                                                 float(w[3])))
+        s_next = np.array(plant.state)
+        v = self._inverse @ (u - self.omega_hover)
+        outputs = np.concatenate([s[self._kept], u, d_hat, v])
+        return np.concatenate([s_next[self._kept], c_next]), outputs
+
+    def _full_step_dropped(self, s, c):
+        """Next kept state from a full plant state (to check what the dropped states touch)."""
+        return self._step_full(s, c, np.zeros(len(INPUTS)))
+
+    # ------------------------------------------------------------------ linearisation
+    def excursion(self, seconds: float = 0.3) -> np.ndarray:
+        """How far each closed-loop state moves under flight-sized steps: torques of 1e-4 N m
+        on the three axes (10 % of tau_max) and 0.01 rad reference steps, for ``seconds``."""
+        x = self.x0.copy()
+        w = np.zeros(len(INPUTS))
+        w[0:3] = 1e-4
+        w[4:7] = 0.01
+        peak = np.zeros_like(x)
+        for _ in range(int(round(seconds / self.dt))):
+            x, _ = self.step(x, w)
+            peak = np.maximum(peak, np.abs(x - self.x0))
+        return peak
+
+    def _steps(self) -> np.ndarray:
+        peak = self.excursion()
+        floors = [_PLANT_FLOOR.get(name, _OMEGA_FLOOR) for name in KEPT_STATES]
+        floors += [_OMEGA_FLOOR] * 4 + [0.0] * (len(self.state.names) - 4)
+        steps = np.maximum(1e-3 * peak, floors)
+        # A controller state that no excursion moves still needs a step: a tiny absolute one.
+        return np.where(steps > 0.0, steps, 1e-12)
+
+    def input_steps(self) -> np.ndarray:
+        """Central-difference step of each input, in its SI unit."""
+        kinds = (["d"] * 3 + ["d_z"] + ["r"] * 3 + ["n_ang"] * 3 + ["n_rate"] * 3 + ["w_z"]
+                 + ["w"] * 3)
+        return np.array([_INPUT_STEPS[k] for k in kinds])
+
+    def linearise(self) -> DiscreteSystem:
+        """The discrete closed loop about hover: ``(A, B, C, D)`` at ``dt``.
+
+        Central differences of :meth:`step` about the equilibrium, state by state and input by
+        input.
+
+        Raises
+        ------
+        AssertionError
+            If the dropped plant states (x, y, v_x, v_y) influence the rest of the loop, or the
+            point is not an equilibrium.
+        """
+        x0, w0 = self.x0, np.zeros(len(INPUTS))
+        nx, nw = len(x0), len(w0)
+        x1, y0 = self.step(x0, w0)
+        scale = np.maximum(np.abs(x0), 1.0)
+        assert np.all(np.abs(x1 - x0) <= 1e-9 * scale), "the hover point is not an equilibrium"
+        hx, hw = self._steps(), self.input_steps()
+        a = np.empty((nx, nx))
+        c = np.empty((len(OUTPUTS), nx))
+        for j in range(nx):
+            e = np.zeros(nx)
+            e[j] = hx[j]
+            xp, yp = self.step(x0 + e, w0)
+            xm, ym = self.step(x0 - e, w0)
+            a[:, j] = (xp - xm) / (2 * hx[j])
+            c[:, j] = (yp - ym) / (2 * hx[j])
+        b = np.empty((nx, nw))
+        d = np.empty((len(OUTPUTS), nw))
+        for j in range(nw):
+            e = np.zeros(nw)
+            e[j] = hw[j]
+            xp, yp = self.step(x0, w0 + e)
+            xm, ym = self.step(x0, w0 - e)
+            b[:, j] = (xp - xm) / (2 * hw[j])
+            d[:, j] = (yp - ym) / (2 * hw[j])
+        self._check_dropped(x0)
+        return DiscreteSystem(a, b, c, d, self.dt, INPUTS, OUTPUTS)
+
+    def _check_dropped(self, x0) -> None:
+        nk = len(self._kept)
+        s0, c0 = self.full_state(x0), x0[nk:]
+        base, _ = self._full_step_dropped(s0, c0)
+        for name in _DROPPED:
+            s = s0.copy()
+            s[PLANT_STATES.index(name)] += 1e-3
+            moved, _ = self._full_step_dropped(s, c0)
+            assert np.array_equal(moved, base), f"the loop depends on {name} in attitude mode"
