@@ -161,9 +161,22 @@ FLIGHT_RATES_US = {
 }
 
 
-def _set_rates(link) -> None:
+# What an identification reads at the scenario's ``log_rate_hz`` (docs/frequency.md): the
+# estimate, the attitude target the controller tracked, the rotor commands. The simulator sends
+# its TRUTH at that rate itself.
+FULL_RATE_STREAMS = (
+    mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY,
+    mavlink.MAVLINK_MSG_ID_ATTITUDE_TARGET,
+    mavlink.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS,
+)
+
+
+def _set_rates(link, log_rate_hz: float | None = None) -> None:
     for msgid, interval in FLIGHT_RATES_US.items():
         link.set_message_interval(msgid, interval)
+    if log_rate_hz is not None:
+        for msgid in FULL_RATE_STREAMS:
+            link.set_message_interval(msgid, round(1e6 / log_rate_hz))
 
 
 def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_timeout,
@@ -239,7 +252,7 @@ def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: flo
     budget = rate_param(link.autopilot_link)
     previous = link.param_get(budget)
     link.param_set(budget, 0)
-    _set_rates(link)
+    _set_rates(link, scenario.log_rate_hz)
     progress = _Progress(scenario.duration_s, scenario.name, quiet=quiet)
     kind = scenario.kind
     try:
@@ -484,7 +497,9 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
     shifted = _Shifted(progress, t0)
     _stream_until(link, _grid_after(armed_at, t0[0], 0.02), t0[0] + climb_s, climb, 0.02,
                   shifted, lambda t: "climb", wall_timeout, then_more=True)
-    _stream_until(link, t0[0] + climb_s, t0[0] + scenario.duration_s, attitude, 0.02, shifted,
+    # 50 Hz unless the scenario asks for more (an identification sweeps beyond 25 Hz).
+    period = 1.0 / float(ref.get("setpoint_rate_hz", 50.0))
+    _stream_until(link, t0[0] + climb_s, t0[0] + scenario.duration_s, attitude, period, shifted,
                   lambda t: "attitude", wall_timeout)
     _land_and_wait(link, shifted, scenario.duration_s, wall_timeout)
     result.completed = True

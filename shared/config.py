@@ -193,6 +193,11 @@ class Scenario:
         ``lat_deg``, ``lon_deg``, ``alt_m``: the geodetic origin of the local frame.
     path : str
         The file it came from.
+    log_rate_hz : float or None
+        Rate of the streams an analysis reads at full rate (identification,
+        ``docs/frequency.md``): the simulator's TRUTH and the autopilot's DIST_EST,
+        ATTITUDE_TARGET and ACTUATOR_OUTPUT_STATUS, Hz, a whole fraction of the 1 kHz step.
+        None (the default): TRUTH at 50 Hz and the streams at the ground station's usual rates.
     """
 
     name: str
@@ -204,6 +209,7 @@ class Scenario:
     reference: dict
     home: dict = field(default_factory=dict)
     path: str = ""
+    log_rate_hz: float | None = None
 
 
 def scenario_names() -> list[str]:
@@ -223,7 +229,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                               f"choose one of {', '.join(scenario_names())} or give a YAML path")
     data = load_yaml(path)
     _reject_unknown(data, {"name", "description", "kind", "duration_s", "disturbance", "noise",
-                           "reference", "home"}, path)
+                           "reference", "home", "log_rate_hz"}, path)
     kind = require(data, "kind", path, str)
     if kind not in SCENARIO_KINDS:
         raise ConfigError(path, "kind", f"must be one of {', '.join(SCENARIO_KINDS)}, got {kind!r}")
@@ -248,6 +254,12 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     home = require(data, "home", path, dict, default={"lat_deg": 47.397742, "lon_deg": 8.545594,
                                                        "alt_m": 488.0})
     home = {k: require(home, k, path, float, "home") for k in ("lat_deg", "lon_deg", "alt_m")}
+    log_rate = require(data, "log_rate_hz", path, float, default=None)
+    if log_rate is not None:
+        every = 1000.0 / log_rate if log_rate > 0 else 0.0
+        if not (0.0 < log_rate <= 1000.0 and abs(every - round(every)) < 1e-9):
+            raise ConfigError(path, "log_rate_hz", "must be 1000 Hz divided by a whole number "
+                              "(the 1 ms step), e.g. 1000, 500 or 50")
     return Scenario(
         name=require(data, "name", path, str, default=path.stem),
         description=require(data, "description", path, str, default=""),
@@ -258,4 +270,5 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         reference=require(data, "reference", path, dict),
         home=home,
         path=str(path),
+        log_rate_hz=log_rate,
     )

@@ -1,11 +1,17 @@
-"""Time profiles built from YAML: sums of constants, steps, sines and ramps.
+"""Time profiles built from YAML: sums of constants, steps, sines, ramps and chirps.
 
 A leaf module shared by the simulator (disturbance torques) and the ground station (attitude
 references). Each component is active on ``start <= t < end`` (``end`` defaults to forever):
 
 - ``{type: constant, value: V}`` and ``{type: step, value: V, start: T}``: ``V`` while active;
 - ``{type: sine, amplitude: A, frequency_hz: F, phase_rad: P}``: ``A sin(2 pi F (t - start) + P)``;
-- ``{type: ramp, slope: S}``: ``S (t - start)``, optionally capped at ``|value|`` if ``value`` given.
+- ``{type: ramp, slope: S}``: ``S (t - start)``, optionally capped at ``|value|`` if ``value`` given;
+- ``{type: chirp, amplitude: A, f0_hz: F0, f1_hz: F1, duration_s: T}``: a logarithmic sweep
+  ``A sin(phi(tau))``, ``tau = t - start``, whose frequency ``F0 (F1 / F0)^(tau / T)`` runs from
+  ``F0`` to ``F1`` in ``T`` seconds, with ``phi(tau) = 2 pi F0 T (exp(k tau / T) - 1) / k``,
+  ``k = ln(F1 / F0)`` (scipy.signal.chirp's ``logarithmic`` method, as a sine). It ends at
+  ``start + T``; an ``end`` may cut it earlier. For identification (``docs/frequency.md``): a
+  log sweep spends the same time in every decade.
 
 The derivative of the profile is available too, so references can carry analytic feed-forward.
 """
@@ -23,6 +29,7 @@ _KNOWN = {
     "step": {"value"},
     "sine": {"amplitude", "frequency_hz", "phase_rad", "bias"},
     "ramp": {"slope", "value"},
+    "chirp": {"amplitude", "f0_hz", "f1_hz", "duration_s"},
 }
 
 
@@ -66,6 +73,8 @@ class Profile:
                           2.0 * math.pi * require(item, "frequency_hz", path, float, where),
                           require(item, "phase_rad", path, float, where, 0.0))
                 params = params + (require(item, "bias", path, float, where, 0.0),)
+            elif kind == "chirp":
+                params, end = _chirp(item, path, where, start, end)
             else:
                 cap = require(item, "value", path, float, where, math.inf)
                 params = (require(item, "slope", path, float, where), abs(cap), 0.0)
@@ -83,6 +92,8 @@ class Profile:
                 total += a * math.sin(b * (t - start) + c) + comp[6]
             elif kind == "ramp":
                 total += math.copysign(min(abs(a * (t - start)), b), a)
+            elif kind == "chirp":
+                total += a * math.sin(b * math.expm1(c * (t - start)))
             else:
                 total += a
         return total
@@ -98,6 +109,9 @@ class Profile:
                 total += a * b * math.cos(b * (t - start) + c)
             elif kind == "ramp" and abs(a * (t - start)) < b:
                 total += a
+            elif kind == "chirp":
+                growth = math.exp(c * (t - start))
+                total += a * b * c * growth * math.cos(b * (growth - 1.0))
         return total
 
     def second_derivative(self, t: float) -> float:
@@ -107,9 +121,29 @@ class Profile:
             kind, start, end, a, b, c = comp[:6]
             if kind == "sine" and start <= t < end:
                 total -= a * b * b * math.sin(b * (t - start) + c)
+            elif kind == "chirp" and start <= t < end:
+                growth = math.exp(c * (t - start))
+                rate = b * c * growth                  # d phi / d tau
+                phase = b * (growth - 1.0)
+                total += a * (rate * c * math.cos(phase) - rate * rate * math.sin(phase))
         return total
 
     @property
     def is_zero(self) -> bool:
         """True when the profile has no components (lets callers skip evaluation)."""
         return not self.components
+
+
+def _chirp(item: dict, path, where: str, start: float, end: float) -> tuple[tuple, float]:
+    """``(amplitude, b, c)`` of a logarithmic chirp, ``phi(tau) = b (exp(c tau) - 1)``, and its
+    end (``start + duration_s``, or an earlier ``end``)."""
+    amplitude = require(item, "amplitude", path, float, where)
+    f0 = require(item, "f0_hz", path, float, where)
+    f1 = require(item, "f1_hz", path, float, where)
+    duration = require(item, "duration_s", path, float, where)
+    if f0 <= 0.0 or f1 <= 0.0 or f0 == f1:
+        raise ConfigError(path, f"{where}.f1_hz", "a chirp needs f0_hz > 0, f1_hz > 0 and f0 != f1")
+    if duration <= 0.0:
+        raise ConfigError(path, f"{where}.duration_s", "must be positive")
+    k = math.log(f1 / f0)
+    return (amplitude, 2.0 * math.pi * f0 * duration / k, k / duration), min(end, start + duration)

@@ -72,12 +72,19 @@ class HilBridge:
         Pace to this many times real time; None runs as fast as the exchange allows.
     drop_every : int
         Test aid: drop every N-th outgoing state datagram (0: none), to prove the watchdog.
+    truth_every : int
+        Send TRUTH every this many steps (default :data:`TRUTH_EVERY`, 50 Hz; 1 for the full
+        1 kHz a frequency identification needs, a scenario's ``log_rate_hz``).
     """
 
     def __init__(self, plant, disturbance, noise, home, sock, lockstep: bool = True,
-                 speed: float | None = None, drop_every: int = 0, log=sys.stderr):
+                 speed: float | None = None, drop_every: int = 0, log=sys.stderr,
+                 truth_every: int = TRUTH_EVERY):
         self.plant = plant
         self.disturbance = disturbance
+        if truth_every < 1:
+            raise ValueError("truth_every must be a whole number of steps >= 1")
+        self.truth_every = truth_every
         self.noise = noise
         self.home = tuple(home)
         self.lockstep = lockstep
@@ -132,10 +139,10 @@ class HilBridge:
                                                           self.home))
 
     def _truth_on_grid(self, time_usec: int, dist) -> None:
-        """TRUTH every TRUTH_EVERY steps and SIM_STATE every SIM_STATE_EVERY, counted from the
-        arming step (from 0 before it)."""
+        """TRUTH every ``truth_every`` steps and SIM_STATE every SIM_STATE_EVERY, counted from
+        the arming step (from 0 before it)."""
         phase = self.k - (self.armed_k or 0)
-        if phase % TRUTH_EVERY == 0:
+        if phase % self.truth_every == 0:
             self._send_truth(time_usec, dist, phase % SIM_STATE_EVERY == 0)
 
     def _send_truth(self, time_usec: int, dist, with_sim_state: bool) -> None:

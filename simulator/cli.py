@@ -15,7 +15,7 @@ from shared.config import ConfigError, load_scenario, load_vehicle
 from shared import udp
 
 from . import native
-from .bridge import HilBridge
+from .bridge import TRUTH_EVERY, HilBridge
 from .disturbances import DisturbanceProfile
 from .noise import MeasurementNoise
 from .plant import Plant
@@ -89,9 +89,13 @@ def main(argv=None) -> int:
         print(f"simulator: {exc.strerror or exc}", file=sys.stderr)
         return 2
     port = sock.getsockname()[1]
-    bridge = HilBridge(Plant(vehicle), disturbance, noise, home, sock,
+    plant = Plant(vehicle)
+    # A scenario for identification asks for the truth at full rate (docs/frequency.md).
+    truth_every = (TRUTH_EVERY if scenario.log_rate_hz is None
+                   else max(1, round(1.0 / (scenario.log_rate_hz * plant.dt))))
+    bridge = HilBridge(plant, disturbance, noise, home, sock,
                        lockstep=not args.no_lockstep, speed=args.speed,
-                       drop_every=args.drop_every, log=log)
+                       drop_every=args.drop_every, log=log, truth_every=truth_every)
 
     def stop(*_):
         bridge.running = False

@@ -196,6 +196,9 @@ def actuator_hf_rms(
             f"cut-off {cutoff_hz} Hz is not below the Nyquist frequency {fs_hz / 2:.1f} Hz"
         )
     t_uniform = np.arange(commands.t_s[0], commands.t_s[-1] + dt_s / 2, dt_s)
+    # arange's rounding can put the last point just past the last sample (seen at 1 kHz), where
+    # interpolation gives NaN and the zero-phase filter would spread it over the whole record.
+    t_uniform = t_uniform[t_uniform <= commands.t_s[-1]]
     uniform = fd.interpolate(commands, t_uniform)
     sos = sps.butter(order, cutoff_hz, btype="highpass", fs=fs_hz, output="sos")
     if len(t_uniform) <= 3 * (2 * len(sos) + 1):  # below sosfiltfilt's own minimum padding

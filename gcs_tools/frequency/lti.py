@@ -38,7 +38,7 @@ import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
 __all__ = ["DiscreteSystem", "from_discrete_state_space", "log_grid", "Margins", "margins",
-           "to_db", "to_deg", "loop_from_injection"]
+           "to_db", "to_deg", "loop_from_injection", "peak"]
 
 
 @dataclass(frozen=True)
@@ -97,13 +97,13 @@ class DiscreteSystem:
             Frequencies in [0, Nyquist], Hz.
         """
         freqs = np.atleast_1d(np.asarray(freqs_hz, float))
-        n = self.a.shape[0]
-        eye = np.eye(n)
-        out = np.empty((len(freqs), self.c.shape[0], self.b.shape[1]), complex)
-        for k, f in enumerate(freqs):
-            z = np.exp(2j * math.pi * f * self.dt)
-            out[k] = self.c @ np.linalg.solve(z * eye - self.a, self.b) + self.d
-        return out
+        z = np.exp(2j * math.pi * freqs * self.dt)
+        # One batched LU solve of (z I - A) X = B for every frequency. Not a Schur or
+        # Hessenberg form: their rotations mix the loop's decoupled blocks (the axes, the
+        # altitude), and the rounding of one block then leaks into the tiny responses of another.
+        pencil = z[:, None, None] * np.eye(self.a.shape[0]) - self.a
+        rhs = np.broadcast_to(self.b.astype(complex), (len(freqs),) + self.b.shape)
+        return self.c @ np.linalg.solve(pencil, rhs) + self.d
 
     def siso(self, freqs_hz) -> np.ndarray:
         """Frequency response of a single-input single-output system, shape (len(freqs),)."""
@@ -173,12 +173,22 @@ def loop_from_injection(t_injection: DiscreteSystem) -> tuple:
     t_injection : DiscreteSystem
         SISO closed-loop system from ``w`` to ``u``.
     """
+    memo = {}
+
+    def injection(f):
+        f = np.atleast_1d(np.asarray(f, float))
+        key = f.tobytes()
+        if key not in memo:          # loop and sensitivity are asked for the same grids
+            memo.clear()
+            memo[key] = t_injection.siso(f)
+        return memo[key]
+
     def loop(f):
-        t = t_injection.siso(f)
+        t = injection(f)
         return -t / (1.0 + t)
 
     def sensitivity(f):
-        return 1.0 + t_injection.siso(f)
+        return 1.0 + injection(f)
     return loop, sensitivity
 
 
@@ -231,13 +241,16 @@ def _roots(fun, grid: np.ndarray, values: np.ndarray) -> list[float]:
     """Zeros of ``fun`` between grid points where ``values`` changes sign, refined."""
     out = []
     for k in np.nonzero(np.sign(values[:-1]) * np.sign(values[1:]) < 0)[0]:
-        out.append(brentq(fun, grid[k], grid[k + 1], xtol=1e-12, rtol=1e-12))
+        a, b = grid[k], grid[k + 1]
+        if fun(a) * fun(b) < 0.0:    # rounding can undo a sign change of nearly-zero values
+            out.append(brentq(fun, a, b, xtol=1e-12, rtol=1e-12))
     out.extend(grid[values == 0.0].tolist())
     return out
 
 
-def _peak(fun, grid: np.ndarray, values: np.ndarray) -> tuple[float, float]:
-    """Maximum of ``fun`` over the grid's span: grid maximum refined between its neighbours."""
+def peak(fun, grid: np.ndarray, values: np.ndarray) -> tuple[float, float]:
+    """Maximum of ``fun`` (a scalar function of f): the largest of ``values`` (``fun`` on
+    ``grid``), refined between its grid neighbours by a bounded search. Returns ``(f, max)``."""
     k = int(np.argmax(values))
     lo, hi = grid[max(k - 1, 0)], grid[min(k + 1, len(grid) - 1)]
     best_f, best = grid[k], values[k]
@@ -250,7 +263,7 @@ def _peak(fun, grid: np.ndarray, values: np.ndarray) -> tuple[float, float]:
 
 
 def margins(loop, sensitivity=None, nyquist_hz: float = 500.0, f_min: float = 1e-3,
-            per_decade: int = 400) -> Margins:
+            per_decade: int = 200) -> Margins:
     """Gain, phase and disk margins and ``M_s`` of a SISO loop, from ``f_min`` to Nyquist.
 
     Parameters
@@ -300,10 +313,9 @@ def margins(loop, sensitivity=None, nyquist_hz: float = 500.0, f_min: float = 1e
             gain, pc_hz = g, f
         elif g <= 0.0 and g > gain_low:
             gain_low = g
-    s_mag = scalar(lambda f: np.abs(sensitivity(f)))
-    ms_hz, ms = _peak(s_mag, grid, np.abs(sensitivity(grid)))
-    disk_fun = scalar(lambda f: np.abs(sensitivity(f) - 0.5))
-    _, worst = _peak(disk_fun, grid, np.abs(sensitivity(grid) - 0.5))
+    s_grid = sensitivity(grid)
+    ms_hz, ms = peak(scalar(lambda f: np.abs(sensitivity(f))), grid, np.abs(s_grid))
+    _, worst = peak(scalar(lambda f: np.abs(sensitivity(f) - 0.5)), grid, np.abs(s_grid - 0.5))
     alpha = 1.0 / worst
     disk_gain = (20.0 * math.log10((1.0 + alpha / 2.0) / (1.0 - alpha / 2.0))
                  if alpha < 2.0 else math.inf)

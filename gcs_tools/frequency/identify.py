@@ -1,0 +1,286 @@
+"""Frequency responses identified from a flight: ``gcs analyze identify``.
+
+What a log must carry. Welch's H1 estimator needs the injected signal and the response sampled
+together, at the loop's own 1 kHz: a scenario with ``log_rate_hz: 1000``
+(``configs/scenarios/chirp-roll-*.yaml``) makes the simulator send its TRUTH (the disturbance it
+applies, the true attitude, the rotor speeds) every step, and ``gcs fly`` ask the autopilot for
+DIST_EST (the estimate), ATTITUDE_TARGET (the attitude the controller tracked) and
+ACTUATOR_OUTPUT_STATUS (the rotor commands) every step too. ``gcs fly SCENARIO --log F.mcap``
+records them on the ground-station link; the samples are put on the step grid by their
+simulation-time stamps (TRUTH at step k holds the state at t_k and the disturbance held from
+t_k to t_k+1, the autopilot's streams the values of its step k), exactly the sampling of the
+prediction's state space (``linearise.py``).
+
+Which transfers. A log whose TRUTH disturbance of the axis is not zero is a disturbance
+experiment: ``d_to_angle`` (TRUTH torque to TRUTH angle), ``d_to_dhat`` (to DIST_EST, not for
+``none``) and ``d_to_rotor`` (to rotor 1's command, its part along the axis: :data:`ROTOR1_PART`). Otherwise the attitude target of the axis is
+the input and ``r_to_angle`` is identified. The analysis window is where the input exceeds 1 %
+of its largest magnitude, with half a segment of the hover before it and ``TAIL_S`` after (the
+response dies out), or a window given.
+
+Estimator (:func:`h1`): ``H1 = P_xy / P_xx`` with ``scipy.signal.csd`` and ``scipy.signal.welch``,
+and the coherence ``|P_xy|^2 / (P_xx P_yy)`` from ``scipy.signal.coherence``: Hann segments of a
+third of the sweep with half overlap (long segments resolve the low end of the sweep and the
+sharp UDEBC resonance), mean removed per segment. With a sweep and no noise the coherence stays
+near 1 even where the estimate is biased: the lowest bins of a sweep, where the Hann segments
+cut its slow start, err by a few dB (``docs/frequency.md`` shows the same estimator's error on
+the predicted system's own response to the logged input). The bins are thinned to at most
+:data:`PER_DECADE` per decade for the figures and the JSON (the bin nearest each logarithmic
+target, no averaging; only where the sweep has energy, :data:`ENERGY_MIN`, and
+:data:`EDGE_BINS` inside its ends), and
+:func:`agreement` compares them with the prediction where the
+coherence exceeds :data:`COHERENCE_MIN`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from scipy import signal as sps
+
+from shared.arrays import DIST_EST, DIST_EST_NAME, TRUTH_DIST, TRUTH_EULER, TRUTH_NAME
+from gcs_tools.logreader import LogError, debug_array, read_log
+
+from .lti import to_db
+
+__all__ = ["MESSAGES", "FlightRecord", "load_record", "h1", "identify_record", "identify_log",
+           "agreement", "COHERENCE_MIN", "PER_DECADE", "TAIL_S", "MAG_TOL_DB", "PHASE_TOL_DEG",
+           "ROTOR1_PART", "ENERGY_MIN", "EDGE_BINS"]
+
+MESSAGES = ("DEBUG_FLOAT_ARRAY", "ATTITUDE_TARGET", "ACTUATOR_OUTPUT_STATUS")
+"""What the identification reads (``read_log(..., names=MESSAGES)`` skips the rest)."""
+COHERENCE_MIN = 0.9
+PER_DECADE = 30
+TAIL_S = 2.0
+MAG_TOL_DB = 1.0
+PHASE_TOL_DEG = 5.0
+_THRESHOLD = 0.01
+AXIS_INDEX = {"roll": 0, "pitch": 1, "yaw": 2}
+ROTOR1_PART = {
+    "roll": np.array([1.0, 1.0, -1.0, -1.0]) / 4.0,
+    "pitch": np.array([1.0, -1.0, -1.0, 1.0]) / 4.0,
+    "yaw": np.array([1.0, -1.0, 1.0, -1.0]) / 4.0,
+}
+"""Rotor 1's share of the commands along one axis's torque direction: eq. (6)'s column signs
+(roll - - + +, pitch - + + -, yaw - + - +) times rotor 1's sign, over 4. The collective part
+(the altitude loop, whose measurement the HIL link quantises to 1 mm and 1 cm/s) and the other
+axes drop out; in the linearised loop a torque about one axis moves only this part."""
+ENERGY_MIN = 0.1
+"""A bin counts where the input's power times frequency is at least this fraction of its median
+over the bins: where a logarithmic sweep (flat in that measure) actually passes."""
+EDGE_BINS = 3
+"""Bins left out at each end of the swept band (the window's main lobe smears the ends)."""
+
+
+class FlightRecord:
+    """The full-rate signals of one log on the 1 ms step grid (NaN where a sample is missing).
+
+    Attributes
+    ----------
+    t_s : ndarray, shape (n,)
+        Simulation time of each step, s.
+    d, angle, dhat, r : ndarray, shape (n, 3)
+        Disturbance torque (N m, TRUTH), true Euler angles (rad, TRUTH), the estimate (N m,
+        DIST_EST), the attitude target (rad, ATTITUDE_TARGET); paper frames.
+    u : ndarray, shape (n, 4)
+        Rotor commands, rad/s (ACTUATOR_OUTPUT_STATUS).
+    observer : str
+        The observer the autopilot reported flying (log metadata).
+    """
+
+    def __init__(self, t_s, d, angle, dhat, r, u, observer: str, dt: float):
+        self.t_s, self.d, self.angle, self.dhat, self.r, self.u = t_s, d, angle, dhat, r, u
+        self.observer = observer
+        self.dt = dt
+
+
+def _on_grid(k0: int, n: int, t_s: np.ndarray, values: np.ndarray, dt: float) -> np.ndarray:
+    out = np.full((n, values.shape[1]), np.nan)
+    k = np.rint(t_s / dt).astype(np.int64) - k0
+    inside = (k >= 0) & (k < n)
+    out[k[inside]] = values[inside]
+    return out
+
+
+def load_record(path: str, dt: float = 0.001) -> FlightRecord:
+    """Read a ``gcs fly`` log of an identification scenario onto the step grid.
+
+    Raises
+    ------
+    LogError
+        If the log has no TRUTH at full rate (a scenario without ``log_rate_hz``).
+    """
+    from gcs_tools.analysis import flight_data as fd
+    log = read_log(path, names=MESSAGES)
+    tables = log.tables_for("gcs" if "gcs" in log.tables else None)
+    t_truth, truth = debug_array(tables, TRUTH_NAME)
+    if len(t_truth) < 2 or np.median(np.diff(np.sort(t_truth))) > 1.5 * dt:
+        raise LogError(f"{path}: TRUTH is not at the full {1 / dt:.0f} Hz; fly a scenario with "
+                       "log_rate_hz: 1000 (configs/scenarios/chirp-roll-*.yaml)")
+    k0 = int(np.rint(t_truth.min() / dt))
+    n = int(np.rint(t_truth.max() / dt)) - k0 + 1
+    d = _on_grid(k0, n, t_truth, truth[:, TRUTH_DIST], dt)
+    angle = _on_grid(k0, n, t_truth, truth[:, TRUTH_EULER], dt)
+    empty3 = np.full((n, 3), np.nan)
+    try:
+        t_est, est = debug_array(tables, DIST_EST_NAME)
+        dhat = _on_grid(k0, n, t_est, est[:, DIST_EST], dt)
+    except LogError:
+        dhat = empty3
+    try:
+        ref = fd.attitude_reference(tables)
+        r = _on_grid(k0, n, ref.t_s, ref.values, dt)
+    except fd.MissingSignalError:
+        r = empty3
+    try:
+        cmd = fd.rotor_commands(tables)
+        u = _on_grid(k0, n, cmd.t_s, cmd.values, dt)
+    except fd.MissingSignalError:
+        u = np.full((n, 4), np.nan)
+    observer = log.metadata.get("autopilot", {}).get(
+        "observer", log.metadata.get("flight", {}).get("observer", "?"))
+    return FlightRecord((k0 + np.arange(n)) * dt, d, angle, dhat, r, u, observer, dt)
+
+
+def h1(x, y, fs: float, nperseg: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Welch's H1 estimate of the transfer from ``x`` to ``y``, with the coherence.
+
+    Parameters
+    ----------
+    x, y : ndarray, shape (n,)
+        Input and output, sampled together at ``fs``.
+    fs : float
+        Sample rate, Hz.
+    nperseg : int
+        Samples per Hann segment (half overlap).
+
+    Returns
+    -------
+    f : ndarray
+        Bin frequencies, Hz.
+    h : ndarray, complex
+        ``P_xy / P_xx`` (scipy's ``csd(x, y)`` is ``E[conj(X) Y]``).
+    coherence : ndarray
+        Magnitude-squared coherence, 0 to 1.
+    pxx : ndarray
+        Input power spectral density.
+    """
+    kw = dict(fs=fs, window="hann", nperseg=nperseg, noverlap=nperseg // 2, detrend="constant")
+    f, pxy = sps.csd(x, y, **kw)
+    _, pxx = sps.welch(x, **kw)
+    _, coh = sps.coherence(x, y, **kw)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        h = pxy / pxx
+    return f, h, coh, pxx
+
+
+def _window(x: np.ndarray, dt: float, window_s=None, t_s=None) -> slice:
+    if window_s is not None:
+        lo = int(np.searchsorted(t_s, window_s[0]))
+        hi = int(np.searchsorted(t_s, window_s[1]))
+        return slice(lo, hi)
+    mag = np.abs(np.nan_to_num(x - np.nanmedian(x)))
+    active = np.nonzero(mag > _THRESHOLD * mag.max())[0] if mag.max() > 0 else []
+    if len(active) == 0:
+        raise ValueError("no injected signal in this log (the input is constant)")
+    return slice(int(active[0]), min(len(x), int(active[-1]) + 1 + int(round(TAIL_S / dt))))
+
+
+def _thin(f: np.ndarray, f_lo: float, f_hi: float) -> np.ndarray:
+    """Indices of the bins nearest to PER_DECADE logarithmic targets per decade."""
+    targets = np.geomspace(f_lo, f_hi, max(2, int(PER_DECADE * math.log10(f_hi / f_lo)) + 1))
+    idx = np.unique(np.clip(np.searchsorted(f, targets), 1, len(f) - 1))
+    return idx[(f[idx] >= f_lo) & (f[idx] <= f_hi)]
+
+
+def identify_record(rec: FlightRecord, axis: str, window_s=None) -> dict:
+    """Identified transfers of one record for one axis.
+
+    Returns
+    -------
+    dict
+        ``{"observer", "axis", "input", "window_s", "transfers": {name: {"freq_hz", "mag_db",
+        "phase_deg", "coherence"}}}``; phases in degrees in (-180, 180].
+    """
+    i = AXIS_INDEX[axis]
+    disturbed = np.nanmax(np.abs(rec.d[:, i])) > 0.0
+    if disturbed:
+        x = rec.d[:, i]
+        outputs = {"d_to_angle": rec.angle[:, i], "d_to_rotor": rec.u @ ROTOR1_PART[axis]}
+        if rec.observer != "none":
+            outputs["d_to_dhat"] = rec.dhat[:, i]
+    else:
+        x = rec.r[:, i]
+        outputs = {"r_to_angle": rec.angle[:, i]}
+    span = _window(x, rec.dt, window_s, rec.t_s)
+    fs = 1.0 / rec.dt
+    nperseg = max(64, (span.stop - span.start) // 3)
+    if window_s is None:
+        # Half a segment of the quiet hover before the sweep: the first Hann segment then
+        # peaks where the sweep starts, instead of tapering its lowest frequencies away.
+        span = slice(max(0, span.start - nperseg // 2), span.stop)
+    xs = x[span]
+    if np.isnan(xs).any():
+        raise LogError("the injected signal has gaps in the analysis window (lost messages?)")
+    f_lo, f_hi = 3.0 * fs / nperseg, 0.5 * fs
+    transfers = {}
+    for name, y in outputs.items():
+        ys = y[span]
+        if np.isnan(ys).any():
+            continue            # that stream was not at full rate
+        f, h, coh, pxx = h1(xs, ys, fs, nperseg)
+        idx = _thin(f, f_lo, f_hi)
+        swept = pxx[idx] * f[idx]
+        idx = idx[swept >= ENERGY_MIN * np.median(swept)]
+        if len(idx):
+            # The sweep's ends are smeared over the Hann window's main lobe (+/- 2 bins).
+            df = f[1] - f[0]
+            idx = idx[(f[idx] >= f[idx].min() + EDGE_BINS * df)
+                      & (f[idx] <= f[idx].max() - EDGE_BINS * df)]
+        transfers[name] = {"freq_hz": f[idx].tolist(), "mag_db": to_db(h[idx]).tolist(),
+                           "phase_deg": np.degrees(np.angle(h[idx])).tolist(),
+                           "coherence": coh[idx].tolist()}
+    return {"observer": rec.observer, "axis": axis, "input": "d" if disturbed else "r",
+            "window_s": [float(rec.t_s[span][0]), float(rec.t_s[span][-1])],
+            "transfers": transfers}
+
+
+def identify_log(path: str, axis: str, window_s=None) -> dict:
+    """:func:`identify_record` of the log at ``path``."""
+    return identify_record(load_record(path), axis, window_s)
+
+
+def agreement(identified: dict, predicted_h: np.ndarray, coherence_min: float = COHERENCE_MIN
+              ) -> dict:
+    """Largest differences between an identified transfer and the prediction at its bins.
+
+    Parameters
+    ----------
+    identified : dict
+        One transfer of :func:`identify_record` (``freq_hz``, ``mag_db``, ``phase_deg``,
+        ``coherence``).
+    predicted_h : ndarray, complex
+        The prediction at ``identified["freq_hz"]``.
+    coherence_min : float
+        Only bins with a higher coherence count.
+
+    Returns
+    -------
+    dict
+        ``bins`` (how many counted), ``band_hz`` ([lowest, highest] counted frequency),
+        ``max_mag_err_db``, ``max_phase_err_deg`` (wrapped to +/-180), and ``within`` (both
+        within :data:`MAG_TOL_DB` and :data:`PHASE_TOL_DEG`).
+    """
+    f = np.asarray(identified["freq_hz"])
+    coh = np.asarray(identified["coherence"])
+    keep = coh > coherence_min
+    if not keep.any():
+        return {"bins": 0, "band_hz": None, "max_mag_err_db": None, "max_phase_err_deg": None,
+                "within": False}
+    mag_err = np.asarray(identified["mag_db"])[keep] - to_db(predicted_h[keep])
+    phase_err = np.degrees(np.angle(np.exp(1j * np.radians(
+        np.asarray(identified["phase_deg"])[keep] - np.degrees(np.angle(predicted_h[keep]))))))
+    worst_mag, worst_phase = float(np.max(np.abs(mag_err))), float(np.max(np.abs(phase_err)))
+    return {"bins": int(keep.sum()), "band_hz": [float(f[keep].min()), float(f[keep].max())],
+            "max_mag_err_db": worst_mag, "max_phase_err_deg": worst_phase,
+            "within": bool(worst_mag <= MAG_TOL_DB and worst_phase <= PHASE_TOL_DEG)}

@@ -1,0 +1,231 @@
+"""Predicted frequency responses of every controller about hover: ``gcs analyze predict``.
+
+Each observer's closed loop is linearised from the flying code (``linearise.py``: one step of
+the real flight controller and plant at 1 ms, differentiated), and these transfers of one
+attitude axis are read off that one discrete state space (``lti.py``), up to Nyquist (500 Hz):
+
+==================  =====================================  ===============================
+name                input -> output                        unit of the magnitude
+==================  =====================================  ===============================
+``d_to_angle``      matched disturbance torque d (eq. 2)   rad / (N m)
+                    -> the angle (true)
+``d_to_dhat``       d -> the observer's estimate d_hat     (N m) / (N m); absent for none
+``noise_to_rotor``  noise on the measured angle            (rad/s) / rad
+                    -> rotor 1's command Omega_d1 (eq. 7)
+``rate_noise_to_``  noise on the measured body rate        (rad/s) / (rad/s)
+``rotor``           -> rotor 1's command
+``d_to_rotor``      d -> rotor 1's command                 (rad/s) / (N m)
+``r_to_angle``      attitude reference (an offboard         rad / rad
+                    setpoint: angle only) -> the angle
+``loop``            the loop broken at the plant input,    1
+                    in this axis's torque direction
+==================  =====================================  ===============================
+
+Rotor 1 stands for all four: at hover each rotor's command moves by the same amount (with the
+sign of eq. 6's column) for a torque about one axis. Magnitudes are in dB of those SI units,
+phases in degrees of the output relative to the input, unwrapped along the frequency grid.
+
+The margins of ``loop`` (``lti.margins``: gain, phase, disk, M_s, crossover) and the bandwidths
+(where ``r_to_angle`` and ``d_to_dhat`` fall 3 dB below their steady-state gains, the steady
+gain, the gain at the attitude scenario's 0.5 Hz and the peak of ``d_to_angle``, the peaks of the
+noise paths) summarise each axis; :func:`margins_table` and :func:`responses_table` print them as
+the tables of ``docs/frequency.md``.
+"""
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+from scipy.optimize import brentq
+
+from shared.observers import OBSERVERS
+from .linearise import ANGLE_OF, HoverLoop
+from .lti import DiscreteSystem, log_grid, loop_from_injection, margins, peak, to_db, to_deg
+
+__all__ = ["AXIS_NAMES", "TRANSFERS", "TRANSFER_UNITS", "SINE_HZ", "closed_loop", "default_grid",
+           "predict", "margins_table", "responses_table", "json_ready", "transfer_system"]
+
+AXIS_NAMES = ("roll", "pitch", "yaw")
+TRANSFERS = ("d_to_angle", "d_to_dhat", "noise_to_rotor", "rate_noise_to_rotor", "d_to_rotor",
+             "r_to_angle", "loop")
+TRANSFER_UNITS = {
+    "d_to_angle": "rad/(N m)", "d_to_dhat": "(N m)/(N m)", "noise_to_rotor": "(rad/s)/rad",
+    "rate_noise_to_rotor": "(rad/s)/(rad/s)", "d_to_rotor": "(rad/s)/(N m)",
+    "r_to_angle": "rad/rad", "loop": "1",
+}
+SINE_HZ = 0.5
+"""The attitude scenario's roll-disturbance sine (``configs/scenarios/attitude.yaml``): the
+table gives ``d_to_angle`` there, which ``docs/results.md`` measures in flight."""
+NYQUIST_HZ = 500.0
+ZERO_BELOW_PEAK_DB = 120.0
+
+
+def default_grid() -> np.ndarray:
+    """The default frequencies: 0.01 Hz to Nyquist (500 Hz), 60 per decade, Hz."""
+    return log_grid(0.01, NYQUIST_HZ, 60)
+
+
+@lru_cache(maxsize=None)
+def closed_loop(observer: str) -> DiscreteSystem:
+    """The linearised closed loop about hover at 1 m with the default configs (cached)."""
+    return HoverLoop(observer).linearise()
+
+
+def transfer_system(system: DiscreteSystem, transfer: str, axis: str) -> DiscreteSystem:
+    """The SISO channel of ``transfer`` for ``axis`` (not ``loop``: see :func:`_loop`)."""
+    angle = ANGLE_OF[axis]
+    pairs = {"d_to_angle": (angle, f"d_{angle}"), "d_to_dhat": (f"dhat_{angle}", f"d_{angle}"),
+             "noise_to_rotor": ("u1", f"n_{angle}"), "d_to_rotor": ("u1", f"d_{angle}"),
+             "rate_noise_to_rotor": ("u1", f"n_{'pqr'[AXIS_NAMES.index(axis)]}"),
+             "r_to_angle": (angle, f"r_{angle}")}
+    output, input_ = pairs[transfer]
+    return system.channel(output, input_)
+
+
+def _loop(system: DiscreteSystem, axis: str):
+    angle = ANGLE_OF[axis]
+    return loop_from_injection(system.channel(f"v_{angle}", f"w_{angle}"))
+
+
+def _curve(freqs: np.ndarray, h: np.ndarray) -> dict:
+    return {"freq_hz": freqs.tolist(), "mag_db": to_db(h).tolist(), "phase_deg": to_deg(h).tolist()}
+
+
+def _bandwidth(siso: DiscreteSystem, f_max: float = NYQUIST_HZ) -> float:
+    """Lowest frequency where ``|H|`` falls 3 dB below ``|H(0)|``, Hz (nan: never)."""
+    dc = abs(siso.siso([0.0])[0])
+    grid = log_grid(1e-3, f_max, 50)
+    excess = np.abs(siso.siso(grid)) - dc / math.sqrt(2.0)
+    below = np.nonzero(excess < 0.0)[0]
+    if len(below) == 0:
+        return math.nan
+    k = below[0]
+    if k == 0:
+        return float(grid[0])
+    return float(brentq(lambda f: abs(siso.siso([f])[0]) - dc / math.sqrt(2.0),
+                        grid[k - 1], grid[k], xtol=1e-10))
+
+
+def _peak(siso: DiscreteSystem) -> tuple[float, float]:
+    """Frequency (Hz) and height (dB) of the largest ``|H|`` from 1 mHz to Nyquist."""
+    grid = log_grid(1e-3, NYQUIST_HZ, 100)
+    f, top = peak(lambda f: abs(siso.siso([f])[0]), grid, np.abs(siso.siso(grid)))
+    return f, float(to_db(top))
+
+
+def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -> dict:
+    out = {}
+    for name in TRANSFERS:
+        if name == "loop":
+            loop, _ = _loop(system, axis)
+            out[name] = _curve(freqs, loop(freqs))
+        elif name == "d_to_dhat" and observer == "none":
+            out[name] = None        # backstepping alone estimates nothing
+        else:
+            out[name] = _curve(freqs, transfer_system(system, name, axis).siso(freqs))
+    loop, sens = _loop(system, axis)
+    out["margins"] = margins(loop, sens, NYQUIST_HZ).as_dict()
+    d_angle = transfer_system(system, "d_to_angle", axis)
+    peak_hz, peak_db = _peak(d_angle)
+    noise_hz, noise_db = _peak(transfer_system(system, "noise_to_rotor", axis))
+    rate_hz, rate_db = _peak(transfer_system(system, "rate_noise_to_rotor", axis))
+    dc = float(to_db(d_angle.siso([0.0])[0]))
+    out["bandwidths"] = {
+        "r_to_angle_hz": _bandwidth(transfer_system(system, "r_to_angle", axis)),
+        "d_to_dhat_hz": (math.nan if observer == "none"
+                         else _bandwidth(transfer_system(system, "d_to_dhat", axis))),
+        # Integral action makes the steady gain zero; what the linearisation leaves of it (120 dB
+        # and more below the peak) is rounding, reported as the zero it is.
+        "d_to_angle_dc_db": dc if dc > peak_db - ZERO_BELOW_PEAK_DB else -math.inf,
+        "d_to_angle_sine_db": float(to_db(d_angle.siso([SINE_HZ])[0])),
+        "d_to_angle_peak_db": peak_db, "d_to_angle_peak_hz": peak_hz,
+        "noise_to_rotor_peak_db": noise_db, "noise_to_rotor_peak_hz": noise_hz,
+        "rate_noise_to_rotor_peak_db": rate_db, "rate_noise_to_rotor_peak_hz": rate_hz,
+    }
+    out["spectral_radius"] = system.spectral_radius
+    return out
+
+
+def predict(observers=OBSERVERS, axes=AXIS_NAMES, freqs_hz=None) -> dict:
+    """Predicted responses, margins and bandwidths: ``{observer: {axis: {...}}}``.
+
+    Parameters
+    ----------
+    observers : sequence of str
+        Registry names.
+    axes : sequence of {"roll", "pitch", "yaw"}
+    freqs_hz : array_like, optional
+        Frequencies to evaluate at (Hz, within [0, 500]); default :func:`default_grid`. The
+        margins and bandwidths are searched on their own dense grids whatever this is.
+
+    Returns
+    -------
+    dict
+        Per observer and axis: each of :data:`TRANSFERS` as ``{"freq_hz", "mag_db",
+        "phase_deg"}`` (``d_to_dhat`` is None for ``none``), ``margins`` (``lti.Margins``
+        fields), ``bandwidths`` and the closed loop's ``spectral_radius``.
+    """
+    freqs = default_grid() if freqs_hz is None else np.asarray(freqs_hz, float)
+    if np.any(freqs < 0.0) or np.any(freqs > NYQUIST_HZ):
+        raise ValueError(f"frequencies must lie in [0, {NYQUIST_HZ:g}] Hz (Nyquist at 1 ms)")
+    return {obs: {axis: _axis(closed_loop(obs), obs, axis, freqs) for axis in axes}
+            for obs in observers}
+
+
+def json_ready(value):
+    """``value`` with every non-finite float replaced by None (strict JSON has no inf/NaN)."""
+    if isinstance(value, dict):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _fmt(value: float, digits: int) -> str:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return "–"
+    if math.isinf(value):
+        return "∞" if value > 0 else "-∞"
+    return f"{value:.{digits}f}"
+
+
+MARGINS_HEADER = ("| observer | axis | GM [dB] | GM down [dB] | PM [deg] | crossover [Hz] | "
+                  "disk α | disk GM / PM [dB / deg] | M_s | M_s at [Hz] |\n"
+                  "|---|---|---|---|---|---|---|---|---|---|")
+RESPONSES_HEADER = ("| observer | axis | r→angle BW [Hz] | d→d̂ BW [Hz] | d→angle DC [dB] | "
+                    "d→angle at 0.5 Hz [dB] | d→angle peak [dB] (at Hz) | "
+                    "angle noise→rotor peak [dB] (at Hz) | rate noise→rotor peak [dB] (at Hz) |\n"
+                    "|---|---|---|---|---|---|---|---|---|")
+
+
+def margins_table(result: dict) -> str:
+    """The margins of :func:`predict`'s result as a Markdown table (dB, degrees, Hz)."""
+    rows = [MARGINS_HEADER]
+    for obs, axes in result.items():
+        for axis, data in axes.items():
+            m = data["margins"]
+            rows.append(
+                f"| {obs} | {axis} | {_fmt(m['gain_db'], 1)} | {_fmt(m['gain_low_db'], 1)} | "
+                f"{_fmt(m['phase_deg'], 1)} | {_fmt(m['crossover_hz'], 2)} | "
+                f"{_fmt(m['disk'], 3)} | {_fmt(m['disk_gain_db'], 2)} / "
+                f"{_fmt(m['disk_phase_deg'], 1)} | {_fmt(m['ms'], 2)} | {_fmt(m['ms_hz'], 1)} |")
+    return "\n".join(rows)
+
+
+def responses_table(result: dict) -> str:
+    """The bandwidths and response levels of :func:`predict`'s result as a Markdown table."""
+    rows = [RESPONSES_HEADER]
+    for obs, axes in result.items():
+        for axis, data in axes.items():
+            b = data["bandwidths"]
+            rows.append(
+                f"| {obs} | {axis} | {_fmt(b['r_to_angle_hz'], 2)} | {_fmt(b['d_to_dhat_hz'], 1)} | "
+                f"{_fmt(b['d_to_angle_dc_db'], 1)} | {_fmt(b['d_to_angle_sine_db'], 1)} | "
+                f"{_fmt(b['d_to_angle_peak_db'], 1)} ({_fmt(b['d_to_angle_peak_hz'], 2)}) | "
+                f"{_fmt(b['noise_to_rotor_peak_db'], 1)} ({_fmt(b['noise_to_rotor_peak_hz'], 1)}) | "
+                f"{_fmt(b['rate_noise_to_rotor_peak_db'], 1)} "
+                f"({_fmt(b['rate_noise_to_rotor_peak_hz'], 1)}) |")
+    return "\n".join(rows)
