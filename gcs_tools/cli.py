@@ -1,8 +1,9 @@
 """``gcs``: a command-line ground station for the DOBC SITL.
 
 Scripts the paper's missions against a running autopilot (or one it spawns), uploads and downloads
-missions in QGroundControl's formats, reads and sets parameters, records MAVLink to MCAP, and turns
-logs into metrics, figures and a side-by-side comparison of the disturbance observers.
+missions in QGroundControl's formats, reads and sets parameters, records MAVLink to MCAP, turns
+logs into metrics, figures and a side-by-side comparison of the disturbance observers, and
+analyses every controller in the frequency domain (gcs analyze predict | identify).
 
 Every command that talks to an autopilot takes --connect URL (default udpin:127.0.0.1:14550, the
 autopilot's QGroundControl link) or --instance N (the N-th SITL: port 14550+N). Failures exit
@@ -116,7 +117,82 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--speed", default="max", help="simulation speed (default max)")
     p.add_argument("--out", required=True, help="output directory")
     p.add_argument("--json", action="store_true", help="print the list of metrics as the last line")
+
+    _analyze_parser(sub)
     return parser
+
+
+_PREDICT_DESCRIPTION = """\
+Frequency responses of the closed loop about hover at 1 m, for each controller, computed from
+the objects that fly: one step of the autopilot's FlightController (its discretised observer,
+the backstepping gains of its parameter table, its allocation and rotor model) and of the
+simulator's plant at 1 ms, linearised by central differences into a discrete state space
+(docs/frequency.md). Discrete-time throughout, up to the Nyquist frequency (500 Hz).
+
+Per axis: d_to_angle (disturbance torque to angle, rad/(N m)), d_to_dhat (to the estimate),
+noise_to_rotor and rate_noise_to_rotor (angle or rate measurement noise to rotor 1's command),
+d_to_rotor, r_to_angle (attitude reference to angle) and loop (broken at the plant input), with
+gain, phase and disk margins, M_s, the crossover and the bandwidths. Magnitudes in dB of SI
+units, phases in degrees of the output relative to the input.
+
+Prints the margins table and the bandwidth table (Markdown; docs/frequency.md holds them)."""
+
+_IDENTIFY_DESCRIPTION = """\
+Estimate the frequency responses from chirp flights and compare them with the prediction:
+Welch's H1 = P_xy / P_xx (scipy.signal.csd, welch) with the coherence (scipy.signal.coherence),
+compared where the coherence exceeds 0.9 (tolerance 1 dB, 5 degrees). A log must carry the
+input and the response at 1 kHz: fly a scenario with log_rate_hz: 1000, e.g.
+
+  gcs fly chirp-roll-disturbance --spawn --observer cdobc --log dist-cdobc.mcap
+  gcs fly chirp-roll-reference --spawn --observer cdobc --log ref-cdobc.mcap
+
+A log with a disturbance on the axis gives d_to_angle, d_to_dhat and d_to_rotor; one with a
+reference sweep gives r_to_angle. Prints a table of the agreements."""
+
+
+def _analyze_parser(sub) -> None:
+    p = sub.add_parser("analyze", help="frequency responses: predicted from the designs that fly, "
+                                       "identified from chirp flights")
+    asub = p.add_subparsers(dest="action", required=True)
+    pr = asub.add_parser("predict", help="linearise every controller about hover; margins, Bode",
+                         description=_PREDICT_DESCRIPTION,
+                         formatter_class=argparse.RawDescriptionHelpFormatter,
+                         epilog="Example: gcs analyze predict --observers all --axis all "
+                                "--out docs/frequency")
+    pr.add_argument("--observers", default="all",
+                    help="all (default) or a comma-separated list: none, cdobc, oebdobc, eidbc, "
+                         "tddobc, udebc")
+    pr.add_argument("--axis", default="roll",
+                    help="roll (default), pitch, yaw, a comma-separated list, or all; with more "
+                         "than one the JSON is keyed by observer, then axis")
+    pr.add_argument("--freqs", metavar="F1,F2,...",
+                    help="evaluate at these frequencies (Hz, 0 to 500) instead of the default "
+                         "grid (0.01 Hz to 500 Hz, 60 per decade)")
+    pr.add_argument("--out", metavar="DIR",
+                    help="write DIR/predicted/<transfer>_<axis>.png, DIR/margins.md and "
+                         "DIR/predicted.json")
+    pr.add_argument("--json", action="store_true",
+                    help="print one JSON object as the last line: {OBSERVER: {TRANSFER: "
+                         "{freq_hz, mag_db, phase_deg}, margins: {...}, bandwidths: {...}}} "
+                         "(non-finite numbers as null)")
+    ident = asub.add_parser("identify", help="Welch H1 estimates from chirp flight logs",
+                            description=_IDENTIFY_DESCRIPTION,
+                            formatter_class=argparse.RawDescriptionHelpFormatter,
+                            epilog="Example: gcs analyze identify dist-*.mcap ref-*.mcap "
+                                   "--axis roll --out docs/frequency/identified")
+    ident.add_argument("logs", nargs="+", metavar="LOG.mcap", help="gcs fly logs of chirp flights")
+    ident.add_argument("--axis", default="roll", choices=("roll", "pitch", "yaw"),
+                       help="the axis swept (default roll)")
+    ident.add_argument("--window", metavar="T0,T1",
+                       help="analyse this simulation-time window, s (default: where the input "
+                            "sweeps, with half a segment before it and 2 s after)")
+    ident.add_argument("--out", metavar="DIR",
+                       help="write DIR/<transfer>_<axis>.png: predicted lines, identified "
+                            "markers, coherence beneath")
+    ident.add_argument("--json", action="store_true",
+                       help="print one JSON object as the last line: {OBSERVER: {TRANSFER: "
+                            "{freq_hz, mag_db, phase_deg, coherence, predicted_mag_db, "
+                            "predicted_phase_deg, agreement, ...}}}")
 
 
 def _connect(args, recorder=None):
@@ -285,6 +361,29 @@ def _cmd_compare(args) -> int:
     return 0
 
 
+def _cmd_analyze(args) -> int:
+    from . import analyze
+    if args.action == "predict":
+        result, tables = analyze.run_predict(analyze.parse_observers(args.observers),
+                                             analyze.parse_axes(args.axis),
+                                             analyze.parse_freqs(args.freqs), args.out)
+        print(tables)
+    else:
+        window = None
+        if args.window:
+            try:
+                window = tuple(float(v) for v in args.window.split(","))
+            except ValueError:
+                window = ()
+            if len(window) != 2 or window[1] <= window[0]:
+                raise CliError("--window takes T0,T1 in seconds of simulation time, T0 < T1")
+        result, tables = analyze.run_identify(args.logs, args.axis, args.out, window)
+        print(tables)
+    if args.json:
+        print(json.dumps(result))
+    return 0
+
+
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
     from shared.config import ConfigError
@@ -293,7 +392,7 @@ def main(argv=None) -> int:
     handlers = {"params": _cmd_params, "arm": _cmd_simple, "disarm": _cmd_simple,
                 "land": _cmd_simple, "mode": _cmd_simple, "takeoff": _cmd_simple,
                 "mission": _cmd_mission, "fly": _cmd_fly, "log": _cmd_log,
-                "compare": _cmd_compare}
+                "compare": _cmd_compare, "analyze": _cmd_analyze}
     try:
         return handlers[args.command](args)
     except (LinkError, ConfigError, CliError, OSError, ValueError, RuntimeError) as exc:

@@ -23,7 +23,8 @@ name                input -> output                        unit of the magnitude
 
 Rotor 1 stands for all four: at hover each rotor's command moves by the same amount (with the
 sign of eq. 6's column) for a torque about one axis. Magnitudes are in dB of those SI units,
-phases in degrees of the output relative to the input, unwrapped along the frequency grid.
+phases in degrees of the output relative to the input, unwrapped upwards from 1 mHz (so the
+branch does not depend on the frequencies asked for).
 
 The margins of ``loop`` (``lti.margins``: gain, phase, disk, M_s, crossover) and the bandwidths
 (where ``r_to_angle`` and ``d_to_dhat`` fall 3 dB below their steady-state gains, the steady
@@ -88,8 +89,18 @@ def _loop(system: DiscreteSystem, axis: str):
     return loop_from_injection(system.channel(f"v_{angle}", f"w_{angle}"))
 
 
-def _curve(freqs: np.ndarray, h: np.ndarray) -> dict:
-    return {"freq_hz": freqs.tolist(), "mag_db": to_db(h).tolist(), "phase_deg": to_deg(h).tolist()}
+def _curve(freqs: np.ndarray, response) -> dict:
+    """Magnitude and phase of ``response`` (a function of f) at ``freqs``.
+
+    The phase is unwrapped along a dense grid from 1 mHz up, then read at ``freqs``: the same
+    branch whatever frequencies are asked for (at 0 Hz, the principal value)."""
+    positive = freqs[freqs > 0.0]
+    dense = np.union1d(log_grid(1e-3, NYQUIST_HZ, 100), positive)
+    phase = dict(zip(dense.tolist(), to_deg(response(dense)).tolist()))
+    h = response(freqs)
+    out_phase = [phase[f] if f > 0.0 else float(np.degrees(np.angle(v)))
+                 for f, v in zip(freqs.tolist(), h)]
+    return {"freq_hz": freqs.tolist(), "mag_db": to_db(h).tolist(), "phase_deg": out_phase}
 
 
 def _bandwidth(siso: DiscreteSystem, f_max: float = NYQUIST_HZ) -> float:
@@ -119,11 +130,11 @@ def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -
     for name in TRANSFERS:
         if name == "loop":
             loop, _ = _loop(system, axis)
-            out[name] = _curve(freqs, loop(freqs))
+            out[name] = _curve(freqs, loop)
         elif name == "d_to_dhat" and observer == "none":
             out[name] = None        # backstepping alone estimates nothing
         else:
-            out[name] = _curve(freqs, transfer_system(system, name, axis).siso(freqs))
+            out[name] = _curve(freqs, transfer_system(system, name, axis).siso)
     loop, sens = _loop(system, axis)
     out["margins"] = margins(loop, sens, NYQUIST_HZ).as_dict()
     d_angle = transfer_system(system, "d_to_angle", axis)

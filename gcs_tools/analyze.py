@@ -1,0 +1,186 @@
+"""``gcs analyze``: frequency responses of every controller, predicted and identified.
+
+``predict`` linearises each controller's closed loop about hover from the code that flies and
+prints its margins and bandwidths (``gcs_tools/frequency/predict.py``); ``identify`` estimates the
+same responses from chirp flights (``gcs_tools/frequency/identify.py``) and compares them with
+the prediction. ``cli.py`` only parses the arguments; ``docs/frequency.md`` shows the results.
+"""
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from scipy import signal as sps
+
+from shared.observers import OBSERVERS
+
+from .frequency import identify as ident
+from .frequency import predict as pred
+from .frequency.plots import plot_transfer
+
+__all__ = ["parse_observers", "parse_axes", "parse_freqs", "run_predict", "run_identify",
+           "through_estimator", "agreement_table"]
+
+
+def parse_observers(text: str) -> list[str]:
+    """``all`` or a comma-separated list of registry names."""
+    if text == "all":
+        return list(OBSERVERS)
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    unknown = [n for n in names if n not in OBSERVERS]
+    if unknown or not names:
+        raise ValueError(f"unknown observer(s) {', '.join(unknown) or text!r}; "
+                         f"choose from {', '.join(OBSERVERS)} or all")
+    return names
+
+
+def parse_axes(text: str) -> list[str]:
+    """``roll``, ``pitch``, ``yaw``, a comma-separated list of them, or ``all``."""
+    if text == "all":
+        return list(pred.AXIS_NAMES)
+    axes = [a.strip() for a in text.split(",") if a.strip()]
+    if not axes or any(a not in pred.AXIS_NAMES for a in axes):
+        raise ValueError(f"axis must be roll, pitch, yaw, a list of them or all, got {text!r}")
+    return axes
+
+
+def parse_freqs(text: str | None):
+    """``F1,F2,...`` in Hz (within 0 to 500), or None for the default grid."""
+    if text is None:
+        return None
+    try:
+        freqs = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ValueError(f"--freqs takes numbers in Hz separated by commas, got {text!r}") from None
+    if not freqs:
+        raise ValueError("--freqs needs at least one frequency")
+    return np.array(freqs)
+
+
+def _shape(result: dict, axes: list[str]) -> dict:
+    """One axis: ``{observer: {...}}``; several: ``{observer: {axis: {...}}}``."""
+    if len(axes) == 1:
+        return {obs: data[axes[0]] for obs, data in result.items()}
+    return result
+
+
+def run_predict(observers, axes, freqs=None, out_dir=None) -> tuple[dict, str]:
+    """Predict; write figures, tables and JSON under ``out_dir`` if given.
+
+    Returns
+    -------
+    (dict, str)
+        The JSON-ready result (shaped as the CLI prints it) and the two Markdown tables.
+    """
+    result = pred.predict(observers, axes, freqs)
+    tables = pred.margins_table(result) + "\n\n" + pred.responses_table(result)
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        curves = result if freqs is None else pred.predict(observers, axes)
+        for axis in axes:
+            for transfer in pred.TRANSFERS:
+                plot_transfer(transfer, axis, {o: curves[o][axis][transfer] for o in observers},
+                              None, out / "predicted")
+        (out / "margins.md").write_text(tables + "\n")
+        (out / "predicted.json").write_text(json.dumps(pred.json_ready(result)) + "\n")
+    return pred.json_ready(_shape(result, axes)), tables
+
+
+def through_estimator(rec: ident.FlightRecord, axis: str, window_s=None) -> dict:
+    """The prediction seen through the same estimator: the predicted closed loop driven by the
+    logged input, identified as the flight was. What differs from the exact prediction here is
+    the estimator's own error (segments, window, the sweep's ends), not the vehicle's."""
+    system = pred.closed_loop(rec.observer)
+    i = ident.AXIS_INDEX[axis]
+    disturbed = np.nanmax(np.abs(rec.d[:, i])) > 0.0
+    x = np.nan_to_num(rec.d[:, i] if disturbed else rec.r[:, i])
+
+    def simulate(transfer):
+        siso = pred.transfer_system(system, transfer, axis)
+        _, y, _ = sps.dlsim((siso.a, siso.b, siso.c, siso.d, siso.dt), x)
+        return y[:, 0]
+
+    angle, dhat, u = rec.angle.copy(), rec.dhat.copy(), rec.u.copy()
+    if disturbed:
+        angle[:, i] = simulate("d_to_angle")
+        u = np.outer(simulate("d_to_rotor"), 4.0 * ident.ROTOR1_PART[axis])
+        if rec.observer != "none":
+            dhat[:, i] = simulate("d_to_dhat")
+    else:
+        angle[:, i] = simulate("r_to_angle")
+    synthetic = ident.FlightRecord(rec.t_s, rec.d, angle, dhat, rec.r, u, rec.observer, rec.dt)
+    return ident.identify_record(synthetic, axis, window_s)
+
+
+def run_identify(paths, axis: str, out_dir=None, window_s=None) -> tuple[dict, str]:
+    """Identify each log, compare with the prediction, and draw the figures under ``out_dir``.
+
+    Returns
+    -------
+    (dict, str)
+        ``{observer: {transfer: {freq_hz, mag_db, phase_deg, coherence, predicted_mag_db,
+        predicted_phase_deg, agreement, estimator_agreement, log, window_s}}}`` (JSON-ready)
+        and a Markdown table of the agreements.
+    """
+    result: dict = {}
+    for path in paths:
+        rec = ident.load_record(str(path))
+        got = ident.identify_record(rec, axis, window_s)
+        seen = through_estimator(rec, axis, window_s)["transfers"]
+        system = pred.closed_loop(rec.observer)
+        for transfer, curve in got["transfers"].items():
+            f = np.asarray(curve["freq_hz"])
+            h = pred.transfer_system(system, transfer, axis).siso(f)
+            entry = dict(curve)
+            entry["predicted_mag_db"] = pred.to_db(h).tolist()
+            entry["predicted_phase_deg"] = np.degrees(np.angle(h)).tolist()
+            entry["agreement"] = ident.agreement(curve, h)
+            # Against the prediction seen through the estimator: the vehicle's share.
+            through = seen.get(transfer)
+            if through is not None and through["freq_hz"] == curve["freq_hz"]:
+                h_seen = 10.0 ** (np.asarray(through["mag_db"]) / 20.0) * np.exp(
+                    1j * np.radians(through["phase_deg"]))
+                entry["estimator_agreement"] = ident.agreement(curve, h_seen)
+            entry["log"] = str(path)
+            entry["window_s"] = got["window_s"]
+            result.setdefault(rec.observer, {})[transfer] = entry
+    if out_dir is not None:
+        _identify_figures(result, axis, Path(out_dir))
+    return pred.json_ready(result), agreement_table(result)
+
+
+def _identify_figures(result: dict, axis: str, out: Path) -> None:
+    observers = [o for o in OBSERVERS if o in result]
+    curves = pred.predict(observers, [axis])
+    transfers = [t for t in pred.TRANSFERS if any(t in result[o] for o in observers)]
+    for transfer in transfers:
+        identified = {o: result[o].get(transfer) for o in observers if transfer in result[o]}
+        predicted = {o: curves[o][axis][transfer] for o in identified}
+        plot_transfer(transfer, axis, predicted, identified, out)
+
+
+def _num(value, digits):
+    return "–" if value is None or (isinstance(value, float) and math.isnan(value)) \
+        else f"{value:.{digits}f}"
+
+
+def agreement_table(result: dict) -> str:
+    """Markdown: per observer and transfer, the band compared and the largest differences."""
+    rows = ["| observer | transfer | band, coherence > 0.9 [Hz] | bins | max |Δ| [dB] | "
+            "max |Δ| [deg] | within 1 dB / 5° | vs the prediction through the same estimator: max |Δ| [dB / deg] |",
+            "|---|---|---|---|---|---|---|---|"]
+    for obs in [o for o in OBSERVERS if o in result]:
+        for transfer in [t for t in pred.TRANSFERS if t in result[obs]]:
+            a = result[obs][transfer]["agreement"]
+            e = result[obs][transfer].get("estimator_agreement") or {}
+            band = ("–" if not a["band_hz"] else
+                    f"{a['band_hz'][0]:.2f} to {a['band_hz'][1]:.1f}")
+            rows.append(f"| {obs} | {transfer} | {band} | {a['bins']} | "
+                        f"{_num(a['max_mag_err_db'], 2)} | {_num(a['max_phase_err_deg'], 1)} | "
+                        f"{'yes' if a['within'] else 'no'} | "
+                        f"{_num(e.get('max_mag_err_db'), 2)} / "
+                        f"{_num(e.get('max_phase_err_deg'), 1)} |")
+    return "\n".join(rows)
