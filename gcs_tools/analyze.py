@@ -115,29 +115,33 @@ def through_estimator(rec: ident.FlightRecord, axis: str, window_s=None) -> dict
     return ident.identify_record(synthetic, axis, window_s)
 
 
+def _references(observer: str, axis: str) -> dict:
+    system = pred.closed_loop(observer)
+    return {t: pred.transfer_system(system, t, axis).siso
+            for t in ("d_to_angle", "d_to_dhat", "d_to_rotor", "r_to_angle")
+            if not (t == "d_to_dhat" and observer == "none")}
+
+
 def run_identify(paths, axis: str, out_dir=None, window_s=None) -> tuple[dict, str]:
     """Identify each log, compare with the prediction, and draw the figures under ``out_dir``.
 
     Returns
     -------
     (dict, str)
-        ``{observer: {transfer: {freq_hz, mag_db, phase_deg, coherence, predicted_mag_db,
-        predicted_phase_deg, agreement, estimator_agreement, log, window_s}}}`` (JSON-ready)
-        and a Markdown table of the agreements.
+        ``{observer: {transfer: {freq_hz, mag_db, phase_deg, coherence, reference_mag_db,
+        reference_phase_deg, agreement, estimator_agreement, log, window_s}}}`` (JSON-ready;
+        ``reference_*`` is the prediction averaged over each band as the estimate is) and a
+        Markdown table of the agreements.
     """
     result: dict = {}
     for path in paths:
         rec = ident.load_record(str(path))
-        got = ident.identify_record(rec, axis, window_s)
+        got = ident.identify_record(rec, axis, window_s, _references(rec.observer, axis))
         seen = through_estimator(rec, axis, window_s)["transfers"]
-        system = pred.closed_loop(rec.observer)
         for transfer, curve in got["transfers"].items():
-            f = np.asarray(curve["freq_hz"])
-            h = pred.transfer_system(system, transfer, axis).siso(f)
             entry = dict(curve)
-            entry["predicted_mag_db"] = pred.to_db(h).tolist()
-            entry["predicted_phase_deg"] = np.degrees(np.angle(h)).tolist()
-            entry["agreement"] = ident.agreement(curve, h)
+            # The prediction averaged over each band as the estimate is (identify.py).
+            entry["agreement"] = ident.agreement(curve, ident.reference_of(curve))
             # Against the prediction seen through the estimator: the vehicle's share.
             through = seen.get(transfer)
             if through is not None and through["freq_hz"] == curve["freq_hz"]:

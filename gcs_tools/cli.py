@@ -191,8 +191,9 @@ def _analyze_parser(sub) -> None:
                             "markers, coherence beneath")
     ident.add_argument("--json", action="store_true",
                        help="print one JSON object as the last line: {OBSERVER: {TRANSFER: "
-                            "{freq_hz, mag_db, phase_deg, coherence, predicted_mag_db, "
-                            "predicted_phase_deg, agreement, ...}}}")
+                            "{freq_hz, mag_db, phase_deg, coherence, reference_mag_db, "
+                            "reference_phase_deg (the prediction averaged over each band as "
+                            "the estimate is), agreement, ...}}}")
 
 
 def _connect(args, recorder=None):

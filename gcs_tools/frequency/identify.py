@@ -13,23 +13,23 @@ prediction's state space (``linearise.py``).
 
 Which transfers. A log whose TRUTH disturbance of the axis is not zero is a disturbance
 experiment: ``d_to_angle`` (TRUTH torque to TRUTH angle), ``d_to_dhat`` (to DIST_EST, not for
-``none``) and ``d_to_rotor`` (to rotor 1's command, its part along the axis: :data:`ROTOR1_PART`). Otherwise the attitude target of the axis is
-the input and ``r_to_angle`` is identified. The analysis window is where the input exceeds 1 %
+``none``) and ``d_to_rotor`` (to rotor 1's command, its part along the axis:
+:data:`ROTOR1_PART`). Otherwise the attitude target of the axis is the input and ``r_to_angle``
+is identified. The analysis window is where the input exceeds 1 %
 of its largest magnitude, with half a segment of the hover before it and ``TAIL_S`` after (the
 response dies out), or a window given.
 
 Estimator (:func:`h1`): ``H1 = P_xy / P_xx`` with ``scipy.signal.csd`` and ``scipy.signal.welch``,
-and the coherence ``|P_xy|^2 / (P_xx P_yy)`` from ``scipy.signal.coherence``: Hann segments of a
-third of the sweep with half overlap (long segments resolve the low end of the sweep and the
+and the coherence ``|P_xy|^2 / (P_xx P_yy)`` as ``scipy.signal.coherence`` gives it: Hann segments
+of a third of the sweep with half overlap (long segments resolve the low end of the sweep and the
 sharp UDEBC resonance), mean removed per segment. With a sweep and no noise the coherence stays
 near 1 even where the estimate is biased: the lowest bins of a sweep, where the Hann segments
 cut its slow start, err by a few dB (``docs/frequency.md`` shows the same estimator's error on
-the predicted system's own response to the logged input). The bins are thinned to at most
-:data:`PER_DECADE` per decade for the figures and the JSON (the bin nearest each logarithmic
-target, no averaging; only where the sweep has energy, :data:`ENERGY_MIN`, and
-:data:`EDGE_BINS` inside its ends), and
-:func:`agreement` compares them with the prediction where the
-coherence exceeds :data:`COHERENCE_MIN`.
+the predicted system's own response to the logged input). The bins are then summed in
+:data:`PER_DECADE` logarithmic bands per decade (:func:`band_estimates`: more averaging where the
+bins are dense, so a band of coherence 0.9 is not a noisy one), and :func:`agreement` compares
+the bands with the prediction, averaged over each band the same way, where the coherence exceeds
+:data:`COHERENCE_MIN`.
 """
 from __future__ import annotations
 
@@ -43,7 +43,8 @@ from gcs_tools.logreader import LogError, debug_array, read_log
 
 from .lti import to_db
 
-__all__ = ["MESSAGES", "FlightRecord", "load_record", "h1", "identify_record", "identify_log",
+__all__ = ["MESSAGES", "FlightRecord", "load_record", "h1", "spectra", "band_estimates",
+           "identify_record", "identify_log", "reference_of",
            "agreement", "COHERENCE_MIN", "PER_DECADE", "TAIL_S", "MAG_TOL_DB", "PHASE_TOL_DEG",
            "ROTOR1_PART", "ENERGY_MIN", "EDGE_BINS"]
 
@@ -186,15 +187,83 @@ def _window(x: np.ndarray, dt: float, window_s=None, t_s=None) -> slice:
     return slice(int(active[0]), min(len(x), int(active[-1]) + 1 + int(round(TAIL_S / dt))))
 
 
-def _thin(f: np.ndarray, f_lo: float, f_hi: float) -> np.ndarray:
-    """Indices of the bins nearest to PER_DECADE logarithmic targets per decade."""
-    targets = np.geomspace(f_lo, f_hi, max(2, int(PER_DECADE * math.log10(f_hi / f_lo)) + 1))
-    idx = np.unique(np.clip(np.searchsorted(f, targets), 1, len(f) - 1))
-    return idx[(f[idx] >= f_lo) & (f[idx] <= f_hi)]
+def spectra(x, y, fs: float, nperseg: int):
+    """``(f, P_xy, P_xx, P_yy)``: scipy's Welch cross- and auto-spectra (Hann, half overlap,
+    mean removed per segment), the ingredients of :func:`h1` and of the band estimates."""
+    kw = dict(fs=fs, window="hann", nperseg=nperseg, noverlap=nperseg // 2, detrend="constant")
+    f, pxy = sps.csd(x, y, **kw)
+    _, pxx = sps.welch(x, **kw)
+    _, pyy = sps.welch(y, **kw)
+    return f, pxy, pxx, pyy
 
 
-def identify_record(rec: FlightRecord, axis: str, window_s=None) -> dict:
+def _bands(f: np.ndarray, f_lo: float, f_hi: float) -> list[np.ndarray]:
+    """Bins grouped into PER_DECADE logarithmic bands per decade (empty bands dropped)."""
+    edges = np.geomspace(f_lo, f_hi, max(2, int(PER_DECADE * math.log10(f_hi / f_lo)) + 1))
+    which = np.searchsorted(edges, f, side="right") - 1
+    inside = (f >= f_lo) & (f <= f_hi)
+    return [np.nonzero(inside & (which == b))[0] for b in range(len(edges) - 1)
+            if np.any(inside & (which == b))]
+
+
+def band_estimates(f, pxy, pxx, pyy, f_lo: float, f_hi: float, reference=None) -> dict:
+    """H1 and coherence per logarithmic band, where the sweep passes.
+
+    In each band the spectra are summed over its bins: ``H = sum P_xy / sum P_xx`` (the H1
+    estimate of the band, input-power weighted) and ``coherence = |sum P_xy|^2 / (sum P_xx
+    sum P_yy)`` (for a band of one bin, ``scipy.signal.coherence``'s value). The frequency of a
+    band is the input-power-weighted mean of its bins. A band counts where the input's power
+    times frequency is at least :data:`ENERGY_MIN` of its median over the bands (where a
+    logarithmic sweep, flat in that measure, passes), and not within :data:`EDGE_BINS` bins of
+    the swept band's ends (the Hann window's main lobe smears them).
+
+    Parameters
+    ----------
+    reference : callable, optional
+        ``H(f)`` (complex, vectorised): its input-power-weighted mean over each band's bins is
+        returned as ``reference``, the value the band estimate of an exact measurement of that
+        system would have (a resonance narrower than a band is averaged alike).
+
+    Returns
+    -------
+    dict
+        ``freq_hz``, ``h`` (complex ndarray), ``coherence`` and, with a reference, ``reference``.
+    """
+    groups = _bands(f, f_lo, f_hi)
+    sxx = np.array([pxx[g].sum() for g in groups])
+    width = np.array([f[g[-1]] - f[g[0]] + (f[1] - f[0]) for g in groups])
+    fc = np.array([np.sum(f[g] * pxx[g]) / pxx[g].sum() if pxx[g].sum() > 0 else f[g].mean()
+                   for g in groups])
+    swept = sxx / width * fc
+    keep = swept >= ENERGY_MIN * np.median(swept)
+    if keep.any():
+        df = f[1] - f[0]
+        lo, hi = fc[keep].min() + EDGE_BINS * df, fc[keep].max() - EDGE_BINS * df
+        keep &= (fc >= lo) & (fc <= hi)
+    groups = [g for g, k in zip(groups, keep) if k]
+    sxy = np.array([pxy[g].sum() for g in groups])
+    sxx, syy = np.array([pxx[g].sum() for g in groups]), np.array([pyy[g].sum() for g in groups])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        out = {"freq_hz": fc[keep], "h": sxy / sxx, "coherence": np.abs(sxy) ** 2 / (sxx * syy)}
+    if reference is not None:
+        out["reference"] = np.array([np.sum(reference(f[g]) * pxx[g]) / pxx[g].sum()
+                                     for g in groups])
+    return out
+
+
+def identify_record(rec: FlightRecord, axis: str, window_s=None, references=None) -> dict:
     """Identified transfers of one record for one axis.
+
+    Parameters
+    ----------
+    rec : FlightRecord
+    axis : {"roll", "pitch", "yaw"}
+    window_s : (float, float), optional
+        Simulation-time window; default: where the input sweeps (module docstring).
+    references : dict, optional
+        ``{transfer: H(f)}``: each transfer then also carries ``reference_mag_db`` and
+        ``reference_phase_deg``, ``H`` averaged over each band as the estimate is
+        (:func:`band_estimates`).
 
     Returns
     -------
@@ -228,21 +297,26 @@ def identify_record(rec: FlightRecord, axis: str, window_s=None) -> dict:
         ys = y[span]
         if np.isnan(ys).any():
             continue            # that stream was not at full rate
-        f, h, coh, pxx = h1(xs, ys, fs, nperseg)
-        idx = _thin(f, f_lo, f_hi)
-        swept = pxx[idx] * f[idx]
-        idx = idx[swept >= ENERGY_MIN * np.median(swept)]
-        if len(idx):
-            # The sweep's ends are smeared over the Hann window's main lobe (+/- 2 bins).
-            df = f[1] - f[0]
-            idx = idx[(f[idx] >= f[idx].min() + EDGE_BINS * df)
-                      & (f[idx] <= f[idx].max() - EDGE_BINS * df)]
-        transfers[name] = {"freq_hz": f[idx].tolist(), "mag_db": to_db(h[idx]).tolist(),
-                           "phase_deg": np.degrees(np.angle(h[idx])).tolist(),
-                           "coherence": coh[idx].tolist()}
+        f, pxy, pxx, pyy = spectra(xs, ys, fs, nperseg)
+        ref = None if references is None else references.get(name)
+        est = band_estimates(f, pxy, pxx, pyy, f_lo, f_hi, ref)
+        entry = {"freq_hz": est["freq_hz"].tolist(), "mag_db": to_db(est["h"]).tolist(),
+                 "phase_deg": np.degrees(np.angle(est["h"])).tolist(),
+                 "coherence": est["coherence"].tolist()}
+        if ref is not None:
+            entry["reference_mag_db"] = to_db(est["reference"]).tolist()
+            entry["reference_phase_deg"] = np.degrees(np.angle(est["reference"])).tolist()
+        transfers[name] = entry
     return {"observer": rec.observer, "axis": axis, "input": "d" if disturbed else "r",
             "window_s": [float(rec.t_s[span][0]), float(rec.t_s[span][-1])],
             "transfers": transfers}
+
+
+def reference_of(identified: dict) -> np.ndarray:
+    """The band-averaged reference of an identified transfer, complex (see
+    :func:`identify_record`'s ``references``)."""
+    return 10.0 ** (np.asarray(identified["reference_mag_db"]) / 20.0) * np.exp(
+        1j * np.radians(identified["reference_phase_deg"]))
 
 
 def identify_log(path: str, axis: str, window_s=None) -> dict:

@@ -71,7 +71,7 @@ OUTPUTS = KEPT_STATES + ("u1", "u2", "u3", "u4", "dhat_phi", "dhat_theta", "dhat
 """Plant states, rotor commands Omega_d (rad/s), the estimate d_hat (N m) and the commands in
 the allocation's coordinates (N, N m)."""
 
-# Central-difference steps: a thousandth of how far each state moves in a flight-sized
+# Central-difference steps: a ten-thousandth of how far each state moves in a flight-sized
 # excursion (see HoverLoop._steps), and never below these.
 _INPUT_STEPS = {"d": 1e-7, "d_z": 1e-6, "r": 1e-6, "n_ang": 1e-6, "n_rate": 1e-5,
                 "w_z": 1e-6, "w": 1e-7}
@@ -301,7 +301,7 @@ class HoverLoop:
         peak = self.excursion()
         floors = [_PLANT_FLOOR.get(name, _OMEGA_FLOOR) for name in KEPT_STATES]
         floors += [_OMEGA_FLOOR] * 4 + [0.0] * (len(self.state.names) - 4)
-        steps = np.maximum(1e-3 * peak, floors)
+        steps = np.maximum(1e-4 * peak, floors)
         # A controller state that no excursion moves still needs a step: a tiny absolute one.
         return np.where(steps > 0.0, steps, 1e-12)
 
