@@ -7,7 +7,6 @@ the prediction. ``cli.py`` only parses the arguments; ``docs/frequency.md`` show
 """
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
@@ -67,7 +66,7 @@ def _shape(result: dict, axes: list[str]) -> dict:
 
 
 def run_predict(observers, axes, freqs=None, out_dir=None) -> tuple[dict, str]:
-    """Predict; write figures, tables and JSON under ``out_dir`` if given.
+    """Predict; write the figures and the tables under ``out_dir`` if given.
 
     Returns
     -------
@@ -85,7 +84,6 @@ def run_predict(observers, axes, freqs=None, out_dir=None) -> tuple[dict, str]:
                 plot_transfer(transfer, axis, {o: curves[o][axis][transfer] for o in observers},
                               None, out / "predicted")
         (out / "margins.md").write_text(tables + "\n")
-        (out / "predicted.json").write_text(json.dumps(pred.json_ready(result)) + "\n")
     return pred.json_ready(_shape(result, axes)), tables
 
 
@@ -98,20 +96,23 @@ def through_estimator(rec: ident.FlightRecord, axis: str, window_s=None) -> dict
     disturbed = np.nanmax(np.abs(rec.d[:, i])) > 0.0
     x = np.nan_to_num(rec.d[:, i] if disturbed else rec.r[:, i])
 
-    def simulate(transfer):
+    def simulate(transfer, like):
         siso = pred.transfer_system(system, transfer, axis)
         _, y, _ = sps.dlsim((siso.a, siso.b, siso.c, siso.d, siso.dt), x)
-        return y[:, 0]
+        # Missing where the flight's samples are: the same record, window and padding.
+        return np.where(np.isnan(like), np.nan, y[:, 0])
 
     angle, dhat, u = rec.angle.copy(), rec.dhat.copy(), rec.u.copy()
     if disturbed:
-        angle[:, i] = simulate("d_to_angle")
-        u = np.outer(simulate("d_to_rotor"), 4.0 * ident.ROTOR1_PART[axis])
+        angle[:, i] = simulate("d_to_angle", rec.angle[:, i])
+        u = np.outer(simulate("d_to_rotor", rec.u @ ident.ROTOR1_PART[axis]),
+                     4.0 * ident.ROTOR1_PART[axis])
         if rec.observer != "none":
-            dhat[:, i] = simulate("d_to_dhat")
+            dhat[:, i] = simulate("d_to_dhat", rec.dhat[:, i])
     else:
-        angle[:, i] = simulate("r_to_angle")
-    synthetic = ident.FlightRecord(rec.t_s, rec.d, angle, dhat, rec.r, u, rec.observer, rec.dt)
+        angle[:, i] = simulate("r_to_angle", rec.angle[:, i])
+    synthetic = ident.FlightRecord(rec.t_s, rec.d, angle, dhat, rec.r, u, rec.observer, rec.dt,
+                                   rec.attitude_mode)
     return ident.identify_record(synthetic, axis, window_s)
 
 

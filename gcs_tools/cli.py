@@ -131,9 +131,9 @@ simulator's plant at 1 ms, linearised by central differences into a discrete sta
 
 Per axis: d_to_angle (disturbance torque to angle, rad/(N m)), d_to_dhat (to the estimate),
 noise_to_rotor and rate_noise_to_rotor (angle or rate measurement noise to rotor 1's command),
-d_to_rotor, r_to_angle (attitude reference to angle) and loop (broken at the plant input), with
-gain, phase and disk margins, M_s, the crossover and the bandwidths. Magnitudes in dB of SI
-units, phases in degrees of the output relative to the input.
+d_to_rotor, r_to_angle (attitude reference to angle), r_to_rotor and loop (broken at the plant
+input), with gain, phase and disk margins, M_s, the crossover and the bandwidths. Magnitudes in
+dB of SI units, phases in degrees of the output relative to the input.
 
 Prints the margins table and the bandwidth table (Markdown; docs/frequency.md holds them)."""
 
@@ -169,8 +169,8 @@ def _analyze_parser(sub) -> None:
                     help="evaluate at these frequencies (Hz, 0 to 500) instead of the default "
                          "grid (0.01 Hz to 500 Hz, 60 per decade)")
     pr.add_argument("--out", metavar="DIR",
-                    help="write DIR/predicted/<transfer>_<axis>.png, DIR/margins.md and "
-                         "DIR/predicted.json")
+                    help="write the Bode figures DIR/predicted/<transfer>_<axis>.png (one "
+                         "line per observer) and the tables DIR/margins.md")
     pr.add_argument("--json", action="store_true",
                     help="print one JSON object as the last line: {OBSERVER: {TRANSFER: "
                          "{freq_hz, mag_db, phase_deg}, margins: {...}, bandwidths: {...}}} "

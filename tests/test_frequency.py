@@ -188,7 +188,7 @@ def test_identification_recovers_a_known_discrete_system_from_noisy_data():
     f = np.asarray(got["freq_hz"])
     result = ident.agreement(got, ident.reference_of(got))
     assert result["within"], result
-    assert result["bins"] > 35
+    assert result["bins"] > 25
     assert result["band_hz"][0] < 1.0 and result["band_hz"][1] > 10.0
     # A band's average of the system is its value at the band's frequency, to the tolerance.
     assert ident.agreement(got, system.siso(f))["within"]

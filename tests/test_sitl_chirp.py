@@ -23,12 +23,13 @@ def _gcs(*args, timeout):
 
 def test_a_short_chirp_flight_identifies_as_predicted(tmp_path):
     spec = yaml.safe_load((configs_dir() / "scenarios" / "chirp-roll-disturbance.yaml").read_text())
-    # Short: 1 s of climb after the 0.5 s lead, a 5 s sweep from 1.5 to 80 Hz, 1.5 s of tail.
+    # Short: 1.5 s of climb after the 0.5 s lead, a 6 s sweep from 1 to 80 Hz, 1.5 s of tail.
+    # Its Welch segments of 2 s resolve from 5 Hz up (identify.LOWEST_BIN), its bands from 7.
     spec["name"] = "chirp-short"
-    spec["duration_s"] = 8.0
+    spec["duration_s"] = 9.0
     spec["reference"]["climb_s"] = 1.5
-    spec["disturbance"]["roll"] = [{"type": "chirp", "amplitude": 2.0e-6, "f0_hz": 1.5,
-                                    "f1_hz": 80.0, "duration_s": 5.0, "start": 2.5}]
+    spec["disturbance"]["roll"] = [{"type": "chirp", "amplitude": 2.0e-6, "f0_hz": 1.0,
+                                    "f1_hz": 80.0, "duration_s": 6.0, "start": 2.5}]
     scenario = tmp_path / "chirp-short.yaml"
     scenario.write_text(yaml.safe_dump(spec))
     log = tmp_path / "chirp.mcap"
@@ -44,7 +45,7 @@ def test_a_short_chirp_flight_identifies_as_predicted(tmp_path):
         agreement = result[transfer]["agreement"]
         assert agreement["within"], (transfer, agreement)
         low, high = agreement["band_hz"]
-        assert low < 4.0 and high > 50.0, (transfer, agreement)
+        assert low < 10.0 and high > 50.0, (transfer, agreement)
     # The flight itself is the linear model's response: the prediction seen through the same
     # estimator agrees with the flight far inside the tolerance.
     seen = result["d_to_angle"]["estimator_agreement"]

@@ -46,9 +46,10 @@ from .lti import to_db
 __all__ = ["MESSAGES", "FlightRecord", "load_record", "h1", "spectra", "band_estimates",
            "identify_record", "identify_log", "reference_of",
            "agreement", "COHERENCE_MIN", "PER_DECADE", "TAIL_S", "MAG_TOL_DB", "PHASE_TOL_DEG",
-           "ROTOR1_PART", "ENERGY_MIN", "EDGE_BINS"]
+           "ROTOR1_PART", "ENERGY_MIN", "EDGE_BINS", "LOWEST_BIN"]
 
-MESSAGES = ("DEBUG_FLOAT_ARRAY", "ATTITUDE_TARGET", "ACTUATOR_OUTPUT_STATUS")
+MESSAGES = ("DEBUG_FLOAT_ARRAY", "ATTITUDE_TARGET", "ACTUATOR_OUTPUT_STATUS",
+            "POSITION_TARGET_LOCAL_NED")
 """What the identification reads (``read_log(..., names=MESSAGES)`` skips the rest)."""
 COHERENCE_MIN = 0.9
 PER_DECADE = 30
@@ -71,6 +72,8 @@ ENERGY_MIN = 0.1
 over the bins: where a logarithmic sweep (flat in that measure) actually passes."""
 EDGE_BINS = 3
 """Bins left out at each end of the swept band (the window's main lobe smears the ends)."""
+LOWEST_BIN = 10
+"""No band below this many bins (of ``1 / segment`` Hz): the window's resolution."""
 
 
 class FlightRecord:
@@ -87,12 +90,19 @@ class FlightRecord:
         Rotor commands, rad/s (ACTUATOR_OUTPUT_STATUS).
     observer : str
         The observer the autopilot reported flying (log metadata).
+    attitude_mode : ndarray of bool, shape (n,), optional
+        Steps flown in attitude mode (the position target then ignores x and y); all True if
+        not given. Only these count when the window is found from the input: the climb's and
+        the landing's attitude targets come from the position loop and can exceed the sweep.
     """
 
-    def __init__(self, t_s, d, angle, dhat, r, u, observer: str, dt: float):
+    def __init__(self, t_s, d, angle, dhat, r, u, observer: str, dt: float,
+                 attitude_mode=None):
         self.t_s, self.d, self.angle, self.dhat, self.r, self.u = t_s, d, angle, dhat, r, u
         self.observer = observer
         self.dt = dt
+        self.attitude_mode = (np.ones(len(t_s), bool) if attitude_mode is None
+                              else np.asarray(attitude_mode, bool))
 
 
 def _on_grid(k0: int, n: int, t_s: np.ndarray, values: np.ndarray, dt: float) -> np.ndarray:
@@ -138,9 +148,18 @@ def load_record(path: str, dt: float = 0.001) -> FlightRecord:
         u = _on_grid(k0, n, cmd.t_s, cmd.values, dt)
     except fd.MissingSignalError:
         u = np.full((n, 4), np.nan)
+    mode = np.ones(n, bool)
+    target = tables.get("POSITION_TARGET_LOCAL_NED")
+    if target is not None and len(target["t_s"]):
+        # x ignored (type_mask bit 1): an attitude setpoint holds only the altitude.
+        order = np.argsort(target["t_s"], kind="stable")
+        t_mode = target["t_s"][order]
+        flag = (target["type_mask"][order] & 1) != 0
+        idx = np.searchsorted(t_mode, (k0 + np.arange(n)) * dt, side="right") - 1
+        mode = np.where(idx >= 0, flag[np.clip(idx, 0, None)], False)
     observer = log.metadata.get("autopilot", {}).get(
         "observer", log.metadata.get("flight", {}).get("observer", "?"))
-    return FlightRecord((k0 + np.arange(n)) * dt, d, angle, dhat, r, u, observer, dt)
+    return FlightRecord((k0 + np.arange(n)) * dt, d, angle, dhat, r, u, observer, dt, mode)
 
 
 def h1(x, y, fs: float, nperseg: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -175,7 +194,9 @@ def h1(x, y, fs: float, nperseg: int) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return f, h, coh, pxx
 
 
-def _window(x: np.ndarray, dt: float, window_s=None, t_s=None) -> slice:
+def _active(x: np.ndarray, window_s=None, t_s=None) -> slice:
+    """Where the input sweeps: ``window_s`` (simulation s), else where ``x`` moves by more than
+    1 % of its largest excursion from its median."""
     if window_s is not None:
         lo = int(np.searchsorted(t_s, window_s[0]))
         hi = int(np.searchsorted(t_s, window_s[1]))
@@ -184,7 +205,18 @@ def _window(x: np.ndarray, dt: float, window_s=None, t_s=None) -> slice:
     active = np.nonzero(mag > _THRESHOLD * mag.max())[0] if mag.max() > 0 else []
     if len(active) == 0:
         raise ValueError("no injected signal in this log (the input is constant)")
-    return slice(int(active[0]), min(len(x), int(active[-1]) + 1 + int(round(TAIL_S / dt))))
+    return slice(int(active[0]), int(active[-1]) + 1)
+
+
+def _usable(valid: np.ndarray, start: int, stop: int, lo: int, hi: int) -> tuple[int, int]:
+    """The widest ``[a, b)`` within ``[lo, hi)`` around ``[start, stop)`` where ``valid``."""
+    a = start
+    while a > lo and valid[a - 1]:
+        a -= 1
+    b = stop
+    while b < hi and valid[b]:
+        b += 1
+    return a, b
 
 
 def spectra(x, y, fs: float, nperseg: int):
@@ -254,6 +286,13 @@ def band_estimates(f, pxy, pxx, pyy, f_lo: float, f_hi: float, reference=None) -
 def identify_record(rec: FlightRecord, axis: str, window_s=None, references=None) -> dict:
     """Identified transfers of one record for one axis.
 
+    The sweep's ends must sit at the peak of a Hann segment, not in its taper, so the record
+    analysed reaches half a segment beyond the sweep on both sides: from the log where it holds
+    quiet hover in attitude mode with every signal present (at most ``TAIL_S`` after the sweep,
+    where the response has died out), padded beyond that (the input with zeros, the responses
+    with their edge values), and padded on at the end until the segments tile the record
+    (scipy drops an incomplete last segment).
+
     Parameters
     ----------
     rec : FlightRecord
@@ -268,8 +307,9 @@ def identify_record(rec: FlightRecord, axis: str, window_s=None, references=None
     Returns
     -------
     dict
-        ``{"observer", "axis", "input", "window_s", "transfers": {name: {"freq_hz", "mag_db",
-        "phase_deg", "coherence"}}}``; phases in degrees in (-180, 180].
+        ``{"observer", "axis", "input", "window_s" (the log's samples used), "segment_s",
+        "padded_s", "transfers": {name: {"freq_hz", "mag_db", "phase_deg", "coherence"}}}``;
+        phases in degrees in (-180, 180].
     """
     i = AXIS_INDEX[axis]
     disturbed = np.nanmax(np.abs(rec.d[:, i])) > 0.0
@@ -281,23 +321,39 @@ def identify_record(rec: FlightRecord, axis: str, window_s=None, references=None
     else:
         x = rec.r[:, i]
         outputs = {"r_to_angle": rec.angle[:, i]}
-    span = _window(x, rec.dt, window_s, rec.t_s)
+    active = _active(np.where(rec.attitude_mode, x, 0.0), window_s, rec.t_s)
     fs = 1.0 / rec.dt
-    nperseg = max(64, (span.stop - span.start) // 3)
-    if window_s is None:
-        # Half a segment of the quiet hover before the sweep: the first Hann segment then
-        # peaks where the sweep starts, instead of tapering its lowest frequencies away.
-        span = slice(max(0, span.start - nperseg // 2), span.stop)
-    xs = x[span]
-    if np.isnan(xs).any():
+    nperseg = max(64, (active.stop - active.start) // 3)
+    half = nperseg // 2
+    if np.isnan(x[active]).any():
         raise LogError("the injected signal has gaps in the analysis window (lost messages?)")
-    f_lo, f_hi = 3.0 * fs / nperseg, 0.5 * fs
+    # The sweep's ends must sit at the peak of a Hann segment, not in its taper: half a
+    # segment before and after it. From the log where it has that much quiet hover in attitude
+    # mode with every signal present (TAIL_S at most after, where the response dies out), the
+    # rest padded (the input with zeros, the responses with their edge values), and the end
+    # padded on until the segments tile the record.
+    span = active
+    if window_s is None:
+        outputs = {k: y for k, y in outputs.items() if not np.isnan(y[active]).any()}
+        valid = rec.attitude_mode & ~np.isnan(x)
+        for y in outputs.values():
+            valid &= ~np.isnan(y)
+        tail = min(half, int(round(TAIL_S / rec.dt)))
+        span = slice(*_usable(valid, active.start, active.stop, max(0, active.start - half),
+                              min(len(x), active.stop + tail)))
+    before = max(0, half - (active.start - span.start))
+    after = max(0, half - (span.stop - active.stop))
+    after += (-(span.stop - span.start + before + after - nperseg)) % half
+    xs = np.pad(x[span], (before, after))
+    # From LOWEST_BIN bins up: below, the Hann window's main lobe (+/- 2 bins) is wider than
+    # +/- 20 % of the frequency and smooths the response it estimates.
+    f_lo, f_hi = LOWEST_BIN * fs / nperseg, 0.5 * fs
     transfers = {}
     for name, y in outputs.items():
         ys = y[span]
         if np.isnan(ys).any():
             continue            # that stream was not at full rate
-        f, pxy, pxx, pyy = spectra(xs, ys, fs, nperseg)
+        f, pxy, pxx, pyy = spectra(xs, np.pad(ys, (before, after), mode="edge"), fs, nperseg)
         ref = None if references is None else references.get(name)
         est = band_estimates(f, pxy, pxx, pyy, f_lo, f_hi, ref)
         entry = {"freq_hz": est["freq_hz"].tolist(), "mag_db": to_db(est["h"]).tolist(),
@@ -309,6 +365,7 @@ def identify_record(rec: FlightRecord, axis: str, window_s=None, references=None
         transfers[name] = entry
     return {"observer": rec.observer, "axis": axis, "input": "d" if disturbed else "r",
             "window_s": [float(rec.t_s[span][0]), float(rec.t_s[span][-1])],
+            "segment_s": nperseg * rec.dt, "padded_s": (before + after) * rec.dt,
             "transfers": transfers}
 
 

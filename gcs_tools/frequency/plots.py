@@ -24,6 +24,7 @@ TITLES = {
                             "|Ω_d1/n_rate| [dB]"),
     "d_to_rotor": ("disturbance torque → rotor-1 command", "|Ω_d1/d| [dB (rad/s)/(N m)]"),
     "r_to_angle": ("attitude reference → angle", "|φ/r| [dB]"),
+    "r_to_rotor": ("attitude reference → rotor-1 command", "|Ω_d1/r| [dB (rad/s)/rad]"),
     "loop": ("loop broken at the plant input, L", "|L| [dB]"),
 }
 _DPI = 120

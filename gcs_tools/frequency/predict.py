@@ -17,6 +17,10 @@ name                input -> output                        unit of the magnitude
 ``d_to_rotor``      d -> rotor 1's command                 (rad/s) / (N m)
 ``r_to_angle``      attitude reference (an offboard         rad / rad
                     setpoint: angle only) -> the angle
+``r_to_rotor``      attitude reference -> rotor 1's        (rad/s) / rad
+                    command (how position noise, turned
+                    into attitude references by eqs 24 to
+                    26, reaches the rotors)
 ``loop``            the loop broken at the plant input,    1
                     in this axis's torque direction
 ==================  =====================================  ===============================
@@ -49,11 +53,11 @@ __all__ = ["AXIS_NAMES", "TRANSFERS", "TRANSFER_UNITS", "SINE_HZ", "closed_loop"
 
 AXIS_NAMES = ("roll", "pitch", "yaw")
 TRANSFERS = ("d_to_angle", "d_to_dhat", "noise_to_rotor", "rate_noise_to_rotor", "d_to_rotor",
-             "r_to_angle", "loop")
+             "r_to_angle", "r_to_rotor", "loop")
 TRANSFER_UNITS = {
     "d_to_angle": "rad/(N m)", "d_to_dhat": "(N m)/(N m)", "noise_to_rotor": "(rad/s)/rad",
     "rate_noise_to_rotor": "(rad/s)/(rad/s)", "d_to_rotor": "(rad/s)/(N m)",
-    "r_to_angle": "rad/rad", "loop": "1",
+    "r_to_angle": "rad/rad", "r_to_rotor": "(rad/s)/rad", "loop": "1",
 }
 SINE_HZ = 0.5
 """The attitude scenario's roll-disturbance sine (``configs/scenarios/attitude.yaml``): the
@@ -79,7 +83,7 @@ def transfer_system(system: DiscreteSystem, transfer: str, axis: str) -> Discret
     pairs = {"d_to_angle": (angle, f"d_{angle}"), "d_to_dhat": (f"dhat_{angle}", f"d_{angle}"),
              "noise_to_rotor": ("u1", f"n_{angle}"), "d_to_rotor": ("u1", f"d_{angle}"),
              "rate_noise_to_rotor": ("u1", f"n_{'pqr'[AXIS_NAMES.index(axis)]}"),
-             "r_to_angle": (angle, f"r_{angle}")}
+             "r_to_angle": (angle, f"r_{angle}"), "r_to_rotor": ("u1", f"r_{angle}")}
     output, input_ = pairs[transfer]
     return system.channel(output, input_)
 
@@ -89,14 +93,19 @@ def _loop(system: DiscreteSystem, axis: str):
     return loop_from_injection(system.channel(f"v_{angle}", f"w_{angle}"))
 
 
-def _curve(freqs: np.ndarray, response) -> dict:
+def _curve(freqs: np.ndarray, response, lagging: bool = False) -> dict:
     """Magnitude and phase of ``response`` (a function of f) at ``freqs``.
 
     The phase is unwrapped along a dense grid from 1 mHz up, then read at ``freqs``: the same
-    branch whatever frequencies are asked for (at 0 Hz, the principal value)."""
+    branch whatever frequencies are asked for (at 0 Hz, the principal value). ``lagging``
+    (the loop transfer) puts the branch in (-360, 0] at 1 mHz, so the phase margin is read
+    against -180 degrees as usual."""
     positive = freqs[freqs > 0.0]
     dense = np.union1d(log_grid(1e-3, NYQUIST_HZ, 100), positive)
-    phase = dict(zip(dense.tolist(), to_deg(response(dense)).tolist()))
+    unwrapped = to_deg(response(dense))
+    if lagging:
+        unwrapped = unwrapped - 360.0 * np.ceil(unwrapped[0] / 360.0)
+    phase = dict(zip(dense.tolist(), unwrapped.tolist()))
     h = response(freqs)
     out_phase = [phase[f] if f > 0.0 else float(np.degrees(np.angle(v)))
                  for f, v in zip(freqs.tolist(), h)]
@@ -130,7 +139,7 @@ def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -
     for name in TRANSFERS:
         if name == "loop":
             loop, _ = _loop(system, axis)
-            out[name] = _curve(freqs, loop)
+            out[name] = _curve(freqs, loop, lagging=True)
         elif name == "d_to_dhat" and observer == "none":
             out[name] = None        # backstepping alone estimates nothing
         else:
@@ -141,6 +150,7 @@ def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -
     peak_hz, peak_db = _peak(d_angle)
     noise_hz, noise_db = _peak(transfer_system(system, "noise_to_rotor", axis))
     rate_hz, rate_db = _peak(transfer_system(system, "rate_noise_to_rotor", axis))
+    ref_hz, ref_db = _peak(transfer_system(system, "r_to_rotor", axis))
     dc = float(to_db(d_angle.siso([0.0])[0]))
     out["bandwidths"] = {
         "r_to_angle_hz": _bandwidth(transfer_system(system, "r_to_angle", axis)),
@@ -153,6 +163,7 @@ def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -
         "d_to_angle_peak_db": peak_db, "d_to_angle_peak_hz": peak_hz,
         "noise_to_rotor_peak_db": noise_db, "noise_to_rotor_peak_hz": noise_hz,
         "rate_noise_to_rotor_peak_db": rate_db, "rate_noise_to_rotor_peak_hz": rate_hz,
+        "r_to_rotor_peak_db": ref_db, "r_to_rotor_peak_hz": ref_hz,
     }
     out["spectral_radius"] = system.spectral_radius
     return out
@@ -208,8 +219,9 @@ MARGINS_HEADER = ("| observer | axis | GM [dB] | GM down [dB] | PM [deg] | cross
                   "|---|---|---|---|---|---|---|---|---|---|")
 RESPONSES_HEADER = ("| observer | axis | r→angle BW [Hz] | d→d̂ BW [Hz] | d→angle DC [dB] | "
                     "d→angle at 0.5 Hz [dB] | d→angle peak [dB] (at Hz) | "
-                    "angle noise→rotor peak [dB] (at Hz) | rate noise→rotor peak [dB] (at Hz) |\n"
-                    "|---|---|---|---|---|---|---|---|---|")
+                    "angle noise→rotor peak [dB] (at Hz) | rate noise→rotor peak [dB] (at Hz) | "
+                    "r→rotor peak [dB] (at Hz) |\n"
+                    "|---|---|---|---|---|---|---|---|---|---|")
 
 
 def margins_table(result: dict) -> str:
@@ -238,5 +250,6 @@ def responses_table(result: dict) -> str:
                 f"{_fmt(b['d_to_angle_peak_db'], 1)} ({_fmt(b['d_to_angle_peak_hz'], 2)}) | "
                 f"{_fmt(b['noise_to_rotor_peak_db'], 1)} ({_fmt(b['noise_to_rotor_peak_hz'], 1)}) | "
                 f"{_fmt(b['rate_noise_to_rotor_peak_db'], 1)} "
-                f"({_fmt(b['rate_noise_to_rotor_peak_hz'], 1)}) |")
+                f"({_fmt(b['rate_noise_to_rotor_peak_hz'], 1)}) | "
+                f"{_fmt(b['r_to_rotor_peak_db'], 1)} ({_fmt(b['r_to_rotor_peak_hz'], 1)}) |")
     return "\n".join(rows)
