@@ -34,7 +34,8 @@ The margins of ``loop`` (``lti.margins``: gain, phase, disk, M_s, crossover) and
 (where ``r_to_angle`` and ``d_to_dhat`` fall 3 dB below their steady-state gains, the steady
 gain, the gain at the attitude scenario's 0.5 Hz and the peak of ``d_to_angle``, the peaks of the
 noise paths) summarise each axis; :func:`margins_table` and :func:`responses_table` print them as
-the tables of ``docs/frequency.md``.
+the tables of ``docs/frequency.md``, with ``d_to_rotor`` at 10 Hz (in the band of the
+rotor-activity metric) and the peaks of the rotor paths.
 """
 from __future__ import annotations
 
@@ -60,6 +61,9 @@ TRANSFER_UNITS = {
     "r_to_angle": "rad/rad", "r_to_rotor": "(rad/s)/rad", "loop": "1",
 }
 SINE_HZ = 0.5
+HF_HZ = 10.0
+"""A frequency in the band of the rotor-activity metric (high-passed at 5 Hz, docs/metrics.md):
+the table gives ``d_to_rotor`` there."""
 """The attitude scenario's roll-disturbance sine (``configs/scenarios/attitude.yaml``): the
 table gives ``d_to_angle`` there, which ``docs/results.md`` measures in flight."""
 NYQUIST_HZ = 500.0
@@ -151,6 +155,8 @@ def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -
     noise_hz, noise_db = _peak(transfer_system(system, "noise_to_rotor", axis))
     rate_hz, rate_db = _peak(transfer_system(system, "rate_noise_to_rotor", axis))
     ref_hz, ref_db = _peak(transfer_system(system, "r_to_rotor", axis))
+    d_rotor = transfer_system(system, "d_to_rotor", axis)
+    rotor_hz, rotor_db = _peak(d_rotor)
     dc = float(to_db(d_angle.siso([0.0])[0]))
     out["bandwidths"] = {
         "r_to_angle_hz": _bandwidth(transfer_system(system, "r_to_angle", axis)),
@@ -164,6 +170,8 @@ def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -
         "noise_to_rotor_peak_db": noise_db, "noise_to_rotor_peak_hz": noise_hz,
         "rate_noise_to_rotor_peak_db": rate_db, "rate_noise_to_rotor_peak_hz": rate_hz,
         "r_to_rotor_peak_db": ref_db, "r_to_rotor_peak_hz": ref_hz,
+        "d_to_rotor_peak_db": rotor_db, "d_to_rotor_peak_hz": rotor_hz,
+        "d_to_rotor_hf_db": float(to_db(d_rotor.siso([HF_HZ])[0])),
     }
     out["spectral_radius"] = system.spectral_radius
     return out
@@ -219,9 +227,10 @@ MARGINS_HEADER = ("| observer | axis | GM [dB] | GM down [dB] | PM [deg] | cross
                   "|---|---|---|---|---|---|---|---|---|---|")
 RESPONSES_HEADER = ("| observer | axis | r→angle BW [Hz] | d→d̂ BW [Hz] | d→angle DC [dB] | "
                     "d→angle at 0.5 Hz [dB] | d→angle peak [dB] (at Hz) | "
-                    "angle noise→rotor peak [dB] (at Hz) | rate noise→rotor peak [dB] (at Hz) | "
-                    "r→rotor peak [dB] (at Hz) |\n"
-                    "|---|---|---|---|---|---|---|---|---|---|")
+                    "d→rotor at 10 Hz [dB] | d→rotor peak [dB] (at Hz) | "
+                    "r→rotor peak [dB] (at Hz) | angle noise→rotor peak [dB] (at Hz) | "
+                    "rate noise→rotor peak [dB] (at Hz) |\n"
+                    "|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 
 def margins_table(result: dict) -> str:
@@ -248,8 +257,10 @@ def responses_table(result: dict) -> str:
                 f"| {obs} | {axis} | {_fmt(b['r_to_angle_hz'], 2)} | {_fmt(b['d_to_dhat_hz'], 1)} | "
                 f"{_fmt(b['d_to_angle_dc_db'], 1)} | {_fmt(b['d_to_angle_sine_db'], 1)} | "
                 f"{_fmt(b['d_to_angle_peak_db'], 1)} ({_fmt(b['d_to_angle_peak_hz'], 2)}) | "
+                f"{_fmt(b['d_to_rotor_hf_db'], 1)} | "
+                f"{_fmt(b['d_to_rotor_peak_db'], 1)} ({_fmt(b['d_to_rotor_peak_hz'], 1)}) | "
+                f"{_fmt(b['r_to_rotor_peak_db'], 1)} ({_fmt(b['r_to_rotor_peak_hz'], 1)}) | "
                 f"{_fmt(b['noise_to_rotor_peak_db'], 1)} ({_fmt(b['noise_to_rotor_peak_hz'], 1)}) | "
                 f"{_fmt(b['rate_noise_to_rotor_peak_db'], 1)} "
-                f"({_fmt(b['rate_noise_to_rotor_peak_hz'], 1)}) | "
-                f"{_fmt(b['r_to_rotor_peak_db'], 1)} ({_fmt(b['r_to_rotor_peak_hz'], 1)}) |")
+                f"({_fmt(b['rate_noise_to_rotor_peak_hz'], 1)}) |")
     return "\n".join(rows)
