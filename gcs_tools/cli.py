@@ -131,8 +131,8 @@ simulator's plant at 1 ms, linearised by central differences into a discrete sta
 
 Per axis: d_to_angle (disturbance torque to angle, rad/(N m)), d_to_dhat (to the estimate),
 noise_to_rotor and rate_noise_to_rotor (angle or rate measurement noise to rotor 1's command),
-d_to_rotor, r_to_angle (attitude reference to angle), r_to_rotor and loop (broken at the plant
-input), with gain, phase and disk margins, M_s, the crossover and the bandwidths. Magnitudes in
+d_to_rotor, r_to_angle (attitude reference to angle), r_to_rotor, r_to_dhat and loop (broken at
+the plant input), with gain, phase and disk margins, M_s, the crossover and the bandwidths. Magnitudes in
 dB of SI units, phases in degrees of the output relative to the input.
 
 Prints the margins table and the bandwidth table (Markdown; docs/frequency.md holds them)."""

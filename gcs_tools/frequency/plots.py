@@ -25,6 +25,7 @@ TITLES = {
     "d_to_rotor": ("disturbance torque → rotor-1 command", "|Ω_d1/d| [dB (rad/s)/(N m)]"),
     "r_to_angle": ("attitude reference → angle", "|φ/r| [dB]"),
     "r_to_rotor": ("attitude reference → rotor-1 command", "|Ω_d1/r| [dB (rad/s)/rad]"),
+    "r_to_dhat": ("attitude reference → estimate d̂", "|d̂/r| [dB (N m)/rad]"),
     "loop": ("loop broken at the plant input, L", "|L| [dB]"),
 }
 _DPI = 120

@@ -21,6 +21,7 @@ name                input -> output                        unit of the magnitude
                     command (how position noise, turned
                     into attitude references by eqs 24 to
                     26, reaches the rotors)
+``r_to_dhat``       attitude reference -> d_hat            (N m) / rad; absent for none
 ``loop``            the loop broken at the plant input,    1
                     in this axis's torque direction
 ==================  =====================================  ===============================
@@ -54,11 +55,11 @@ __all__ = ["AXIS_NAMES", "TRANSFERS", "TRANSFER_UNITS", "SINE_HZ", "closed_loop"
 
 AXIS_NAMES = ("roll", "pitch", "yaw")
 TRANSFERS = ("d_to_angle", "d_to_dhat", "noise_to_rotor", "rate_noise_to_rotor", "d_to_rotor",
-             "r_to_angle", "r_to_rotor", "loop")
+             "r_to_angle", "r_to_rotor", "r_to_dhat", "loop")
 TRANSFER_UNITS = {
     "d_to_angle": "rad/(N m)", "d_to_dhat": "(N m)/(N m)", "noise_to_rotor": "(rad/s)/rad",
     "rate_noise_to_rotor": "(rad/s)/(rad/s)", "d_to_rotor": "(rad/s)/(N m)",
-    "r_to_angle": "rad/rad", "r_to_rotor": "(rad/s)/rad", "loop": "1",
+    "r_to_angle": "rad/rad", "r_to_rotor": "(rad/s)/rad", "r_to_dhat": "(N m)/rad", "loop": "1",
 }
 SINE_HZ = 0.5
 HF_HZ = 10.0
@@ -87,7 +88,8 @@ def transfer_system(system: DiscreteSystem, transfer: str, axis: str) -> Discret
     pairs = {"d_to_angle": (angle, f"d_{angle}"), "d_to_dhat": (f"dhat_{angle}", f"d_{angle}"),
              "noise_to_rotor": ("u1", f"n_{angle}"), "d_to_rotor": ("u1", f"d_{angle}"),
              "rate_noise_to_rotor": ("u1", f"n_{'pqr'[AXIS_NAMES.index(axis)]}"),
-             "r_to_angle": (angle, f"r_{angle}"), "r_to_rotor": ("u1", f"r_{angle}")}
+             "r_to_angle": (angle, f"r_{angle}"), "r_to_rotor": ("u1", f"r_{angle}"),
+             "r_to_dhat": (f"dhat_{angle}", f"r_{angle}")}
     output, input_ = pairs[transfer]
     return system.channel(output, input_)
 
@@ -144,7 +146,7 @@ def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -
         if name == "loop":
             loop, _ = _loop(system, axis)
             out[name] = _curve(freqs, loop, lagging=True)
-        elif name == "d_to_dhat" and observer == "none":
+        elif name in ("d_to_dhat", "r_to_dhat") and observer == "none":
             out[name] = None        # backstepping alone estimates nothing
         else:
             out[name] = _curve(freqs, transfer_system(system, name, axis).siso)
@@ -172,6 +174,8 @@ def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -
         "r_to_rotor_peak_db": ref_db, "r_to_rotor_peak_hz": ref_hz,
         "d_to_rotor_peak_db": rotor_db, "d_to_rotor_peak_hz": rotor_hz,
         "d_to_rotor_hf_db": float(to_db(d_rotor.siso([HF_HZ])[0])),
+        "r_to_dhat_1hz_db": (math.nan if observer == "none" else float(to_db(
+            transfer_system(system, "r_to_dhat", axis).siso([1.0])[0]))),
     }
     out["spectral_radius"] = system.spectral_radius
     return out
@@ -229,8 +233,8 @@ RESPONSES_HEADER = ("| observer | axis | r→angle BW [Hz] | d→d̂ BW [Hz] | d
                     "d→angle at 0.5 Hz [dB] | d→angle peak [dB] (at Hz) | "
                     "d→rotor at 10 Hz [dB] | d→rotor peak [dB] (at Hz) | "
                     "r→rotor peak [dB] (at Hz) | angle noise→rotor peak [dB] (at Hz) | "
-                    "rate noise→rotor peak [dB] (at Hz) |\n"
-                    "|---|---|---|---|---|---|---|---|---|---|---|---|")
+                    "rate noise→rotor peak [dB] (at Hz) | r→d̂ at 1 Hz [dB] |\n"
+                    "|---|---|---|---|---|---|---|---|---|---|---|---|---|")
 
 
 def margins_table(result: dict) -> str:
@@ -262,5 +266,6 @@ def responses_table(result: dict) -> str:
                 f"{_fmt(b['r_to_rotor_peak_db'], 1)} ({_fmt(b['r_to_rotor_peak_hz'], 1)}) | "
                 f"{_fmt(b['noise_to_rotor_peak_db'], 1)} ({_fmt(b['noise_to_rotor_peak_hz'], 1)}) | "
                 f"{_fmt(b['rate_noise_to_rotor_peak_db'], 1)} "
-                f"({_fmt(b['rate_noise_to_rotor_peak_hz'], 1)}) |")
+                f"({_fmt(b['rate_noise_to_rotor_peak_hz'], 1)}) | "
+                f"{_fmt(b['r_to_dhat_1hz_db'], 1)} |")
     return "\n".join(rows)
