@@ -175,7 +175,8 @@ def _num(value, digits):
 def agreement_table(result: dict) -> str:
     """Markdown: per observer and transfer, the band compared and the largest differences."""
     rows = ["| observer | transfer | band, coherence > 0.9 [Hz] | bins | max |Δ| [dB] | "
-            "max |Δ| [deg] | within 1 dB / 5° | vs the prediction through the same estimator: max |Δ| [dB / deg] |",
+            "max |Δ| [deg] | within 1 dB / 5° | "
+            "vs the prediction through the same estimator: max |Δ| [dB / deg] |",
             "|---|---|---|---|---|---|---|---|"]
     for obs in [o for o in OBSERVERS if o in result]:
         for transfer in [t for t in pred.TRANSFERS if t in result[obs]]:

@@ -258,13 +258,15 @@ def responses_table(result: dict) -> str:
         for axis, data in axes.items():
             b = data["bandwidths"]
             rows.append(
-                f"| {obs} | {axis} | {_fmt(b['r_to_angle_hz'], 2)} | {_fmt(b['d_to_dhat_hz'], 1)} | "
+                f"| {obs} | {axis} | {_fmt(b['r_to_angle_hz'], 2)} | "
+                f"{_fmt(b['d_to_dhat_hz'], 1)} | "
                 f"{_fmt(b['d_to_angle_dc_db'], 1)} | {_fmt(b['d_to_angle_sine_db'], 1)} | "
                 f"{_fmt(b['d_to_angle_peak_db'], 1)} ({_fmt(b['d_to_angle_peak_hz'], 2)}) | "
                 f"{_fmt(b['d_to_rotor_hf_db'], 1)} | "
                 f"{_fmt(b['d_to_rotor_peak_db'], 1)} ({_fmt(b['d_to_rotor_peak_hz'], 1)}) | "
                 f"{_fmt(b['r_to_rotor_peak_db'], 1)} ({_fmt(b['r_to_rotor_peak_hz'], 1)}) | "
-                f"{_fmt(b['noise_to_rotor_peak_db'], 1)} ({_fmt(b['noise_to_rotor_peak_hz'], 1)}) | "
+                f"{_fmt(b['noise_to_rotor_peak_db'], 1)} "
+                f"({_fmt(b['noise_to_rotor_peak_hz'], 1)}) | "
                 f"{_fmt(b['rate_noise_to_rotor_peak_db'], 1)} "
                 f"({_fmt(b['rate_noise_to_rotor_peak_hz'], 1)}) | "
                 f"{_fmt(b['r_to_dhat_1hz_db'], 1)} |")
