@@ -147,7 +147,10 @@ input and the response at 1 kHz: fly a scenario with log_rate_hz: 1000, e.g.
   gcs fly chirp-roll-reference --spawn --observer cdobc --log ref-cdobc.mcap
 
 A log with a disturbance on the axis gives d_to_angle, d_to_dhat and d_to_rotor; one with a
-reference sweep gives r_to_angle. Prints a table of the agreements."""
+reference sweep gives r_to_angle. Prints a table of the agreements: against the prediction,
+and against the prediction seen through the same estimator (the predicted loop driven by the
+logged input and identified alike), which separates the vehicle's departure from the linear
+model from the estimator's own error."""
 
 
 def _analyze_parser(sub) -> None:
@@ -184,8 +187,9 @@ def _analyze_parser(sub) -> None:
     ident.add_argument("--axis", default="roll", choices=("roll", "pitch", "yaw"),
                        help="the axis swept (default roll)")
     ident.add_argument("--window", metavar="T0,T1",
-                       help="analyse this simulation-time window, s (default: where the input "
-                            "sweeps, with half a segment before it and 2 s after)")
+                       help="the sweep's simulation-time window, s (default: where the input "
+                            "moves, in attitude mode; the record analysed reaches half a Welch "
+                            "segment beyond it, padded where the log has no more)")
     ident.add_argument("--out", metavar="DIR",
                        help="write DIR/<transfer>_<axis>.png: predicted lines, identified "
                             "markers, coherence beneath")
