@@ -245,6 +245,11 @@ class Scenario:
         Every disturbance component multiplied by this (1: as written).
     noise_scale : float
         The position and velocity noise variances multiplied by this (1: as written).
+    log_rate_hz : float or None
+        Rate of the streams an analysis reads at full rate (identification,
+        ``docs/frequency.md``): the simulator's TRUTH and the autopilot's DIST_EST,
+        ATTITUDE_TARGET and ACTUATOR_OUTPUT_STATUS, Hz, a whole fraction of the 1 kHz step.
+        None (the default): TRUTH at 50 Hz and the streams at the ground station's usual rates.
     """
 
     name: str
@@ -260,6 +265,7 @@ class Scenario:
     loop_delay_steps: int = 0
     disturbance_scale: float = 1.0
     noise_scale: float = 1.0
+    log_rate_hz: float | None = None
 
 
 def scenario_names() -> list[str]:
@@ -280,7 +286,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     data = load_yaml(path)
     _reject_unknown(data, {"name", "description", "kind", "duration_s", "disturbance", "noise",
                            "reference", "home", "model_error", "loop_delay_steps",
-                           "disturbance_scale", "noise_scale"}, path)
+                           "disturbance_scale", "noise_scale", "log_rate_hz"}, path)
     kind = require(data, "kind", path, str)
     if kind not in SCENARIO_KINDS:
         raise ConfigError(path, "kind", f"must be one of {', '.join(SCENARIO_KINDS)}, got {kind!r}")
@@ -314,6 +320,12 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         scales[key] = require(data, key, path, float, default=1.0)
         if scales[key] < 0:
             raise ConfigError(path, key, f"must be 0 or more, got {scales[key]!r}")
+    log_rate = require(data, "log_rate_hz", path, float, default=None)
+    if log_rate is not None:
+        every = 1000.0 / log_rate if log_rate > 0 else 0.0
+        if not (0.0 < log_rate <= 1000.0 and abs(every - round(every)) < 1e-9):
+            raise ConfigError(path, "log_rate_hz", "must be 1000 Hz divided by a whole number "
+                              "(the 1 ms step), e.g. 1000, 500 or 50")
     return Scenario(
         name=require(data, "name", path, str, default=path.stem),
         description=require(data, "description", path, str, default=""),
@@ -327,4 +339,5 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         model_error=model_error,
         loop_delay_steps=delay,
         **scales,
+        log_rate_hz=log_rate,
     )
