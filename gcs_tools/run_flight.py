@@ -37,7 +37,7 @@ def metrics_window(scenario, result) -> tuple[float, float] | None:
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
              spawn: bool = True, connect: str | None = None, instance: int | None = None,
              quiet: bool = False, timeout: float = 10.0, params: dict | None = None,
-             sim_args=(), autopilot_log: str | None = None) -> dict:
+             sim_args=(), autopilot_log: str | None = None, on_tables=None) -> dict:
     """Fly one scenario (spawning a SITL if asked) and return its metrics object.
 
     The metrics' ``observer`` is the one the autopilot reports it flies (``DOB_OBSERVER``, read
@@ -46,7 +46,8 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
 
     ``params``: autopilot parameters set over MAVLink before arming (``fly_scenario``).
     ``sim_args`` (more ``simulator`` options) and ``autopilot_log`` (``autopilot --log``) apply
-    to a spawned SITL only.
+    to a spawned SITL only. ``on_tables``: called with the log's tables (the ground station's
+    link), so a caller that needs more from the log than the metrics need not read it again.
     """
     scenario = load_scenario(scenario_name)
     sitl = Sitl(scenario.path, observer, seed, speed, autopilot_log=autopilot_log,
@@ -73,6 +74,8 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
         if sitl is not None:
             sitl.stop()
     tables = read_log(log_path).tables_for("gcs")
+    if on_tables is not None:
+        on_tables(tables)
     metrics = flight_metrics(tables, scenario=scenario.name, observer=result.observer, seed=seed,
                              completed=result.completed, wall_time_s=result.wall_time_s,
                              window_s=metrics_window(scenario, result))

@@ -236,6 +236,9 @@ def run_on_cluster(fn, jobs: list, scheduler: str = "local", workers: int | None
     t_start = time.monotonic()
     client, cluster = _client(scheduler, workers)
     try:
+        # Each worker imports the flight code now (2 to 3 s here), in the campaign's fixed cost
+        # rather than in its first flight.
+        client.run(_warm_up, fn)
         if not quiet:
             n = len(client.scheduler_info()["workers"])
             print(f"{len(jobs)} flights on {n} Dask workers at {client.scheduler.address} "
@@ -257,6 +260,11 @@ def run_on_cluster(fn, jobs: list, scheduler: str = "local", workers: int | None
         client.close()
         if cluster is not None:
             cluster.close()
+
+
+def _warm_up(fn) -> None:
+    """On a worker: import what ``fn`` flies with (unpickling ``fn`` imported its module)."""
+    import gcs_tools.run_flight  # noqa: F401
 
 
 def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row) -> None:

@@ -55,9 +55,12 @@ def flatten_metrics(metrics: dict) -> dict:
     return out
 
 
-def _max_tilt_deg(log_path: str) -> float | None:
+def _max_tilt_deg(tables=None, log_path: str | None = None) -> float | None:
+    """Largest true |roll| or |pitch| of a flight, deg, from its tables (or its log)."""
     try:
-        att = fd.truth_attitude(read_log(log_path).tables_for("gcs"))
+        if tables is None:
+            tables = read_log(log_path).tables_for("gcs")
+        att = fd.truth_attitude(tables)
         return float(np.degrees(np.nanmax(np.abs(att.values[:, :2]))))
     except Exception:     # no truth in a log cut short: unknown, not zero
         return None
@@ -97,18 +100,23 @@ def run_task(task: Task, out_dir: str | None = None) -> dict:
            "seed": task.seed, **task.factors}
     wall0 = time.monotonic()
     log_path = work / f"{task.scenario}-{task.observer}-s{task.seed}-{task.task_id}.mcap"
+    tilt = []
     try:
         scenario_path = work / f"{task.scenario}.yaml"
         scenario_path.write_text(yaml.safe_dump(task.scenario_yaml, sort_keys=False))
         metrics = fly_once(str(scenario_path), task.observer, task.seed, task.speed,
-                           str(log_path), spawn=True, quiet=True, params=task.params)
+                           str(log_path), spawn=True, quiet=True, params=task.params,
+                           on_tables=lambda tables: tilt.append(_max_tilt_deg(tables)))
         row.update(flatten_metrics(metrics))
         row["failed"] = False
         row["reason"] = metrics.get("reason", "")
     except Exception as exc:       # a failed flight is a result with its reason
         row.update(completed=False, failed=True, reason=f"{type(exc).__name__}: {exc}")
     row["task_wall_time_s"] = time.monotonic() - wall0
-    row["max_tilt_deg"] = _max_tilt_deg(str(log_path)) if log_path.exists() else None
+    if tilt:
+        row["max_tilt_deg"] = tilt[0]
+    else:        # the flight failed before its log was read: what the log has, if anything
+        row["max_tilt_deg"] = _max_tilt_deg(log_path=str(log_path)) if log_path.exists() else None
     row["diverged"] = _diverged(row)
     keep = task.keep_logs == "all" or (task.keep_logs == "failed" and
                                        (not row.get("completed") or row["diverged"]))
