@@ -16,7 +16,7 @@
 #include <math.h>
 #include <string.h>
 
-#include "_cpython_float.h"
+#include "../shared/_cpython_float.h"
 
 #define NT 15   /* frames.geodetic_to_ned_terms: tangent origin (7), a, e^2, 1 - e^2, radians(1),
                    pi / 2, 2 pi, pi, the gimbal-lock sine */
