@@ -17,6 +17,11 @@ Per step:
 5. Allocation with saturations (eq. 6, ``control/allocation.py``), then the internal rotor model
    (eq. 7) that gives the observers the torque actually applied.
 
+What the next step needs of the rotor model, the observer and the command filters is known once
+the command is: :meth:`FlightController.finish_step`, which the autopilot calls after its answer
+has gone, prepares each of them (``autopilot/ahead.py``), and each step takes what was prepared or
+computes it itself.
+
 Switching observers in flight is bumpless: the new observer is started (``start_from``) so that
 its command at the switching step equals the old one's; whatever it cannot represent (switching
 to ``none`` drops the estimate) is faded out with the time constant ``DOB_BUMP_TAU``. Changing an
@@ -142,7 +147,7 @@ class FlightController:
             self._observer, self._pending = self._pending, None
         self._observer.reset()
         self._rotors.reset(omega_rad_s)
-        self._unadvanced = None
+        self._omega = None        # the last step's command, held by the rotors until this one
         self._fade = ZERO3
         self._fresh = True
         self._psi_prev = self._psi_unwrapped = 0.0
@@ -162,29 +167,26 @@ class FlightController:
         self.params.set("DOB_OBSERVER", list(REGISTRY).index(name))
 
     def finish_step(self) -> None:
-        """Do now what the last :meth:`step` left for later: the rotor model's advance over the
-        step (eq. 7's mean torque), the observer's and the command filters' state transitions,
-        which only the next step needs. The autopilot calls this once its answer has gone, so
-        the work overlaps the simulator's; otherwise the next step does it first. Either way the
-        numbers are the same.
+        """Prepare what the next :meth:`step` needs and the command of the last one determines:
+        the rotor model's step (eq. 7's mean torque), then the observer's and the command
+        filters' parts (``autopilot/ahead.py``). The autopilot calls this once its answer has
+        gone, so the work overlaps the simulator's; without it the next step computes the same
+        numbers itself.
         """
-        omega = self._unadvanced
+        omega = self._omega
         if omega is None:
             return
-        self._unadvanced = None
-        rotors = self._rotors
-        rotors.advance(omega)
-        self._observer.advance(rotors.torque)
+        _, torque = self._rotors.prepare(omega)
+        self._observer.prepare(torque)
         cf_phi, cf_theta = self._filters
-        cf_phi.advance()
-        cf_theta.advance()
+        cf_phi.prepare()
+        cf_theta.prepare()
 
     def step(self, state: MeasuredState, sp: Setpoint) -> list[float]:
-        """One control step: rotor-speed commands (rad/s) within [Omega_min, Omega_max].
-
-        Part of its work is left to :meth:`finish_step` (or to the next step)."""
-        if self._unadvanced is not None:
-            self.finish_step()
+        """One control step: rotor-speed commands (rad/s) within [Omega_min, Omega_max]."""
+        rotors = self._rotors
+        if self._omega is not None:
+            rotors.advance(self._omega)      # the last command, held over the last step
         # Both are NamedTuples: unpacking them whole is cheaper than reading their fields.
         _, pos, vel, (phi, theta, psi), (p, q, r) = state
         (mode, pos_d, vel_d, acc_d, yaw_d, yaw_rate_d, euler_d, euler_rate_d, euler_acc_d,
@@ -225,7 +227,6 @@ class FlightController:
         else:
             u_z = thrust_d     # attitude setpoint with thrust (SET_ATTITUDE_TARGET)
         e = (target[0] - phi, target[1] - theta, _wrap(target[2] - psi))
-        rotors = self._rotors
         u_bs = bs.torques(e, y_dot, rd, rdd, rotors.omega_s)
         sig = self._sig
         sig.y = (phi, theta, self._psi_unwrapped)
@@ -246,7 +247,7 @@ class FlightController:
                                  u_nom[2] - d_hat[2] + fade_psi)
         decay = self._bump_decay
         self._fade = (fade_phi * decay, fade_theta * decay, fade_psi * decay)
-        self._unadvanced = omega         # rotors.advance(omega): in finish_step
+        self._omega = omega
         self.dist_estimate = d_hat
         self.attitude_target = target
         self.thrust_n = allocator.thrust_n

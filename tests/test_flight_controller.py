@@ -194,17 +194,10 @@ def test_finishing_a_step_after_the_answer_changes_nothing(vehicle, config):
     observers do all their work in the step, to the bit:
     every observer, switches and parameter changes between steps, position and attitude
     setpoints, a reset in flight."""
-    class Undeferred(FlightController):
-        """The observers' update does all its work itself, as before finish_step existed."""
-
-        def finish_step(self):
-            if self._unadvanced is not None:
-                self._rotors.advance(self._unadvanced)
-                self._unadvanced = None
-                # (the command filters then advance at their next step or read)
-
     eager = _controller(vehicle, config, "cdobc")
-    lazy = Undeferred(vehicle, config, observer="cdobc")
+    # Never finished: the rotor model, the observers and the command filters compute everything
+    # in the step, nothing prepared.
+    lazy = FlightController(vehicle, config, observer="cdobc")
     lazy.reset((hover_speed(vehicle),) * 4)
     plant = Plant(vehicle)
     plant.reset(pos_enu=(0.0, 0.0, 1.0), omega=(hover_speed(vehicle),) * 4)

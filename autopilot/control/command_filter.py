@@ -14,16 +14,19 @@ rad/s, zeta = 1: a 0.1 s lag, several times faster than the K_v = 3 1/s velocity
 the noise reaching ``r_d_ddot`` is limited to wn^2 times the command's.
 
 The filter is discretised once (zero-order hold: ``u`` is computed once per step and constant in
-between).
+between). A step forms the outputs from the state and the new command; the state transition over
+the step needs only those two, so it is the part of the next step computed ahead
+(``autopilot/ahead.py``).
 """
 from __future__ import annotations
 
+from ..ahead import Ahead
 from ..discrete_lti import discretise
 
 __all__ = ["CommandFilter"]
 
 
-class CommandFilter:
+class CommandFilter(Ahead):
     """A critically damped (by default) second-order reference filter.
 
     Parameters
@@ -41,37 +44,41 @@ class CommandFilter:
         a = [[0.0, 1.0], [-w2, -damp]]
         c = [[1.0, 0.0], [0.0, 1.0], [-w2, -damp]]
         self._ss = discretise(a, [[0.0], [w2]], c, [[0.0], [0.0], [w2]], dt, ["zoh"])
-        self._u = None        # the last step's command, while its state transition is pending
+        self._u = None        # the last step's command, while its state transition is owed
 
     def step(self, u: float) -> tuple[float, float, float]:
         """Feed the raw command ``u``; return ``(r, r_dot, r_ddot)`` at this step.
 
-        The state transition over the step is left for :meth:`advance` (after the autopilot's
-        answer) or for the next call, whichever comes first: the same arithmetic either way.
+        The state transition over the last step is done first (:meth:`part`, prepared or not).
         """
         ss = self._ss
         if self._u is not None:
-            ss.x = ss.next_state(ss.x, self._u)
+            ss.x = self.take()
         # DiscreteStateSpace.output, without building the input tuple.
         r, r_dot, r_ddot = ss.outputs(ss.x, u)
         self._u = u
         return r, r_dot, r_ddot
 
-    def advance(self) -> None:
-        """Do the last step's state transition now, if it is still pending."""
-        if self._u is not None:
-            ss = self._ss
-            ss.x = ss.next_state(ss.x, self._u)
-            self._u = None
+    def part(self, key=None):
+        """The state after the last step's transition, or ``None`` if none is owed (``key`` is
+        unused: the transition needs only the state and the last command)."""
+        u = self._u
+        if u is None:
+            return None
+        ss = self._ss
+        return ss.next_state(ss.x, u)
 
     @property
     def state(self) -> tuple[float, float]:
         """``(r, r_dot)`` now."""
-        self.advance()
+        if self._u is not None:
+            self._ss.x = self.take()
+            self._u = None
         r, r_dot = self._ss.x
         return r, r_dot
 
     def hold(self, r: float, r_dot: float) -> None:
         """Set the state to a reference given elsewhere, so a later :meth:`step` continues it."""
         self._u = None
+        self.drop()
         self._ss.x = (r, r_dot)

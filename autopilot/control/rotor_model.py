@@ -13,18 +13,23 @@ rotor then follows ``Omega(tau) = c + (Omega_k - c) exp(-tau / T_rot)`` exactly.
 reports the *mean* of the resulting torques over that step, which is what a zero-order-hold
 discretisation of the observers' torque input needs (``autopilot/discrete_lti.py``). The
 mean of Omega^2 has a closed form, so no sub-stepping is needed.
+
+The step over [k, k+1] depends only on the speeds at k and the command of k, so the flight
+controller prepares it after its answer (``autopilot/ahead.py``) and :meth:`RotorModel.advance`
+then takes it.
 """
 from __future__ import annotations
 
 import math
 
 from shared.config import VehicleParams
+from ..ahead import Ahead
 from .allocation import Allocator
 
 __all__ = ["RotorModel"]
 
 
-class RotorModel:
+class RotorModel(Ahead):
     """Four first-order rotor lags (eq. 7), exact over a held step.
 
     Parameters
@@ -58,6 +63,7 @@ class RotorModel:
         """Set the modelled speeds (rad/s); rotors are at rest when the vehicle is armed."""
         self.omega = [float(w) for w in omega]
         self.torque = (0.0, 0.0, 0.0)
+        self.drop()
 
     @property
     def omega_s(self) -> float:
@@ -65,16 +71,21 @@ class RotorModel:
         w = self.omega
         return w[1] + w[3] - w[0] - w[2]
 
-    def advance(self, omega_cmd) -> tuple[float, float, float]:
-        """Hold ``omega_cmd`` (rad/s) for one step; return and store the mean applied torques."""
+    def part(self, omega_cmd):
+        """``(omega, torque)`` after holding ``omega_cmd`` (rad/s) for one step, the state
+        unchanged: the speeds at the step's end and the mean torques over it (eq. 7)."""
         a, m1, m2 = self._a, self._m1, self._m2
         w1, w2, w3, w4 = self.omega
         c1, c2, c3, c4 = omega_cmd
         g1, g2, g3, g4 = w1 - c1, w2 - c2, w3 - c3, w4 - c4
-        self.omega = [c1 + g1 * a, c2 + g2 * a, c3 + g3 * a, c4 + g4 * a]
         # Omega = c + gap exp(-tau/T), so mean(Omega^2) = c^2 + 2 c gap m1 + gap^2 m2.
-        self.torque = self._wrench((c1 * c1 + 2.0 * c1 * g1 * m1 + g1 * g1 * m2,
-                                    c2 * c2 + 2.0 * c2 * g2 * m1 + g2 * g2 * m2,
-                                    c3 * c3 + 2.0 * c3 * g3 * m1 + g3 * g3 * m2,
-                                    c4 * c4 + 2.0 * c4 * g4 * m1 + g4 * g4 * m2))[1:]
+        return ([c1 + g1 * a, c2 + g2 * a, c3 + g3 * a, c4 + g4 * a],
+                self._wrench((c1 * c1 + 2.0 * c1 * g1 * m1 + g1 * g1 * m2,
+                              c2 * c2 + 2.0 * c2 * g2 * m1 + g2 * g2 * m2,
+                              c3 * c3 + 2.0 * c3 * g3 * m1 + g3 * g3 * m2,
+                              c4 * c4 + 2.0 * c4 * g4 * m1 + g4 * g4 * m2))[1:])
+
+    def advance(self, omega_cmd) -> tuple[float, float, float]:
+        """Hold ``omega_cmd`` (rad/s) for one step; return and store the mean applied torques."""
+        self.omega, self.torque = self.take(omega_cmd)
         return self.torque

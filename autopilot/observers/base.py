@@ -16,12 +16,19 @@ Adding an observer: write one module ``autopilot/observers/<name>.py`` with a su
 continuous design) whose ``name`` is ``<name>``, add ``<name>`` to ``shared/observers.py`` (its
 index there is its ``DOB_OBSERVER`` value) and its gains to ``configs/controller.yaml``;
 ``registry.py`` finds it.
+
+Work ahead of the next update (``autopilot/ahead.py``): an observer is an
+:class:`~autopilot.ahead.Ahead` whose key is ``u_applied``, the torque its next update will get.
+One whose update can begin before the step (a state transition that needs only the last step's
+signals and that torque) implements :meth:`Observer.part` and obtains it in :meth:`Observer.update`
+with ``self.take(sig.u_applied)``; one that does not implement it needs to know nothing.
 """
 from __future__ import annotations
 
 from typing import ClassVar
 
 from shared.config import VehicleParams
+from ..ahead import Ahead
 from ..parameters import ParamSpec, ParameterTable, spec_from_config
 
 __all__ = ["AttitudeSignals", "Observer", "NoObserver", "ZERO3", "AXES", "axis_param",
@@ -86,7 +93,7 @@ class AttitudeSignals:
         self.y = self.y_dot = self.u_applied = self.e = self.e_dot = self.rd_ddot = ZERO3
 
 
-class Observer:
+class Observer(Ahead):
     """Interface of a disturbance observer (one instance covers the three attitude axes).
 
     Parameters
@@ -129,11 +136,14 @@ class Observer:
         """Advance one step and return ``d_hat`` (N m) for (phi, theta, psi)."""
         return ZERO3
 
-    def advance(self, u_applied) -> None:
-        """Optionally do ahead of time the part of the next :meth:`update` that needs only the
-        last step's signals and ``u_applied`` (the torque the next update will get): the
-        autopilot calls it after its answer has gone. The next update's result must not change;
-        by default there is nothing to do."""
+    def part(self, u_applied):
+        """The part of the next :meth:`update` that needs only the state, the last step's signals
+        and ``u_applied`` (the torque that update will get), without changing anything; ``None``
+        (the default) if there is none. The flight controller prepares it after its answer
+        (:meth:`~autopilot.ahead.Ahead.prepare`). An observer that implements it obtains it in
+        :meth:`update` with ``self.take(sig.u_applied)`` and calls ``self.drop()`` in
+        :meth:`reset` and :meth:`start_from`, which set the state otherwise."""
+        return None
 
     def nominal_torque(self, sig: AttitudeSignals, u_bs) -> tuple[float, float, float]:
         """The attitude law the estimate corrects: backstepping's ``u_bs`` unless overridden."""

@@ -9,6 +9,9 @@ Timing. The torque input is the mean torque over a step, known only once the rot
 advanced, i.e. at the next step. So at step k the state is first advanced over [k-1, k] with the
 measurement of k-1 and the torque of [k-1, k], then the output is formed with the measurement of
 k. Every design must therefore be strictly proper in the torque (no direct feed-through of u).
+The transition over [k-1, k] is the part of the update at k known before it
+(``autopilot/ahead.py``): the flight controller prepares it after its answer to step k-1, with
+the torque the rotor model gives for [k-1, k].
 
 All four designs estimate ``d = I y_ddot - u`` (the nominal plant 1/(I s^2) of eq. 9), so with
 the body turning steadily (``y`` a ramp, ``y_dot`` constant) each settles on ``d_hat = -u``
@@ -47,8 +50,7 @@ class LinearObserver(Observer):
                                  f"(discrete spectral radius {system.spectral_radius:.4f})")
             systems.append(system)
         self._systems = tuple(systems)
-        self._prev = None
-        self._advanced = None     # (u_applied, states before) once advance() has run
+        self._prev = None         # (y, y_dot) of the last update
 
     def design(self, params, axis: str, inertia: float):
         """Continuous design ``(A, B, C, D)`` of one axis, inputs ordered as :data:`INPUTS`.
@@ -66,7 +68,7 @@ class LinearObserver(Observer):
     def reset(self) -> None:
         """Forget the state; the next :meth:`update` starts from a zero estimate."""
         self._prev = None
-        self._advanced = None
+        self.drop()
 
     def start_from(self, sig: AttitudeSignals, estimate) -> tuple[float, float, float]:
         """Steady state of each axis for the current motion and ``u = -estimate``.
@@ -79,42 +81,35 @@ class LinearObserver(Observer):
         for system, y, y_dot, d in zip(self._systems, sig.y, sig.y_dot, estimate):
             system.settle((y, y_dot, -d), drift=(y_dot * dt, 0.0, 0.0), target=d)
         self._prev = (sig.y, sig.y_dot)
-        self._advanced = None
+        self.drop()
         return tuple(estimate)
 
-    def advance(self, u_applied) -> None:
-        """Advance the state over the step just ended, ahead of the next :meth:`update`.
+    def part(self, u_applied):
+        """The three axes' states after the transition over the step just ended, or ``None``
+        before the first update.
 
-        The state transition over [k-1, k] needs only the measurement of k-1 and the torque of
-        [k-1, k] (see the module's Timing), so it can run while the simulator integrates; the
-        next update then only forms the output. Same arithmetic, same result to the bit.
+        The transition over [k-1, k] needs only the measurement of k-1 and the torque of
+        [k-1, k] (see the module's Timing); :meth:`update` then forms the output at k.
         """
         prev = self._prev
-        if prev is None or self._advanced is not None:
-            return
-        systems = self._systems
-        self._advanced = (u_applied, tuple(system.x for system in systems))
-        for system, y0, yd0, u in zip(systems, prev[0], prev[1], u_applied):
-            system.x = system.next_state(system.x, y0, yd0, u)
+        if prev is None:
+            return None
+        (y_phi, y_the, y_psi), (yd_phi, yd_the, yd_psi) = prev
+        u_phi, u_the, u_psi = u_applied
+        s_phi, s_the, s_psi = self._systems
+        return (s_phi.next_state(s_phi.x, y_phi, yd_phi, u_phi),
+                s_the.next_state(s_the.x, y_the, yd_the, u_the),
+                s_psi.next_state(s_psi.x, y_psi, yd_psi, u_psi))
 
     def update(self, sig: AttitudeSignals) -> tuple[float, float, float]:
         """Advance over the last step and return ``d_hat`` (N m) for (phi, theta, psi)."""
-        prev = self._prev
-        if prev is None:
+        if self._prev is None:
             return self.start_from(sig, ZERO3)
-        advanced, self._advanced = self._advanced, None
-        out = []
-        if advanced is not None and advanced[0] is sig.u_applied:
-            for system, y1, yd1 in zip(self._systems, sig.y, sig.y_dot):
-                out.append(system.outputs(system.x, y1, yd1, 0.0)[0])
-        else:
-            if advanced is not None:      # advanced with another torque: undo, as if it had not
-                for system, x in zip(self._systems, advanced[1]):
-                    system.x = x
-            for system, y0, yd0, u, y1, yd1 in zip(self._systems, prev[0], prev[1],
-                                                   sig.u_applied, sig.y, sig.y_dot):
-                # DiscreteStateSpace.advance and .output, without building the input tuples.
-                x = system.x = system.next_state(system.x, y0, yd0, u)
-                out.append(system.outputs(x, y1, yd1, 0.0)[0])
-        self._prev = (sig.y, sig.y_dot)
-        return out[0], out[1], out[2]
+        x_phi, x_the, x_psi = self.take(sig.u_applied)
+        s_phi, s_the, s_psi = self._systems
+        s_phi.x, s_the.x, s_psi.x = x_phi, x_the, x_psi
+        y, y_dot = self._prev = (sig.y, sig.y_dot)
+        # DiscreteStateSpace.output, without building the input tuples.
+        return (s_phi.outputs(x_phi, y[0], y_dot[0], 0.0)[0],
+                s_the.outputs(x_the, y[1], y_dot[1], 0.0)[0],
+                s_psi.outputs(x_psi, y[2], y_dot[2], 0.0)[0])
