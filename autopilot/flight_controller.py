@@ -176,7 +176,7 @@ class FlightController:
         omega = self._omega
         if omega is None:
             return
-        _, torque = self._rotors.prepare(omega)
+        _, torque, _ = self._rotors.prepare(omega)
         self._observer.prepare(torque)
         cf_phi, cf_theta = self._filters
         cf_phi.prepare()

@@ -52,12 +52,12 @@ class CommandFilter(Ahead):
         The state transition over the last step is done first (:meth:`part`, prepared or not).
         """
         ss = self._ss
+        x = ss.x
         if self._u is not None:
-            ss.x = self.take()
-        # DiscreteStateSpace.output, without building the input tuple.
-        r, r_dot, r_ddot = ss.outputs(ss.x, u)
+            x = ss.x = self.take()
         self._u = u
-        return r, r_dot, r_ddot
+        # DiscreteStateSpace.output, without building the input tuple.
+        return ss.outputs(x, u)
 
     def part(self, key=None):
         """The state after the last step's transition, or ``None`` if none is owed (``key`` is

@@ -47,6 +47,8 @@ class RotorModel(Ahead):
         Modelled rotor speeds at the current step, rad/s.
     torque : tuple of 3 floats
         Mean (U_phi, U_theta, U_psi) over the last step, N m: the applied torque.
+    omega_s : float
+        Omega_S = Omega_2 + Omega_4 - Omega_1 - Omega_3 of eq. (2) at the current step, rad/s.
     """
 
     def __init__(self, vehicle: VehicleParams, allocator: Allocator, dt: float):
@@ -61,31 +63,29 @@ class RotorModel(Ahead):
 
     def reset(self, omega=(0.0, 0.0, 0.0, 0.0)) -> None:
         """Set the modelled speeds (rad/s); rotors are at rest when the vehicle is armed."""
-        self.omega = [float(w) for w in omega]
+        w = self.omega = [float(w) for w in omega]
         self.torque = (0.0, 0.0, 0.0)
+        self.omega_s = w[1] + w[3] - w[0] - w[2]
         self.drop()
 
-    @property
-    def omega_s(self) -> float:
-        """Omega_S = Omega_2 + Omega_4 - Omega_1 - Omega_3 of eq. (2), rad/s."""
-        w = self.omega
-        return w[1] + w[3] - w[0] - w[2]
-
     def part(self, omega_cmd):
-        """``(omega, torque)`` after holding ``omega_cmd`` (rad/s) for one step, the state
-        unchanged: the speeds at the step's end and the mean torques over it (eq. 7)."""
+        """``(omega, torque, omega_s)`` after holding ``omega_cmd`` (rad/s) for one step, the
+        state unchanged: the speeds at the step's end, the mean torques over it (eq. 7) and
+        Omega_S of the new speeds."""
         a, m1, m2 = self._a, self._m1, self._m2
         w1, w2, w3, w4 = self.omega
         c1, c2, c3, c4 = omega_cmd
         g1, g2, g3, g4 = w1 - c1, w2 - c2, w3 - c3, w4 - c4
+        n1, n2, n3, n4 = c1 + g1 * a, c2 + g2 * a, c3 + g3 * a, c4 + g4 * a
         # Omega = c + gap exp(-tau/T), so mean(Omega^2) = c^2 + 2 c gap m1 + gap^2 m2.
-        return ([c1 + g1 * a, c2 + g2 * a, c3 + g3 * a, c4 + g4 * a],
+        return ([n1, n2, n3, n4],
                 self._wrench((c1 * c1 + 2.0 * c1 * g1 * m1 + g1 * g1 * m2,
                               c2 * c2 + 2.0 * c2 * g2 * m1 + g2 * g2 * m2,
                               c3 * c3 + 2.0 * c3 * g3 * m1 + g3 * g3 * m2,
-                              c4 * c4 + 2.0 * c4 * g4 * m1 + g4 * g4 * m2))[1:])
+                              c4 * c4 + 2.0 * c4 * g4 * m1 + g4 * g4 * m2))[1:],
+                n2 + n4 - n1 - n3)
 
     def advance(self, omega_cmd) -> tuple[float, float, float]:
         """Hold ``omega_cmd`` (rad/s) for one step; return and store the mean applied torques."""
-        self.omega, self.torque = self.take(omega_cmd)
+        self.omega, self.torque, self.omega_s = self.take(omega_cmd)
         return self.torque
