@@ -124,13 +124,24 @@ class ControllerState:
         self.names = tuple(names)
 
     def read(self) -> np.ndarray:
-        """The state after ``finish_step``, as a float vector."""
+        """The state after the step, the last command held over the next one, as a float vector.
+
+        The rotor model and a linear observer keep that transition as the part of their next
+        update (``autopilot/ahead.py``); it is computed here with their own ``part``, which
+        changes nothing.
+        """
         fc = self.fc
-        values = list(fc._rotors.omega)
+        rotors = fc._rotors
+        if fc._omega is None:
+            omega, torque = rotors.omega, rotors.torque
+        else:
+            omega, torque, _ = rotors.part(fc._omega)
+        values = list(omega)
         obs = fc._observer
         if self.kind == "linear":
-            for system in obs._systems:
-                values.extend(system.x)
+            part = obs.part(torque)
+            for system, x in zip(obs._systems, part or [s.x for s in obs._systems]):
+                values.extend(x)
         elif self.kind == "udebc":
             values.extend(obs._integral)
         return np.array(values, float)
@@ -141,7 +152,7 @@ class ControllerState:
         if fc._pending is not None:
             raise RuntimeError("an observer switch is pending; linearise a settled controller")
         c = [float(v) for v in c]
-        fc._unadvanced = None
+        fc._omega = None           # the rotor model is loaded as it is after the last step
         fc._fresh = False
         fc._fade = (0.0, 0.0, 0.0)
         fc._psi_prev = fc._psi_unwrapped = 0.0     # so the unwrapped yaw is the measured one
@@ -149,7 +160,11 @@ class ControllerState:
         rotors.omega = c[:4]
         torque = (0.0, 0.0, 0.0)
         rotors.torque = torque
+        rotors.drop()              # nothing kept from before (autopilot/ahead.py)
+        for cf in fc._filters:
+            cf.drop()
         obs = fc._observer
+        obs.drop()
         if self.kind == "linear":
             k = 4
             states = []
@@ -157,9 +172,10 @@ class ControllerState:
                 system.x = tuple(c[k:k + n])
                 states.append(system.x)
                 k += n
-            # "Already advanced over the last step with this torque": the next update only forms
-            # its output from x and the new measurement (autopilot/observers/linear.py).
-            obs._advanced = (torque, tuple(states))
+            # "Already advanced over the last step with this torque": the part the next update
+            # takes is x itself, kept for this very torque object (autopilot/ahead.py), so the
+            # update only forms its output from x and the new measurement.
+            obs._ahead_part, obs._ahead_key = tuple(states), torque
             obs._prev = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         elif self.kind == "udebc":
             obs._integral = c[4:7]
