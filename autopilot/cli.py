@@ -126,14 +126,14 @@ def _settings(path):
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
-    from . import native
     from shared import hil_codec
     from shared.protocol import rate_param
 
+    from . import native
+    from .commander import LOCKSTEP_SPEC, Commander
     from .daemon import Daemon, rate_specs
     from .flight_controller import FlightController
     from .services.router import Router
-    from .commander import LOCKSTEP_SPEC, Commander
     try:
         vehicle_params = load_vehicle(args.vehicle)
         controller_config = load_controller(args.controller)

@@ -24,9 +24,9 @@ import traceback
 
 from pymavlink.dialects.v20 import common as mavlink
 
+from shared.hil_codec import is_one_frame, pack_message, parse_datagram
 from shared.protocol import rate_param
 
-from shared.hil_codec import is_one_frame, pack_message, parse_datagram
 from .link_budget import LinkBudget
 from .parameters import ParamSpec
 from .services.hil import HilLink

@@ -34,6 +34,7 @@ import math
 from math import cos, sin, tan
 
 from shared.config import ConfigError, VehicleParams, require
+
 from .control import backstepping, position
 from .control.allocation import Allocator
 from .control.backstepping import Backstepping

@@ -10,9 +10,9 @@ source it comes from (a table of the paper, or "design" for our own choices). Th
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from collections.abc import Callable, Iterable
 
 from shared.config import ConfigError, require
 

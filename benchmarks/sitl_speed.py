@@ -26,8 +26,9 @@ import tempfile
 
 sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
-from gcs_tools.run_flight import fly_once  # noqa: E402
 from mcap.reader import make_reader  # noqa: E402
+
+from gcs_tools.run_flight import fly_once  # noqa: E402
 
 
 def _flight_span(log_path: str) -> tuple[float, float]:

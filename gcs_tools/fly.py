@@ -26,11 +26,10 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from shared import frames
-from shared.signals import Profile
-
 from shared.observers import observer_name
 from shared.protocol import LOCKSTEP_PARAM, rate_param
 from shared.px4_modes import AutoSubMode, MainMode
+from shared.signals import Profile
 
 from .link import GcsLink, LinkError
 from .mission_files import MissionItem, item_to_message

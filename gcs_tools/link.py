@@ -18,9 +18,9 @@ from collections import deque
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import common as mavlink
 
-from shared.hil_codec import decode_frame, frame_class, wire_fields, wire_index
 from shared import udp
 from shared.arrays import TRUTH_ARRAY_ID, TRUTH_SCENARIO_TIME
+from shared.hil_codec import decode_frame, frame_class, wire_fields, wire_index
 from shared.px4_modes import split_custom_mode
 
 __all__ = ["GcsLink", "LinkError", "connect_url"]

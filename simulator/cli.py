@@ -11,9 +11,15 @@ import argparse
 import signal
 import sys
 
-from shared.config import (MODEL_ERROR_KEYS, ConfigError, apply_model_error, check_model_error,
-                           load_scenario, load_vehicle)
 from shared import hil_codec, udp
+from shared.config import (
+    MODEL_ERROR_KEYS,
+    ConfigError,
+    apply_model_error,
+    check_model_error,
+    load_scenario,
+    load_vehicle,
+)
 
 from . import native
 from .bridge import TRUTH_EVERY, HilBridge

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 
-from shared import frames
 from gcs_tools.logreader import read_log
+from shared import frames
 from shared.recorder import Recorder
 
 HOVER_RAD_S = 1500.0

@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from shared.config import load_controller, load_vehicle
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint
+from shared.config import load_controller, load_vehicle
 from simulator.plant import Plant
 from simulator.rotors import hover_speed
 

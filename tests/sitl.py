@@ -29,9 +29,9 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from shared import frames
 from gcs_tools.link import GcsLink, LinkError
 from gcs_tools.mission_files import MissionItem
+from shared import frames
 from shared.protocol import rate_param
 
 __all__ = ["Sitl", "Client", "spawned", "pick_instance", "free_instance", "truth_rows", "short_mission", "log_tail",

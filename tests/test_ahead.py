@@ -15,7 +15,6 @@ import struct
 
 import pytest
 
-from shared.config import load_controller, load_vehicle
 from autopilot.ahead import Ahead
 from autopilot.control.allocation import Allocator
 from autopilot.control.command_filter import CommandFilter
@@ -23,6 +22,7 @@ from autopilot.control.rotor_model import RotorModel
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint
 from autopilot.observers.base import AttitudeSignals
 from autopilot.observers.registry import REGISTRY
+from shared.config import load_controller, load_vehicle
 from simulator.plant import Plant
 from simulator.rotors import hover_speed
 

@@ -5,12 +5,12 @@ import math
 import random
 
 import pytest
+from plant_wrench import wrench as mix
 
-from shared.config import load_vehicle
 from autopilot.control.allocation import Allocator
 from autopilot.control.rotor_model import RotorModel
+from shared.config import load_vehicle
 from simulator.plant import Plant
-from plant_wrench import wrench as mix
 from simulator.rotors import hover_speed
 
 

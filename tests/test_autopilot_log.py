@@ -6,10 +6,10 @@ import sys
 import time
 
 from mcap.reader import make_reader
+from sitl import free_instance
 
 from gcs_tools.fly import wait_ready
 from gcs_tools.link import GcsLink, connect_url
-from sitl import free_instance
 
 
 def test_autopilot_log_has_both_links_at_full_rate(tmp_path):

@@ -10,13 +10,11 @@ import random
 
 import pytest
 
-from shared import frames
-
 from autopilot import native
-from shared import twins
 from autopilot.core_types import MeasuredState
-from shared.hil_codec import STATE
 from autopilot.services.hil import HilLink, decode_state
+from shared import twins
+from shared.hil_codec import STATE
 from simulator.sensors import state_fields
 
 if native.module is None:

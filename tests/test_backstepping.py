@@ -5,13 +5,13 @@ import math
 
 import numpy as np
 import pytest
+from harness import fly, hover_setpoint
 
-from shared.config import load_controller, load_vehicle
 from autopilot.control import backstepping
 from autopilot.control.backstepping import Backstepping, steady_state_error
 from autopilot.core_types import Setpoint
 from autopilot.parameters import ParameterTable
-from harness import fly, hover_setpoint
+from shared.config import load_controller, load_vehicle
 
 DT = 0.001
 

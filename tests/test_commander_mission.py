@@ -5,10 +5,10 @@ import pytest
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.cli import _settings
-from shared.config import load_controller, load_vehicle
+from autopilot.commander import Commander
 from autopilot.flight_controller import FlightController, MeasuredState
 from autopilot.navigation.mission import item_from_wire
-from autopilot.commander import Commander
+from shared.config import load_controller, load_vehicle
 
 HOME = (47.397742, 8.545594, 488.0)
 REL = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT

@@ -2,10 +2,10 @@
 import math
 
 import pytest
+from test_commander_mission import _vehicle
 
 from autopilot.core_types import MeasuredState
 from autopilot.navigation.offboard_queue import MAX_PENDING_SETPOINTS
-from test_commander_mission import _vehicle
 
 NAN3 = (math.nan, math.nan, math.nan)
 

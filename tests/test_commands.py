@@ -2,6 +2,8 @@
 import math
 
 import pytest
+from fake_vehicle import HOME, FakeVehicle
+from gcs_wire import AP_COMP, AP_SYS, Wire
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.services.commands import CommandService
@@ -9,8 +11,6 @@ from autopilot.services.mission_protocol import MissionProtocol
 from autopilot.services.statustext import StatusText
 from autopilot.services.telemetry import MessageBuilders, Telemetry
 from autopilot.services.vehicle_api import AutoSubMode, MainMode
-from fake_vehicle import HOME, FakeVehicle
-from gcs_wire import AP_COMP, AP_SYS, Wire
 
 M = mavlink
 NAN = math.nan

@@ -5,13 +5,13 @@ import math
 
 import numpy as np
 import pytest
+from harness import fly, hover_setpoint
 
-from shared.config import load_controller, load_vehicle
 from autopilot.control.allocation import Allocator
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint
 from autopilot.observers.registry import REGISTRY
 from autopilot.parameters import ParamError
-from harness import fly, hover_setpoint
+from shared.config import load_controller, load_vehicle
 from simulator.plant import Plant
 from simulator.rotors import hover_speed
 

@@ -4,11 +4,11 @@ import subprocess
 import sys
 
 import pytest
+from sitl import Sitl, free_instance
 
 from gcs_tools.fly import wait_ready
 from gcs_tools.link import GcsLink, connect_url
 from gcs_tools.mission_files import Mission, MissionItem, read_mission, write_mission
-from sitl import Sitl, free_instance
 
 HOME = (47.397742, 8.545594)
 

@@ -59,8 +59,8 @@ def test_pump_records_and_tracks_exactly_what_recv_would(tmp_path):
     contents, the simulator's TRUTH (arming instant), STATUSTEXT and a stray garbage datagram."""
     import random
 
-    from mcap.reader import make_reader
     from mavlink_samples import random_value
+    from mcap.reader import make_reader
 
     from shared.recorder import Recorder
 

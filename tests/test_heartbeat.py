@@ -1,12 +1,12 @@
 """HEARTBEAT contents (PX4 modes, flags, status) and its 1 Hz wall-time pacing."""
 import pytest
+from fake_vehicle import FakeVehicle
+from gcs_wire import Wire
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.services.heartbeat import Heartbeat
-from shared.px4_modes import custom_mode as px4_custom_mode
 from autopilot.services.vehicle_api import AutoSubMode, MainMode
-from fake_vehicle import FakeVehicle
-from gcs_wire import Wire
+from shared.px4_modes import custom_mode as px4_custom_mode
 
 M = mavlink
 

@@ -45,10 +45,11 @@ import pytest
 pytest.importorskip("MAVProxy", reason="MAVProxy is needed: pip install --no-deps MAVProxy "
                     "pyserial")
 
-from shared import frames  # noqa: E402
-from shared.config import load_scenario  # noqa: E402
 from mavproxy_driver import Mavproxy, MavproxyTimeout, udp_socket_stats  # noqa: E402
 from sitl import Sitl  # noqa: E402
+
+from shared import frames  # noqa: E402
+from shared.config import load_scenario  # noqa: E402
 
 CYCLES = 10
 OPERATIONS = ("param fetch", "wp load", "wp list", "arm", "disarm")

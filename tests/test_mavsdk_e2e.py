@@ -12,10 +12,10 @@ import time
 
 import numpy as np
 import pytest
+from sitl import Sitl, log_tail, short_mission
 
 from shared import frames
 from shared.config import load_scenario
-from sitl import Sitl, log_tail, short_mission
 
 mavsdk = pytest.importorskip("mavsdk", reason="the mavsdk package (pip install mavsdk) is needed")
 from mavsdk.plugins.action import Action  # noqa: E402

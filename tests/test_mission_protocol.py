@@ -2,15 +2,15 @@
 import math
 
 import pytest
+from fake_vehicle import HOME, FakeVehicle
+from gcs_wire import AP_COMP, AP_SYS, Wire
 from pymavlink.dialects.v20 import common as mavlink
 
-from shared.frames import geodetic_to_ned
 from autopilot.navigation.mission import MissionItemError, item_from_wire, resolve_positions
 from autopilot.services.mission_protocol import MissionProtocol
 from autopilot.services.statustext import StatusText
 from autopilot.services.vehicle_api import AutoSubMode, MainMode
-from fake_vehicle import HOME, FakeVehicle
-from gcs_wire import AP_COMP, AP_SYS, Wire
+from shared.frames import geodetic_to_ned
 
 INT32_MAX = 2**31 - 1
 LAT0, LON0 = int(HOME[0] * 1e7), int(HOME[1] * 1e7)

@@ -5,17 +5,17 @@ import math
 
 import numpy as np
 import pytest
+from harness import fly
 from scipy.signal import lti, step
 
-from shared.config import load_controller, load_vehicle
 from autopilot.control.backstepping import steady_state_error
+from autopilot.discrete_lti import discretise, miso_from_tf
 from autopilot.flight_controller import FlightController, Setpoint
 from autopilot.observers.base import AttitudeSignals
-from autopilot.observers.registry import REGISTRY
-from autopilot.discrete_lti import discretise, miso_from_tf
 from autopilot.observers.linear import LinearObserver
+from autopilot.observers.registry import REGISTRY
 from autopilot.parameters import ParamError
-from harness import fly
+from shared.config import load_controller, load_vehicle
 
 DT = 0.001
 LINEAR = [name for name, cls in REGISTRY.items() if issubclass(cls, LinearObserver)]

@@ -3,12 +3,12 @@ import math
 import struct
 
 import pytest
+from fake_vehicle import FakeVehicle
+from gcs_wire import AP_COMP, AP_SYS, Wire
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.services.offboard import OffboardService
 from autopilot.services.statustext import StatusText
-from fake_vehicle import FakeVehicle
-from gcs_wire import AP_COMP, AP_SYS, Wire
 
 M = mavlink
 NAN = math.nan

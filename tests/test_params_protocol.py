@@ -3,12 +3,12 @@ import math
 import struct
 
 import pytest
+from gcs_wire import AP_COMP, AP_SYS, Wire
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.parameters import ParameterTable, ParamError, ParamSpec
+from autopilot.parameters import ParamError, ParameterTable, ParamSpec
 from autopilot.services.params import ParamService, decode_value, encode_value
 from autopilot.services.statustext import StatusText
-from gcs_wire import AP_COMP, AP_SYS, Wire
 
 LONG = "ABCDEFGHIJKLMNOP"          # exactly 16 characters: no NUL on the wire
 

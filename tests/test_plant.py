@@ -3,10 +3,10 @@ import math
 
 import pytest
 from plant_inputs import hopping_inputs
+from plant_wrench import wrench as mix
 
 from shared.config import load_vehicle
 from simulator.plant import Plant
-from plant_wrench import wrench as mix
 from simulator.rotors import hover_speed
 
 

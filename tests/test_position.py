@@ -5,14 +5,14 @@ import math
 
 import numpy as np
 import pytest
+from harness import fly
 
-from shared.config import load_controller
 from autopilot.control import position
 from autopilot.control.command_filter import CommandFilter
 from autopilot.control.position import PositionController
 from autopilot.core_types import Setpoint
 from autopilot.parameters import ParameterTable
-from harness import fly
+from shared.config import load_controller
 
 G = 9.8
 ZERO = (0.0, 0.0, 0.0)

@@ -3,12 +3,12 @@ import random
 from collections import Counter
 
 import pytest
-from pymavlink.dialects.v20 import common as mavlink
-
-from autopilot.services.router import Router
 from fake_vehicle import FakeVehicle
 from gcs_wire import AP_COMP, AP_SYS, Wire
+from pymavlink.dialects.v20 import common as mavlink
 from test_params_protocol import make_table
+
+from autopilot.services.router import Router
 
 M = mavlink
 

@@ -11,9 +11,9 @@ import sys
 import time
 
 import yaml
+from sitl import ROOT
 
 from shared.config import configs_dir
-from sitl import ROOT
 
 
 def _gcs(*args, timeout):

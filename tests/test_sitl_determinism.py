@@ -8,7 +8,6 @@ sample for sample, to the last bit of the float32 it travels as.
 """
 import numpy as np
 import pytest
-
 from sitl import spawned, truth_rows
 
 SEED = 3

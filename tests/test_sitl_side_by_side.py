@@ -17,14 +17,15 @@ import socket
 import subprocess
 import sys
 import time
+
 import pytest
 import yaml
+from sitl import ROOT, Sitl, free_instance
 
-from shared.config import configs_dir
 from gcs_tools.fly import fly_scenario
 from gcs_tools.link import GcsLink, LinkError, connect_url
+from shared.config import configs_dir
 from shared.observers import OBSERVERS
-from sitl import ROOT, Sitl, free_instance
 
 RESULTS = ROOT / "docs" / "results" / "metrics.json"
 # What differs from run to run and is not a property of the flight (absolute times among them:

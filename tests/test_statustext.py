@@ -1,8 +1,8 @@
 """STATUSTEXT: 50-character chunks with id/chunk_seq, NUL-terminated last chunk, ASCII only."""
+from gcs_wire import Wire
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.services.statustext import StatusText
-from gcs_wire import Wire
 
 
 def sent(*texts):

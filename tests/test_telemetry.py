@@ -3,11 +3,11 @@ import math
 from collections import Counter
 
 import pytest
+from fake_vehicle import HOME, FakeVehicle
+from gcs_wire import Wire
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.services.telemetry import CAPABILITIES, MessageBuilders, Telemetry
-from fake_vehicle import HOME, FakeVehicle
-from gcs_wire import Wire
 
 M = mavlink
 

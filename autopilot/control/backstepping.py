@@ -27,7 +27,8 @@ attitude offset of ``d / (I (1 + alpha1 alpha2))`` (see :func:`steady_state_erro
 from __future__ import annotations
 
 from shared.config import VehicleParams
-from ..parameters import ParamSpec, ParameterTable, spec_from_config
+
+from ..parameters import ParameterTable, ParamSpec, spec_from_config
 
 __all__ = ["Backstepping", "param_specs", "steady_state_error", "AXES"]
 

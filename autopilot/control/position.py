@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 
-from ..parameters import ParamSpec, ParameterTable, spec_from_config
+from ..parameters import ParameterTable, ParamSpec, spec_from_config
 
 __all__ = ["PositionController", "param_specs"]
 

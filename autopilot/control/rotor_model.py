@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 
 from shared.config import VehicleParams
+
 from ..ahead import Ahead
 from .allocation import Allocator
 

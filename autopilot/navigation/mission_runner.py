@@ -13,8 +13,7 @@ from __future__ import annotations
 import math
 
 from .legs import elapsed_s
-from .mission import (DO_CHANGE_SPEED, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH,
-                      NAV_TAKEOFF, NAV_WAYPOINT)
+from .mission import DO_CHANGE_SPEED, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT
 from .navigator import Goto, Hold, Land, Takeoff
 
 __all__ = ["MissionRunner"]

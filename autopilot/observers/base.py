@@ -28,8 +28,9 @@ from __future__ import annotations
 from typing import ClassVar
 
 from shared.config import VehicleParams
+
 from ..ahead import Ahead
-from ..parameters import ParamSpec, ParameterTable, spec_from_config
+from ..parameters import ParameterTable, ParamSpec, spec_from_config
 
 __all__ = ["AttitudeSignals", "Observer", "NoObserver", "ZERO3", "AXES", "axis_param",
            "axis_specs"]

@@ -25,8 +25,8 @@ command: see ``autopilot/control/rotor_model.py`` for why that matters with thes
 """
 from __future__ import annotations
 
-from ..parameters import ParamSpec, spec_from_config
 from ..discrete_lti import miso_from_tf
+from ..parameters import ParamSpec, spec_from_config
 from .linear import LinearObserver
 
 __all__ = ["Cdobc"]

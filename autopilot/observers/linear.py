@@ -20,9 +20,9 @@ relies on it.
 """
 from __future__ import annotations
 
+from ..discrete_lti import discretise
 from ..parameters import ParamError
 from .base import AXES, ZERO3, AttitudeSignals, Observer
-from ..discrete_lti import discretise
 
 __all__ = ["LinearObserver", "INPUTS", "HOLDS"]
 

@@ -13,10 +13,10 @@ import struct
 from pymavlink.dialects.v20 import common as mavlink
 
 from shared import frames
+from shared.hil_codec import ACTUATORS, STATE, clamp_unit
 
 from .. import native
 from ..core_types import MeasuredState
-from shared.hil_codec import ACTUATORS, STATE, clamp_unit
 
 __all__ = ["HilLink", "decode_state"]
 

@@ -44,8 +44,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.navigation.mission import (GLOBAL_FRAMES, MissionItem, MissionItemError,
-                                          item_from_wire)
+from autopilot.navigation.mission import GLOBAL_FRAMES, MissionItem, MissionItemError, item_from_wire
 from autopilot.services.statustext import StatusText
 from autopilot.services.vehicle_api import AutoSubMode, MainMode, Vehicle
 

@@ -35,9 +35,9 @@ import math
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from shared.frames import wrap_pi
 from autopilot.services.statustext import StatusText
 from autopilot.services.vehicle_api import Vehicle
+from shared.frames import wrap_pi
 
 __all__ = ["OffboardService"]
 

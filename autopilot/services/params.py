@@ -26,7 +26,7 @@ from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.parameters import ParameterTable, ParamError
+from autopilot.parameters import ParamError, ParameterTable
 from autopilot.services.statustext import StatusText
 
 __all__ = ["ParamService", "encode_value", "decode_value"]

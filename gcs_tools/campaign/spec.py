@@ -18,11 +18,10 @@ import math
 from dataclasses import dataclass, field
 from importlib import metadata
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
-from shared.config import (MODEL_ERROR_KEYS, ConfigError, load_scenario, load_yaml, require)
+from shared.config import MODEL_ERROR_KEYS, ConfigError, load_scenario, load_yaml, require
 from shared.observers import OBSERVERS
 
 __all__ = ["CampaignSpec", "Factor", "Task", "load_spec", "expand", "project_version",

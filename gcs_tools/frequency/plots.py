@@ -63,7 +63,7 @@ def plot_transfer(transfer: str, axis: str, predicted: dict, identified: dict | 
     name : str, optional
         File name; default ``<transfer>_<axis>.png``.
     """
-    from matplotlib.figure import Figure    # lazy: matplotlib is an optional dependency
+    from matplotlib.figure import Figure  # lazy: matplotlib is an optional dependency
 
     rows = 3 if identified else 2
     fig = Figure(figsize=(9.0, 1.0 + 2.4 * rows), layout="constrained")

@@ -47,6 +47,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from shared.observers import OBSERVERS
+
 from .linearise import ANGLE_OF, HoverLoop
 from .lti import DiscreteSystem, log_grid, loop_from_injection, margins, peak, to_db, to_deg
 
