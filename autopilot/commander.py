@@ -177,7 +177,7 @@ class Commander:
         """One control step for the HIL state ``meas``; returns the rotor commands (rad/s)."""
         self.meas, self._snapshot, self._t_us = meas, snapshot, snapshot[0]
         self.wall_now = self.last_hil_wall = wall_now
-        if self.offboard.due(meas.t):
+        if self.offboard.pending:       # the common case, an empty queue, costs no call
             self.offboard.activate_due(meas.t)
         if self.home is None or not self.armed:
             # Navigation waits for arming, as PX4's does: a mission or take-off chosen while

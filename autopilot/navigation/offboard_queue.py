@@ -82,10 +82,6 @@ class OffboardQueue:
         bisect.insort(pending, (stamp, self._arrivals, apply, wall_now))
         return True, ""
 
-    def due(self, t: float) -> bool:
-        """Is a queued setpoint due at ``t`` (s)? Cheap: the hot path asks every step."""
-        return bool(self.pending) and self.pending[0][0] <= t + STAMP_TOLERANCE_S
-
     def activate_due(self, t: float) -> None:
         """Apply, in stamp order, every queued setpoint due at ``t``."""
         pending = self.pending
