@@ -12,6 +12,7 @@ non-zero with a one-line reason.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -133,6 +134,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dry-run", action="store_true",
                    help="print the task count and a wall-time estimate; fly nothing")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--seeds", type=int, metavar="N",
+                   help="fly seeds 0..N-1 instead of the SPEC's seeds (a smaller run of the same "
+                        "design; a later run with more seeds into the same DIR flies only the new "
+                        "ones)")
     _analyze_parser(sub)
     return parser
 
@@ -385,7 +390,13 @@ def _cmd_campaign(args) -> int:
     if args.workers is not None and args.workers < 1:
         raise CliError("--workers must be at least 1")
     from .campaign import run_campaign
-    frame = run_campaign(args.spec, args.out, scheduler=args.scheduler, workers=args.workers,
+    from .campaign.spec import load_spec
+    spec = load_spec(args.spec)
+    if args.seeds is not None:
+        if args.seeds < 1:
+            raise CliError("--seeds must be at least 1")
+        spec = dataclasses.replace(spec, seeds=tuple(range(args.seeds)))
+    frame = run_campaign(spec, args.out, scheduler=args.scheduler, workers=args.workers,
                          dry_run=args.dry_run, quiet=args.quiet)
     if frame is not None:
         failed = int(frame["failed"].fillna(False).astype(bool).sum())

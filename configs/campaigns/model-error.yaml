@@ -10,6 +10,6 @@ observers: all
 seeds: 30
 factors:
   model_error.m: [0.5, 0.75, 1.0, 1.5, 2.0]
-  model_error.ix: [0.5, 0.75, 1.0, 1.5, 2.0]
+  model_error.ix: [0.5, 1.0, 2.0]
 keep_logs: failed
 metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m]
