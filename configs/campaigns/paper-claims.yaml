@@ -1,11 +1,15 @@
-# Finding 1 of issue 13: the paper's five claims again, over 30 seeds per cell, with confidence
-# intervals: which claims hold as statistics, which were luck of seed 0. 3 x 6 x 30 = 540 flights
-# (a 140 s flight took 29 s of wall time on an idle core for docs/results/metrics.json: over two
-# hours on two cores; give it a cluster). Not yet run.
+# Finding 1 of issue 13: the paper's claims again, over 30 seeds per cell, with confidence
+# intervals: which claims hold as statistics, which were luck of seed 0.
 #   gcs campaign configs/campaigns/paper-claims.yaml --out out/paper-claims
+# Only the two scenarios with measurement noise: the seed draws the noise and nothing else, and
+# the attitude scenario has none (Table 1's attitude case), so every seed of it is the same flight
+# (checked: seeds 0 to 5 of `none` and `cdobc` gave the same metrics to the last digit,
+# docs/robustness.md). Its claims rest on one deterministic flight each (docs/results.md).
+# 2 x 6 x 30 = 360 flights (about 20 s of wall time each on this 2-core machine, two at a time:
+# two hours; docs/robustness.md publishes --seeds 10).
 name: paper-claims
-description: "The paper's three scenarios, every observer, 30 seeds"
-scenarios: [attitude, waypoint, trajectory]
+description: "The paper's noisy scenarios (way-points, spiral), every observer, 30 seeds"
+scenarios: [waypoint, trajectory]
 observers: all
 seeds: 30
 keep_logs: failed
