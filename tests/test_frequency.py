@@ -94,6 +94,26 @@ def test_margins_of_a_discrete_integrator_loop_match_their_closed_form():
     assert m.disk == pytest.approx(1.0 / np.abs(s - 0.5).max(), rel=1e-6)
 
 
+def test_the_delay_margin_is_the_delay_that_destabilises_the_closed_loop():
+    # L(z) = K / (z - 1) with k more steps of delay: the closed loop's poles are the roots of
+    # z^k (z - 1) + K. The margin in steps must lie between the last stable k and the first
+    # unstable one (K = 0.3: about 4.7 steps, so 4 is stable and 5 is not).
+    gain, dt = 0.3, 0.001
+    integrator = DiscreteSystem(np.array([[1.0]]), np.array([[1.0]]), np.array([[gain]]),
+                                np.zeros((1, 1)), dt)
+    m = margins(integrator.siso, nyquist_hz=500.0)
+    w_c = 2.0 * math.asin(gain / 2.0)
+    steps = m.delay_margin_s / dt
+    assert steps == pytest.approx(math.radians(m.phase_deg) / w_c, rel=1e-9)
+
+    def stable(k):
+        poly = np.zeros(k + 2)
+        poly[0], poly[1], poly[-1] = 1.0, -1.0, poly[-1] + gain
+        return np.abs(np.roots(poly)).max() < 1.0
+    assert stable(math.floor(steps)) and not stable(math.floor(steps) + 1)
+    assert 4.0 < steps < 5.0
+
+
 def test_loop_and_sensitivity_follow_from_an_injection():
     # A plant input injection w with controller output u = -L (u + w): T = -L / (1 + L).
     loop_value = 0.7 - 0.4j

@@ -219,6 +219,10 @@ class Margins:
         Peak of ``|S|``.
     ms_hz : float
         Frequency of that peak, Hz.
+    delay_margin_s : float
+        Smallest pure delay that destabilises the loop, s: over every gain crossover ``f_i`` with
+        phase margin ``PM_i``, the least ``(PM_i mod 360) / (360 f_i)`` (a delay ``tau`` lags the
+        loop by ``360 f tau`` degrees and leaves its gain alone). ``inf``: no gain crossover.
     """
 
     gain_db: float
@@ -231,6 +235,7 @@ class Margins:
     disk_phase_deg: float
     ms: float
     ms_hz: float
+    delay_margin_s: float = math.inf
 
     def as_dict(self) -> dict:
         """Plain floats (``inf``/``nan`` kept; ``predict.py`` turns them into JSON)."""
@@ -296,11 +301,13 @@ def margins(loop, sensitivity=None, nyquist_hz: float = 500.0, f_min: float = 1e
 
     mag = scalar(lambda f: np.abs(loop(f)) - 1.0)
     crossings = _roots(mag, grid, np.abs(values) - 1.0)
-    phase, cross_hz = math.inf, math.nan
+    phase, cross_hz, delay_s = math.inf, math.nan, math.inf
     for f in crossings:
         pm = math.degrees(np.angle(-loop(np.array([f]))[0]))
         if abs(pm) < abs(phase):
             phase, cross_hz = pm, f
+        if f > 0.0:
+            delay_s = min(delay_s, (pm % 360.0) / (360.0 * f))
     imag = scalar(lambda f: loop(f).imag)
     phase_cross = [f for f in _roots(imag, grid, values.imag)
                    if loop(np.array([f]))[0].real < 0.0]
@@ -321,4 +328,5 @@ def margins(loop, sensitivity=None, nyquist_hz: float = 500.0, f_min: float = 1e
                  if alpha < 2.0 else math.inf)
     return Margins(gain_db=gain, gain_low_db=gain_low, phase_deg=phase, crossover_hz=cross_hz,
                    phase_crossover_hz=pc_hz, disk=alpha, disk_gain_db=disk_gain,
-                   disk_phase_deg=math.degrees(2.0 * math.atan(alpha / 2.0)), ms=ms, ms_hz=ms_hz)
+                   disk_phase_deg=math.degrees(2.0 * math.atan(alpha / 2.0)), ms=ms, ms_hz=ms_hz,
+                   delay_margin_s=delay_s)

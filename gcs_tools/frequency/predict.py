@@ -228,8 +228,8 @@ def _fmt(value: float, digits: int) -> str:
 
 
 MARGINS_HEADER = ("| observer | axis | GM [dB] | GM down [dB] | PM [deg] | crossover [Hz] | "
-                  "disk α | disk GM / PM [dB / deg] | M_s | M_s at [Hz] |\n"
-                  "|---|---|---|---|---|---|---|---|---|---|")
+                  "disk α | disk GM / PM [dB / deg] | M_s | M_s at [Hz] | delay margin [steps of 1 ms] |\n"
+                  "|---|---|---|---|---|---|---|---|---|---|---|")
 RESPONSES_HEADER = ("| observer | axis | r→angle BW [Hz] | d→d̂ BW [Hz] | d→angle DC [dB] | "
                     "d→angle at 0.5 Hz [dB] | d→angle peak [dB] (at Hz) | "
                     "d→rotor at 10 Hz [dB] | d→rotor peak [dB] (at Hz) | "
@@ -248,7 +248,8 @@ def margins_table(result: dict) -> str:
                 f"| {obs} | {axis} | {_fmt(m['gain_db'], 1)} | {_fmt(m['gain_low_db'], 1)} | "
                 f"{_fmt(m['phase_deg'], 1)} | {_fmt(m['crossover_hz'], 2)} | "
                 f"{_fmt(m['disk'], 3)} | {_fmt(m['disk_gain_db'], 2)} / "
-                f"{_fmt(m['disk_phase_deg'], 1)} | {_fmt(m['ms'], 2)} | {_fmt(m['ms_hz'], 1)} |")
+                f"{_fmt(m['disk_phase_deg'], 1)} | {_fmt(m['ms'], 2)} | {_fmt(m['ms_hz'], 1)} | "
+                f"{_fmt(m['delay_margin_s'] * 2.0 * NYQUIST_HZ, 1)} |")
     return "\n".join(rows)
 
 
