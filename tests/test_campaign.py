@@ -338,13 +338,23 @@ metrics: [rms_position_error_m.norm]
     held = pairs[pairs.loop_delay_steps < 4]
     assert len(held) == 4 and (held.p_value == 0.25).all() and (held.lower == "udebc").all()
     assert ((pairs[pairs.loop_delay_steps == 4].lower) == "none").all()
+    from gcs_tools.campaign.report import side_by_side
+    table = side_by_side(summary, "rms_position_error_m.norm",
+                         ["scenario", "model_error.m", "loop_delay_steps"]).splitlines()
+    assert table[0] == "| scenario | model_error.m | loop_delay_steps | none | udebc |"
+    assert len(table) == 2 + 6
+    cells = {tuple(c.strip() for c in line.strip("|").split("|")[:3]): line for line in table[2:]}
+    assert f"| {2.21:.4g} [" in cells[("short", "1.5", "2")]
+    assert cells[("short", "1.5", "4")].endswith("(3/3 diverged) |")
+    assert "diverged" not in cells[("short", "1.5", "2")]
+    assert "## Observers side by side" in (tmp_path / "report.md").read_text()
     assert (tmp_path / "figures" / "heat-short-rms_position_error_m_norm.png").stat().st_size > 0
     assert "heat-short-rms_position_error_m_norm.png" in (tmp_path / "report.md").read_text()
 
 
-@pytest.mark.parametrize("name, flights", [("smoke", 8), ("paper-claims", 540),
-                                           ("model-error", 4500), ("model-error-kf", 1260),
-                                           ("delay", 1980)])
+@pytest.mark.parametrize("name, flights", [("smoke", 8), ("paper-claims", 360),
+                                           ("model-error", 2700), ("model-error-kf", 1260),
+                                           ("delay", 1260)])
 def test_shipped_specs_load_and_expand(name, flights):
     spec = load_spec(Path(__file__).parent.parent / "configs" / "campaigns" / f"{name}.yaml")
     assert len(expand(spec)) == flights

@@ -26,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["summarise", "pairwise", "write_report", "BOOTSTRAP_RESAMPLES", "BOOTSTRAP_SEED",
+__all__ = ["summarise", "pairwise", "side_by_side", "write_report", "BOOTSTRAP_RESAMPLES", "BOOTSTRAP_SEED",
            "CONFIDENCE"]
 
 BOOTSTRAP_RESAMPLES = 9999
@@ -113,6 +113,36 @@ def pairwise(frame, spec):
     return pd.DataFrame(out)
 
 
+def side_by_side(summary, metric: str, rows: list[str]) -> str:
+    """One metric of :func:`summarise`'s table with the observers as columns, a Markdown table.
+
+    A row per value of ``rows`` (columns of the summary: ``scenario`` and factors), a cell per
+    observer: the mean over seeds, its 95 % interval in brackets when there are two seeds or
+    more, and ``(k/n diverged)`` when any flight of the cell diverged; ``-`` where no flight gave
+    a finite value.
+    """
+    part = summary[summary["metric"] == metric]
+    observers = list(dict.fromkeys(part["observer"]))
+    lines = ["| " + " | ".join([*rows, *observers]) + " |", "|" + "---|" * (len(rows) + len(observers))]
+    for key, group in part.groupby(rows, sort=False):
+        key = key if isinstance(key, tuple) else (key,)
+        cells = []
+        for obs in observers:
+            cell = group[group["observer"] == obs]
+            if cell.empty:
+                cells.append("")
+                continue
+            c = cell.iloc[0]
+            text = _fmt(float(c["mean"]))
+            if c["n"] > 1 and math.isfinite(c["ci_low"]):
+                text += f" [{_fmt(float(c['ci_low']))}, {_fmt(float(c['ci_high']))}]"
+            if c["diverged"]:
+                text += f" ({int(c['diverged'])}/{int(c['flights'])} diverged)"
+            cells.append(text)
+        lines.append("| " + " | ".join([*(_fmt(k) for k in key), *cells]) + " |")
+    return "\n".join(lines)
+
+
 def _fmt(x) -> str:
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "-"
@@ -153,6 +183,12 @@ def write_report(frame, spec, out_dir) -> Path:
             f"Mean, standard deviation and {CONFIDENCE:.0%} bootstrap confidence interval of the "
             "mean over seeds (percentile method, "
             f"{BOOTSTRAP_RESAMPLES} resamples); n: flights with a finite value.", ""]
+    text += ["## Observers side by side", "",
+             "Mean over seeds [95 % interval] per observer; `(k/n diverged)` where flights "
+             "diverged.", ""]
+    for metric in spec.metrics:
+        text += [f"### {metric}", "", side_by_side(summary, metric, ["scenario", *cond]), ""]
+    text += ["## Every statistic", ""]
     for metric in spec.metrics:
         part = summary[summary["metric"] == metric]
         text += [f"### {metric}", "",
