@@ -134,6 +134,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--dry-run", action="store_true",
                    help="print the task count and a wall-time estimate; fly nothing")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.add_argument("--report-only", action="store_true",
+                   help="fly nothing: write the table and report of the flights already in DIR "
+                        "(an interrupted campaign's results so far)")
     p.add_argument("--seeds", type=int, metavar="N",
                    help="fly seeds 0..N-1 instead of the SPEC's seeds (a smaller run of the same "
                         "design; a later run with more seeds into the same DIR flies only the new "
@@ -397,7 +400,7 @@ def _cmd_campaign(args) -> int:
             raise CliError("--seeds must be at least 1")
         spec = dataclasses.replace(spec, seeds=tuple(range(args.seeds)))
     frame = run_campaign(spec, args.out, scheduler=args.scheduler, workers=args.workers,
-                         dry_run=args.dry_run, quiet=args.quiet)
+                         dry_run=args.dry_run, quiet=args.quiet, fly=not args.report_only)
     if frame is not None:
         failed = int(frame["failed"].fillna(False).astype(bool).sum())
         print(f"{len(frame)} flights ({failed} failed); results: "

@@ -353,7 +353,7 @@ metrics: [rms_position_error_m.norm]
 
 
 @pytest.mark.parametrize("name, flights", [("smoke", 8), ("paper-claims", 360),
-                                           ("model-error", 2700), ("model-error-kf", 1260),
+                                           ("model-error", 1620), ("model-error-kf", 900),
                                            ("delay", 1260)])
 def test_shipped_specs_load_and_expand(name, flights):
     spec = load_spec(Path(__file__).parent.parent / "configs" / "campaigns" / f"{name}.yaml")

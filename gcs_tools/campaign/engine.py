@@ -151,7 +151,7 @@ def _check_scheduler(scheduler: str) -> None:
 
 def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler: str = "local",
                  workers: int | None = None, dry_run: bool = False, stream=None,
-                 quiet: bool = False, on_row=None, report: bool = True):
+                 quiet: bool = False, on_row=None, report: bool = True, fly: bool = True):
     """Fly a campaign's missing tasks, write the table and the report; return the table.
 
     Parameters
@@ -170,6 +170,9 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
         Called with each new row as it arrives, on this process (the tests kill a worker there).
     report : bool
         Write ``report.md`` and its figures at the end.
+    fly : bool
+        False: fly nothing, write the table and the report of the tasks already in ``out_dir``
+        (an interrupted campaign's results so far).
 
     Returns
     -------
@@ -192,9 +195,15 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
               f"{len(tasks) - len(todo)} already in {out}, {len(todo)} to fly; about "
               f"{_duration(est)} on {n} workers", file=stream)
         return None
+    if not fly and len(todo) == len(tasks):
+        raise ValueError(f"no flight of campaign {spec.name} is in {out} yet: nothing to report "
+                         "(run it without --report-only first)")
     out.mkdir(parents=True, exist_ok=True)
     (out / "spec.json").write_text(json.dumps(_spec_record(spec), indent=1))
-    if todo:
+    if todo and not fly:
+        print(f"campaign {spec.name}: reporting {len(tasks) - len(todo)} of {len(tasks)} tasks "
+              f"({len(todo)} not flown)", file=stream)
+    elif todo:
         _fly(todo, out, scheduler, workers, stream, quiet, on_row)
     elif not quiet:
         print(f"campaign {spec.name}: all {len(tasks)} tasks already in {out}; nothing to fly",
