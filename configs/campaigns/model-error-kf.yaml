@@ -1,12 +1,14 @@
-# Finding 2 of issue 13 (thrust coefficient): each observer against K_F errors of +-30 % on the
-# trajectory scenario. 5 x 6 x 30 = 900 flights; docs/robustness.md publishes --seeds 1.
-# Not yet run.
+# Finding 2 of issue 13 (thrust coefficient): the simulated rotors' K_F 30 % below and above the
+# one the autopilot was tuned for, on the trajectory scenario.
+#   gcs campaign configs/campaigns/model-error-kf.yaml --out out/model-error-kf
+# The nominal vehicle is not flown again (see model-error-mass.yaml), nor OEBDOBC.
+# 2 x 5 x 30 = 300 flights; docs/robustness.md publishes --seeds 1.
 name: model-error-kf
-description: "Thrust coefficient K_F error on the trajectory scenario, every observer"
+description: "Thrust coefficient K_F error (x0.7, x1.3) on the trajectory scenario"
 scenarios: [trajectory]
-observers: all
+observers: [none, cdobc, eidbc, tddobc, udebc]
 seeds: 30
 factors:
-  model_error.k_f: [0.7, 0.85, 1.0, 1.15, 1.3]
+  model_error.k_f: [0.7, 1.3]
 keep_logs: failed
 metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m]

@@ -6,10 +6,10 @@
 # (checked: seeds 0 to 5 of `none` and `cdobc` gave the same metrics to the last digit,
 # docs/robustness.md). Its claims rest on one deterministic flight each (docs/results.md).
 # 2 x 6 x 30 = 360 flights (about 20 s of wall time each on this 2-core machine, two at a time:
-# two hours; docs/robustness.md publishes --seeds 10).
+# two hours; docs/robustness.md publishes what one session flew, say which).
 name: paper-claims
 description: "The paper's noisy scenarios (way-points, spiral), every observer, 30 seeds"
-scenarios: [waypoint, trajectory]
+scenarios: [trajectory, waypoint]
 observers: all
 seeds: 30
 keep_logs: failed
