@@ -34,6 +34,15 @@ def build_parser() -> argparse.ArgumentParser:
                         help="the two ground-station links' sockets, already bound and inherited "
                              "from the process that started us (what 'gcs --spawn' passes, so "
                              "that no other program can take their ports between choice and use)")
+    parser.add_argument("--listen", metavar="ADDR", type=_ipv4, default=None,
+                        help="the address the ground-station links listen on (default 127.0.0.1, "
+                             "this machine only; 0.0.0.0: every interface, so that a ground "
+                             "station on another machine can connect; use it with "
+                             "--signing-key)")
+    parser.add_argument("--signing-key", metavar="FILE",
+                        help="MAVLink 2 signing on the ground-station links: sign everything "
+                             "sent, accept only messages signed with this key (a file of 64 hex "
+                             "digits, mode 0600, made by 'gcs keygen FILE'; docs/security.md)")
     parser.add_argument("--uid", type=_uid, metavar="N",
                         help="AUTOPILOT_VERSION.uid, which a ground station reads to know which "
                              "autopilot it talks to (default: the instance number)")
@@ -65,6 +74,15 @@ def _fd_list(text: str) -> list[int]:
     return _int_list(text, "file descriptors")
 
 
+def _ipv4(text: str) -> str:
+    import ipaddress
+    try:
+        return str(ipaddress.IPv4Address(text))
+    except ValueError:
+        raise argparse.ArgumentTypeError("must be an IPv4 address such as 127.0.0.1 (this machine "
+                                         "only) or 0.0.0.0 (every interface)") from None
+
+
 def _uid(text: str) -> int:
     try:
         value = int(text, 0)
@@ -75,8 +93,9 @@ def _uid(text: str) -> int:
     return value
 
 
-def _links(args, ports):
-    """The two ground-station links: inherited sockets, or our instance's ports bound here."""
+def _links(args, ports, key=None, report=None, log=None):
+    """The two ground-station links: inherited sockets, or our instance's ports bound here (on
+    ``--listen``, default loopback); signed ones with ``key``."""
     from shared import udp
     from shared.protocol import LINK_NAMES
 
@@ -90,12 +109,29 @@ def _links(args, ports):
         socks = []
         try:
             for port, name in zip(local_ports, names):
-                socks.append(udp.bind(port, f"the autopilot's {name} ground-station link"))
+                socks.append(udp.bind(port, f"the autopilot's {name} ground-station link",
+                                      host=args.listen or udp.LOOPBACK))
         except OSError:
             for sock in socks:
                 sock.close()
             raise
-    return [GcsLink(name, sock, remote or None) for name, sock, remote in zip(names, socks, remotes)]
+    if key is None:
+        return [GcsLink(name, sock, remote or None)
+                for name, sock, remote in zip(names, socks, remotes)]
+    from .link_signing import SignedGcsLink
+    return [SignedGcsLink(name, sock, remote or None, key=key, link_id=i, report=report, log=log)
+            for i, (name, sock, remote) in enumerate(zip(names, socks, remotes))]
+
+
+def _off_loopback(links) -> list[str]:
+    """The addresses of ``links`` that are not loopback ones ("0.0.0.0:18570")."""
+    import ipaddress
+    out = []
+    for link in links:
+        host, port = link.sock.getsockname()[:2]
+        if not ipaddress.ip_address(host).is_loopback:
+            out.append(f"{host}:{port}")
+    return out
 
 
 
@@ -142,13 +178,36 @@ def main(argv=None) -> int:
     except ConfigError as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return 2
+    if args.listen and args.link_fds:
+        print("autopilot: --listen has no effect with --link-fds (those sockets are bound "
+              "already); bind them on the address wanted instead", file=sys.stderr)
+        return 2
+    key = report = None
+    if args.signing_key:
+        from shared.signing import KeyFileError, read_key
+
+        from .services.signing_report import SigningReport
+        try:
+            key = read_key(args.signing_key)
+        except KeyFileError as exc:
+            print(f"autopilot: {exc}", file=sys.stderr)
+            return 2
+        report = SigningReport()
     n = args.instance
     log = open("/dev/null", "w") if args.quiet else sys.stderr
     try:
-        links = _links(args, ports)
+        links = _links(args, ports, key, report,
+                       lambda text: print(f"autopilot: {text}", file=log, flush=True))
     except OSError as exc:
         print(f"autopilot: {exc.strerror or exc}", file=sys.stderr)
         return 2
+    exposed = _off_loopback(links)
+    if exposed and key is None:
+        # Always printed (--quiet too): anyone who can reach these ports can fly the vehicle.
+        print(f"autopilot: WARNING: the ground-station links listen on {', '.join(exposed)}, "
+              "beyond this machine, without message signing: anyone who can reach them can "
+              "command the vehicle; make a key with 'gcs keygen FILE' and pass --signing-key "
+              "FILE (docs/security.md)", file=sys.stderr, flush=True)
     recorder = None
     if args.log:
         from .link_log import LinkRecorder
@@ -170,7 +229,7 @@ def main(argv=None) -> int:
         daemon.send_stream(msg)
 
     router = Router(commander, send, controller.params, uid=n if args.uid is None else args.uid,
-                    send_stream=send_stream)
+                    send_stream=send_stream, signing_report=report)
     commander.notify = router.statustext
     commander.listener = router.mission
     hil_port = args.sim_port if args.sim_port is not None else ports["hil_port"] + n
@@ -186,6 +245,8 @@ def main(argv=None) -> int:
                "links " + ", ".join(f"{link.name} {link.sock.getsockname()[1]} -> "
                                     f"{link.default[1] if link.default else '(first writer)'}"
                                     for link in links)
+               + (f" on {links[0].sock.getsockname()[0]}" if links else "")
+               + ("; MAVLink signing on" if key is not None else "")
                + "; " + native.TWIN.describe(daemon.hil.compiled) + "; "
                + hil_codec.TWIN.describe(hil_codec.TWIN.available()))
     try:
@@ -194,7 +255,9 @@ def main(argv=None) -> int:
         daemon.close()
         if recorder is not None:
             recorder.close()
-    daemon.say(f"stopped after {daemon.steps} control steps")
+    daemon.say(f"stopped after {daemon.steps} control steps"
+               + (f"; {report.total} message(s) rejected for their signature"
+                  if report is not None else ""))
     return 0
 
 

@@ -38,6 +38,10 @@ def _link_parent() -> argparse.ArgumentParser:
     p.add_argument("--instance", type=int, default=0, help="SITL instance N (default 0)")
     p.add_argument("--timeout", type=float, default=10.0,
                    help="seconds to wait for the autopilot's heartbeat (default 10)")
+    p.add_argument("--signing-key", metavar="FILE",
+                   help="MAVLink 2 signing with the key in FILE ('gcs keygen FILE' makes one): "
+                        "sign what we send, accept only messages signed with it; with --spawn "
+                        "the spawned autopilot gets the same key (docs/security.md)")
     return p
 
 
@@ -138,6 +142,17 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fly seeds 0..N-1 instead of the SPEC's seeds (a smaller run of the same "
                         "design; a later run with more seeds into the same DIR flies only the new "
                         "ones)")
+    p = sub.add_parser("keygen", help="write a new MAVLink signing key to FILE (mode 0600)",
+                       description="Write a MAVLink 2 signing key: one line of 64 hexadecimal "
+                                   "digits (the 32-byte secret), readable by its owner only, for "
+                                   "'autopilot --signing-key FILE' and 'gcs ... --signing-key "
+                                   "FILE' (docs/security.md).")
+    p.add_argument("file")
+    p.add_argument("--force", action="store_true", help="replace an existing FILE")
+    p.add_argument("--passphrase", action="store_true",
+                   help="derive the key from a passphrase read from standard input, as "
+                        "MAVProxy's 'signing key PASSPHRASE' does (SHA-256 of it), instead of "
+                        "drawing a random one")
     _analyze_parser(sub)
     return parser
 
@@ -220,10 +235,22 @@ def _analyze_parser(sub) -> None:
                             "the estimate is), agreement, ...}}}")
 
 
+def _signing_key(args) -> bytes | None:
+    """The key of ``--signing-key``, or None; a bad key file is a one-line CliError."""
+    if not getattr(args, "signing_key", None):
+        return None
+    from shared.signing import KeyFileError, read_key
+    try:
+        return read_key(args.signing_key)
+    except KeyFileError as exc:
+        raise CliError(str(exc)) from None
+
+
 def _connect(args, recorder=None):
     from .link import GcsLink, autopilot_link_of, connect_url
     url = connect_url(args.connect, args.instance)
-    link = GcsLink(url, recorder=recorder, autopilot_link=autopilot_link_of(url, args.instance))
+    link = GcsLink(url, recorder=recorder, autopilot_link=autopilot_link_of(url, args.instance),
+                   signing_key=_signing_key(args))
     link.wait_heartbeat(args.timeout)
     return link
 
@@ -302,6 +329,31 @@ def _print_summary(metrics: dict, stream=sys.stdout) -> None:
           file=stream)
 
 
+def _cmd_keygen(args) -> int:
+    from shared.signing import KeyFileError, key_from_passphrase, new_key, write_key
+    if args.passphrase:
+        if sys.stdin.isatty():
+            import getpass
+            phrase = getpass.getpass("passphrase: ")
+        else:
+            phrase = sys.stdin.readline().rstrip("\r\n")
+        if not phrase:
+            raise CliError("empty passphrase")
+        try:
+            key = key_from_passphrase(phrase)
+        except UnicodeEncodeError:
+            raise CliError("the passphrase must be ASCII (MAVProxy hashes its ASCII bytes)") \
+                from None
+    else:
+        key = new_key()
+    try:
+        write_key(args.file, key, force=args.force)
+    except KeyFileError as exc:
+        raise CliError(str(exc)) from None
+    print(f"wrote a signing key to {args.file} (mode 0600)")
+    return 0
+
+
 def _cmd_fly(args) -> int:
     log_path = args.log
     if log_path is None:
@@ -311,7 +363,8 @@ def _cmd_fly(args) -> int:
     metrics = fly_once(args.scenario, args.observer, args.seed, args.speed, log_path,
                        spawn=args.spawn, connect=args.connect,
                        instance=None if args.spawn else args.instance,
-                       quiet=args.quiet, timeout=args.timeout)
+                       quiet=args.quiet, timeout=args.timeout,
+                       signing_key=_signing_key(args), signing_key_file=args.signing_key)
     _print_summary(metrics, sys.stderr if args.json else sys.stdout)
     if args.log is None:
         os.remove(log_path)
@@ -437,7 +490,8 @@ def main(argv=None) -> int:
     handlers = {"params": _cmd_params, "arm": _cmd_simple, "disarm": _cmd_simple,
                 "land": _cmd_simple, "mode": _cmd_simple, "takeoff": _cmd_simple,
                 "mission": _cmd_mission, "fly": _cmd_fly, "log": _cmd_log,
-                "compare": _cmd_compare, "campaign": _cmd_campaign, "analyze": _cmd_analyze}
+                "compare": _cmd_compare, "campaign": _cmd_campaign, "analyze": _cmd_analyze,
+                "keygen": _cmd_keygen}
     try:
         return handlers[args.command](args)
     except (LinkError, ConfigError, CliError, OSError, ValueError, RuntimeError) as exc:

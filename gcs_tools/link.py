@@ -10,6 +10,7 @@ Timeouts here are wall time: this program runs on the wall clock, whatever the s
 from __future__ import annotations
 
 import math
+import os
 import socket
 import struct
 import time
@@ -118,6 +119,26 @@ def _open(url: str, sock=None):
     return conn
 
 
+def _setup_signing(conn, key: bytes):
+    """pymavlink's signing on ``conn`` (``mavutil``'s ``setup_signing``) with this project's
+    clock and unsigned allowance (``shared/signing.py``); returns the signing state.
+
+    The link id is this process's id modulo 256, so two ground-station programs running at once
+    with the same system and component ids (``gcs fly`` and a ``gcs params set`` beside it) are
+    two streams to the autopilot, each with its own increasing timestamps, not one stream whose
+    timestamps go back and forth.
+    """
+    from shared.signing import WallClockSigning, allow_unsigned
+    if conn.first_byte:
+        # What pymavlink does at the first MAVLink 2 frame received: a new parser object, which
+        # would drop the signing set up on the old one. Signing is MAVLink 2 only: switch now.
+        conn.auto_mavlink_version(b"\xfd")
+    conn.mav.signing = WallClockSigning()
+    conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=allow_unsigned,
+                       link_id=os.getpid() & 0xFF)
+    return conn.mav.signing
+
+
 class GcsLink:
     """A ground-station connection to one autopilot (system 1, component 1).
 
@@ -133,15 +154,24 @@ class GcsLink:
     autopilot_link : int
         Which of the autopilot's links this is (:func:`autopilot_link_of`): whose budget
         (``MAV_<i>_RATE``) a flight lifts.
+    signing_key : bytes, optional
+        MAVLink 2 signing: sign everything sent with this 32-byte key and accept only messages
+        signed with it (``gcs --signing-key FILE``; ``docs/security.md``).
     """
 
-    def __init__(self, url: str, recorder=None, sock=None, autopilot_link: int = 0):
+    def __init__(self, url: str, recorder=None, sock=None, autopilot_link: int = 0,
+                 signing_key: bytes | None = None):
         self.conn = _open(url, sock)
         self.autopilot_link = autopilot_link
         self.conn.mav.robust_parsing = True
-        self._datagrams = isinstance(self.conn, mavutil.mavudp)
-        if self._datagrams:
+        if isinstance(self.conn, mavutil.mavudp):
             _widen_receive_buffer(self.conn.port)
+        # The fast path of _next decodes unsigned frames itself: a signed link leaves every
+        # frame to pymavlink, which checks the signatures.
+        self._datagrams = isinstance(self.conn, mavutil.mavudp) and signing_key is None
+        self.signing = None
+        if signing_key is not None:
+            self.signing = _setup_signing(self.conn, signing_key)
         self._pending = deque()
         self.url = url
         self.recorder = recorder
@@ -299,6 +329,11 @@ class GcsLink:
                                  and m.get_srcSystem() == 1 and m.get_srcComponent() == 1,
                                  timeout, f"a heartbeat on {self.url}")
         except LinkError:
+            if self.signing is not None and self.signing.reject_count:
+                raise LinkError(f"no correctly signed autopilot heartbeat on {self.url} within "
+                                f"{timeout:.0f} s ({self.signing.reject_count} messages rejected "
+                                "for their signature): does the autopilot run with the same "
+                                "--signing-key?") from None
             raise LinkError(f"no autopilot heartbeat on {self.url} within {timeout:.0f} s; is the "
                             "autopilot running (and on this --instance)?") from None
 
@@ -337,7 +372,15 @@ class GcsLink:
             raise LinkError(f"command {_command_name(command)} refused: {name}"
                             + (f" ({reason})" if reason else ""))
         raise LinkError(f"command {_command_name(command)} not acknowledged after {retries + 1} "
-                        "tries")
+                        "tries" + self._signing_hint())
+
+    def _signing_hint(self) -> str:
+        """Why an autopilot that signs may not answer us: we do not sign."""
+        hb = self.heartbeat
+        if self.signing is None and hb is not None and hb.get_header().incompat_flags & 1:
+            return ("; the autopilot signs its messages and accepts only signed ones: pass "
+                    "--signing-key FILE with its key")
+        return ""
 
     def _last_text(self) -> str:
         # Give a refusal's STATUSTEXT a moment to arrive: it is sent right before the ACK.

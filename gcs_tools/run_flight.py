@@ -37,7 +37,8 @@ def metrics_window(scenario, result) -> tuple[float, float] | None:
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
              spawn: bool = True, connect: str | None = None, instance: int | None = None,
              quiet: bool = False, timeout: float = 10.0, params: dict | None = None,
-             sim_args=(), autopilot_log: str | None = None, on_tables=None) -> dict:
+             sim_args=(), autopilot_log: str | None = None, on_tables=None,
+             signing_key: bytes | None = None, signing_key_file: str | None = None) -> dict:
     """Fly one scenario (spawning a SITL if asked) and return its metrics object.
 
     The metrics' ``observer`` is the one the autopilot reports it flies (``DOB_OBSERVER``, read
@@ -51,17 +52,19 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     """
     scenario = load_scenario(scenario_name)
     sitl = Sitl(scenario.path, observer, seed, speed, autopilot_log=autopilot_log,
-                extra_sim_args=sim_args) if spawn else None
+                extra_sim_args=sim_args, signing_key_file=signing_key_file) if spawn else None
     try:
         meta = {"scenario": scenario.name, "observer": observer, "seed": str(seed),
                 "speed": speed}
         with Recorder(log_path, metadata=meta) as recorder:
             if sitl is not None:
-                link = GcsLink(sitl.gcs_url, recorder=recorder, sock=sitl.gcs_socket)
+                link = GcsLink(sitl.gcs_url, recorder=recorder, sock=sitl.gcs_socket,
+                               signing_key=signing_key)
             else:
                 url = connect_url(connect, instance or 0)
                 link = GcsLink(url, recorder=recorder,
-                               autopilot_link=autopilot_link_of(url, instance or 0))
+                               autopilot_link=autopilot_link_of(url, instance or 0),
+                               signing_key=signing_key)
             try:
                 result = fly_scenario(link, scenario, quiet=quiet, ready_timeout=max(timeout, 30.0),
                                       expect_uid=None if sitl is None else sitl.token,

@@ -55,6 +55,8 @@ class Sitl:
     logdir : str, optional
         Where the two processes' outputs go (``simulator.txt``, ``autopilot.txt``); default:
         discarded.
+    signing_key_file : str, optional
+        ``autopilot --signing-key``: the autopilot signs its ground-station links with that key.
 
     Attributes
     ----------
@@ -68,7 +70,8 @@ class Sitl:
     """
 
     def __init__(self, scenario: str, observer: str, seed: int, speed: str,
-                 autopilot_log: str | None = None, extra_sim_args=(), logdir: str | None = None):
+                 autopilot_log: str | None = None, extra_sim_args=(), logdir: str | None = None,
+                 signing_key_file: str | None = None):
         self.token = secrets.randbits(64)
         self._outputs = []
         self.sim = self.autopilot = None
@@ -86,6 +89,8 @@ class Sitl:
                   "--gcs-ports", f"{gcs_port},0", "--uid", str(self.token)]
         if autopilot_log:
             ap_cmd += ["--log", autopilot_log]
+        if signing_key_file:
+            ap_cmd += ["--signing-key", os.path.abspath(signing_key_file)]
         try:
             self.sim = self._start(sim_cmd, logdir, "simulator", (hil,))
             self.autopilot = self._start(ap_cmd, logdir, "autopilot", links)

@@ -25,6 +25,7 @@ from autopilot.services.heartbeat import Heartbeat
 from autopilot.services.mission_protocol import MissionProtocol
 from autopilot.services.offboard import OffboardService
 from autopilot.services.params import ParamService
+from autopilot.services.signing_report import SigningReport
 from autopilot.services.statustext import StatusText
 from autopilot.services.telemetry import MessageBuilders, Telemetry
 from autopilot.services.timesync import TimeSync
@@ -68,6 +69,9 @@ class Router:
         Our MAVLink system and component ids.
     uid : int
         AUTOPILOT_VERSION.uid (tell instances apart, e.g. the instance number).
+    signing_report : SigningReport, optional
+        With signed links (``--signing-key``): its count goes into SYS_STATUS errors_count1 and
+        its texts out through :attr:`statustext`.
 
     Attributes
     ----------
@@ -81,7 +85,8 @@ class Router:
 
     def __init__(self, vehicle: Vehicle, send: Callable[[mavlink.MAVLink_message], None],
                  params: ParameterTable, *, sysid: int = 1, compid: int = 1, uid: int = 0,
-                 send_stream: Callable[[mavlink.MAVLink_message], None] | None = None):
+                 send_stream: Callable[[mavlink.MAVLink_message], None] | None = None,
+                 signing_report: SigningReport | None = None):
         self.sysid, self.compid = sysid, compid
         self._vehicle = vehicle
         self._was_armed = False
@@ -97,6 +102,12 @@ class Router:
         builders = MessageBuilders(vehicle, _package_version(), uid).builders()
         builders[mavlink.MAVLINK_MSG_ID_MISSION_CURRENT] = (
             lambda now_sim_us: self.mission.mission_current_message())
+        self.signing_report = signing_report
+        if signing_report is not None:
+            # Signed links: rejections are counted in SYS_STATUS and told in STATUSTEXTs.
+            signing_report.statustext = self.statustext
+            sys_status = mavlink.MAVLINK_MSG_ID_SYS_STATUS
+            builders[sys_status] = signing_report.counted(builders[sys_status])
         self.telemetry = Telemetry(self._outbox.append, builders)
         self.commands = CommandService(vehicle, ordered, self.statustext, self.telemetry,
                                        self.mission)

@@ -1,0 +1,224 @@
+"""MAVLink 2 message signing for both ends of a ground-station link: key files, and pymavlink's
+own signing state set up the way this project uses it (``docs/security.md``).
+
+The signing itself (SHA-256 signatures, the per-stream timestamp check that rejects replays, the
+``allow_unsigned_callback``) is pymavlink's ``MAVLinkSigning`` / ``MAVLink.decode``; this module
+only supplies what pymavlink leaves to its user:
+
+- the key file: one line of 64 hexadecimal digits (the 32-byte secret), owner-only permissions;
+- the clock: :class:`WallClockSigning` keeps pymavlink's timestamp at least the wall clock in
+  10 us units since 2015-01-01 (the MAVLink guide's unit), so nothing needs persisting between
+  runs and a peer's "new stream" check (a timestamp at most a minute behind its own) passes
+  however long we have run;
+- the unsigned allowance (:data:`ALLOWED_UNSIGNED`, PX4's list);
+- one fix of a pymavlink quirk: it records a stream's timestamp *before* it compares the
+  signature, so one forged frame with a far-future timestamp would lock the real sender of that
+  stream out for good; :class:`WallClockSigning` takes the timestamp of a rejected frame back.
+
+A leaf module shared by the autopilot and the ground station.
+"""
+from __future__ import annotations
+
+import hashlib
+import os
+import re
+import secrets
+import stat
+import tempfile
+import time
+
+from pymavlink.dialects.v20 import common as mavlink
+
+__all__ = ["ALLOWED_UNSIGNED", "KeyFileError", "WallClockSigning", "allow_unsigned",
+           "configure", "key_from_passphrase", "new_key", "read_key", "timestamp_now",
+           "write_key", "EPOCH_2015"]
+
+EPOCH_2015 = 1420070400
+"""2015-01-01 00:00:00 UTC in Unix seconds: the origin of MAVLink signing timestamps."""
+
+ALLOWED_UNSIGNED = frozenset({mavlink.MAVLINK_MSG_ID_RADIO_STATUS,
+                              mavlink.MAVLINK_MSG_ID_ADSB_VEHICLE,
+                              mavlink.MAVLINK_MSG_ID_COLLISION})
+"""Messages accepted without a (good) signature: what PX4 lets through (``mavlink_sign_control``),
+the MAVLink guide's RADIO_STATUS among them. Radios and ADS-B receivers inject these and cannot
+sign; none of them can change anything here (the autopilot routes none of them to a service)."""
+
+_KEY_LINE = re.compile(r"[0-9a-fA-F]{64}")
+
+
+class KeyFileError(ValueError):
+    """A key file that cannot be used; the message says what to do about it."""
+
+
+def new_key() -> bytes:
+    """A fresh 32-byte secret from the operating system's random source."""
+    return secrets.token_bytes(32)
+
+
+def key_from_passphrase(passphrase: str) -> bytes:
+    """The key MAVProxy's ``signing`` module derives from a passphrase: SHA-256 of its ASCII bytes
+    (``signing key PHRASE`` there and ``gcs keygen --passphrase`` here give the same key)."""
+    return hashlib.sha256(passphrase.encode("ascii")).digest()
+
+
+def write_key(path: str, key: bytes, force: bool = False) -> None:
+    """Write ``key`` to ``path`` as 64 hexadecimal digits and a newline, mode 0600.
+
+    The file is created with owner-only permissions from the start (never readable by others,
+    even for a moment). An existing ``path`` is an error unless ``force``; then it is replaced
+    atomically (the new file is written beside it and renamed over it).
+
+    Raises
+    ------
+    KeyFileError
+        When ``path`` exists and ``force`` is false.
+    OSError
+        When the file cannot be written.
+    """
+    text = key.hex() + "\n"
+    if not force:
+        try:
+            fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+        except FileExistsError:
+            raise KeyFileError(f"{path} exists; pass --force to replace it (whoever holds the "
+                               "old key can no longer talk to an autopilot with the new one)") \
+                from None
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+        os.chmod(path, 0o600)       # whatever the umask did to the creation mode
+        return
+    fd, tmp = tempfile.mkstemp(dir=os.path.dirname(os.path.abspath(path)), prefix=".key-")
+    try:
+        with os.fdopen(fd, "w") as f:            # mkstemp creates mode 0600
+            f.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
+def read_key(path: str) -> bytes:
+    """The 32-byte secret of key file ``path``.
+
+    Raises
+    ------
+    KeyFileError
+        The file is readable or writable by group or others, is not one line of 64 hexadecimal
+        digits, holds the all-zero key (which means "signing off" in SETUP_SIGNING), or cannot be
+        read; the message names the file and what to do.
+    """
+    try:
+        with open(path, "rb") as f:
+            mode = os.fstat(f.fileno()).st_mode
+            if not stat.S_ISREG(mode):
+                raise KeyFileError(f"signing key {path} is not a regular file")
+            if mode & 0o077:
+                raise KeyFileError(f"signing key {path} is accessible by group or others (mode "
+                                   f"{stat.S_IMODE(mode):04o}); run: chmod 600 {path}")
+            data = f.read(200)
+    except OSError as exc:
+        raise KeyFileError(f"cannot read signing key {path}: {exc.strerror}") from None
+    try:
+        text = data.decode("ascii").strip()
+    except UnicodeDecodeError:
+        text = ""
+    if not _KEY_LINE.fullmatch(text):
+        raise KeyFileError(f"signing key {path} is not one line of 64 hexadecimal digits (a "
+                           f"32-byte secret); make one with: gcs keygen {path}")
+    key = bytes.fromhex(text)
+    if not any(key):
+        raise KeyFileError(f"signing key {path} is all zeros, which MAVLink takes for 'signing "
+                           f"off'; make a real one with: gcs keygen --force {path}")
+    return key
+
+
+def timestamp_now() -> int:
+    """The wall clock as a signing timestamp: 10 us units since 2015-01-01 00:00 UTC."""
+    return int((max(time.time(), EPOCH_2015) - EPOCH_2015) * 100_000)
+
+
+class WallClockSigning(mavlink.MAVLinkSigning):
+    """pymavlink's signing state, with two changes to what pymavlink does with it.
+
+    ``timestamp`` never falls behind the wall clock (pymavlink only adds 1 per signed frame and
+    raises it to the newest good timestamp received): read before each signature, it stays
+    unique and increasing, and a peer that has just started accepts our stream.
+
+    The timestamp a rejected frame wrote into ``stream_timestamps`` is taken back
+    (:meth:`not_verified`, called from :func:`allow_unsigned`, which pymavlink calls for every
+    frame without a good signature), so a forged frame cannot push a stream's timestamp ahead.
+    """
+
+    def __init__(self) -> None:
+        self._timestamp = 0
+        super().__init__()
+        self._last_stream = None     # (key, previous value or None) of the last stream write
+        self.stream_timestamps = _Streams(self)
+
+    @property
+    def timestamp(self) -> int:
+        now = timestamp_now()
+        if now > self._timestamp:
+            self._timestamp = now
+        return self._timestamp
+
+    @timestamp.setter
+    def timestamp(self, value: int) -> None:
+        # pymavlink sets it after a good signature (and after signing a frame we send): the
+        # stream write of that frame stands.
+        self._timestamp = value
+        self._last_stream = None
+
+    def not_verified(self) -> None:
+        """The frame just parsed has no good signature: undo its write to ``stream_timestamps``
+        (there is one only when it had a signature, of the wrong key or a forged one)."""
+        last, self._last_stream = self._last_stream, None
+        if last is None:
+            return
+        key, previous = last
+        streams = self.stream_timestamps
+        if previous is None:
+            dict.pop(streams, key, None)
+        else:
+            dict.__setitem__(streams, key, previous)
+
+
+class _Streams(dict):
+    """``stream_timestamps`` that remembers its last write (:meth:`WallClockSigning.not_verified`)."""
+
+    def __init__(self, owner: WallClockSigning):
+        super().__init__()
+        self._owner = owner
+
+    def __setitem__(self, key, value) -> None:
+        self._owner._last_stream = (key, self.get(key))
+        super().__setitem__(key, value)
+
+
+def allow_unsigned(mav, msg_id: int) -> bool:
+    """pymavlink's ``allow_unsigned_callback``: True for :data:`ALLOWED_UNSIGNED`.
+
+    pymavlink calls it for every frame that is unsigned or whose signature (or timestamp) it
+    refused; whatever the answer, a stream timestamp that frame wrote is taken back (a forged
+    RADIO_STATUS is let through, but must not move its stream's timestamp either).
+    """
+    signing = mav.signing
+    if isinstance(signing, WallClockSigning):
+        signing.not_verified()
+    return msg_id in ALLOWED_UNSIGNED
+
+
+def configure(mav, key: bytes, link_id: int) -> WallClockSigning:
+    """Sign everything ``mav`` (a pymavlink ``MAVLink``) packs and accept only good signatures.
+
+    The same fields ``mavutil``'s ``setup_signing`` sets, on a :class:`WallClockSigning`.
+    """
+    signing = WallClockSigning()
+    signing.secret_key = key
+    signing.sign_outgoing = True
+    signing.allow_unsigned_callback = allow_unsigned
+    signing.link_id = link_id & 0xFF
+    signing.timestamp = timestamp_now()
+    mav.signing = signing
+    return signing
