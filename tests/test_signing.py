@@ -336,3 +336,26 @@ def test_a_signed_ground_station_refuses_an_unsigned_autopilot(tmp_path):
             link.close()
     finally:
         sitl.stop()
+
+
+def test_mavproxy_with_the_same_passphrase_arms_and_without_it_cannot(tmp_path):
+    """MAVProxy's own ``signing key PASSPHRASE`` and ``gcs keygen --passphrase``: the same key."""
+    pytest.importorskip("MAVProxy")
+    from tests.mavproxy_driver import Mavproxy
+    key_path = tmp_path / "key"
+    made = run("gcs_tools.cli", "keygen", "--passphrase", str(key_path), stdin="open-sesame\n")
+    assert made.returncode == 0, made.stderr
+    sitl = Sitl(tmp_path / "sitl", autopilot_args=("--signing-key", str(key_path))).start()
+    try:
+        with Mavproxy(f"udpin:127.0.0.1:{sitl.gcs_port}", tmp_path / "mavproxy",
+                      args=["--cmd=set param_ftp false"]) as mp:
+            mp.wait_online(60.0)           # MAVProxy without a key reads signed frames unchecked
+            mark = mp.send("arm throttle")
+            mp.wait_for(r"Signing: rejected", 20.0, since=mark, what="the rejection STATUSTEXT")
+            assert not re.search(r"(?:^|> )ARMED$", mp.output(since=mark), re.M)
+            mp.command("signing key open-sesame", r"Setup signing key", 10.0)
+            mp.command("arm throttle", r"(?:^|> )ARMED$", 20.0, what="armed with the key")
+            mp.command("disarm", r"(?:^|> )DISARMED$", 20.0, what="disarmed with the key")
+        sitl.check_alive()
+    finally:
+        sitl.stop()
