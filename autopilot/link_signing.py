@@ -69,6 +69,7 @@ class SignedGcsLink(GcsLink):
 
     def sign(self, data: bytes) -> bytes:
         """The unsigned frame(s) ``data`` signed, each keeping its system, component and sequence."""
+        self.signing.tick()
         msg = decode_frame(data)
         msgs = (msg,) if msg is not None else parse_datagram(data)
         mav = self.mav
@@ -80,10 +81,11 @@ class SignedGcsLink(GcsLink):
         return out
 
     def send(self, data: bytes) -> None:
-        super().send(self.sign(data))
+        if self.peers:                  # nobody to send to (yet): no signing either
+            super().send(self.sign(data))
 
     def send_stream(self, data: bytes, key) -> None:
-        if self.budget is None or self.budget.admit(key, len(data) + 13):
+        if self.peers and (self.budget is None or self.budget.admit(key, len(data) + 13)):
             self._sendto(self.sign(data))
 
     def receive(self):
@@ -95,6 +97,7 @@ class SignedGcsLink(GcsLink):
         """
         report, signing = self.report, self.signing
         report.poll(time.monotonic())
+        signing.tick()
         while True:
             try:
                 data, addr = self.sock.recvfrom(4096)

@@ -136,6 +136,7 @@ def _setup_signing(conn, key: bytes):
     conn.mav.signing = WallClockSigning()
     conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=allow_unsigned,
                        link_id=os.getpid() & 0xFF)
+    conn.mav.signing.tick()
     return conn.mav.signing
 
 
@@ -250,6 +251,8 @@ class GcsLink:
             return self._pending.popleft()
         conn = self.conn
         if not self._datagrams:
+            if self.signing is not None:
+                self.signing.tick()     # what we send next is signed at least at the wall clock
             return conn.recv_match(blocking=False)
         mav = conn.mav
         bulk = bulk and not self.listeners

@@ -6,10 +6,10 @@ The signing itself (SHA-256 signatures, the per-stream timestamp check that reje
 only supplies what pymavlink leaves to its user:
 
 - the key file: one line of 64 hexadecimal digits (the 32-byte secret), owner-only permissions;
-- the clock: :class:`WallClockSigning` keeps pymavlink's timestamp at least the wall clock in
-  10 us units since 2015-01-01 (the MAVLink guide's unit), so nothing needs persisting between
-  runs and a peer's "new stream" check (a timestamp at most a minute behind its own) passes
-  however long we have run;
+- the clock: :meth:`WallClockSigning.tick` keeps pymavlink's timestamp at least the wall clock
+  in 10 us units since 2015-01-01 (the MAVLink guide's unit), so nothing needs persisting
+  between runs and a peer's "new stream" check (a timestamp at most a minute behind its own)
+  passes however long we have run;
 - the unsigned allowance (:data:`ALLOWED_UNSIGNED`, PX4's list);
 - one fix of a pymavlink quirk: it records a stream's timestamp *before* it compares the
   signature, so one forged frame with a far-future timestamp would lock the real sender of that
@@ -139,44 +139,43 @@ def timestamp_now() -> int:
 
 
 class WallClockSigning(mavlink.MAVLinkSigning):
-    """pymavlink's signing state, with two changes to what pymavlink does with it.
+    """pymavlink's signing state, with two additions to what pymavlink does with it.
 
-    ``timestamp`` never falls behind the wall clock (pymavlink only adds 1 per signed frame and
-    raises it to the newest good timestamp received): read before each signature, it stays
-    unique and increasing, and a peer that has just started accepts our stream.
+    :meth:`tick` raises ``timestamp`` to the wall clock (pymavlink only adds 1 per signed frame
+    and raises it to the newest good timestamp received); the links call it before they sign and
+    as they receive, so our timestamps stay unique and increasing and a peer that has just
+    started accepts our stream (its "new stream" check wants one at most a minute behind its own
+    clock).
 
-    The timestamp a rejected frame wrote into ``stream_timestamps`` is taken back
-    (:meth:`not_verified`, called from :func:`allow_unsigned`, which pymavlink calls for every
-    frame without a good signature), so a forged frame cannot push a stream's timestamp ahead.
+    The timestamp a frame without a good signature wrote into ``stream_timestamps`` is taken
+    back (:meth:`not_verified`, called from :func:`allow_unsigned`, which pymavlink calls for
+    every such frame), so a forged frame cannot push a stream's timestamp ahead.
     """
 
     def __init__(self) -> None:
-        self._timestamp = 0
         super().__init__()
-        self._last_stream = None     # (key, previous value or None) of the last stream write
+        self._last_stream = None     # (key, previous value or None, goodsig_count) of the last write
         self.stream_timestamps = _Streams(self)
 
-    @property
-    def timestamp(self) -> int:
+    def tick(self) -> None:
+        """``timestamp`` at least the wall clock (10 us units since 2015-01-01)."""
         now = timestamp_now()
-        if now > self._timestamp:
-            self._timestamp = now
-        return self._timestamp
-
-    @timestamp.setter
-    def timestamp(self, value: int) -> None:
-        # pymavlink sets it after a good signature (and after signing a frame we send): the
-        # stream write of that frame stands.
-        self._timestamp = value
-        self._last_stream = None
+        if now > self.timestamp:
+            self.timestamp = now
 
     def not_verified(self) -> None:
         """The frame just parsed has no good signature: undo its write to ``stream_timestamps``
-        (there is one only when it had a signature, of the wrong key or a forged one)."""
+        (there is one only when it had a signature, of the wrong key or a forged one).
+
+        pymavlink writes the stream's timestamp, then compares the signature, and counts a good
+        one in ``goodsig_count``: a write followed by a good count was a good frame's and stays.
+        """
         last, self._last_stream = self._last_stream, None
         if last is None:
             return
-        key, previous = last
+        key, previous, good = last
+        if good != self.goodsig_count:
+            return
         streams = self.stream_timestamps
         if previous is None:
             dict.pop(streams, key, None)
@@ -192,7 +191,8 @@ class _Streams(dict):
         self._owner = owner
 
     def __setitem__(self, key, value) -> None:
-        self._owner._last_stream = (key, self.get(key))
+        owner = self._owner
+        owner._last_stream = (key, self.get(key), owner.goodsig_count)
         super().__setitem__(key, value)
 
 
