@@ -58,6 +58,8 @@ class SignedGcsLink(GcsLink):
         the sender).
     """
 
+    _decoded = [None, ()]               # the last frame signed and its messages, for the next link
+
     def __init__(self, name, sock, remote_port, rate_bytes_s: int = 0, *, key: bytes,
                  link_id: int, report, log=None):
         super().__init__(name, sock, remote_port, rate_bytes_s)
@@ -70,8 +72,13 @@ class SignedGcsLink(GcsLink):
     def sign(self, data: bytes) -> bytes:
         """The unsigned frame(s) ``data`` signed, each keeping its system, component and sequence."""
         self.signing.tick()
-        msg = decode_frame(data)
-        msgs = (msg,) if msg is not None else parse_datagram(data)
+        cache = SignedGcsLink._decoded
+        if cache[0] is data:            # the daemon hands the same frame to every link
+            msgs = cache[1]
+        else:
+            msg = decode_frame(data)
+            msgs = (msg,) if msg is not None else parse_datagram(data)
+            cache[:] = (data, msgs)
         mav = self.mav
         out = b""
         for msg in msgs:

@@ -173,7 +173,7 @@ def signed(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("signed")
     key_path = _key_file(tmp)
     key = signing.read_key(str(key_path))
-    with spawned(tmp, record=("STATUSTEXT", "COMMAND_ACK"), signing_key=key,
+    with spawned(tmp, record=("STATUSTEXT", "COMMAND_ACK", "DEBUG_FLOAT_ARRAY"), signing_key=key,
                  autopilot_args=("--signing-key", str(key_path))) as (sitl, client):
         yield sitl, client, key, key_path
 
@@ -225,7 +225,10 @@ def _acks_received(sock) -> int:
 def test_a_signed_ground_station_arms_and_disarms(signed):
     sitl, client, _, _ = signed
     assert client.link.signing.goodsig_count > 0 and client.link.signing.reject_count == 0
-    assert client.link.heartbeat.get_header().incompat_flags & 1     # the autopilot signs
+    assert client.link.heartbeat.get_signed()                         # the autopilot signs
+    truth = client.messages["TRUTH"]                                  # relayed, signed too,
+    assert truth and all(m.get_signed() for m in truth)                # in the simulator's name
+    assert {m.get_srcComponent() for m in truth} == {51}               # (component 51)
     client.link.arm()
     client.wait_heartbeat(lambda m: m.base_mode & ARMED, "armed heartbeat")
     client.link.disarm()
