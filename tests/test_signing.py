@@ -121,6 +121,28 @@ def test_timestamps_follow_the_wall_clock_and_a_forged_frame_moves_no_stream():
     assert state.reject_count == 2
 
 
+def test_rejection_texts_at_most_once_a_wall_second_and_the_counter_saturates():
+    from autopilot.services.signing_report import SigningReport
+    texts = []
+    report = SigningReport(lambda severity, text: texts.append((severity, text)))
+    report.rejected(1, "COMMAND_LONG", 100.0)
+    assert texts == [(mavlink.MAV_SEVERITY_WARNING,
+                      "Signing: rejected 1 (1 in all), last COMMAND_LONG")]
+    assert len(texts[0][1]) <= 50                                   # one STATUSTEXT chunk
+    report.rejected(2, "HEARTBEAT", 100.4)
+    report.poll(100.99)
+    assert len(texts) == 1
+    report.poll(101.0)
+    assert texts[-1][1] == "Signing: rejected 2 (3 in all), last HEARTBEAT"
+    report.poll(105.0)
+    assert len(texts) == 2                                          # nothing new: nothing sent
+    build = report.counted(lambda now_us: mavlink.MAVLink_sys_status_message(
+        0, 0, 0, 0, 0xFFFF, -1, -1, 0, 0, 0, 0, 0, 0, 0, 0, 0))
+    assert build(0).errors_count1 == 3
+    report.rejected(70_000, "COMMAND_LONG", 200.0)
+    assert build(0).errors_count1 == 0xFFFF
+
+
 # -- listening beyond loopback --------------------------------------------------------------------
 
 def _startup_lines(*args, wait_for="ground-station links", timeout=60.0) -> list[str]:
