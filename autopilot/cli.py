@@ -4,6 +4,8 @@ Receives the simulator's HIL state (UDP 4560+N), runs the position loop (eqs 24-
 backstepping attitude/altitude controller (eqs 20-23) and the selected disturbance observer at the
 simulator's 1 kHz, answers with rotor commands, and serves ground stations over MAVLink as PX4 SITL
 does: UDP 14550+N (QGroundControl) and 14540+N (MAVSDK, offboard APIs), system 1, component 1.
+The links listen on 127.0.0.1 unless --listen says otherwise; --signing-key FILE turns on MAVLink 2
+message signing on them (docs/security.md).
 """
 from __future__ import annotations
 

@@ -6,8 +6,9 @@ logs into metrics, figures and a side-by-side comparison of the disturbance obse
 analyses every controller in the frequency domain (gcs analyze predict | identify).
 
 Every command that talks to an autopilot takes --connect URL (default udpin:127.0.0.1:14550, the
-autopilot's QGroundControl link) or --instance N (the N-th SITL: port 14550+N). Failures exit
-non-zero with a one-line reason.
+autopilot's QGroundControl link) or --instance N (the N-th SITL: port 14550+N), and
+--signing-key FILE for an autopilot that signs its links ('gcs keygen FILE' makes a key;
+docs/security.md). Failures exit non-zero with a one-line reason.
 """
 from __future__ import annotations
 
