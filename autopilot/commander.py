@@ -25,6 +25,7 @@ from shared import frames
 from shared.protocol import LOCKSTEP_PARAM
 from shared.px4_modes import AutoSubMode, MainMode
 
+from . import failsafe
 from .core_types import MeasuredState
 from .land_detector import AIRBORNE_ALT_M, GROUND_IDLE_ALT_M, ON_GROUND, LandDetector
 from .navigation.legs import elapsed_s
@@ -83,9 +84,15 @@ class Commander:
         self.home = None
         self.lockstep_breaks = 0
         self._lockstep = False
-        if LOCKSTEP_PARAM in controller.params:
-            self._lockstep = bool(controller.params.get(LOCKSTEP_PARAM))
-            controller.params.subscribe(self._on_param)
+        params = controller.params
+        if LOCKSTEP_PARAM in params:
+            self._lockstep = bool(params.get(LOCKSTEP_PARAM))
+        # The failsafe parameters, unless the caller declared them already.
+        params.add([s for s in failsafe.failsafe_specs(settings) if s.name not in params])
+        for name in (failsafe.OF_LOSS_T, failsafe.OBL_ACT, failsafe.FAIL_ACT_T,
+                     failsafe.NAN_HOLD):
+            self._on_param(name, params.get(name))
+        params.subscribe(self._on_param)
         self.reset()
 
     # -- state -------------------------------------------------------------------------------
@@ -107,6 +114,8 @@ class Commander:
         self.armed_t = 0.0
         self.offboard = OffboardQueue()
         self.wall_now = 0.0
+        self.failsafe_pending = None     # (action, simulation time due, reason)
+        self.bad_steps = 0               # consecutive steps with a non-finite number
 
     @property
     def landed_state(self) -> int:
@@ -149,6 +158,15 @@ class Commander:
     def _on_param(self, name: str, value) -> None:
         if name == LOCKSTEP_PARAM:
             self._lockstep = bool(value)
+        elif name == failsafe.OF_LOSS_T:
+            self._of_loss_t = value
+        elif name == failsafe.OBL_ACT:
+            failsafe.check_offboard_loss_action(value)
+            self._obl_action = failsafe.offboard_loss_action(value)
+        elif name == failsafe.FAIL_ACT_T:
+            self._fail_act_t = value
+        elif name == failsafe.NAN_HOLD:
+            self._nan_hold = value
 
     def holds_step(self, time_usec: int) -> bool:
         """Must the state stamped ``time_usec`` wait for the offboard stream?
@@ -188,7 +206,7 @@ class Commander:
         t = meas.t
         task = self._current_task(t, meas, wall_now)
         sp = self._sp = task.setpoint(t, meas) if task is not None else None
-        if sp is None:
+        if sp is None or not self.armed:     # (a failsafe may have terminated the flight)
             self.omega_cmd = ZERO4
             return ZERO4
         self._update_landed_state(t, meas, sp, wall_now)
@@ -216,8 +234,14 @@ class Commander:
             # judging it on the wall clock would make a slowed autopilot drop a stream that is
             # on time, and the flight depend on the machine's load.
             if not self._offboard_fresh():
-                self.notify(mavlink.MAV_SEVERITY_WARNING, "Offboard setpoints lost: holding")
+                action, delay = self._obl_action, self._fail_act_t
+                then = "" if action == "hold" else f", {action} in {delay:g} s"
+                self.notify(mavlink.MAV_SEVERITY_WARNING, f"Offboard setpoints lost: holding{then}")
                 self._enter_hold(t, meas, int(MainMode.AUTO), int(AutoSubMode.LOITER))
+                if action != "hold":
+                    self.failsafe_pending = (action, t + delay, "offboard setpoints lost")
+        if self.failsafe_pending is not None and t >= self.failsafe_pending[1] - 1e-9:
+            self._take_failsafe(t, meas)
         if self.runner is not None:
             return self.runner
         if self.task is None:
@@ -285,14 +309,15 @@ class Commander:
         self._disarm("Disarmed")
         return True, ""
 
-    def _disarm(self, text: str) -> None:
+    def _disarm(self, text: str, severity: int = mavlink.MAV_SEVERITY_INFO) -> None:
         self.armed = False
+        self.failsafe_pending = None
         self.omega_cmd = ZERO4
         # A new flight starts from a new stream, never from this one's last setpoint.
         self.offboard.clear()
         if self._lockstep:
             self.fc.params.set(LOCKSTEP_PARAM, 0)     # a scripted flight's lockstep ends with it
-        self.notify(mavlink.MAV_SEVERITY_INFO, text)
+        self.notify(severity, text)
         if self.runner is not None and self.runner.finished:
             self.runner = None
             self._enter_hold_ground()
@@ -313,6 +338,7 @@ class Commander:
     def set_mode(self, main: int, sub: int):
         if self.meas is None:
             return False, "no HIL data yet"
+        self.failsafe_pending = None     # the operator took over
         t, meas = self.meas.t, self.meas
         if main in (MainMode.POSCTL,) or (main == MainMode.AUTO and sub in (AutoSubMode.LOITER,
                                                                             AutoSubMode.READY)):
@@ -338,6 +364,7 @@ class Commander:
     def takeoff(self, alt_m):
         if self.meas is None:
             return False, "no HIL data yet"
+        self.failsafe_pending = None
         alt = self.settings["takeoff_alt_m"] if alt_m is None or not math.isfinite(alt_m) else alt_m
         if alt <= AIRBORNE_ALT_M:
             return False, f"takeoff altitude must exceed {AIRBORNE_ALT_M} m"
@@ -352,6 +379,7 @@ class Commander:
     def land(self):
         if self.meas is None:
             return False, "no HIL data yet"
+        self.failsafe_pending = None
         meas = self.meas
         self.runner = None
         self.main_mode, self.sub_mode = int(MainMode.AUTO), int(AutoSubMode.LAND)
@@ -363,6 +391,7 @@ class Commander:
     def return_to_launch(self):
         if self.meas is None:
             return False, "no HIL data yet"
+        self.failsafe_pending = None
         meas = self.meas
         self.runner = None
         self.main_mode, self.sub_mode = int(MainMode.AUTO), int(AutoSubMode.RTL)
@@ -391,6 +420,7 @@ class Commander:
         except MissionItemError as exc:
             return False, f"mission not feasible from home: {exc}"
         self.mission_seq = first_seq
+        self.failsafe_pending = None
         self.main_mode, self.sub_mode = int(MainMode.AUTO), int(AutoSubMode.MISSION)
         self.task = None
         start = self._ref_pos() or self.meas.pos_m
@@ -420,10 +450,32 @@ class Commander:
     def on_complete(self) -> None:
         self.listener.on_complete()
 
+    # -- failsafes ----------------------------------------------------------------------------
+    def _take_failsafe(self, t, meas) -> None:
+        """The action a failsafe scheduled is due (``COM_FAIL_ACT_T`` after its trigger)."""
+        action, _, reason = self.failsafe_pending
+        self.failsafe_pending = None
+        self.failsafe_action(action, reason, t, meas)
+
+    def failsafe_action(self, action: str, reason: str, t, meas) -> None:
+        """Take a failsafe ``action`` (``failsafe.py``'s names) now, saying why."""
+        if action == "terminate":
+            self._disarm(f"Failsafe: {reason}: flight terminated", mavlink.MAV_SEVERITY_CRITICAL)
+            return
+        if action == "land":
+            self.land()
+        elif action == "return":
+            self.return_to_launch()
+        elif action == "hold":
+            self._enter_hold(t, meas, int(MainMode.AUTO), int(AutoSubMode.LOITER))
+        if action != "none":
+            self.notify(mavlink.MAV_SEVERITY_CRITICAL if action != "warn"
+                        else mavlink.MAV_SEVERITY_WARNING, f"Failsafe: {reason}: {action}")
+
     # -- offboard -----------------------------------------------------------------------------
     def _offboard_fresh(self, entering: bool = False) -> bool:
-        """Is the offboard stream alive (wall clock, ``offboard_timeout_s``)?"""
-        return self.offboard.fresh(self.wall_now, self.settings["offboard_timeout_s"], entering)
+        """Is the offboard stream alive (wall clock, ``COM_OF_LOSS_T``)?"""
+        return self.offboard.fresh(self.wall_now, self._of_loss_t, entering)
 
     def _offboard_task(self):
         target = self.offboard.newest_target()

@@ -1,0 +1,99 @@
+"""End to end: every failsafe of docs/reliability.md, flown through the spawned SITL.
+
+Each test triggers one failsafe the way it happens in the field (a ground station that stops
+streaming or listening, a simulator that dies, a parameter that makes an observer diverge, a
+way-point beyond the fence) and checks what the vehicle did, in simulation time, and what it
+told the ground station.
+"""
+
+import pytest
+from pymavlink.dialects.v20 import common as mavlink
+from sitl import ARMED, AUTO, LOITER, spawned
+
+from gcs_tools.link import LinkError
+
+M = mavlink
+OFFBOARD = 6
+LAND, RTL = 6, 5           # PX4 AUTO sub modes
+HOVER_M = 1.5
+HIL_SENSORS = (M.MAV_SYS_STATUS_SENSOR_3D_GYRO | M.MAV_SYS_STATUS_SENSOR_3D_ACCEL
+               | M.MAV_SYS_STATUS_SENSOR_GPS | M.MAV_SYS_STATUS_AHRS)
+
+
+class Texts:
+    """Every STATUSTEXT the client receives, with the simulation time it arrived at."""
+
+    def __init__(self, gcs):
+        self.gcs = gcs
+        self.got = []
+        gcs.link.listeners.append(self._on)
+
+    def _on(self, msg):
+        if msg.get_type() == "STATUSTEXT":
+            self.got.append((self.gcs.sim_s, msg.severity, msg.text))
+
+    def find(self, part):
+        return next((entry for entry in self.got if part in entry[2]), None)
+
+    def wait(self, part, sim_s, wall_s=None):
+        return self.gcs.wait(lambda: self.find(part), f"STATUSTEXT '{part}'", sim_s, wall_s)
+
+
+def _hover(gcs, alt_m=HOVER_M):
+    truth = gcs.messages["TRUTH"]
+    gcs.takeoff(alt_m)
+    gcs.link.arm()
+    gcs.wait(lambda: truth and truth[-1].data[10] > alt_m - 0.1, "hovering after the take-off",
+             15.0)
+    gcs.wait(lambda: gcs.mode == (AUTO, LOITER), "AUTO.LOITER after the take-off", None, 3.0)
+    return truth
+
+
+def _send_position(gcs, north, east, alt_m):
+    gcs.link.conn.mav.set_position_target_local_ned_send(
+        0, 1, 1, M.MAV_FRAME_LOCAL_NED, 3576, north, east, -alt_m,
+        0, 0, 0, 0, 0, 0, 0.0, 0.0)
+
+
+def _stream(gcs, north, east, alt_m, until, what, sim_s):
+    """Send a position setpoint every 20 ms of wall time until ``until()``."""
+    def condition():
+        _send_position(gcs, north, east, alt_m)
+        gcs.pump(0.02)
+        return until()
+    return gcs.wait(condition, what, sim_s)
+
+
+# -- offboard setpoint stream lost ----------------------------------------------------------------
+def test_offboard_stream_lost_holds_then_lands(tmp_path):
+    with spawned(tmp_path, scenario="waypoint") as (sitl, gcs):
+        texts = Texts(gcs)
+        gcs.link.param_set("COM_FAIL_ACT_T", 2.0)
+        assert gcs.link.param_get("COM_OBL_RC_ACT") == 4          # land, the default
+        with pytest.raises(LinkError, match="RC input"):
+            gcs.link.param_set("COM_OBL_RC_ACT", 1)                # altitude mode: no sticks
+        assert gcs.link.param_get("COM_OBL_RC_ACT") == 4
+        truth = _hover(gcs)
+        _stream(gcs, 0.0, 0.0, HOVER_M, lambda: True, "a first setpoint", 1.0)
+        gcs.pump(0.05)
+        _send_position(gcs, 0.5, 0.0, HOVER_M)
+        gcs.link.set_mode(OFFBOARD)
+        start = gcs.sim_s
+        _stream(gcs, 0.5, 0.0, HOVER_M, lambda: gcs.sim_s > start + 3.0, "3 s in offboard", 10.0)
+        assert gcs.mode == (OFFBOARD, 0)
+        assert abs(truth[-1].data[9] - 0.5) < 0.1       # TRUTH (ENU) north: it flew to the setpoint
+        # The stream stops: hold (at the setpoint in force) after COM_OF_LOSS_T of wall time...
+        t_lost, _, text = texts.wait("Offboard setpoints lost", 30.0)
+        assert text == "Offboard setpoints lost: holding, land in 2 s"
+        gcs.wait(lambda: gcs.mode == (AUTO, LOITER), "AUTO.LOITER on the loss", None, 3.0)
+        # ...then land COM_FAIL_ACT_T (simulation time) later, at CRITICAL severity.
+        t_act, severity, _ = texts.wait("Failsafe: offboard setpoints lost: land", 5.0)
+        assert severity == M.MAV_SEVERITY_CRITICAL
+        assert 1.9 < t_act - t_lost < 2.2, (t_lost, t_act)
+        held = [m.data for m in truth if t_lost + 0.2 <= m.time_usec * 1e-6 <= t_act]
+        gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "a disarmed heartbeat after the "
+                           "landing", 30.0)
+        assert texts.find("Landed: disarmed")
+        assert truth[-1].data[10] < 0.05
+        assert held and all(abs(d[9] - 0.5) < 0.15 and abs(d[10] - HOVER_M) < 0.15 for d in held)
+
