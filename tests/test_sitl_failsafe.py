@@ -8,9 +8,11 @@ told the ground station.
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
-from sitl import ARMED, AUTO, LOITER, spawned
+from sitl import ARMED, AUTO, LOITER, MISSION, Client, short_mission, spawned
 
-from gcs_tools.link import LinkError
+from gcs_tools.link import GcsLink, LinkError
+from gcs_tools.mission_files import item_to_message
+from shared.config import load_scenario
 
 M = mavlink
 OFFBOARD = 6
@@ -97,3 +99,39 @@ def test_offboard_stream_lost_holds_then_lands(tmp_path):
         assert truth[-1].data[10] < 0.05
         assert held and all(abs(d[9] - 0.5) < 0.15 and abs(d[10] - HOVER_M) < 0.15 for d in held)
 
+
+
+# -- ground-station link lost during a mission ----------------------------------------------------
+def test_mission_goes_on_when_the_ground_station_goes_silent(tmp_path):
+    """The ground station stops reading and sending after the first item: the mission flies to
+    its end (PX4's NAV_DLL_ACT 0, its default: no data-link-loss action). A second observer on
+    the API link, which never sends, sees every item reached; a reconnected ground station finds
+    the vehicle landed, disarmed and the mission still on board."""
+    items = short_mission(load_scenario("waypoint"))
+    with spawned(tmp_path, scenario="waypoint") as (sitl, gcs):
+        observer = GcsLink(f"udpin:127.0.0.1:{sitl.api_port}")
+        try:
+            observer.wait_heartbeat(10.0)
+            gcs.link.mission_upload([item_to_message(i) for i in items])
+            gcs.link.set_mode(AUTO, MISSION)
+            gcs.link.arm()
+            gcs.wait(lambda: gcs.link.reached, "the first item reached", 20.0)
+            assert gcs.link.reached == [0]           # the rest is flown without it
+            gcs.close()                              # silent from now on: no reads, no sends
+            observer.wait_for(lambda m: len(observer.reached) == len(items), 120.0,
+                              "every item reached, seen by the observer")
+            observer.wait_for(lambda m: m.get_type() == "HEARTBEAT" and m.get_srcComponent() == 1
+                              and not m.base_mode & ARMED, 30.0, "a disarmed heartbeat")
+            assert observer.reached == [0, 1, 2, 3]
+            assert any("Landed: disarmed" in t for t in observer.texts)
+            sitl.check_alive()
+            back = Client(sitl)                       # the ground station reconnects
+            try:
+                back.wait_ready()
+                assert not back.armed
+                downloaded = back.link.mission_download()
+                assert [m.command for m in downloaded] == [i.command for i in items]
+            finally:
+                back.close()
+        finally:
+            observer.close()
