@@ -284,9 +284,9 @@ class Commander:
             return True, ""
         reason = self.prearm_reason()
         if reason and not force:
-            return False, f"Arming denied: {reason}"
+            return False, reason   # (the command service says "Arming denied: ")
         if self.meas is None:
-            return False, "Arming denied: no HIL data from the simulator"
+            return False, "no HIL data from the simulator"
         self.armed = True
         self.armed_wall = self.wall_now
         self.armed_t = self.meas.t
@@ -305,7 +305,7 @@ class Commander:
         if not self.armed:
             return True, ""
         if self.landed_state != ON_GROUND and not force:
-            return False, "Disarming denied: in the air (use force)"
+            return False, "in the air (use force)"
         self._disarm("Disarmed")
         return True, ""
 

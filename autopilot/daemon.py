@@ -45,6 +45,7 @@ sched_yield = os.sched_yield
 SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measured best)
 GREETING_S = 1.0
 GCS_CHECK_S = 0.002
+HIL_LOST_STATUS_S = 1.0          # SYS_STATUS period while the simulator is silent (wall time)
 HELD_POLL_S = 0.01               # while a state waits for the offboard stream: its timeout's grain
 
 
@@ -148,6 +149,8 @@ class Daemon:
         self.bad_hil = 0
         self.foreign_hil = 0
         self.held = None            # (datagram, fields, wall time): a state the lockstep holds
+        self.hil_lost_since = None  # wall time the simulator went silent (None: it is not)
+        self._next_lost_status = 0.0
         self.hold_timeout_s = commander.settings["lockstep_timeout_s"]
 
     def say(self, text: str) -> None:
@@ -251,10 +254,44 @@ class Daemon:
         commander.finish_step()
         self.now_sim_us = t_us
         self.steps += 1
+        if self.hil_lost_since is not None:
+            self._hil_back(wall)
         if self.recorder is not None:
             self.recorder.record("hil", "in", data, t_us)
             self.recorder.record("hil", "out", answer, t_us)
         self.router.poll(t_us, wall)
+
+    # -- the simulator gone silent (HIL data lost) -----------------------------------------------
+    def _watch_hil(self, wall: float) -> None:
+        """Between states: has the simulator been silent for ``hil_timeout_s``? Say so once
+        (CRITICAL when armed), and keep SYS_STATUS going at 1 Hz of wall time while it is: the
+        telemetry streams run on the simulation clock, which stands still without a simulator.
+        The heartbeat (wall time) and every service go on as before."""
+        commander = self.commander
+        if commander.has_hil_data or commander.meas is None:
+            return
+        if self.hil_lost_since is None:
+            self.hil_lost_since = wall
+            timeout = commander.settings["hil_timeout_s"]
+            text = f"HIL data lost: no state from the simulator for {timeout:g} s"
+            if commander.armed:
+                text += "; armed, flying blind"
+            self.router.statustext(mavlink.MAV_SEVERITY_CRITICAL if commander.armed
+                                   else mavlink.MAV_SEVERITY_WARNING, text)
+            self.say(text)
+            self._next_lost_status = wall
+        if wall >= self._next_lost_status:
+            _, msg = self.router.telemetry.request(mavlink.MAVLINK_MSG_ID_SYS_STATUS,
+                                                   self.now_sim_us)
+            if msg is not None:
+                self.send_gcs(msg)
+            self._next_lost_status = wall + HIL_LOST_STATUS_S
+
+    def _hil_back(self, wall: float) -> None:
+        text = f"HIL data back after {wall - self.hil_lost_since:.1f} s"
+        self.hil_lost_since = None
+        self.router.statustext(mavlink.MAV_SEVERITY_INFO, text)
+        self.say(text)
 
     def _on_hil_other(self, data: bytes) -> None:
         """Ground truth and anything else from the simulator: relayed for logs, never used."""
@@ -312,6 +349,7 @@ class Daemon:
             if not got_state:
                 self.commander.wall_now = clock()
                 self.router.poll(self.now_sim_us, clock())
+                self._watch_hil(clock())
                 select.select(sockets, [], [], HELD_POLL_S if self.held else 0.05)
 
     def _serve_gcs(self, wall: float) -> bool:

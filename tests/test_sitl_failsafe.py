@@ -6,9 +6,11 @@ way-point beyond the fence) and checks what the vehicle did, in simulation time,
 told the ground station.
 """
 
+import signal
+
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
-from sitl import ARMED, AUTO, LOITER, MISSION, Client, short_mission, spawned
+from sitl import ARMED, AUTO, LOITER, MISSION, PREARM, Client, Sitl, short_mission, spawned
 
 from gcs_tools.link import GcsLink, LinkError
 from gcs_tools.mission_files import item_to_message
@@ -28,11 +30,19 @@ class Texts:
     def __init__(self, gcs):
         self.gcs = gcs
         self.got = []
+        self._parts = {}
         gcs.link.listeners.append(self._on)
 
     def _on(self, msg):
-        if msg.get_type() == "STATUSTEXT":
-            self.got.append((self.gcs.sim_s, msg.severity, msg.text))
+        if msg.get_type() != "STATUSTEXT":
+            return
+        text = msg.text
+        if msg.id:                      # chunked: the chunk shorter than 50 characters ends it
+            text = self._parts.pop(msg.id, "") + text
+            if len(msg.text) == 50:
+                self._parts[msg.id] = text
+                return
+        self.got.append((self.gcs.sim_s, msg.severity, text))
 
     def find(self, part):
         return next((entry for entry in self.got if part in entry[2]), None)
@@ -135,3 +145,42 @@ def test_mission_goes_on_when_the_ground_station_goes_silent(tmp_path):
                 back.close()
         finally:
             observer.close()
+
+
+# -- HIL data lost mid-flight ---------------------------------------------------------------------
+def test_simulator_killed_mid_flight_is_reported_and_survived(tmp_path):
+    with spawned(tmp_path, scenario="waypoint") as (sitl, gcs):
+        texts = Texts(gcs)
+        _hover(gcs)
+        statuses = []
+        gcs.link.listeners.append(lambda m: m.get_type() == "SYS_STATUS" and statuses.append(m))
+        Sitl.stop_process(sitl.sim, signal.SIGKILL)
+        _, severity, text = texts.wait("HIL data lost", None, 10.0)
+        assert severity == M.MAV_SEVERITY_CRITICAL
+        assert text == "HIL data lost: no state from the simulator for 1 s; armed, flying blind"
+        n = len(statuses)
+        # SYS_STATUS goes on at 1 Hz of wall time with the HIL "sensors" unhealthy...
+        gcs.wait(lambda: len(statuses) >= n + 2, "two more SYS_STATUS without a simulator", None,
+                 10.0)
+        assert all(not s.onboard_control_sensors_health & HIL_SENSORS for s in statuses[n:])
+        hb = gcs.wait_heartbeat(lambda hb: True, "a heartbeat without a simulator")
+        assert hb.system_status == M.MAV_STATE_CRITICAL and hb.base_mode & ARMED
+        # ...and the ground station is served: parameters, disarming, a refused arming with why.
+        assert gcs.link.param_get("COM_NAN_HOLD") == 10
+        gcs.link.disarm(force=True)
+        with pytest.raises(LinkError, match="DENIED"):
+            gcs.link.arm()
+        texts.wait("Arming denied: no HIL data from the simulator", None, 3.0)
+        n = len(statuses)
+        gcs.wait(lambda: len(statuses) > n, "a SYS_STATUS disarmed", None, 5.0)
+        assert not statuses[-1].onboard_control_sensors_health & PREARM
+        # A simulator comes back: said so, and the vehicle is ready to fly again.
+        sitl.start_simulator()
+        texts.wait("HIL data back after", None, 20.0)
+        gcs.wait_ready()
+        gcs.takeoff(1.0)
+        gcs.link.arm()
+        truth = gcs.messages["TRUTH"]
+        gcs.wait(lambda: truth[-1].data[20] >= 0.0 and truth[-1].data[10] > 0.9,
+                 "a climb to 1 m in the new simulation", 10.0)
+        sitl.check_alive()
