@@ -18,6 +18,7 @@ pilot's sticks (MANUAL, ALTCTL, STABILIZED, ACRO) are refused: there is no RC in
 from __future__ import annotations
 
 import math
+from math import isfinite
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -27,7 +28,14 @@ from shared.px4_modes import AutoSubMode, MainMode
 
 from . import failsafe
 from .core_types import MeasuredState
-from .land_detector import AIRBORNE_ALT_M, GROUND_IDLE_ALT_M, ON_GROUND, LandDetector
+from .land_detector import (
+    AIRBORNE_ALT_M,
+    GROUND_IDLE_ALT_M,
+    ON_GROUND,
+    TOUCHDOWN_ALT_M,
+    TOUCHDOWN_SPEED_M_S,
+    LandDetector,
+)
 from .navigation.legs import elapsed_s
 from .navigation.mission import MissionItemError, resolve_positions
 from .navigation.mission_runner import MissionRunner
@@ -167,6 +175,8 @@ class Commander:
             self._fail_act_t = value
         elif name == failsafe.NAN_HOLD:
             self._nan_hold = value
+        elif name == failsafe.FAIL_NAN:
+            failsafe.inject_nan(self, value)
 
     def holds_step(self, time_usec: int) -> bool:
         """Must the state stamped ``time_usec`` wait for the offboard stream?
@@ -202,6 +212,8 @@ class Commander:
             # disarmed neither progresses nor runs its clock until then (see arm).
             self._sp = None
             self.omega_cmd = ZERO4
+            if self.land_detector.state != ON_GROUND:
+                self._settle(meas)        # disarmed in the air (forced, a failsafe): falling
             return ZERO4
         t = meas.t
         task = self._current_task(t, meas, wall_now)
@@ -221,12 +233,47 @@ class Commander:
         if self.idle:
             self.fc.reset()     # leaving the ground: start from clean filters, however long we idled
             self.idle = False
-        self.omega_cmd = self.fc.step(meas, sp)
+        # The numerical guard: a NaN or an infinity in the measured state, in the observer's
+        # estimate or in the rotor commands never reaches the rotors (COM_NAN_HOLD). One
+        # isfinite() of a sum: a NaN or an infinity anywhere makes the sum non-finite; a NaN in
+        # the state reaches both through the controller, an infinity raises in its sin().
+        fc = self.fc
+        try:
+            omega = fc.step(meas, sp)
+        except (ValueError, ArithmeticError) as exc:       # a math domain error, an overflow
+            return self._numerical_fault(meas, f"controller arithmetic ({exc})")
+        w0, w1, w2, w3 = omega
+        d0, d1, d2 = fc.dist_estimate
+        if not isfinite(d0 + d1 + d2 + w0 + w1 + w2 + w3):
+            return self._numerical_fault(meas, "rotor command" if isfinite(d0 + d1 + d2)
+                                         else "observer estimate")
+        self.bad_steps = 0
+        self.omega_cmd = omega
+        return omega
+
+    def _numerical_fault(self, meas, what: str):
+        """A step with a non-finite number: hold the last good command for at most
+        ``COM_NAN_HOLD`` steps, then rotors to their minimum and disarm (CRITICAL)."""
+        if not all(isfinite(v) for v in (*meas.pos_m, *meas.vel_m_s, *meas.euler_rad,
+                                         *meas.rates_rad_s)):
+            what = "measured state"
+        self.bad_steps += 1
+        n = self.bad_steps
+        if n == 1:
+            self.notify(mavlink.MAV_SEVERITY_WARNING,
+                        f"Numerical fault: non-finite {what}: holding the last command")
+        if n > self._nan_hold:
+            self._disarm(f"Numerical fault: non-finite {what} for {n} steps: rotors to minimum, "
+                         "disarmed", mavlink.MAV_SEVERITY_CRITICAL)
+            return ZERO4
         return self.omega_cmd
 
     def finish_step(self) -> None:
         """What the last step left for after the answer (``FlightController.finish_step``)."""
-        self.fc.finish_step()
+        try:
+            self.fc.finish_step()
+        except (ValueError, ArithmeticError):
+            pass            # a non-finite command: the next step's guard says so
 
     def _current_task(self, t, meas, wall_now):
         if self.main_mode == MainMode.OFFBOARD and not self._lockstep:
@@ -269,6 +316,11 @@ class Commander:
                 self.runner.on_landed()
             self._disarm("Landed: disarmed")
 
+    def _settle(self, meas) -> None:
+        """Disarmed in the air: on the ground again once low and still (so it can be armed)."""
+        if meas.pos_m[2] < TOUCHDOWN_ALT_M and abs(meas.vel_m_s[2]) < TOUCHDOWN_SPEED_M_S:
+            self.land_detector.reset()
+
     def _task_now(self):
         return self.runner.task if self.runner is not None else self.task
 
@@ -288,6 +340,7 @@ class Commander:
         if self.meas is None:
             return False, "no HIL data from the simulator"
         self.armed = True
+        self.bad_steps = 0
         self.armed_wall = self.wall_now
         self.armed_t = self.meas.t
         self.fc.reset()

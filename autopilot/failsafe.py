@@ -14,13 +14,14 @@ from __future__ import annotations
 from .parameters import ParamError, ParamSpec
 
 __all__ = ["OF_LOSS_T", "OBL_ACT", "FAIL_ACT_T", "NAN_HOLD", "GF_MAX_VER", "GF_MAX_HOR",
-           "GF_ACTION", "failsafe_specs", "offboard_loss_action", "geofence_action",
+           "GF_ACTION", "FAIL_NAN", "failsafe_specs", "inject_nan", "offboard_loss_action", "geofence_action",
            "check_offboard_loss_action"]
 
 OF_LOSS_T = "COM_OF_LOSS_T"
 OBL_ACT = "COM_OBL_RC_ACT"
 FAIL_ACT_T = "COM_FAIL_ACT_T"
 NAN_HOLD = "COM_NAN_HOLD"
+FAIL_NAN = "SYS_FAIL_NAN"
 GF_MAX_VER = "GF_MAX_VER_DIST"
 GF_MAX_HOR = "GF_MAX_HOR_DIST"
 GF_ACTION = "GF_ACTION"
@@ -50,6 +51,10 @@ def failsafe_specs(settings: dict) -> list[ParamSpec]:
                   "control steps a non-finite state, estimate or command may last (the last good "
                   "command is held) before the rotors go to their minimum and the vehicle "
                   "disarms", "design"),
+        ParamSpec(FAIL_NAN, 0, 0, 3, "int",
+                  "failure injection, for tests: a NaN from the next step on in 1 the measured "
+                  "attitude, 2 the observer's estimate, 3 the rotor commands; 0 off",
+                  "design (PX4's SYS_FAILURE_EN family)"),
         ParamSpec(GF_MAX_VER, 0.0, 0.0, 10000.0, "float",
                   "geofence: maximum height above home, m (0: off)", "PX4"),
         ParamSpec(GF_MAX_HOR, 0.0, 0.0, 100000.0, "float",
@@ -75,3 +80,34 @@ def offboard_loss_action(value: int) -> str:
 def geofence_action(value: int) -> str:
     """The action of a ``GF_ACTION`` value."""
     return _GF_ACTIONS[value]
+
+
+_NAN = float("nan")
+
+
+def inject_nan(commander, kind: int) -> None:
+    """Failure injection (``SYS_FAIL_NAN``): make one quantity NaN from the next step on.
+
+    No accepted parameter makes an observer diverge (the linear observers refuse unstable
+    gains, the UDE's integral has an anti-windup, and every filter is discretised exactly), so
+    the guard is tested this way, as PX4 tests its failsafes with injected failures. The NaN
+    goes through the real code: the attitude into the controller, the estimate out of the
+    observer in use (until the observer is rebuilt), the commands out of the controller. The
+    wrappers are instance attributes: with 0 they are removed, and nothing costs a thing.
+    """
+    fc = commander.fc
+    observer = fc._observer
+    for obj, attr in ((commander, "step"), (observer, "update"), (fc, "step")):
+        obj.__dict__.pop(attr, None)
+    if kind == 1:
+        step = commander.step
+
+        def nan_state(meas, snapshot, wall_now):
+            return step(meas._replace(euler_rad=(_NAN, *meas.euler_rad[1:])), snapshot, wall_now)
+        commander.step = nan_state
+    elif kind == 2:
+        update = observer.update
+        observer.update = lambda sig: tuple(d * _NAN for d in update(sig))
+    elif kind == 3:
+        fc_step = fc.step
+        fc.step = lambda meas, sp: [w * _NAN for w in fc_step(meas, sp)]

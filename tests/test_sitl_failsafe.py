@@ -6,6 +6,7 @@ way-point beyond the fence) and checks what the vehicle did, in simulation time,
 told the ground station.
 """
 
+import math
 import signal
 
 import pytest
@@ -183,4 +184,37 @@ def test_simulator_killed_mid_flight_is_reported_and_survived(tmp_path):
         truth = gcs.messages["TRUTH"]
         gcs.wait(lambda: truth[-1].data[20] >= 0.0 and truth[-1].data[10] > 0.9,
                  "a climb to 1 m in the new simulation", 10.0)
+        sitl.check_alive()
+
+
+# -- numerical faults -----------------------------------------------------------------------------
+@pytest.mark.parametrize("kind, what", [(1, "measured state"), (2, "observer estimate"),
+                                        (3, "rotor command")])
+def test_a_nan_never_reaches_the_rotors(tmp_path, kind, what):
+    """A NaN injected through the parameter protocol (SYS_FAIL_NAN): the last good command is
+    held for COM_NAN_HOLD steps, then the rotors stop and the vehicle disarms, at CRITICAL; the
+    simulator never sees a NaN, and the autopilot goes on serving and flies again."""
+    with spawned(tmp_path, scenario="waypoint") as (sitl, gcs):
+        texts = Texts(gcs)
+        gcs.link.param_set("COM_NAN_HOLD", 20)
+        truth = _hover(gcs)
+        gcs.link.param_set("SYS_FAIL_NAN", kind)
+        _, severity, text = texts.wait("Numerical fault", 2.0)
+        assert severity == M.MAV_SEVERITY_WARNING
+        assert text == f"Numerical fault: non-finite {what}: holding the last command"
+        _, severity, text = texts.wait("rotors to minimum", 2.0)
+        assert severity == M.MAV_SEVERITY_CRITICAL
+        assert text == (f"Numerical fault: non-finite {what} for 21 steps: rotors to minimum, "
+                        "disarmed")
+        hb = gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "a disarmed heartbeat")
+        assert hb.system_status == M.MAV_STATE_STANDBY
+        assert all(math.isfinite(v) for m in truth for v in m.data)   # what the simulator flew
+        # Still serving: parameters read and set, and it flies again once the fault is gone.
+        assert gcs.link.param_get("COM_NAN_HOLD") == 20
+        gcs.link.param_set("SYS_FAIL_NAN", 0)
+        gcs.wait(lambda: truth[-1].data[10] < 0.05 and gcs.landed_state
+                 == M.MAV_LANDED_STATE_ON_GROUND, "on the ground after the fall", 10.0)
+        gcs.takeoff(1.0)
+        gcs.link.arm()
+        gcs.wait(lambda: truth[-1].data[10] > 0.9, "a climb to 1 m after the fault", 10.0)
         sitl.check_alive()
