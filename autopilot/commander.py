@@ -36,6 +36,7 @@ from .land_detector import (
     TOUCHDOWN_SPEED_M_S,
     LandDetector,
 )
+from .navigation.geofence import Geofence
 from .navigation.legs import elapsed_s
 from .navigation.mission import MissionItemError, resolve_positions
 from .navigation.mission_runner import MissionRunner
@@ -98,7 +99,7 @@ class Commander:
         # The failsafe parameters, unless the caller declared them already.
         params.add([s for s in failsafe.failsafe_specs(settings) if s.name not in params])
         for name in (failsafe.OF_LOSS_T, failsafe.OBL_ACT, failsafe.FAIL_ACT_T,
-                     failsafe.NAN_HOLD):
+                     failsafe.NAN_HOLD, failsafe.GF_ACTION, failsafe.GF_MAX_HOR):
             self._on_param(name, params.get(name))
         params.subscribe(self._on_param)
         self.reset()
@@ -123,6 +124,7 @@ class Commander:
         self.offboard = OffboardQueue()
         self.wall_now = 0.0
         self.failsafe_pending = None     # (action, simulation time due, reason)
+        self.fence_breached = False      # the geofence's action taken, until back inside
         self.bad_steps = 0               # consecutive steps with a non-finite number
 
     @property
@@ -177,6 +179,13 @@ class Commander:
             self._nan_hold = value
         elif name == failsafe.FAIL_NAN:
             failsafe.inject_nan(self, value)
+        elif name in (failsafe.GF_MAX_HOR, failsafe.GF_MAX_VER):
+            params = self.fc.params
+            self.fence = Geofence.of(params.get(failsafe.GF_MAX_HOR),
+                                     params.get(failsafe.GF_MAX_VER))
+            self.fence_breached = False
+        elif name == failsafe.GF_ACTION:
+            self._gf_action = failsafe.geofence_action(value)
 
     def holds_step(self, time_usec: int) -> bool:
         """Must the state stamped ``time_usec`` wait for the offboard stream?
@@ -289,6 +298,8 @@ class Commander:
                     self.failsafe_pending = (action, t + delay, "offboard setpoints lost")
         if self.failsafe_pending is not None and t >= self.failsafe_pending[1] - 1e-9:
             self._take_failsafe(t, meas)
+        if self.fence is not None:
+            self._watch_fence(t, meas)
         if self.runner is not None:
             return self.runner
         if self.task is None:
@@ -341,6 +352,7 @@ class Commander:
             return False, "no HIL data from the simulator"
         self.armed = True
         self.bad_steps = 0
+        self.fence_breached = False
         self.armed_wall = self.wall_now
         self.armed_t = self.meas.t
         self.fc.reset()
@@ -421,6 +433,9 @@ class Commander:
         alt = self.settings["takeoff_alt_m"] if alt_m is None or not math.isfinite(alt_m) else alt_m
         if alt <= AIRBORNE_ALT_M:
             return False, f"takeoff altitude must exceed {AIRBORNE_ALT_M} m"
+        why = self._fence_refusal((math.nan, math.nan, alt))
+        if why:
+            return False, f"takeoff altitude outside the geofence: {why}"
         meas = self.meas
         start = self._ref_pos() or meas.pos_m
         start = (start[0], start[1], max(0.0, meas.pos_m[2]))
@@ -457,9 +472,24 @@ class Commander:
     def set_mission(self, items):
         if self.runner is not None and not self.runner.finished:
             return False, "mission running: pause it before replacing it"
+        reason = self._mission_outside(items)
+        if reason:
+            return False, reason
         self.mission_items = list(items)
         self.mission_seq = 0
         return True, ""
+
+    def _mission_outside(self, items) -> str:
+        """'' or the first item outside the geofence (those not yet resolved against home are
+        judged when the mission starts)."""
+        if self.fence is None:
+            return ""
+        for item in items:
+            if item.pos_enu_m is not None:
+                why = self.fence.outside(item.pos_enu_m)
+                if why:
+                    return f"item {item.seq} outside the geofence: {why}"
+        return ""
 
     def start_mission(self, first_seq: int):
         if not self.mission_items:
@@ -472,6 +502,9 @@ class Commander:
             self.mission_items = resolve_positions(self.mission_items, self.home)
         except MissionItemError as exc:
             return False, f"mission not feasible from home: {exc}"
+        reason = self._mission_outside(self.mission_items)
+        if reason:
+            return False, reason
         self.mission_seq = first_seq
         self.failsafe_pending = None
         self.main_mode, self.sub_mode = int(MainMode.AUTO), int(AutoSubMode.MISSION)
@@ -525,6 +558,22 @@ class Commander:
             self.notify(mavlink.MAV_SEVERITY_CRITICAL if action != "warn"
                         else mavlink.MAV_SEVERITY_WARNING, f"Failsafe: {reason}: {action}")
 
+    def _watch_fence(self, t, meas) -> None:
+        """Once per breach (until the vehicle is back well inside): ``GF_ACTION``."""
+        fence = self.fence
+        if self.fence_breached:
+            if fence.well_inside(meas.pos_m):
+                self.fence_breached = False
+            return
+        if fence.breached(meas.pos_m):
+            self.fence_breached = True
+            why = self.fence.outside(meas.pos_m)
+            self.failsafe_action(self._gf_action, f"geofence breached, {why}", t, meas)
+
+    def _fence_refusal(self, pos_enu_m) -> str:
+        """Why a target at ``pos_enu_m`` is refused ('' if there is no fence or it is inside)."""
+        return "" if self.fence is None else self.fence.outside(pos_enu_m)
+
     # -- offboard -----------------------------------------------------------------------------
     def _offboard_fresh(self, entering: bool = False) -> bool:
         """Is the offboard stream alive (wall clock, ``COM_OF_LOSS_T``)?"""
@@ -543,6 +592,10 @@ class Commander:
         if self.meas is None:
             return False, "no HIL data yet"
         pos = frames.ned_to_enu(*pos_ned_m)
+        if self.fence is not None:
+            limit = self.fence.limit(pos)
+            if limit:       # one text per limit: the service sends a repeated one once a second
+                return False, f"outside the geofence ({limit})"
         vel = frames.ned_to_enu(*vel_ned_m_s)
         acc = frames.ned_to_enu(*acc_ned_m_s2)
         yaw = math.pi / 2 - yaw_rad if math.isfinite(yaw_rad) else math.nan

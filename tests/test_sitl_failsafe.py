@@ -6,8 +6,10 @@ way-point beyond the fence) and checks what the vehicle did, in simulation time,
 told the ground station.
 """
 
+import dataclasses
 import math
 import signal
+import time
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
@@ -15,6 +17,7 @@ from sitl import ARMED, AUTO, LOITER, MISSION, PREARM, Client, Sitl, short_missi
 
 from gcs_tools.link import GcsLink, LinkError
 from gcs_tools.mission_files import item_to_message
+from shared import frames
 from shared.config import load_scenario
 
 M = mavlink
@@ -218,3 +221,75 @@ def test_a_nan_never_reaches_the_rotors(tmp_path, kind, what):
         gcs.link.arm()
         gcs.wait(lambda: truth[-1].data[10] > 0.9, "a climb to 1 m after the fault", 10.0)
         sitl.check_alive()
+
+
+# -- geofence -------------------------------------------------------------------------------------
+def _away(items, seq, north_m):
+    """``items`` with item ``seq`` moved ``north_m`` north of home."""
+    scenario = load_scenario("waypoint")
+    home = (scenario.home["lat_deg"], scenario.home["lon_deg"], scenario.home["alt_m"])
+    lat, lon, _ = frames.ned_to_geodetic(north_m, 0.0, 0.0, *home)
+    return [dataclasses.replace(i, x=lat, y=lon) if i.seq == seq else i for i in items]
+
+
+def test_geofence_refuses_a_mission_item_and_a_setpoint_outside(tmp_path):
+    items = short_mission(load_scenario("waypoint"))
+    with spawned(tmp_path, scenario="waypoint") as (sitl, gcs):
+        texts = Texts(gcs)
+        gcs.link.param_set("GF_MAX_HOR_DIST", 3.0)
+        gcs.link.param_set("GF_MAX_VER_DIST", 4.0)
+        gcs.link.mission_upload([item_to_message(i) for i in items])        # inside: accepted
+        # Item 2 at 5 m from home: MAV_MISSION_DENIED, the item named, the old mission kept.
+        with pytest.raises(LinkError, match="MAV_MISSION_DENIED"):
+            gcs.link.mission_upload([item_to_message(i) for i in _away(items, 2, 5.0)])
+        _, severity, text = texts.wait("Mission refused", None, 3.0)
+        assert text == ("Mission refused: item 2 outside the geofence: 5.0 m from home "
+                        "(GF_MAX_HOR_DIST 3 m)")
+        kept = gcs.link.mission_download()
+        assert [(m.seq, m.x, m.y, m.z) for m in kept] == [
+            (m.seq, m.x, m.y, m.z) for m in map(item_to_message, items)]
+        # Too high a take-off is refused the same way.
+        with pytest.raises(LinkError, match="DENIED"):
+            gcs.takeoff(4.5)
+        texts.wait("takeoff altitude outside the geofence: 4.5 m above home "
+                   "(GF_MAX_VER_DIST 4 m)", None, 3.0)
+        # Offboard: a setpoint outside is ignored, with a STATUSTEXT at most once a second.
+        truth = _hover(gcs)
+        _stream(gcs, 0.5, 0.0, HOVER_M, lambda: True, "a first setpoint", 1.0)
+        gcs.link.set_mode(OFFBOARD)
+        start, n_texts, sent = gcs.sim_s, len(texts.got), [0]
+
+        def both():
+            _send_position(gcs, 5.0, 0.0, HOVER_M)     # outside: ignored
+            sent[0] += 1
+            return gcs.sim_s > start + 4.0
+        wall = time.monotonic()
+        _stream(gcs, 0.5, 0.0, HOVER_M, both, "4 s of offboard with setpoints outside", 10.0)
+        wall = time.monotonic() - wall
+        refusals = [t for _, _, t in texts.got[n_texts:] if "outside the geofence" in t]
+        assert refusals and set(refusals) == {
+            "Setpoint refused: outside the geofence (GF_MAX_HOR_DIST 3 m)"}
+        assert len(refusals) <= wall + 1 and sent[0] > 5 * len(refusals), (len(refusals), wall)
+        assert gcs.mode == (OFFBOARD, 0)
+        north = [m.data[9] for m in truth if m.time_usec * 1e-6 > start + 2.0]
+        assert max(abs(n - 0.5) for n in north) < 0.15
+
+
+def test_geofence_breach_by_a_disturbance_lands(tmp_path):
+    """No observer and three times the scenario's disturbance: the roll torque from 15 s
+    pushes the hovering vehicle about a metre off; the 0.8 m fence catches it (GF_ACTION 5)."""
+    with spawned(tmp_path, scenario="waypoint", observer="none",
+                 sim_args=("--disturbance-scale", "3")) as (sitl, gcs):
+        texts = Texts(gcs)
+        gcs.link.param_set("GF_MAX_HOR_DIST", 0.8)
+        gcs.link.param_set("GF_ACTION", 5)
+        truth = _hover(gcs)
+        t_breach, severity, text = texts.wait("Failsafe: geofence breached", 30.0)
+        assert severity == M.MAV_SEVERITY_CRITICAL
+        assert text.endswith("m from home (GF_MAX_HOR_DIST 0.8 m): land"), text
+        scenario_t = [m.data[20] for m in truth if m.time_usec * 1e-6 <= t_breach]
+        assert scenario_t[-1] > 15.0                 # not before the disturbance starts
+        gcs.wait(lambda: gcs.mode == (AUTO, LAND), "AUTO.LAND", None, 3.0)
+        gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "a disarmed heartbeat", 30.0)
+        assert texts.find("Landed: disarmed")
+        assert sum(1 for _, _, t in texts.got if "geofence breached" in t) == 1
