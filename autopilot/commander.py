@@ -36,7 +36,7 @@ from .land_detector import (
     TOUCHDOWN_SPEED_M_S,
     LandDetector,
 )
-from .navigation.geofence import Geofence
+from .navigation.geofence import REARM_MARGIN, Geofence
 from .navigation.legs import elapsed_s
 from .navigation.mission import MissionItemError, resolve_positions
 from .navigation.mission_runner import MissionRunner
@@ -465,6 +465,8 @@ class Commander:
         self.main_mode, self.sub_mode = int(MainMode.AUTO), int(AutoSubMode.RTL)
         p = meas.pos_m
         alt = max(p[2], self.settings["rtl_alt_m"])
+        if self.fence is not None and self.fence.max_ver_m > 0.0:
+            alt = min(alt, (1.0 - REARM_MARGIN) * self.fence.max_ver_m)   # return inside it
         self.task = Goto(p, (0.0, 0.0, alt), meas.t, self.settings["cruise_m_s"],
                          meas.euler_rad[2], self.settings["acceptance_m"])
         return True, ""

@@ -13,7 +13,7 @@ import time
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
-from sitl import ARMED, AUTO, LOITER, MISSION, PREARM, Client, Sitl, short_mission, spawned
+from sitl import ARMED, AUTO, LOITER, MISSION, PREARM, ROOT, Client, Sitl, short_mission, spawned
 
 from gcs_tools.link import GcsLink, LinkError
 from gcs_tools.mission_files import item_to_message
@@ -293,3 +293,53 @@ def test_geofence_breach_by_a_disturbance_lands(tmp_path):
         gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "a disarmed heartbeat", 30.0)
         assert texts.find("Landed: disarmed")
         assert sum(1 for _, _, t in texts.got if "geofence breached" in t) == 1
+
+
+def test_offboard_stream_lost_under_the_lockstep(tmp_path):
+    """With COM_OF_LOCKSTEP 1 the simulation waits for the stream, so a silent stream cannot be
+    judged on the wall clock step by step: the held state waits lockstep_timeout_s (2 s here),
+    the lockstep breaks, and the stream, silent that long, is lost at once: hold, then land."""
+    config = tmp_path / "autopilot.yaml"
+    config.write_text((ROOT / "configs" / "autopilot.yaml").read_text().replace(
+        "lockstep_timeout_s: 10.0", "lockstep_timeout_s: 2.0"))
+    sitl = Sitl(tmp_path, scenario="waypoint")
+    sitl.start_simulator()
+    sitl.start_autopilot("--config", str(config))
+    gcs = Client(sitl)
+    try:
+        gcs.wait_ready()
+        texts = Texts(gcs)
+        gcs.link.param_set("COM_FAIL_ACT_T", 2.0)
+        truth = _hover(gcs)
+        stamps = []
+
+        def stamped():                   # 0.2 s ahead of the newest simulation time we saw
+            stamps.append(int((gcs.sim_s + 0.2) * 1000))
+            gcs.link.conn.mav.set_position_target_local_ned_send(
+                stamps[-1], 1, 1, M.MAV_FRAME_LOCAL_NED, 3576, 0.0, 0.0, -HOVER_M,
+                0, 0, 0, 0, 0, 0, 0.0, 0.0)
+            gcs.pump(0.02)
+        _send_position(gcs, 0.0, 0.0, HOVER_M)        # in force at once (stamp 0: now)
+        gcs.pump(0.05)
+        stamped()
+        gcs.link.set_mode(OFFBOARD)
+        gcs.link.param_set("COM_OF_LOCKSTEP", 1)
+        start = gcs.sim_s
+        gcs.wait(lambda: stamped() or gcs.sim_s > start + 2.0, "2 s of lockstep offboard", 10.0)
+        last_stamp_s = stamps[-1] / 1000.0
+        # Silence: the simulation stops at the last stamp and waits 2 s of wall time.
+        wall = time.monotonic()
+        t_break, severity, text = texts.wait("Offboard lockstep broken", None, 20.0)
+        assert severity == M.MAV_SEVERITY_CRITICAL and time.monotonic() - wall > 1.5
+        assert t_break <= last_stamp_s + 0.05, (t_break, last_stamp_s)
+        t_lost, _, text = texts.wait("Offboard setpoints lost", 2.0)
+        assert text == "Offboard setpoints lost: holding, land in 2 s"
+        assert t_lost - t_break < 0.1                    # at once: silent for 2 s already
+        t_act, severity, _ = texts.wait("Failsafe: offboard setpoints lost: land", 5.0)
+        assert severity == M.MAV_SEVERITY_CRITICAL and 1.9 < t_act - t_lost < 2.2
+        gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "a disarmed heartbeat", 30.0)
+        assert truth[-1].data[10] < 0.05 and gcs.link.param_get("COM_OF_LOCKSTEP") == 0
+        sitl.check_alive()
+    finally:
+        gcs.close()
+        sitl.stop()
