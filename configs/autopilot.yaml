@@ -10,7 +10,7 @@ navigation:
   land_detect_s: 0.5        # low and still this long (simulation time) = landed
   # Wall-clock timeouts: these guard against a person or a ground station (on the wall clock).
   hil_timeout_s: 1.0        # no HIL state this long: pre-arm check fails
-  offboard_timeout_s: 1.0   # no offboard setpoint this long: the vehicle holds (PX4 COM_OF_LOSS_T)
+  offboard_timeout_s: 1.0   # default of COM_OF_LOSS_T: no offboard setpoint this long: hold (docs/reliability.md)
   lockstep_timeout_s: 10.0  # COM_OF_LOCKSTEP: a state waits this long for a stalled stream at most
   preflight_disarm_s: 10.0  # armed on the ground without taking off this long: disarm
 links:
