@@ -18,6 +18,7 @@ pilot's sticks (MANUAL, ALTCTL, STABILIZED, ACRO) are refused: there is no RC in
 from __future__ import annotations
 
 import math
+from math import isfinite
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -25,8 +26,17 @@ from shared import frames
 from shared.protocol import LOCKSTEP_PARAM
 from shared.px4_modes import AutoSubMode, MainMode
 
+from . import failsafe
 from .core_types import MeasuredState
-from .land_detector import AIRBORNE_ALT_M, GROUND_IDLE_ALT_M, ON_GROUND, LandDetector
+from .land_detector import (
+    AIRBORNE_ALT_M,
+    GROUND_IDLE_ALT_M,
+    ON_GROUND,
+    TOUCHDOWN_ALT_M,
+    TOUCHDOWN_SPEED_M_S,
+    LandDetector,
+)
+from .navigation.geofence import REARM_MARGIN, Geofence
 from .navigation.legs import elapsed_s
 from .navigation.mission import MissionItemError, resolve_positions
 from .navigation.mission_runner import MissionRunner
@@ -83,9 +93,15 @@ class Commander:
         self.home = None
         self.lockstep_breaks = 0
         self._lockstep = False
-        if LOCKSTEP_PARAM in controller.params:
-            self._lockstep = bool(controller.params.get(LOCKSTEP_PARAM))
-            controller.params.subscribe(self._on_param)
+        params = controller.params
+        if LOCKSTEP_PARAM in params:
+            self._lockstep = bool(params.get(LOCKSTEP_PARAM))
+        # The failsafe parameters, unless the caller declared them already.
+        params.add([s for s in failsafe.failsafe_specs(settings) if s.name not in params])
+        for name in (failsafe.OF_LOSS_T, failsafe.OBL_ACT, failsafe.FAIL_ACT_T,
+                     failsafe.NAN_HOLD, failsafe.GF_ACTION, failsafe.GF_MAX_HOR):
+            self._on_param(name, params.get(name))
+        params.subscribe(self._on_param)
         self.reset()
 
     # -- state -------------------------------------------------------------------------------
@@ -107,6 +123,9 @@ class Commander:
         self.armed_t = 0.0
         self.offboard = OffboardQueue()
         self.wall_now = 0.0
+        self.failsafe_pending = None     # (action, simulation time due, reason)
+        self.fence_breached = False      # the geofence's action taken, until back inside
+        self.bad_steps = 0               # consecutive steps with a non-finite number
 
     @property
     def landed_state(self) -> int:
@@ -149,6 +168,24 @@ class Commander:
     def _on_param(self, name: str, value) -> None:
         if name == LOCKSTEP_PARAM:
             self._lockstep = bool(value)
+        elif name == failsafe.OF_LOSS_T:
+            self._of_loss_t = value
+        elif name == failsafe.OBL_ACT:
+            failsafe.check_offboard_loss_action(value)
+            self._obl_action = failsafe.offboard_loss_action(value)
+        elif name == failsafe.FAIL_ACT_T:
+            self._fail_act_t = value
+        elif name == failsafe.NAN_HOLD:
+            self._nan_hold = value
+        elif name == failsafe.FAIL_NAN:
+            failsafe.inject_nan(self, value)
+        elif name in (failsafe.GF_MAX_HOR, failsafe.GF_MAX_VER):
+            params = self.fc.params
+            self.fence = Geofence.of(params.get(failsafe.GF_MAX_HOR),
+                                     params.get(failsafe.GF_MAX_VER))
+            self.fence_breached = False
+        elif name == failsafe.GF_ACTION:
+            self._gf_action = failsafe.geofence_action(value)
 
     def holds_step(self, time_usec: int) -> bool:
         """Must the state stamped ``time_usec`` wait for the offboard stream?
@@ -184,11 +221,13 @@ class Commander:
             # disarmed neither progresses nor runs its clock until then (see arm).
             self._sp = None
             self.omega_cmd = ZERO4
+            if self.land_detector.state != ON_GROUND:
+                self._settle(meas)        # disarmed in the air (forced, a failsafe): falling
             return ZERO4
         t = meas.t
         task = self._current_task(t, meas, wall_now)
         sp = self._sp = task.setpoint(t, meas) if task is not None else None
-        if sp is None:
+        if sp is None or not self.armed:     # (a failsafe may have terminated the flight)
             self.omega_cmd = ZERO4
             return ZERO4
         self._update_landed_state(t, meas, sp, wall_now)
@@ -203,12 +242,47 @@ class Commander:
         if self.idle:
             self.fc.reset()     # leaving the ground: start from clean filters, however long we idled
             self.idle = False
-        self.omega_cmd = self.fc.step(meas, sp)
+        # The numerical guard: a NaN or an infinity in the measured state, in the observer's
+        # estimate or in the rotor commands never reaches the rotors (COM_NAN_HOLD). One
+        # isfinite() of a sum: a NaN or an infinity anywhere makes the sum non-finite; a NaN in
+        # the state reaches both through the controller, an infinity raises in its sin().
+        fc = self.fc
+        try:
+            omega = fc.step(meas, sp)
+        except (ValueError, ArithmeticError) as exc:       # a math domain error, an overflow
+            return self._numerical_fault(meas, f"controller arithmetic ({exc})")
+        w0, w1, w2, w3 = omega
+        d0, d1, d2 = fc.dist_estimate
+        if not isfinite(d0 + d1 + d2 + w0 + w1 + w2 + w3):
+            return self._numerical_fault(meas, "rotor command" if isfinite(d0 + d1 + d2)
+                                         else "observer estimate")
+        self.bad_steps = 0
+        self.omega_cmd = omega
+        return omega
+
+    def _numerical_fault(self, meas, what: str):
+        """A step with a non-finite number: hold the last good command for at most
+        ``COM_NAN_HOLD`` steps, then rotors to their minimum and disarm (CRITICAL)."""
+        if not all(isfinite(v) for v in (*meas.pos_m, *meas.vel_m_s, *meas.euler_rad,
+                                         *meas.rates_rad_s)):
+            what = "measured state"
+        self.bad_steps += 1
+        n = self.bad_steps
+        if n == 1:
+            self.notify(mavlink.MAV_SEVERITY_WARNING,
+                        f"Numerical fault: non-finite {what}: holding the last command")
+        if n > self._nan_hold:
+            self._disarm(f"Numerical fault: non-finite {what} for {n} steps: rotors to minimum, "
+                         "disarmed", mavlink.MAV_SEVERITY_CRITICAL)
+            return ZERO4
         return self.omega_cmd
 
     def finish_step(self) -> None:
         """What the last step left for after the answer (``FlightController.finish_step``)."""
-        self.fc.finish_step()
+        try:
+            self.fc.finish_step()
+        except (ValueError, ArithmeticError):
+            pass            # a non-finite command: the next step's guard says so
 
     def _current_task(self, t, meas, wall_now):
         if self.main_mode == MainMode.OFFBOARD and not self._lockstep:
@@ -216,8 +290,16 @@ class Commander:
             # judging it on the wall clock would make a slowed autopilot drop a stream that is
             # on time, and the flight depend on the machine's load.
             if not self._offboard_fresh():
-                self.notify(mavlink.MAV_SEVERITY_WARNING, "Offboard setpoints lost: holding")
+                action, delay = self._obl_action, self._fail_act_t
+                then = "" if action == "hold" else f", {action} in {delay:g} s"
+                self.notify(mavlink.MAV_SEVERITY_WARNING, f"Offboard setpoints lost: holding{then}")
                 self._enter_hold(t, meas, int(MainMode.AUTO), int(AutoSubMode.LOITER))
+                if action != "hold":
+                    self.failsafe_pending = (action, t + delay, "offboard setpoints lost")
+        if self.failsafe_pending is not None and t >= self.failsafe_pending[1] - 1e-9:
+            self._take_failsafe(t, meas)
+        if self.fence is not None:
+            self._watch_fence(t, meas)
         if self.runner is not None:
             return self.runner
         if self.task is None:
@@ -245,6 +327,11 @@ class Commander:
                 self.runner.on_landed()
             self._disarm("Landed: disarmed")
 
+    def _settle(self, meas) -> None:
+        """Disarmed in the air: on the ground again once low and still (so it can be armed)."""
+        if meas.pos_m[2] < TOUCHDOWN_ALT_M and abs(meas.vel_m_s[2]) < TOUCHDOWN_SPEED_M_S:
+            self.land_detector.reset()
+
     def _task_now(self):
         return self.runner.task if self.runner is not None else self.task
 
@@ -260,10 +347,12 @@ class Commander:
             return True, ""
         reason = self.prearm_reason()
         if reason and not force:
-            return False, f"Arming denied: {reason}"
+            return False, reason   # (the command service says "Arming denied: ")
         if self.meas is None:
-            return False, "Arming denied: no HIL data from the simulator"
+            return False, "no HIL data from the simulator"
         self.armed = True
+        self.bad_steps = 0
+        self.fence_breached = False
         self.armed_wall = self.wall_now
         self.armed_t = self.meas.t
         self.fc.reset()
@@ -281,18 +370,19 @@ class Commander:
         if not self.armed:
             return True, ""
         if self.landed_state != ON_GROUND and not force:
-            return False, "Disarming denied: in the air (use force)"
+            return False, "in the air (use force)"
         self._disarm("Disarmed")
         return True, ""
 
-    def _disarm(self, text: str) -> None:
+    def _disarm(self, text: str, severity: int = mavlink.MAV_SEVERITY_INFO) -> None:
         self.armed = False
+        self.failsafe_pending = None
         self.omega_cmd = ZERO4
         # A new flight starts from a new stream, never from this one's last setpoint.
         self.offboard.clear()
         if self._lockstep:
             self.fc.params.set(LOCKSTEP_PARAM, 0)     # a scripted flight's lockstep ends with it
-        self.notify(mavlink.MAV_SEVERITY_INFO, text)
+        self.notify(severity, text)
         if self.runner is not None and self.runner.finished:
             self.runner = None
             self._enter_hold_ground()
@@ -313,6 +403,7 @@ class Commander:
     def set_mode(self, main: int, sub: int):
         if self.meas is None:
             return False, "no HIL data yet"
+        self.failsafe_pending = None     # the operator took over
         t, meas = self.meas.t, self.meas
         if main in (MainMode.POSCTL,) or (main == MainMode.AUTO and sub in (AutoSubMode.LOITER,
                                                                             AutoSubMode.READY)):
@@ -338,9 +429,13 @@ class Commander:
     def takeoff(self, alt_m):
         if self.meas is None:
             return False, "no HIL data yet"
+        self.failsafe_pending = None
         alt = self.settings["takeoff_alt_m"] if alt_m is None or not math.isfinite(alt_m) else alt_m
         if alt <= AIRBORNE_ALT_M:
             return False, f"takeoff altitude must exceed {AIRBORNE_ALT_M} m"
+        why = self._fence_refusal((math.nan, math.nan, alt))
+        if why:
+            return False, f"takeoff altitude outside the geofence: {why}"
         meas = self.meas
         start = self._ref_pos() or meas.pos_m
         start = (start[0], start[1], max(0.0, meas.pos_m[2]))
@@ -352,6 +447,7 @@ class Commander:
     def land(self):
         if self.meas is None:
             return False, "no HIL data yet"
+        self.failsafe_pending = None
         meas = self.meas
         self.runner = None
         self.main_mode, self.sub_mode = int(MainMode.AUTO), int(AutoSubMode.LAND)
@@ -363,11 +459,14 @@ class Commander:
     def return_to_launch(self):
         if self.meas is None:
             return False, "no HIL data yet"
+        self.failsafe_pending = None
         meas = self.meas
         self.runner = None
         self.main_mode, self.sub_mode = int(MainMode.AUTO), int(AutoSubMode.RTL)
         p = meas.pos_m
         alt = max(p[2], self.settings["rtl_alt_m"])
+        if self.fence is not None and self.fence.max_ver_m > 0.0:
+            alt = min(alt, (1.0 - REARM_MARGIN) * self.fence.max_ver_m)   # return inside it
         self.task = Goto(p, (0.0, 0.0, alt), meas.t, self.settings["cruise_m_s"],
                          meas.euler_rad[2], self.settings["acceptance_m"])
         return True, ""
@@ -375,9 +474,24 @@ class Commander:
     def set_mission(self, items):
         if self.runner is not None and not self.runner.finished:
             return False, "mission running: pause it before replacing it"
+        reason = self._mission_outside(items)
+        if reason:
+            return False, reason
         self.mission_items = list(items)
         self.mission_seq = 0
         return True, ""
+
+    def _mission_outside(self, items) -> str:
+        """'' or the first item outside the geofence (those not yet resolved against home are
+        judged when the mission starts)."""
+        if self.fence is None:
+            return ""
+        for item in items:
+            if item.pos_enu_m is not None:
+                why = self.fence.outside(item.pos_enu_m)
+                if why:
+                    return f"item {item.seq} outside the geofence: {why}"
+        return ""
 
     def start_mission(self, first_seq: int):
         if not self.mission_items:
@@ -390,7 +504,11 @@ class Commander:
             self.mission_items = resolve_positions(self.mission_items, self.home)
         except MissionItemError as exc:
             return False, f"mission not feasible from home: {exc}"
+        reason = self._mission_outside(self.mission_items)
+        if reason:
+            return False, reason
         self.mission_seq = first_seq
+        self.failsafe_pending = None
         self.main_mode, self.sub_mode = int(MainMode.AUTO), int(AutoSubMode.MISSION)
         self.task = None
         start = self._ref_pos() or self.meas.pos_m
@@ -420,10 +538,48 @@ class Commander:
     def on_complete(self) -> None:
         self.listener.on_complete()
 
+    # -- failsafes ----------------------------------------------------------------------------
+    def _take_failsafe(self, t, meas) -> None:
+        """The action a failsafe scheduled is due (``COM_FAIL_ACT_T`` after its trigger)."""
+        action, _, reason = self.failsafe_pending
+        self.failsafe_pending = None
+        self.failsafe_action(action, reason, t, meas)
+
+    def failsafe_action(self, action: str, reason: str, t, meas) -> None:
+        """Take a failsafe ``action`` (``failsafe.py``'s names) now, saying why."""
+        if action == "terminate":
+            self._disarm(f"Failsafe: {reason}: flight terminated", mavlink.MAV_SEVERITY_CRITICAL)
+            return
+        if action == "land":
+            self.land()
+        elif action == "return":
+            self.return_to_launch()
+        elif action == "hold":
+            self._enter_hold(t, meas, int(MainMode.AUTO), int(AutoSubMode.LOITER))
+        if action != "none":
+            self.notify(mavlink.MAV_SEVERITY_CRITICAL if action != "warn"
+                        else mavlink.MAV_SEVERITY_WARNING, f"Failsafe: {reason}: {action}")
+
+    def _watch_fence(self, t, meas) -> None:
+        """Once per breach (until the vehicle is back well inside): ``GF_ACTION``."""
+        fence = self.fence
+        if self.fence_breached:
+            if fence.well_inside(meas.pos_m):
+                self.fence_breached = False
+            return
+        if fence.breached(meas.pos_m):
+            self.fence_breached = True
+            why = self.fence.outside(meas.pos_m)
+            self.failsafe_action(self._gf_action, f"geofence breached, {why}", t, meas)
+
+    def _fence_refusal(self, pos_enu_m) -> str:
+        """Why a target at ``pos_enu_m`` is refused ('' if there is no fence or it is inside)."""
+        return "" if self.fence is None else self.fence.outside(pos_enu_m)
+
     # -- offboard -----------------------------------------------------------------------------
     def _offboard_fresh(self, entering: bool = False) -> bool:
-        """Is the offboard stream alive (wall clock, ``offboard_timeout_s``)?"""
-        return self.offboard.fresh(self.wall_now, self.settings["offboard_timeout_s"], entering)
+        """Is the offboard stream alive (wall clock, ``COM_OF_LOSS_T``)?"""
+        return self.offboard.fresh(self.wall_now, self._of_loss_t, entering)
 
     def _offboard_task(self):
         target = self.offboard.newest_target()
@@ -438,6 +594,10 @@ class Commander:
         if self.meas is None:
             return False, "no HIL data yet"
         pos = frames.ned_to_enu(*pos_ned_m)
+        if self.fence is not None:
+            limit = self.fence.limit(pos)
+            if limit:       # one text per limit: the service sends a repeated one once a second
+                return False, f"outside the geofence ({limit})"
         vel = frames.ned_to_enu(*vel_ned_m_s)
         acc = frames.ned_to_enu(*acc_ned_m_s2)
         yaw = math.pi / 2 - yaw_rad if math.isfinite(yaw_rad) else math.nan
