@@ -28,7 +28,7 @@ from shared.px4_modes import AutoSubMode, MainMode
 from .core_types import MeasuredState
 from .land_detector import AIRBORNE_ALT_M, GROUND_IDLE_ALT_M, ON_GROUND, LandDetector
 from .navigation.legs import elapsed_s
-from .navigation.mission import MissionItemError, resolve_positions
+from .navigation.mission import MissionItemError, mission_problem, resolve_positions
 from .navigation.mission_runner import MissionRunner
 from .navigation.navigator import AttitudeStream, Goto, Hold, Land, PositionStream, Takeoff
 from .navigation.offboard import AttitudeTarget, PositionTarget
@@ -80,6 +80,7 @@ class Commander:
         self.listener = _Listener()
         self.mission_items = []
         self.mission_seq = 0
+        self.mission_jumps = {}
         self.home = None
         self.lockstep_breaks = 0
         self._lockstep = False
@@ -375,8 +376,12 @@ class Commander:
     def set_mission(self, items):
         if self.runner is not None and not self.runner.finished:
             return False, "mission running: pause it before replacing it"
+        problem = mission_problem(items)
+        if problem:
+            return False, problem
         self.mission_items = list(items)
         self.mission_seq = 0
+        self.mission_jumps = {}      # DO_JUMP counts, kept across pauses (navigation/mission_runner.py)
         return True, ""
 
     def start_mission(self, first_seq: int):
@@ -396,7 +401,8 @@ class Commander:
         start = self._ref_pos() or self.meas.pos_m
         if self.landed_state == ON_GROUND:
             start = (start[0], start[1], 0.0)
-        self.runner = MissionRunner(self.mission_items, first_seq, self.settings, self, start)
+        self.runner = MissionRunner(self.mission_items, first_seq, self.settings, self, start,
+                                    self.notify, self.mission_jumps)
         return True, ""
 
     def set_current_mission_item(self, seq: int):

@@ -14,8 +14,13 @@ Semantics (PX4-like; see ``docs/protocol.md``)
   y East, z Down, metres. ``MISSION`` (2) only for items without a position (RTL, DO_CHANGE_SPEED).
   ``LOCAL_OFFSET_NED`` (7) is refused: an offset from "the current position" has no fixed meaning
   when the mission is stored, and the navigator would fly a different path on every run.
-* Commands: NAV_WAYPOINT 16, NAV_LOITER_TIME 19, NAV_RETURN_TO_LAUNCH 20, NAV_LAND 21,
-  NAV_TAKEOFF 22, DO_CHANGE_SPEED 178.
+* Commands flown (``docs/mission_files.md`` says what each does here): NAV_WAYPOINT 16,
+  NAV_LOITER_TIME 19, NAV_RETURN_TO_LAUNCH 20, NAV_LAND 21, NAV_TAKEOFF 22, NAV_DELAY 93,
+  CONDITION_YAW 115, DO_JUMP 177, DO_CHANGE_SPEED 178, DO_SET_ROI_LOCATION 195,
+  DO_SET_ROI_NONE 197, DO_SET_ROI 201 (modes NONE and LOCATION). Accepted and skipped in flight
+  (:data:`NO_EFFECT_COMMANDS`): camera, gimbal, servo and relay items, which have nothing to act
+  on in a vehicle without them. A DO_JUMP's target must exist (:func:`mission_problem`, checked
+  on the whole mission).
 * x/y unset (NaN in MISSION_ITEM, INT32_MAX in MISSION_ITEM_INT, decoded to NaN by the caller)
   means "at the current horizontal position" for TAKEOFF, LAND and LOITER_TIME; the ENU x/y are
   then NaN. LAND ignores z (it descends to touchdown), so its ENU z is NaN.
@@ -42,6 +47,9 @@ __all__ = [
     "item_from_wire",
     "resolve_positions",
     "SUPPORTED_COMMANDS",
+    "NO_EFFECT_COMMANDS",
+    "mission_problem",
+    "command_name",
     "GLOBAL_FRAMES",
     "SUPPORTED_FRAMES",
     "MAX_DISTANCE_FROM_HOME_M",
@@ -53,13 +61,55 @@ NAV_RETURN_TO_LAUNCH = mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH
 NAV_LAND = mavlink.MAV_CMD_NAV_LAND
 NAV_TAKEOFF = mavlink.MAV_CMD_NAV_TAKEOFF
 DO_CHANGE_SPEED = mavlink.MAV_CMD_DO_CHANGE_SPEED
+NAV_DELAY = mavlink.MAV_CMD_NAV_DELAY
+CONDITION_YAW = mavlink.MAV_CMD_CONDITION_YAW
+DO_JUMP = mavlink.MAV_CMD_DO_JUMP
+DO_SET_ROI_LOCATION = mavlink.MAV_CMD_DO_SET_ROI_LOCATION
+DO_SET_ROI_NONE = mavlink.MAV_CMD_DO_SET_ROI_NONE
+DO_SET_ROI = mavlink.MAV_CMD_DO_SET_ROI
 
-SUPPORTED_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND,
-                                NAV_TAKEOFF, DO_CHANGE_SPEED})
+_M = mavlink
+NO_EFFECT_COMMANDS = {
+    _M.MAV_CMD_DO_DIGICAM_CONFIGURE: "no camera", _M.MAV_CMD_DO_DIGICAM_CONTROL: "no camera",
+    _M.MAV_CMD_DO_SET_CAM_TRIGG_DIST: "no camera", _M.MAV_CMD_DO_SET_CAM_TRIGG_INTERVAL: "no camera",
+    _M.MAV_CMD_DO_TRIGGER_CONTROL: "no camera", _M.MAV_CMD_IMAGE_START_CAPTURE: "no camera",
+    _M.MAV_CMD_IMAGE_STOP_CAPTURE: "no camera", _M.MAV_CMD_VIDEO_START_CAPTURE: "no camera",
+    _M.MAV_CMD_VIDEO_STOP_CAPTURE: "no camera", _M.MAV_CMD_DO_CONTROL_VIDEO: "no camera",
+    _M.MAV_CMD_SET_CAMERA_MODE: "no camera", _M.MAV_CMD_SET_CAMERA_ZOOM: "no camera",
+    _M.MAV_CMD_SET_CAMERA_FOCUS: "no camera",
+    _M.MAV_CMD_DO_MOUNT_CONFIGURE: "no gimbal", _M.MAV_CMD_DO_MOUNT_CONTROL: "no gimbal",
+    _M.MAV_CMD_DO_GIMBAL_MANAGER_PITCHYAW: "no gimbal",
+    _M.MAV_CMD_DO_GIMBAL_MANAGER_CONFIGURE: "no gimbal",
+    _M.MAV_CMD_DO_SET_SERVO: "no servos", _M.MAV_CMD_DO_REPEAT_SERVO: "no servos",
+    _M.MAV_CMD_DO_SET_RELAY: "no relays", _M.MAV_CMD_DO_REPEAT_RELAY: "no relays",
+}
+"""Commands accepted and skipped in flight (with a STATUSTEXT): command -> what is missing."""
+
+FLOWN_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_LAND,
+                            NAV_TAKEOFF, DO_CHANGE_SPEED, NAV_DELAY, CONDITION_YAW, DO_JUMP,
+                            DO_SET_ROI_LOCATION, DO_SET_ROI_NONE, DO_SET_ROI})
+"""MAV_CMD values the mission runner executes."""
+SUPPORTED_COMMANDS = FLOWN_COMMANDS | frozenset(NO_EFFECT_COMMANDS)
 """MAV_CMD values accepted in a mission."""
 
-_POSITION_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF})
+_POSITION_COMMANDS = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF,
+                                DO_SET_ROI_LOCATION})
 _HERE_ALLOWED = frozenset({NAV_LOITER_TIME, NAV_LAND, NAV_TAKEOFF})   # x/y may be unset
+_NO_ALTITUDE = frozenset({NAV_LAND, DO_SET_ROI_LOCATION})   # z not used (ROI: yaw only)
+_TERRAIN_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+                             mavlink.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT})
+_REFUSED = {
+    mavlink.MAV_CMD_NAV_VTOL_TAKEOFF: "not a VTOL", mavlink.MAV_CMD_NAV_VTOL_LAND: "not a VTOL",
+    mavlink.MAV_CMD_DO_VTOL_TRANSITION: "not a VTOL",
+}
+"""Commands refused with a reason beyond "unsupported"."""
+_ROI_MODE_NONE, _ROI_MODE_LOCATION = mavlink.MAV_ROI_NONE, mavlink.MAV_ROI_LOCATION
+
+
+def command_name(command: int) -> str:
+    """``MAV_CMD`` name without its prefix (``DO_DIGICAM_CONTROL``), or the number."""
+    entry = mavlink.enums["MAV_CMD"].get(command)
+    return entry.name.removeprefix("MAV_CMD_") if entry is not None else str(command)
 
 GLOBAL_FRAMES = frozenset({mavlink.MAV_FRAME_GLOBAL, mavlink.MAV_FRAME_GLOBAL_INT,
                            mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
@@ -146,8 +196,47 @@ def _check_param(value: float, index: int, name: str, minimum: float | None = No
         raise MissionItemError(result, f"{name} (p{index}) {value:g} out of range")
 
 
+def _check_whole(value: float, index: int, name: str, minimum: float) -> None:
+    """Refuse param ``index`` unless it is a whole number >= ``minimum``."""
+    _check_param(value, index, name, minimum=minimum, allow_nan=False)
+    if value != int(value):
+        raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM1 + index - 1,
+                               f"{name} (p{index}) {value:g} not a whole number")
+
+
+def _check_choice(value: float, index: int, name: str, choices) -> None:
+    if value not in choices:    # NaN is in no choice
+        raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM1 + index - 1,
+                               f"{name} (p{index}) {value:g} unknown")
+
+
 def _check_params(command: int, params: tuple[float, float, float, float]) -> None:
-    p1, p2, _, p4 = params
+    p1, p2, p3, p4 = params
+    if command in NO_EFFECT_COMMANDS:
+        for k, value in enumerate(params, start=1):
+            _check_param(value, k, "param")      # skipped, but never an infinity
+        return
+    if command == NAV_DELAY:
+        if p1 == -1.0:
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM1,
+                                   "time-of-day delay unsupported")   # no clock of day here
+        _check_param(p1, 1, "delay", minimum=0.0, allow_nan=False)
+    if command == DO_JUMP:
+        _check_whole(p1, 1, "jump target", 0.0)
+        _check_whole(p2, 2, "repeat count", 0.0)
+    if command == CONDITION_YAW:
+        _check_param(p1, 1, "angle", minimum=0.0, allow_nan=False)
+        if p1 > 360.0:
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM1,
+                                   f"angle (p1) {p1:g} deg beyond 360")
+        _check_param(p2, 2, "yaw rate", minimum=0.0)
+        _check_choice(0.0 if math.isnan(p3) else p3, 3, "direction", (-1.0, 0.0, 1.0))
+        _check_choice(0.0 if math.isnan(p4) else p4, 4, "relative", (0.0, 1.0))
+    if command == DO_SET_ROI:
+        mode = p1
+        if mode not in (_ROI_MODE_NONE, _ROI_MODE_LOCATION):
+            raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM1,   # no gimbal, no tracking
+                                   f"ROI mode {mode:g} unsupported")
     if command in (NAV_WAYPOINT, NAV_LOITER_TIME):
         _check_param(p1, 1, "hold time", minimum=0.0)
     if command == NAV_WAYPOINT:
@@ -177,7 +266,10 @@ def _position_enu(command: int, frame: int, x: float, y: float, z: float,
             raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM6_Y, "y (p6) not finite")
     elif command not in _HERE_ALLOWED:
         raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM5_X, "x/y unset")
-    z_used = command != NAV_LAND
+    z_used = command not in _NO_ALTITUDE
+    if z_used and math.isnan(z):
+        # What QGroundControl writes for an AMSL item when it has no terrain data.
+        raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM7, "altitude (p7) unset (NaN)")
     if z_used and not math.isfinite(z):
         raise MissionItemError(mavlink.MAV_MISSION_INVALID_PARAM7, "z (p7) not finite")
 
@@ -236,16 +328,44 @@ def item_from_wire(seq: int, frame: int, command: int, autocontinue: int,
         its first GPS fix and checks it when it starts).
     """
     if command not in SUPPORTED_COMMANDS:
-        raise MissionItemError(mavlink.MAV_MISSION_UNSUPPORTED, f"command {command} unsupported")
-    positional = command in _POSITION_COMMANDS
+        why = f": {_REFUSED[command]}" if command in _REFUSED else " unsupported"
+        raise MissionItemError(mavlink.MAV_MISSION_UNSUPPORTED, f"command {command}{why}")
+    p1, p2, p3, p4 = (float(p) for p in params)
+    positional = command in _POSITION_COMMANDS or (command == DO_SET_ROI
+                                                   and p1 == _ROI_MODE_LOCATION)
+    if frame in _TERRAIN_FRAMES:
+        raise MissionItemError(mavlink.MAV_MISSION_UNSUPPORTED_FRAME,
+                               f"frame {frame} unsupported: no terrain")
     if frame not in SUPPORTED_FRAMES or (positional and frame == mavlink.MAV_FRAME_MISSION):
         raise MissionItemError(mavlink.MAV_MISSION_UNSUPPORTED_FRAME,
                                f"frame {frame} unsupported")
-    p1, p2, p3, p4 = (float(p) for p in params)
     _check_params(command, (p1, p2, p3, p4))
-    pos = _position_enu(command, frame, x, y, z, home) if positional else _NAN3
+    if command in NO_EFFECT_COMMANDS:
+        for value, name, code in ((x, "x (p5)", mavlink.MAV_MISSION_INVALID_PARAM5_X),
+                                  (y, "y (p6)", mavlink.MAV_MISSION_INVALID_PARAM6_Y),
+                                  (z, "z (p7)", mavlink.MAV_MISSION_INVALID_PARAM7)):
+            if math.isinf(value):
+                raise MissionItemError(code, f"{name} infinite")
+    pos_command = DO_SET_ROI_LOCATION if command == DO_SET_ROI else command
+    pos = _position_enu(pos_command, frame, x, y, z, home) if positional else _NAN3
     return MissionItem(seq=seq, command=command, frame=frame, param1=p1, param2=p2, param3=p3,
                        param4=p4, autocontinue=bool(autocontinue), x=x, y=y, z=z, pos_enu_m=pos)
+
+
+def mission_problem(items) -> str:
+    """Why a complete mission cannot be flown, or "" (what one item alone cannot show).
+
+    A DO_JUMP must jump to another item that exists (PX4 and ArduPilot check the same).
+    """
+    n = len(items)
+    for item in items:
+        if item.command == DO_JUMP:
+            target = int(item.param1)
+            if target >= n:
+                return f"item {item.seq}: DO_JUMP to item {target}, of {n} items"
+            if target == item.seq:
+                return f"item {item.seq}: DO_JUMP to itself"
+    return ""
 
 
 def resolve_positions(items, home: tuple[float, float, float]) -> list[MissionItem]:
@@ -260,7 +380,8 @@ def resolve_positions(items, home: tuple[float, float, float]) -> list[MissionIt
     for item in items:
         if item.pos_enu_m is None:
             try:
-                pos = _position_enu(item.command, item.frame, item.x, item.y, item.z, home)
+                command = DO_SET_ROI_LOCATION if item.command == DO_SET_ROI else item.command
+                pos = _position_enu(command, item.frame, item.x, item.y, item.z, home)
             except MissionItemError as exc:
                 raise MissionItemError(exc.result, f"item {item.seq}: {exc}") from None
             item = dataclasses.replace(item, pos_enu_m=pos)

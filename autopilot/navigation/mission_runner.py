@@ -1,22 +1,60 @@
 """Executing a mission item by item (AUTO.MISSION), in simulation time, ENU.
 
 Items (``autopilot/navigation/mission.py``) are already converted to local ENU metres about home.
-Supported: NAV_TAKEOFF (climb to the item's altitude over the current position), NAV_WAYPOINT
-(fly there at the cruise speed, reached inside the acceptance radius param2 or the default, then
-hold param1 seconds), NAV_LOITER_TIME (fly there, hold param1 seconds), NAV_LAND (fly over the
-item's position, descend, the land detector ends it), NAV_RETURN_TO_LAUNCH (climb, fly home,
-land), DO_CHANGE_SPEED (param2 m/s becomes the cruise speed). After the last item the vehicle
-holds where it is, unless that item landed it.
+What each command does here (``docs/mission_files.md`` has the table):
+
+* NAV_TAKEOFF: climb to the item's altitude over the current position, then, as PX4 does, fly to
+  the item's position if it is farther than the acceptance radius.
+* NAV_WAYPOINT: fly there at the cruise speed, reached inside the acceptance radius (param2, or
+  the default), then hold param1 seconds. NAV_LOITER_TIME: fly there, hold param1 seconds.
+* NAV_LAND: fly over the item's position, descend, the land detector ends it.
+  NAV_RETURN_TO_LAUNCH: climb, fly home, land.
+* NAV_DELAY: hold where the reference is for param1 seconds.
+* DO_CHANGE_SPEED: param2 m/s (-2: back to the default; -1 or 0: unchanged) becomes the cruise
+  speed (speed type param1 0 or 1), the climb speed (2) or the descent speed (3).
+* DO_JUMP: to item param1, param2 times; then on to the next item. Never current, never
+  "reached" (PX4's way); the counts live in the ``jumps`` dict, so a paused and resumed mission
+  keeps them, and they are cleared when the mission completes.
+* DO_SET_ROI_LOCATION (and DO_SET_ROI mode 3), DO_SET_ROI_NONE (and mode 0), CONDITION_YAW:
+  the heading (``heading.py``). CONDITION_YAW holds position until the heading is reached.
+* Camera, gimbal, servo and relay items (``NO_EFFECT_COMMANDS``): skipped with a STATUSTEXT.
+
+Every item but DO_JUMP is reported current, then reached (an instant item in the same step), as
+PX4 reports each item it makes current. After the last item the vehicle holds where it is, unless
+that item landed it.
 """
 from __future__ import annotations
 
 import math
 
+from pymavlink.dialects.v20 import common as mavlink
+
+from ..land_detector import GROUND_IDLE_ALT_M
+from .heading import Heading
 from .legs import elapsed_s
-from .mission import DO_CHANGE_SPEED, NAV_LAND, NAV_LOITER_TIME, NAV_RETURN_TO_LAUNCH, NAV_TAKEOFF, NAV_WAYPOINT
+from .mission import (
+    CONDITION_YAW,
+    DO_CHANGE_SPEED,
+    DO_JUMP,
+    DO_SET_ROI,
+    DO_SET_ROI_LOCATION,
+    DO_SET_ROI_NONE,
+    NAV_DELAY,
+    NAV_LAND,
+    NAV_LOITER_TIME,
+    NAV_RETURN_TO_LAUNCH,
+    NAV_TAKEOFF,
+    NAV_WAYPOINT,
+    NO_EFFECT_COMMANDS,
+    command_name,
+)
 from .navigator import Goto, Hold, Land, Takeoff
 
-__all__ = ["MissionRunner"]
+__all__ = ["MissionRunner", "MAX_INSTANT_ITEMS"]
+
+MAX_INSTANT_ITEMS = 10_000
+"""Items without a task (DO_*) one step may run through: a jump loop over nothing but such items
+would otherwise spin without end. Past it the mission stops and the vehicle holds."""
 
 
 def _num(value: float, default: float) -> float:
@@ -42,13 +80,25 @@ class MissionRunner:
         ``rtl_alt_m``), from ``configs/autopilot.yaml``.
     listener : object
         ``on_current(seq)``, ``on_reached(seq)``, ``on_complete()``.
+    start_ref : tuple of 3 float
+        Where the first leg starts (ENU m).
+    notify : callable, optional
+        ``notify(severity, text)``: STATUSTEXT for skipped items.
+    jumps : dict, optional
+        DO_JUMP counts by item (seq -> jumps made), kept by the caller across pauses.
     """
 
-    def __init__(self, items, first: int, settings: dict, listener, start_ref):
+    def __init__(self, items, first: int, settings: dict, listener, start_ref, notify=None,
+                 jumps=None):
         self.items = list(items)
         self.settings = settings
         self.listener = listener
+        self.notify = notify or (lambda severity, text: None)
+        self.jumps = {} if jumps is None else jumps
         self.cruise = settings["cruise_m_s"]
+        self.climb = settings["climb_m_s"]
+        self.descent = settings["land_m_s"]
+        self.heading = None       # a Heading once an item set one (heading.py)
         self.seq = first
         self.task = None
         self.hold_until = None
@@ -56,6 +106,11 @@ class MissionRunner:
         self.finished = False
         self.landing = False
         self.ref = tuple(start_ref)   # the last reference position: where the next leg starts
+        for item in self.items[:first]:
+            # Started (or resumed) in the middle: the speed and ROI items before it still hold,
+            # as PX4 replays them.
+            if item.command in (DO_CHANGE_SPEED, DO_SET_ROI_LOCATION, DO_SET_ROI_NONE, DO_SET_ROI):
+                self._instant(item, math.nan)
 
     # The vehicle calls this when its land detector fires during a landing item.
     def on_landed(self) -> None:
@@ -66,6 +121,7 @@ class MissionRunner:
 
     def _finish(self) -> None:
         self.finished = True
+        self.jumps.clear()          # a mission flown again jumps again (PX4 resets its counters)
         self.listener.on_complete()
 
     def set_current(self, seq: int, t, meas) -> None:
@@ -80,18 +136,37 @@ class MissionRunner:
         s = self.settings
         yaw = meas.euler_rad[2]
         self.hold_until, self.phase, self.landing = None, [], False
+        instant = 0
         while self.seq < len(self.items):
             item = self.items[self.seq]
-            self.listener.on_current(self.seq)
             cmd = item.command
-            if cmd == DO_CHANGE_SPEED:
-                self.cruise = _num(item.param2, self.cruise)
+            instant += 1
+            if instant > MAX_INSTANT_ITEMS:
+                self.notify(mavlink.MAV_SEVERITY_CRITICAL,
+                            f"Mission stopped at item {self.seq}: {MAX_INSTANT_ITEMS} items "
+                            "without a position in one step (a DO_JUMP loop?)")
+                break
+            if cmd == DO_JUMP:
+                self.seq = self._jump(item)
+                continue
+            self.listener.on_current(self.seq)
+            task_yaw = self.task.yaw if self.task is not None else yaw
+            if cmd == CONDITION_YAW and ref[2] >= GROUND_IDLE_ALT_M:
+                self._heading().turn(*_turn_args(item), task_yaw)
+                if self.heading.roi is None:
+                    self.task = _Turn(ref, yaw, self.heading)
+                    return
+            elif cmd == CONDITION_YAW:        # on the ground: the heading of what follows
+                self._heading().turn(*_turn_args(item), task_yaw)
+            if cmd == CONDITION_YAW or self._instant(item, task_yaw):
                 self.listener.on_reached(self.seq)
                 self.seq += 1
                 continue
             pos = _resolve(item.pos_enu_m, ref)
             if cmd == NAV_TAKEOFF:
-                self.task = Takeoff(ref, pos[2], t, s["climb_m_s"], yaw)
+                self.task = Takeoff(ref, pos[2], t, self.climb, yaw)
+                if math.hypot(pos[0] - ref[0], pos[1] - ref[1]) > s["acceptance_m"]:
+                    self.phase = [pos]    # PX4: after the climb, fly to the take-off position
             elif cmd in (NAV_WAYPOINT, NAV_LOITER_TIME):
                 accept = _num(item.param2, s["acceptance_m"]) if cmd == NAV_WAYPOINT \
                     else s["acceptance_m"]
@@ -102,11 +177,53 @@ class MissionRunner:
                 self.phase = ["land"]
             elif cmd == NAV_RETURN_TO_LAUNCH:
                 up = (ref[0], ref[1], max(ref[2], s["rtl_alt_m"]))
-                self.task = Goto(ref, up, t, s["climb_m_s"], yaw, s["acceptance_m"])
+                self.task = Goto(ref, up, t, self.climb, yaw, s["acceptance_m"])
                 self.phase = ["home", "land"]
+            elif cmd == NAV_DELAY:
+                self.task = _TimedHold(ref, yaw, t, item.param1)
             return
         self.task = Hold(ref, yaw)
         self._finish()
+
+    def _heading(self) -> Heading:
+        if self.heading is None:
+            self.heading = Heading(self.settings["acceptance_m"])
+        return self.heading
+
+    def _instant(self, item, task_yaw: float) -> bool:
+        """Execute an item that has no task; False for one that has."""
+        cmd = item.command
+        if cmd == DO_CHANGE_SPEED:
+            self._change_speed(item)
+        elif cmd == DO_SET_ROI_LOCATION or (cmd == DO_SET_ROI and item.param1 == mavlink.MAV_ROI_LOCATION):
+            east, north, _ = item.pos_enu_m
+            self._heading().set_roi(east, north, task_yaw)
+        elif cmd in (DO_SET_ROI_NONE, DO_SET_ROI):
+            self._heading().clear_roi(task_yaw)
+        elif cmd in NO_EFFECT_COMMANDS:
+            self.notify(mavlink.MAV_SEVERITY_INFO,
+                        f"Mission item {item.seq}: {command_name(cmd)} skipped "
+                        f"({NO_EFFECT_COMMANDS[cmd]})")
+        else:
+            return False
+        return True
+
+    def _change_speed(self, item) -> None:
+        kind, speed = int(item.param1), item.param2
+        attr, key = {2: ("climb", "climb_m_s"), 3: ("descent", "land_m_s")}.get(
+            kind, ("cruise", "cruise_m_s"))
+        if speed == -2.0:
+            setattr(self, attr, self.settings[key])
+        elif speed > 0.0:
+            setattr(self, attr, speed)
+
+    def _jump(self, item) -> int:
+        """The item after DO_JUMP ``item``: its target while repetitions are left, else the next."""
+        made = self.jumps.get(item.seq, 0)
+        if made < int(item.param2):
+            self.jumps[item.seq] = made + 1
+            return int(item.param1)
+        return item.seq + 1
 
     def setpoint(self, t, meas):
         """The reference for this step."""
@@ -115,6 +232,8 @@ class MissionRunner:
         if not self.finished and self.task.done(t, meas):
             self._advance(t, meas)
         sp = self.task.setpoint(t, meas)
+        if self.heading is not None:
+            sp = self.heading.steer(sp, t, meas, not isinstance(self.task, (Takeoff, Land)))
         self.ref = sp.pos_m
         return sp
 
@@ -127,9 +246,12 @@ class MissionRunner:
             if step == "home":
                 self.task = Goto(end, (0.0, 0.0, end[2]), t, self.cruise, yaw,
                                  self.settings["acceptance_m"])
-            else:
-                self.task = Land(end, t, self.settings["land_m_s"], yaw)
+            elif step == "land":
+                self.task = Land(end, t, self.descent, yaw)
                 self.landing = True
+            else:                 # after a take-off's climb: its position, at its altitude
+                self.task = Goto(end, (step[0], step[1], end[2]), t, self.cruise, yaw,
+                                 self.settings["acceptance_m"])
             return
         if self.hold_until is None:
             self.listener.on_reached(self.seq)
@@ -152,3 +274,27 @@ class _TimedHold(Hold):
 
     def done(self, t, meas) -> bool:
         return elapsed_s(t, self.t0) >= self.hold_s
+
+
+class _Turn(Hold):
+    """CONDITION_YAW: hold the point until the heading reached its new yaw."""
+
+    def __init__(self, point, yaw, heading):
+        super().__init__(point, yaw)
+        self.heading = heading
+
+    def done(self, t, meas) -> bool:
+        return self.heading.reached(meas)
+
+
+def _turn_args(item):
+    """CONDITION_YAW's (ENU angle or turn, relative, ENU direction, rate) from its params.
+
+    MAVLink gives a compass heading (degrees clockwise from North) or a turn magnitude, and
+    direction -1 counter-clockwise, 1 clockwise, seen from above; ENU angles turn the other way.
+    """
+    relative = item.param4 == 1.0
+    direction = 0 if math.isnan(item.param3) else -int(item.param3)
+    angle = math.radians(item.param1) if relative else math.pi / 2 - math.radians(item.param1)
+    rate = math.radians(item.param2) if math.isfinite(item.param2) and item.param2 > 0 else None
+    return angle, relative, direction, rate
