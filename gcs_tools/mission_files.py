@@ -21,6 +21,10 @@ Conventions (also in ``docs/mission_files.md``):
   ``MAV_FRAME_MISSION`` they are sent unscaled, so they must be integers there.
   Parameters and z are float32 on the wire: a file value that is not a float32
   (0.1) arrives as the nearest float32 (0.10000000149...).
+* A DO_JUMP's target (param1) is a sequence number of ``Mission.items`` (what the vehicle
+  gets). Files number it their own way: ``.plan`` by the target's ``doJumpId`` (QGroundControl
+  converts it to a sequence number on upload the same way), WPL by the target's line (home is
+  line 0, so line k + 1 is item k). Reading converts to the item's seq, writing back.
 
 Round trips are exact: ``read(write(m)) == m`` for both formats (``.plan`` has no
 ``current`` field, the vehicle's progress, so it reads back as 0 there) (floats are written
@@ -240,6 +244,8 @@ def read_plan(path: str | os.PathLike) -> Mission:
     mission = _get(doc, "mission", dict, path, "")
     raw_items = _get(mission, "items", list, path, "mission.")
     items = [_plan_item(raw, index, path) for index, raw in enumerate(raw_items)]
+    # DO_JUMP param1 is the target's doJumpId in a plan, which is its index + 1 here.
+    items = _renumber_jumps(items, -1, path, "mission.items[{}].params[0]", "doJumpId")
     home_pos = _get(mission, "plannedHomePosition", list, path, "mission.")
     where = "mission.plannedHomePosition"
     if len(home_pos) != 3:
@@ -305,6 +311,7 @@ def write_plan(mission: Mission, path: str | os.PathLike) -> None:
         An item of another mission type, or items not numbered 0, 1, 2, ...
     """
     _check_writable(mission, path, "plan")
+    jumps = _renumber_jumps(mission.items, 1, path, "item {}", "seq")
     items = [
         {
             "autoContinue": bool(item.autocontinue),
@@ -325,7 +332,7 @@ def write_plan(mission: Mission, path: str | os.PathLike) -> None:
             ],
             "type": "SimpleItem",
         }
-        for item in mission.items
+        for item in jumps
     ]
     home = mission.home
     doc = {
@@ -393,6 +400,8 @@ def read_wpl(path: str | os.PathLike) -> Mission:
         return Mission()
     home = rows[0]
     items = [dataclasses.replace(row, seq=row.seq - 1) for row in rows[1:]]
+    # DO_JUMP param1 is the target's line (home is line 0): item seq = line - 1.
+    items = _renumber_jumps(items, -1, path, "item {}, field 'param1'", "line")
     return Mission(items, None if home.x == home.y == home.z == 0 else home)
 
 
@@ -435,7 +444,8 @@ def write_wpl(mission: Mission, path: str | os.PathLike) -> None:
         seq=0, frame=mavlink.MAV_FRAME_GLOBAL, command=mavlink.MAV_CMD_NAV_WAYPOINT
     )
     rows = [dataclasses.replace(home, seq=0)]
-    rows += [dataclasses.replace(item, seq=item.seq + 1) for item in mission.items]
+    jumps = _renumber_jumps(mission.items, 1, path, "item {}", "seq")
+    rows += [dataclasses.replace(item, seq=item.seq + 1) for item in jumps]
     lines = [_WPL_HEADER] + [_wpl_line(row) for row in rows]
     _write_text(path, "\n".join(lines) + "\n")
 
@@ -596,6 +606,30 @@ def _home(lat: float, lon: float, alt: float) -> MissionItem | None:
         y=lon,
         z=alt,
     )
+
+
+def _renumber_jumps(
+    items: list[MissionItem], shift: int, path: str | os.PathLike, where: str, unit: str
+) -> list[MissionItem]:
+    """``items`` with each DO_JUMP's param1 moved by ``shift``, after checking it names an item.
+
+    ``where`` is formatted with the item's index for the error; ``unit`` says what param1
+    counts in the source (doJumpId, line, seq).
+    """
+    first = 1 if shift < 0 else 0        # the smallest valid source number
+    out = []
+    for k, item in enumerate(items):
+        if item.command == mavlink.MAV_CMD_DO_JUMP:
+            target = item.param1
+            if not (target == int(target) if math.isfinite(target) else False) or not (
+                first <= target < len(items) + first
+            ):
+                raise MissionFileError(
+                    path, where.format(k), f"DO_JUMP to {unit} {target!r}: no such item"
+                )
+            item = dataclasses.replace(item, param1=target + shift)
+        out.append(item)
+    return out
 
 
 def _check_writable(mission: Mission, path: str | os.PathLike, fmt: str) -> None:
