@@ -203,3 +203,57 @@ def test_missing_file_is_a_mission_file_error(tmp_path):
 def test_items_must_be_numbered_to_be_written(tmp_path):
     with pytest.raises(MissionFileError, match="item 0"):
         write_wpl(Mission([MissionItem(3, 3, 16)]), tmp_path / "x.waypoints")
+
+
+QGC_PLAN = __import__("pathlib").Path(__file__).parent / "plans" / "PX4SITL-PX4-MultiRotor.plan"
+
+
+def test_reads_qgroundcontrols_own_px4_sitl_plan():
+    mission = read_plan(QGC_PLAN)
+    assert [i.command for i in mission.items] == [22, 16, 178, 16, 195, 16, 19, 16, 16, 16, 21]
+    assert [i.frame for i in mission.items] == [3, 3, 2, 0, 3, 0, 3, 0, 3, 3, 3]
+    assert (mission.home.x, mission.home.y, mission.home.z) == (47.397, 8.5455, 488.056)
+    roi = mission.items[4]
+    assert (roi.x, roi.y, roi.z, roi.param4) == (47.3700507, 8.585312, 0.0, 0.0)
+    assert math.isnan(mission.items[0].param4)          # null: yaw unset
+    assert [k for k, i in enumerate(mission.items) if math.isnan(i.z)] == [5, 7]
+    assert (mission.items[2].param1, mission.items[2].param2) == (1.0, 10.0)
+    assert mission.items[6].param1 == 30.0               # loiter 30 s
+
+
+def test_plan_with_a_geofence_is_still_refused(tmp_path):
+    doc = json.loads(QGC_PLAN.read_text())
+    doc["geoFence"]["circles"] = [{"circle": {"center": [47.4, 8.5], "radius": 100}, "inclusion": True}]
+    path = write(tmp_path, "fenced.plan", json.dumps(doc))
+    with pytest.raises(MissionFileError, match="geoFence.circles"):
+        read_plan(path)
+
+
+def _jump_mission(target_seq):
+    return Mission([MissionItem(0, 3, 22, x=47.1, y=8.1, z=5.0),
+                    MissionItem(1, 3, 16, x=47.2, y=8.1, z=5.0),
+                    MissionItem(2, 2, 177, param1=float(target_seq), param2=2.0)], HOME)
+
+
+def test_do_jump_targets_are_item_seqs_and_files_number_them_their_way(tmp_path):
+    mission = _jump_mission(1)
+    write_plan(mission, tmp_path / "j.plan")
+    raw = json.loads((tmp_path / "j.plan").read_text())["mission"]["items"][2]
+    assert raw["params"][0] == 2.0 and raw["doJumpId"] == 3    # the target's doJumpId
+    write_wpl(mission, tmp_path / "j.waypoints")
+    line = (tmp_path / "j.waypoints").read_text().splitlines()[4].split("\t")
+    assert float(line[4]) == 2.0                                # the target's line (home = 0)
+    for reader, name in ((read_plan, "j.plan"), (read_wpl, "j.waypoints")):
+        assert reader(tmp_path / name).items == mission.items   # back to seq 1
+
+
+@pytest.mark.parametrize("param1", [0.0, 4.0, 1.5])
+def test_a_plan_jump_to_a_missing_doJumpId_is_refused(tmp_path, param1):
+    doc = json.loads(plan_with())
+    doc["mission"]["items"].append({"autoContinue": True, "command": 177, "doJumpId": 2,
+                                    "frame": 2, "params": [param1, 1, 0, 0, 0, 0, 0],
+                                    "type": "SimpleItem"})
+    path = write(tmp_path, "jump.plan", json.dumps(doc))
+    with pytest.raises(MissionFileError) as err:
+        read_plan(path)
+    assert str(err.value).startswith(f"{path}: mission.items[1].params[0]: DO_JUMP to doJumpId")
