@@ -48,3 +48,13 @@ def test_an_infeasible_pending_item_refuses_the_start_and_says_which():
     ok, reason = vehicle.start_mission(0)
     assert not ok and reason.startswith("mission not feasible from home: item 1:"), reason
     assert vehicle.mission_items[1].pos_enu_m is None and vehicle.runner is None
+
+
+def test_a_mission_whose_jump_names_no_item_is_refused_and_the_old_one_kept():
+    vehicle = _vehicle()
+    old = [_item(0, HOME[0], HOME[1], 5.0, mavlink.MAV_CMD_NAV_TAKEOFF)]
+    assert vehicle.set_mission(old) == (True, "")
+    jump = item_from_wire(1, mavlink.MAV_FRAME_MISSION, mavlink.MAV_CMD_DO_JUMP, 1,
+                          (7.0, 1.0, 0.0, 0.0), 0.0, 0.0, 0.0, None)
+    assert vehicle.set_mission(old + [jump]) == (False, "item 1: DO_JUMP to item 7, of 2 items")
+    assert vehicle.mission_items == old
