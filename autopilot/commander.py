@@ -38,7 +38,7 @@ from .land_detector import (
 )
 from .navigation.geofence import REARM_MARGIN, Geofence
 from .navigation.legs import elapsed_s
-from .navigation.mission import MissionItemError, resolve_positions
+from .navigation.mission import MissionItemError, mission_problem, resolve_positions
 from .navigation.mission_runner import MissionRunner
 from .navigation.navigator import AttitudeStream, Goto, Hold, Land, PositionStream, Takeoff
 from .navigation.offboard import AttitudeTarget, PositionTarget
@@ -90,6 +90,7 @@ class Commander:
         self.listener = _Listener()
         self.mission_items = []
         self.mission_seq = 0
+        self.mission_jumps = {}
         self.home = None
         self.lockstep_breaks = 0
         self._lockstep = False
@@ -474,11 +475,12 @@ class Commander:
     def set_mission(self, items):
         if self.runner is not None and not self.runner.finished:
             return False, "mission running: pause it before replacing it"
-        reason = self._mission_outside(items)
-        if reason:
-            return False, reason
+        problem = mission_problem(items) or self._mission_outside(items)
+        if problem:
+            return False, problem
         self.mission_items = list(items)
         self.mission_seq = 0
+        self.mission_jumps = {}      # DO_JUMP counts, kept across pauses (navigation/mission_runner.py)
         return True, ""
 
     def _mission_outside(self, items) -> str:
@@ -514,7 +516,8 @@ class Commander:
         start = self._ref_pos() or self.meas.pos_m
         if self.landed_state == ON_GROUND:
             start = (start[0], start[1], 0.0)
-        self.runner = MissionRunner(self.mission_items, first_seq, self.settings, self, start)
+        self.runner = MissionRunner(self.mission_items, first_seq, self.settings, self, start,
+                                    self.notify, self.mission_jumps)
         return True, ""
 
     def set_current_mission_item(self, seq: int):
