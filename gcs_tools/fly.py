@@ -302,6 +302,7 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
     items = mission_for(scenario)
     link.mission_upload([item_to_message(i) for i in items])
     link.reached.clear()
+    link.mission_current = None
     # Mission mode first, then arm: the mission then starts at the arming instant itself, as the
     # scenario's disturbances do, and the flight does not depend on the ground station's latency.
     link.set_mode(AUTO, MISSION)
@@ -317,16 +318,43 @@ def _fly_mission(link, scenario, progress, result, wall_timeout) -> None:
         done_items = len(link.reached)
         t = link.sim_time_s() - result.t0_sim_s
         progress.show(t, f"item {min(done_items + 1, n)}/{n}")
-        if done_items >= n and link.disarmed_since(armed_wall):
-            result.completed = link.reached == list(range(n))
-            result.reason = "" if result.completed else f"items reached out of order: {link.reached}"
-            return
-        if link.disarmed_since(armed_wall) and done_items < n:
-            result.reason = f"disarmed after {done_items} of {n} items"
+        if link.disarmed_since(armed_wall):
+            in_order = link.reached == sorted(set(link.reached)) and set(link.reached) <= set(range(n))
+            if done_items >= n or (in_order and _completed_after_all(link, n)):
+                result.completed = in_order
+                result.reason = "" if in_order else f"items reached out of order: {link.reached}"
+            else:
+                result.reason = f"disarmed after {done_items} of {n} items"
             return
         if t > 3.0 * scenario.duration_s + 60.0 or time.monotonic() > deadline:
             result.reason = f"mission not finished after {t:.0f} s of simulation time"
             return
+
+
+MISSION_CURRENT_WAIT = 3   # streamed MISSION_CURRENTs to wait for after the disarm
+
+
+def _completed_after_all(link, n: int, wall_s: float = 10.0) -> bool:
+    """Whether a mission of ``n`` items completed, by MISSION_CURRENT (state COMPLETE, seq n).
+
+    For a link that lost MISSION_ITEM_REACHEDs (each is sent once): MISSION_CURRENT is streamed
+    (1 Hz of simulation time) and sent at completion, so one of the next few says it, lossy
+    link or not.
+    """
+    deadline = time.monotonic() + wall_s
+    seen = 0
+    last = None
+    while True:
+        current = link.mission_current
+        if current is not None and current.mission_state == mavlink.MISSION_STATE_COMPLETE \
+                and current.seq == current.total == n:
+            return True
+        if current is not last and current is not None:
+            seen += 1
+            last = current
+        if seen > MISSION_CURRENT_WAIT or time.monotonic() > deadline:
+            return False
+        link.pump(timeout=0.05)
 
 
 def _grid_after(armed_at: float, t0: float, period_s: float) -> float:

@@ -5,6 +5,11 @@ state (heartbeat, simulation time, mission progress, status texts) and, when a r
 attached, logs the message. Requests follow the MAVLink guide's client side: commands are resent
 with an incremented ``confirmation`` until acknowledged; mission transfers re-request or resend
 on timeout; parameters are fetched with PARAM_REQUEST_LIST and read back by index where missing.
+Every request is sent once and then up to :data:`RETRIES` (5, the mission guide's number) more
+times on timeout: 1 s for commands, parameters and mission items, 1.5 s (the guide's protocol
+timeout) for a MISSION_COUNT or PARAM_REQUEST_LIST nobody answered. On a link that loses 20 %
+of the datagrams each way a request and its answer both pass with p = 0.64, so one request
+fails for good with p = 0.36^6 = 0.2 % (docs/reliability_load.md).
 Timeouts here are wall time: this program runs on the wall clock, whatever the simulation speed.
 """
 from __future__ import annotations
@@ -27,6 +32,7 @@ __all__ = ["GcsLink", "LinkError", "connect_url"]
 
 GCS_SYSID, GCS_COMPID = 255, 190
 ITEM_TIMEOUT_S = 0.25 * 4
+PROTOCOL_TIMEOUT_S = 1.5
 RETRIES = 5
 BATCH_S = 0.005
 
@@ -318,7 +324,7 @@ class GcsLink:
         return split_custom_mode(self.heartbeat.custom_mode)
 
     # -- commands -----------------------------------------------------------------------------
-    def command(self, command: int, *params: float, timeout: float = 1.0, retries: int = 3):
+    def command(self, command: int, *params: float, timeout: float = 1.0, retries: int = RETRIES):
         """COMMAND_LONG with retries; returns the COMMAND_ACK, raises LinkError unless accepted."""
         p = list(params) + [0.0] * (7 - len(params))
         for confirmation in range(retries + 1):
@@ -359,7 +365,7 @@ class GcsLink:
     def timesync(self, timeout: float = 0.5) -> int:
         """The autopilot's clock (TIMESYNC), us: the simulation time of the last state it
         answered."""
-        for _ in range(RETRIES):
+        for _ in range(RETRIES + 1):
             token = time.monotonic_ns()
             self.conn.mav.timesync_send(0, token)
             try:
@@ -373,7 +379,7 @@ class GcsLink:
     def autopilot_version(self, timeout: float = 1.0):
         """The autopilot's AUTOPILOT_VERSION (REQUEST_MESSAGE 148), its identity and capabilities."""
         msgid = mavlink.MAVLINK_MSG_ID_AUTOPILOT_VERSION
-        for _ in range(RETRIES):
+        for _ in range(RETRIES + 1):
             self.command(mavlink.MAV_CMD_REQUEST_MESSAGE, msgid)
             try:
                 return self.wait_for(lambda m: m.get_type() == "AUTOPILOT_VERSION", timeout,
@@ -390,6 +396,7 @@ class GcsLink:
         self.conn.mav.param_request_list_send(*self.target)
         deadline = time.monotonic() + timeout
         quiet_until = time.monotonic() + 1.0
+        list_requests = 1
         while time.monotonic() < deadline:
             msg = self.recv(0.1)
             if msg is not None and msg.get_type() == "PARAM_VALUE":
@@ -399,7 +406,12 @@ class GcsLink:
                 quiet_until = time.monotonic() + 0.5
             if count is not None and len(seen) >= count:
                 return values
-            if time.monotonic() > quiet_until and count is not None:
+            if time.monotonic() > quiet_until and count is None and list_requests <= RETRIES:
+                # Not one PARAM_VALUE yet: the request (or the whole answer) was lost.
+                self.conn.mav.param_request_list_send(*self.target)
+                list_requests += 1
+                quiet_until = time.monotonic() + PROTOCOL_TIMEOUT_S
+            elif time.monotonic() > quiet_until and count is not None:
                 for index in sorted(set(range(count)) - seen)[:10]:
                     self.conn.mav.param_request_read_send(*self.target, b"", index)
                 quiet_until = time.monotonic() + 0.5
@@ -407,7 +419,7 @@ class GcsLink:
                         f"({len(seen)} of {count if count is not None else '?'})")
 
     def param_get(self, name: str, timeout: float = 1.0) -> float:
-        for _ in range(RETRIES):
+        for _ in range(RETRIES + 1):
             self.conn.mav.param_request_read_send(*self.target, name.encode(), -1)
             try:
                 msg = self.wait_for(lambda m: m.get_type() == "PARAM_VALUE" and _param_name(m) == name,
@@ -421,7 +433,7 @@ class GcsLink:
     def param_set(self, name: str, value: float, timeout: float = 1.0) -> float:
         """Set a parameter; returns the value the autopilot echoed; raises if it kept another."""
         n_texts = len(self.texts)
-        for _ in range(RETRIES):
+        for _ in range(RETRIES + 1):
             self.conn.mav.param_set_send(*self.target, name.encode(), float(value),
                                          mavlink.MAV_PARAM_TYPE_REAL32)
             try:
@@ -445,7 +457,10 @@ class GcsLink:
 
     # -- missions -----------------------------------------------------------------------------
     def mission_upload(self, messages, timeout: float = 10.0) -> None:
-        """Upload MISSION_ITEM_INT messages (the client side of the mission protocol)."""
+        """Upload MISSION_ITEM_INT messages (the client side of the mission protocol).
+
+        Fails after ``timeout`` s without a request from the vehicle, or when it refuses.
+        """
         count = len(messages)
         n_texts = len(self.texts)
         mav = self.conn.mav
@@ -455,17 +470,20 @@ class GcsLink:
         sent_count_retries = 0
         while time.monotonic() < deadline:
             msg = self.recv(0.1)
+            # No request for the protocol timeout (other traffic goes on): the MISSION_COUNT or
+            # the final ACK was lost, or the vehicle gave up; a MISSION_COUNT starts it again.
+            if time.monotonic() - last_request > PROTOCOL_TIMEOUT_S and sent_count_retries < RETRIES:
+                mav.mission_count_send(*self.target, count, mavlink.MAV_MISSION_TYPE_MISSION)
+                sent_count_retries += 1
+                last_request = time.monotonic()
             if msg is None:
-                if time.monotonic() - last_request > 1.5 and sent_count_retries < RETRIES:
-                    mav.mission_count_send(*self.target, count, mavlink.MAV_MISSION_TYPE_MISSION)
-                    sent_count_retries += 1
-                    last_request = time.monotonic()
                 continue
             kind = msg.get_type()
             if kind in ("MISSION_REQUEST_INT", "MISSION_REQUEST"):
                 if msg.seq >= count:
                     continue
                 last_request = time.monotonic()
+                deadline = last_request + timeout    # without progress
                 item = messages[msg.seq]
                 if kind == "MISSION_REQUEST_INT":
                     mav.send(item)
@@ -474,6 +492,12 @@ class GcsLink:
             elif kind == "MISSION_ACK":
                 if msg.type == mavlink.MAV_MISSION_ACCEPTED:
                     return
+                if msg.type == mavlink.MAV_MISSION_OPERATION_CANCELLED and sent_count_retries < RETRIES:
+                    # The vehicle's retries of an item ran out (a lossy link): start again.
+                    mav.mission_count_send(*self.target, count, mavlink.MAV_MISSION_TYPE_MISSION)
+                    sent_count_retries += 1
+                    last_request = time.monotonic()
+                    continue
                 name = mavlink.enums["MAV_MISSION_RESULT"][msg.type].name
                 self._drain(0.2)    # the reason's STATUSTEXT may follow the ACK
                 reason = " ".join(self.texts[n_texts:])
@@ -481,12 +505,14 @@ class GcsLink:
         raise LinkError(f"mission upload timed out after {timeout:.0f} s")
 
     def mission_download(self, timeout: float = 10.0) -> list:
-        """Download the mission as MISSION_ITEM_INT messages."""
+        """Download the mission as MISSION_ITEM_INT messages (fails after ``timeout`` s without an
+        item)."""
         mav = self.conn.mav
-        for _ in range(RETRIES):
+        for _ in range(RETRIES + 1):
             mav.mission_request_list_send(*self.target, mavlink.MAV_MISSION_TYPE_MISSION)
             try:
-                msg = self.wait_for(lambda m: m.get_type() == "MISSION_COUNT", 1.5, "MISSION_COUNT")
+                msg = self.wait_for(lambda m: m.get_type() == "MISSION_COUNT",
+                                    PROTOCOL_TIMEOUT_S, "MISSION_COUNT")
                 break
             except LinkError:
                 continue
@@ -494,13 +520,14 @@ class GcsLink:
             raise LinkError("no MISSION_COUNT from the autopilot")
         count = msg.count
         items = [None] * count
-        deadline = time.monotonic() + timeout
+        deadline = time.monotonic() + timeout     # without progress: each item moves it on
         for seq in range(count):
             for _ in range(RETRIES + 1):
                 mav.mission_request_int_send(*self.target, seq, mavlink.MAV_MISSION_TYPE_MISSION)
                 try:
                     items[seq] = self.wait_for(lambda m: m.get_type() == "MISSION_ITEM_INT"
                                                and m.seq == seq, ITEM_TIMEOUT_S, f"item {seq}")
+                    deadline = time.monotonic() + timeout
                     break
                 except LinkError:
                     if time.monotonic() > deadline:
@@ -512,7 +539,7 @@ class GcsLink:
         return items
 
     def mission_clear(self, timeout: float = 3.0) -> None:
-        for _ in range(RETRIES):
+        for _ in range(RETRIES + 1):
             self.conn.mav.mission_clear_all_send(*self.target, mavlink.MAV_MISSION_TYPE_MISSION)
             try:
                 ack = self.wait_for(lambda m: m.get_type() == "MISSION_ACK", timeout / RETRIES,

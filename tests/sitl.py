@@ -91,15 +91,18 @@ class Sitl:
         As the two programs take them.
     sim_args : sequence of str
         More simulator options (``--drop-every 7``).
+    autopilot_args : sequence of str
+        More autopilot options (``--sim-port P``).
     """
 
     def __init__(self, logdir, scenario: str = "waypoint", observer: str = "cdobc", seed: int = 0,
-                 speed: str = "max", sim_args=(), instance: int | None = None):
+                 speed: str = "max", sim_args=(), instance: int | None = None, autopilot_args=()):
         self.logdir = Path(logdir)
         self.logdir.mkdir(parents=True, exist_ok=True)
         self.instance = pick_instance() if instance is None else instance
         self.scenario, self.observer, self.seed, self.speed = scenario, observer, seed, speed
         self.sim_args = list(sim_args)
+        self.autopilot_args = list(autopilot_args)
         self.sim = self.autopilot = None
         self._starts = defaultdict(int)
         self._files = []
@@ -143,7 +146,7 @@ class Sitl:
 
     def start_autopilot(self, *extra):
         cmd = [sys.executable, "-m", "autopilot.cli", "--observer", self.observer, "--instance",
-               str(self.instance), *extra]
+               str(self.instance), *self.autopilot_args, *extra]
         self.autopilot = self._spawn("autopilot", cmd)
         return self.autopilot
 
@@ -226,13 +229,15 @@ def spawned(tmp_path, record=("DEBUG_FLOAT_ARRAY",), **kwargs):
 class Client:
     """A ground station on the QGroundControl link of ``sitl``, with waits in simulation time.
 
+    ``port``: listen there instead of the link's own port (behind a relay, say).
+
     ``record`` collects every message of the given types in :attr:`messages` (type -> list), and
     DEBUG_FLOAT_ARRAYs by name (``TRUTH``, ``DIST_EST``) under that name.
     """
 
-    def __init__(self, sitl: Sitl, record=("DEBUG_FLOAT_ARRAY",)):
+    def __init__(self, sitl: Sitl, record=("DEBUG_FLOAT_ARRAY",), port: int | None = None):
         self.sitl = sitl
-        self.link = GcsLink(f"udpin:127.0.0.1:{sitl.gcs_port}")
+        self.link = GcsLink(f"udpin:127.0.0.1:{sitl.gcs_port if port is None else port}")
         self.record = set(record)
         self.messages = defaultdict(list)
         self.sim_us = 0                  # the newest stamp, and it follows a restarted simulator

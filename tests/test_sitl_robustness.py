@@ -40,10 +40,10 @@ def _hop_mission():
             MissionItem(seq=2, command=M.MAV_CMD_NAV_LAND, z=0.0, **here)]
 
 
-def _hop(tmp_path, sim_args=()):
+def _hop(tmp_path, sim_args=(), **sitl_args):
     """Fly the hop mission (started before arming) to the disarm; the truth and the counters."""
     items = _hop_mission()
-    with spawned(tmp_path, scenario="waypoint", seed=5, sim_args=sim_args) as (sitl, gcs):
+    with spawned(tmp_path, scenario="waypoint", seed=5, sim_args=sim_args, **sitl_args) as (sitl, gcs):
         gcs.link.mission_upload([item_to_message(i) for i in items])
         gcs.link.set_mode(AUTO, MISSION)
         gcs.link.arm()
