@@ -194,7 +194,9 @@ def main(argv=None) -> int:
         daemon.close()
         if recorder is not None:
             recorder.close()
-    daemon.say(f"stopped after {daemon.steps} control steps")
+    daemon.say(f"stopped after {daemon.steps} control steps; datagrams received (malformed): "
+               + ", ".join(f"{link.name} {link.datagrams} ({link.bad})" for link in links)
+               + f"; HIL not from the simulator {daemon.foreign_hil}, malformed {daemon.bad_hil}")
     return 0
 
 

@@ -69,7 +69,8 @@ class GcsLink:
         self.sock.setblocking(False)
         self.default = None if remote_port is None else ("127.0.0.1", remote_port)
         self.peers = set() if self.default is None else {self.default}
-        self.bad = 0
+        self.bad = 0              # datagrams without one valid message
+        self.datagrams = 0        # all datagrams received
         self.budget = None
         self.set_rate(rate_bytes_s)
 
@@ -102,6 +103,7 @@ class GcsLink:
                 data, addr = self.sock.recvfrom(4096)
             except (BlockingIOError, OSError):
                 return
+            self.datagrams += 1
             msgs = parse_datagram(data)
             if not msgs:
                 self.bad += 1

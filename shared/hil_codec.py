@@ -293,7 +293,11 @@ def parse_datagram(data: bytes) -> list:
     A fresh parser for every datagram: a datagram holds whole frames, and a parser
     kept from one datagram to the next would keep a truncated frame's bytes and swallow the start
     of the next datagram with them, from any sender. Frames that fail their CRC (pymavlink's
-    BAD_DATA) and parser errors are dropped.
+    BAD_DATA) and parser errors are dropped, and so are frames of message ids this dialect does
+    not define: pymavlink passes them without a CRC check (it has no CRC_EXTRA for them), so one
+    random datagram in eight that starts with a magic byte would otherwise be a "valid" message,
+    and its sender a ground station the autopilot sends telemetry to, or the simulator's new
+    autopilot (tests/test_sitl_fuzz.py found it).
     """
     parser = mavlink.MAVLink(None)
     parser.robust_parsing = True
@@ -301,4 +305,4 @@ def parse_datagram(data: bytes) -> list:
         msgs = parser.parse_buffer(data) or []
     except Exception:   # pymavlink raises several types on garbage; none may stop the caller
         return []
-    return [m for m in msgs if m.get_type() != "BAD_DATA"]
+    return [m for m in msgs if m.get_type() != "BAD_DATA" and not isinstance(m, mavlink.MAVLink_unknown)]

@@ -212,3 +212,23 @@ def test_the_c_framing_gives_the_python_framings_bytes_and_verdicts():
                     assert len(got) == len(want_fields)
                 checked += 1
     assert checked > 1000
+
+
+def test_frames_of_unknown_message_ids_are_not_messages():
+    # pymavlink passes a frame of an id it does not know without a CRC check: random bytes that
+    # start with a magic byte often look like one. None of them is a message to us.
+    rng = random.Random(4)
+    unknown = bytes([0xFD, 4, 0, 0, 0, 200, 1, 0x92, 0x10, 0]) + rng.randbytes(6)
+    raw = mavlink.MAVLink(None)
+    raw.robust_parsing = True
+    assert raw.parse_buffer(unknown)[0].get_type() == "UNKNOWN_4242"
+    assert parse_datagram(unknown) == []
+    looks_like_one = 0
+    for _ in range(2000):
+        data = bytes([rng.choice([0xFD, 0xFE])]) + rng.randbytes(rng.randint(5, 120))
+        raw = mavlink.MAVLink(None)
+        raw.robust_parsing = True
+        looks_like_one += any(m.get_type().startswith("UNKNOWN") for m in raw.parse_buffer(data) or [])
+        assert all(m.get_type() != "BAD_DATA" and not m.get_type().startswith("UNKNOWN")
+                   for m in parse_datagram(data))
+    assert looks_like_one > 50

@@ -12,6 +12,7 @@ import math
 import random
 import signal
 import socket
+from contextlib import nullcontext
 
 import numpy as np
 import pytest
@@ -40,15 +41,19 @@ def _hop_mission():
             MissionItem(seq=2, command=M.MAV_CMD_NAV_LAND, z=0.0, **here)]
 
 
-def _hop(tmp_path, sim_args=(), **sitl_args):
-    """Fly the hop mission (started before arming) to the disarm; the truth and the counters."""
+def _hop(tmp_path, sim_args=(), during=None, **sitl_args):
+    """Fly the hop mission (started before arming) to the disarm; the truth and the counters.
+
+    ``during(sitl, gcs)``: a context manager around the flight (from the upload to the disarm).
+    """
     items = _hop_mission()
     with spawned(tmp_path, scenario="waypoint", seed=5, sim_args=sim_args, **sitl_args) as (sitl, gcs):
-        gcs.link.mission_upload([item_to_message(i) for i in items])
-        gcs.link.set_mode(AUTO, MISSION)
-        gcs.link.arm()
-        gcs.wait(lambda: len(gcs.link.reached) == len(items), "the last item reached", 30.0)
-        gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "a disarmed heartbeat")
+        with during(sitl, gcs) if during is not None else nullcontext():
+            gcs.link.mission_upload([item_to_message(i) for i in items])
+            gcs.link.set_mode(AUTO, MISSION)
+            gcs.link.arm()
+            gcs.wait(lambda: len(gcs.link.reached) == len(items), "the last item reached", 30.0)
+            gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "a disarmed heartbeat")
         assert gcs.link.reached == [0, 1, 2]
         truth = truth_rows(gcs.messages["TRUTH"])
     return truth, sitl.sim_counters()
