@@ -45,6 +45,7 @@ sched_yield = os.sched_yield
 SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measured best)
 GREETING_S = 1.0
 GCS_CHECK_S = 0.002
+RECEIVE_BATCH = 64               # ground-station datagrams read per link and look
 HELD_POLL_S = 0.01               # while a state waits for the offboard stream: its timeout's grain
 
 
@@ -97,8 +98,13 @@ class GcsLink:
                 pass   # nobody listening there (yet): UDP, as a ground station expects
 
     def receive(self):
-        """Yield the MAVLink messages that arrived (malformed bytes are counted and dropped)."""
-        while True:
+        """Yield the MAVLink messages that arrived (malformed bytes are counted and dropped).
+
+        At most :data:`RECEIVE_BATCH` datagrams a call: under a flood faster than they can be
+        parsed the socket is never empty, and draining it would stop the steps and the heartbeat
+        (benchmarks/fuzz_campaign.py saw 9 s without one); the rest waits for the next call.
+        """
+        for _ in range(RECEIVE_BATCH):
             try:
                 data, addr = self.sock.recvfrom(4096)
             except (BlockingIOError, OSError):

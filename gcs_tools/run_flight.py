@@ -70,6 +70,7 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
                                                     "uid": result.uid})
             finally:
                 link.close()
+        log_error = recorder.error
     finally:
         if sitl is not None:
             sitl.stop()
@@ -84,4 +85,6 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     if result.reason:
         metrics["reason"] = result.reason
     metrics["log"] = log_path
+    if log_error is not None:
+        metrics["log_error"] = log_error      # the metrics are of the part recorded
     return metrics

@@ -24,7 +24,11 @@ Layout (also in ``docs/logs.md``):
   thread every ``flush_interval_s`` of wall time, so a killed recorder loses at most
   that much (the file is then read with a streaming reader up to the cut), and a
   finished one (``finish()``, also on SIGINT/SIGTERM through
-  :func:`finish_on_signals`, or at interpreter exit) loses nothing.
+  :func:`finish_on_signals`, or at interpreter exit) loses nothing;
+* a write that fails (disk full, a file size limit, the file system gone read-only) stops the
+  recording, not the program: one line on stderr says so, :attr:`Recorder.error` holds it,
+  later messages are dropped, and the file keeps what was written before, readable like a
+  killed recorder's (tests/test_recorder_disk.py).
 """
 
 from __future__ import annotations
@@ -193,6 +197,7 @@ class Recorder:
         self._schemas: dict[type, int] = {}
         self._channels: dict[tuple[type, str], _Channel] = {}
         self._last_time_ns = 0
+        self.error: str | None = None      # why recording stopped (a write failed), else None
         self._count = 0
         self._flushed_count = 0
         self._finished = False
@@ -217,7 +222,7 @@ class Recorder:
         return self._count
 
     def record(self, msg: Any, link: str = "gcs", log_time_ns: int | None = None) -> None:
-        """Record one message.
+        """Record one message (nothing, once a write failed: :attr:`error`).
 
         Parameters
         ----------
@@ -237,6 +242,14 @@ class Recorder:
         ValueError
             A message without a frame (never packed) or BAD_DATA.
         """
+        if self.error is not None:
+            return
+        try:
+            self._record(msg, link, log_time_ns)
+        except OSError as exc:
+            self._fail(exc)
+
+    def _record(self, msg: Any, link: str, log_time_ns: int | None) -> None:
         channel = self._channels.get((type(msg), link)) or self._new_channel(type(msg), link)
         if log_time_ns is None:
             if channel.time_field is None:
@@ -269,10 +282,18 @@ class Recorder:
         link : str
             As for :meth:`record`.
         """
+        if self.error is not None:
+            return
+        try:
+            self._record_wire(msg_class, fields, raw, link)
+        except OSError as exc:
+            self._fail(exc)
+
+    def _record_wire(self, msg_class: type, fields: tuple, raw: bytes, link: str) -> None:
         channel = self._channels.get((msg_class, link)) or self._new_channel(msg_class, link)
         text = channel.wire_text(fields, raw, base64.b64encode(raw).decode("ascii"))
         if text is None:        # the compiled code cannot vouch for it: the object's way
-            self.record(decode_frame(raw, msg_class, fields), link)
+            self._record(decode_frame(raw, msg_class, fields), link, None)
             return
         if channel.time_index is None:
             log_time_ns = self._last_time_ns
@@ -327,19 +348,27 @@ class Recorder:
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         """One more MCAP metadata record (what became known during the flight, e.g. the
         autopilot's identity), read back like ``"flight"``."""
-        with self._lock:
-            if self._finished:
-                raise RecorderClosedError(f"{self.path}: recorder already finished")
-            self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+        if self.error is not None:
+            return
+        try:
+            with self._lock:
+                if self._finished:
+                    raise RecorderClosedError(f"{self.path}: recorder already finished")
+                self._writer.add_metadata(name, {str(k): str(v) for k, v in data.items()})
+        except OSError as exc:
+            self._fail(exc)
 
     # ----------------------------------------------------------- flush / finish
 
     def flush(self) -> None:
         """Close the current chunk and write it to the file now."""
-        with self._lock:
-            if not self._finished and self._count != self._flushed_count:
-                self._writer.flush()
-                self._flushed_count = self._count
+        try:
+            with self._lock:
+                if not self._finished and self.error is None and self._count != self._flushed_count:
+                    self._writer.flush()
+                    self._flushed_count = self._count
+        except OSError as exc:
+            self._fail(exc)
         if self._pending_signal is not None:
             self._run_pending_signal()
 
@@ -350,11 +379,18 @@ class Recorder:
     def finish(self) -> None:
         """Write the summary and close the file; later calls do nothing."""
         self._stop.set()
+        failed = None
         with self._lock:
             done_before, self._finished = self._finished, True
             if not done_before:
-                self._writer.finish()
-                self._file.close()
+                try:
+                    if self.error is None:
+                        self._writer.finish()
+                    self._file.close()
+                except OSError as exc:
+                    failed = exc
+        if failed is not None:
+            self._fail(failed)
         if done_before:
             return
         atexit.unregister(self.finish)
@@ -362,6 +398,20 @@ class Recorder:
             self._flusher.join(timeout=5.0)
         if self._pending_signal is not None:
             self._run_pending_signal()
+
+    def _fail(self, exc: OSError) -> None:
+        """A write failed: say so once, stop recording, close the file (what it holds stays)."""
+        with self._lock:
+            if self.error is not None:
+                return
+            self.error = (f"cannot write {self.path}: {exc.strerror or exc}; recording stopped "
+                          f"after {self._count} messages (the log up to there stays readable)")
+            try:
+                self._file.close()
+            except OSError:
+                pass     # the buffered bytes cannot be written either
+        self._stop.set()
+        print(f"recorder: {self.error}", file=sys.stderr, flush=True)
 
     def __enter__(self) -> Recorder:
         return self
