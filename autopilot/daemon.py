@@ -45,7 +45,7 @@ sched_yield = os.sched_yield
 SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measured best)
 GREETING_S = 1.0
 GCS_CHECK_S = 0.002
-RECEIVE_BATCH = 64               # ground-station datagrams read per link and look
+RECEIVE_BATCH = 8                # ground-station datagrams read per link and look
 HELD_POLL_S = 0.01               # while a state waits for the offboard stream: its timeout's grain
 
 
@@ -100,9 +100,11 @@ class GcsLink:
     def receive(self):
         """Yield the MAVLink messages that arrived (malformed bytes are counted and dropped).
 
-        At most :data:`RECEIVE_BATCH` datagrams a call: under a flood faster than they can be
-        parsed the socket is never empty, and draining it would stop the steps and the heartbeat
-        (benchmarks/fuzz_campaign.py saw 9 s without one); the rest waits for the next call.
+        At most :data:`RECEIVE_BATCH` datagrams a call (a look every 2 ms while steps run: 4000
+        a second and link, far above any ground station's traffic): under a flood faster than
+        they can be parsed the socket is never empty, and draining it stopped the steps and the
+        heartbeat (benchmarks/fuzz_campaign.py saw 9 s without one). What does not fit waits,
+        and under a flood the kernel drops it, as a saturated radio would.
         """
         for _ in range(RECEIVE_BATCH):
             try:

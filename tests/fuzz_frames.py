@@ -142,7 +142,10 @@ def send(targets, rate_per_target: float, seconds: float, seed: int, pool: int =
         now = time.monotonic()
         if now - start >= seconds:
             break
-        due = int((now - start) * rate_per_target) + 1
+        # At most 5 ms' worth a round, so ``stop`` is seen even by a sender slower
+        # than the rate (it then sends flat out); the pools go out in order either way.
+        due = min(int((now - start) * rate_per_target) + 1,
+                  k + max(1, int(rate_per_target * 5e-3)))
         while k < due:
             for i, (host, port, _) in enumerate(targets):
                 kind, data = pools[i][k % pool]
