@@ -257,7 +257,9 @@ def main(argv=None) -> int:
         daemon.close()
         if recorder is not None:
             recorder.close()
-    daemon.say(f"stopped after {daemon.steps} control steps"
+    daemon.say(f"stopped after {daemon.steps} control steps; datagrams received (malformed): "
+               + ", ".join(f"{link.name} {link.datagrams} ({link.bad})" for link in links)
+               + f"; HIL not from the simulator {daemon.foreign_hil}, malformed {daemon.bad_hil}"
                + (f"; {report.total} message(s) rejected for their signature"
                   if report is not None else ""))
     return 0

@@ -46,6 +46,7 @@ SPIN_S = 0.002                   # bounded busy-poll before blocking (2 ms measu
 GREETING_S = 1.0
 GCS_CHECK_S = 0.002
 HIL_LOST_STATUS_S = 1.0          # SYS_STATUS period while the simulator is silent (wall time)
+RECEIVE_BATCH = 8                # ground-station datagrams read per link and look
 HELD_POLL_S = 0.01               # while a state waits for the offboard stream: its timeout's grain
 
 
@@ -70,7 +71,8 @@ class GcsLink:
         self.sock.setblocking(False)
         self.default = None if remote_port is None else ("127.0.0.1", remote_port)
         self.peers = set() if self.default is None else {self.default}
-        self.bad = 0
+        self.bad = 0              # datagrams without one valid message
+        self.datagrams = 0        # all datagrams received
         self.budget = None
         self.set_rate(rate_bytes_s)
 
@@ -97,12 +99,20 @@ class GcsLink:
                 pass   # nobody listening there (yet): UDP, as a ground station expects
 
     def receive(self):
-        """Yield the MAVLink messages that arrived (malformed bytes are counted and dropped)."""
-        while True:
+        """Yield the MAVLink messages that arrived (malformed bytes are counted and dropped).
+
+        At most :data:`RECEIVE_BATCH` datagrams a call (a look every 2 ms while steps run: 4000
+        a second and link, far above any ground station's traffic): under a flood faster than
+        they can be parsed the socket is never empty, and draining it stopped the steps and the
+        heartbeat (benchmarks/fuzz_campaign.py saw 9 s without one). What does not fit waits,
+        and under a flood the kernel drops it, as a saturated radio would.
+        """
+        for _ in range(RECEIVE_BATCH):
             try:
                 data, addr = self.sock.recvfrom(4096)
             except (BlockingIOError, OSError):
                 return
+            self.datagrams += 1
             msgs = parse_datagram(data)
             if not msgs:
                 self.bad += 1

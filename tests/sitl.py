@@ -92,7 +92,7 @@ class Sitl:
     sim_args : sequence of str
         More simulator options (``--drop-every 7``).
     autopilot_args : sequence of str
-        More autopilot options (``--signing-key FILE``).
+        More autopilot options (``--signing-key FILE``, ``--sim-port P``).
     """
 
     def __init__(self, logdir, scenario: str = "waypoint", observer: str = "cdobc", seed: int = 0,
@@ -230,14 +230,18 @@ def spawned(tmp_path, record=("DEBUG_FLOAT_ARRAY",), signing_key=None, **kwargs)
 class Client:
     """A ground station on the QGroundControl link of ``sitl``, with waits in simulation time.
 
+    ``port``: listen there instead of the link's own port (behind a relay, say).
+
     ``record`` collects every message of the given types in :attr:`messages` (type -> list), and
     DEBUG_FLOAT_ARRAYs by name (``TRUTH``, ``DIST_EST``) under that name. ``signing_key``
     (bytes): MAVLink 2 signing on the link.
     """
 
-    def __init__(self, sitl: Sitl, record=("DEBUG_FLOAT_ARRAY",), signing_key=None):
+    def __init__(self, sitl: Sitl, record=("DEBUG_FLOAT_ARRAY",), signing_key=None,
+                 port: int | None = None):
         self.sitl = sitl
-        self.link = GcsLink(f"udpin:127.0.0.1:{sitl.gcs_port}", signing_key=signing_key)
+        self.link = GcsLink(f"udpin:127.0.0.1:{sitl.gcs_port if port is None else port}",
+                            signing_key=signing_key)
         self.record = set(record)
         self.messages = defaultdict(list)
         self.sim_us = 0                  # the newest stamp, and it follows a restarted simulator
