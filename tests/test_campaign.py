@@ -224,11 +224,11 @@ def test_local_campaign_statistics_match_a_hand_computation(local_campaign):
 def test_rerun_of_a_completed_campaign_flies_nothing(local_campaign, capsys):
     spec, out, frame = local_campaign
     before = {p.name: p.stat().st_mtime_ns for p in (out / "rows").glob("*.json")}
-    t0 = time.monotonic()
     assert cli.main(["campaign", str(spec), "--out", str(out)]) == 0
-    assert time.monotonic() - t0 < 10.0          # no cluster started, no flight
     err = capsys.readouterr().err
+    # No cluster started (it would print its address), no flight (no row rewritten).
     assert "all 8 tasks already in" in err and "nothing to fly" in err
+    assert "Dask workers at" not in err
     assert {p.name: p.stat().st_mtime_ns for p in (out / "rows").glob("*.json")} == before
     again = pd.read_parquet(out / "results.parquet")
     pd.testing.assert_frame_equal(again, frame.reset_index(drop=True), check_dtype=False)
