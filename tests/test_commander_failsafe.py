@@ -115,3 +115,18 @@ def test_the_guard_holds_count_steps_and_a_good_step_resets_it():
     assert f.step() == (0.0, 0.0, 0.0, 0.0) and not f.v.armed        # the 4th bad step
     assert f.texts[-1] == (mavlink.MAV_SEVERITY_CRITICAL, "Numerical fault: non-finite rotor "
                            "command for 4 steps: rotors to minimum, disarmed")
+
+
+def test_armed_on_the_ground_without_a_takeoff_disarms_on_both_clocks():
+    v = _vehicle()
+    texts = []
+    v.notify = lambda severity, text: texts.append(text)
+    v.set_home(*HOME)
+    limit = v.settings["preflight_disarm_s"]
+    v.step(MeasuredState(t=1.0), (1_000_000,), 0.0)
+    assert v.arm(force=False) == (True, "")
+    v.step(MeasuredState(t=1.0 + limit + 1.0), (0,), 1.0)            # simulation time only
+    v.step(MeasuredState(t=1.0 + limit + 1.001), (0,), 1.0)
+    assert v.armed
+    v.step(MeasuredState(t=1.0 + limit + 1.002), (0,), limit + 1.0)  # and wall time
+    assert not v.armed and texts[-1] == "Disarmed: no takeoff"
