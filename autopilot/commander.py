@@ -224,33 +224,34 @@ class Commander:
             if self.land_detector.state != ON_GROUND:
                 self._settle(meas)        # disarmed in the air (forced, a failsafe): falling
             return ZERO4
-        t = meas.t
-        task = self._current_task(t, meas, wall_now)
-        sp = self._sp = task.setpoint(t, meas) if task is not None else None
-        if sp is None or not self.armed:     # (a failsafe may have terminated the flight)
-            self.omega_cmd = ZERO4
-            return ZERO4
-        self._update_landed_state(t, meas, sp, wall_now)
-        if not self.armed:
-            return ZERO4
-        if self.land_detector.on_ground and sp.pos_m[2] < GROUND_IDLE_ALT_M:
-            # Armed on the ground with nothing to climb to: spin at idle without running the
-            # controller, so the flight starts from the same state however long the vehicle waited.
-            self.idle = True
-            self.omega_cmd = self._idle_cmd
-            return self.omega_cmd
-        if self.idle:
-            self.fc.reset()     # leaving the ground: start from clean filters, however long we idled
-            self.idle = False
         # The numerical guard: a NaN or an infinity in the measured state, in the observer's
-        # estimate or in the rotor commands never reaches the rotors (COM_NAN_HOLD). One
-        # isfinite() of a sum: a NaN or an infinity anywhere makes the sum non-finite; a NaN in
-        # the state reaches both through the controller, an infinity raises in its sin().
-        fc = self.fc
+        # estimate or in the rotor commands never reaches the rotors (COM_NAN_HOLD). A math
+        # error on the way (an infinite angle in a sin() or a remainder()) is caught here; then
+        # one isfinite() of a sum: a NaN or an infinity anywhere makes the sum non-finite, and a
+        # NaN in the state reaches the estimate or the commands through the controller.
         try:
+            t = meas.t
+            task = self._current_task(t, meas, wall_now)
+            sp = self._sp = task.setpoint(t, meas) if task is not None else None
+            if sp is None or not self.armed:     # (a failsafe may have terminated the flight)
+                self.omega_cmd = ZERO4
+                return ZERO4
+            self._update_landed_state(t, meas, sp, wall_now)
+            if not self.armed:
+                return ZERO4
+            if self.land_detector.on_ground and sp.pos_m[2] < GROUND_IDLE_ALT_M:
+                # Armed on the ground with nothing to climb to: spin at idle without running the
+                # controller, so the flight starts from the same state however long it waited.
+                self.idle = True
+                self.omega_cmd = self._idle_cmd
+                return self.omega_cmd
+            fc = self.fc
+            if self.idle:
+                fc.reset()      # leaving the ground: start from clean filters, however long we idled
+                self.idle = False
             omega = fc.step(meas, sp)
         except (ValueError, ArithmeticError) as exc:       # a math domain error, an overflow
-            return self._numerical_fault(meas, f"controller arithmetic ({exc})")
+            return self._numerical_fault(meas, f"arithmetic error ({exc})")
         w0, w1, w2, w3 = omega
         d0, d1, d2 = fc.dist_estimate
         if not isfinite(d0 + d1 + d2 + w0 + w1 + w2 + w3):

@@ -7,6 +7,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from test_commander_mission import HOME, _vehicle
 
 from autopilot.core_types import MeasuredState
+from autopilot.observers.registry import REGISTRY
 from autopilot.parameters import ParamError
 from shared.px4_modes import AutoSubMode, MainMode
 
@@ -130,3 +131,21 @@ def test_armed_on_the_ground_without_a_takeoff_disarms_on_both_clocks():
     assert v.armed
     v.step(MeasuredState(t=1.0 + limit + 1.002), (0,), limit + 1.0)  # and wall time
     assert not v.armed and texts[-1] == "Disarmed: no takeoff"
+
+
+@pytest.mark.parametrize("observer", list(REGISTRY))
+def test_every_non_finite_attitude_or_rate_trips_the_guard(observer):
+    """A NaN or an infinity in any of the six angles and rates, with every observer: the
+    controller raises or leaves a non-finite estimate or command, and the guard holds."""
+    for i in range(6):
+        for bad in (math.inf, -math.inf, math.nan):
+            f = Flight(DOB_OBSERVER=list(REGISTRY).index(observer))
+            f.v.task = None
+            good = f.step(3)
+            values = [0.0] * 6
+            values[i] = bad
+            f.t += DT
+            meas = MeasuredState(f.t, (0.0, 0.0, ALT), (0.0, 0.0, 0.0), tuple(values[:3]),
+                                 tuple(values[3:]))
+            assert f.v.step(meas, (int(f.t * 1e6),), 0.0) == good, (i, bad)
+            assert f.v.bad_steps == 1 and f.v.armed
