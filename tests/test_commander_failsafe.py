@@ -149,3 +149,41 @@ def test_every_non_finite_attitude_or_rate_trips_the_guard(observer):
                                  tuple(values[3:]))
             assert f.v.step(meas, (int(f.t * 1e6),), 0.0) == good, (i, bad)
             assert f.v.bad_steps == 1 and f.v.armed
+
+
+@pytest.mark.parametrize("action, armed, sub, severity", [
+    (0, True, None, None),
+    (1, True, None, mavlink.MAV_SEVERITY_WARNING),
+    (2, True, AutoSubMode.LOITER, mavlink.MAV_SEVERITY_CRITICAL),
+    (3, True, AutoSubMode.RTL, mavlink.MAV_SEVERITY_CRITICAL),
+    (4, False, None, mavlink.MAV_SEVERITY_CRITICAL),
+    (5, True, AutoSubMode.LAND, mavlink.MAV_SEVERITY_CRITICAL),
+])
+def test_geofence_action_once_per_breach(action, armed, sub, severity):
+    f = Flight(GF_MAX_HOR_DIST=1.0, GF_MAX_VER_DIST=4.0, GF_ACTION=action)
+    f.v.set_mode(int(MainMode.POSCTL), 0)
+    n = len(f.texts)
+
+    def at(north, z=ALT):
+        f.t += DT
+        f.v.step(MeasuredState(t=f.t, pos_m=(0.0, north, z)), (int(f.t * 1e6),), 0.0)
+    at(1.2)
+    texts = f.texts[n:]
+    assert f.v.armed == armed and f.v.fence_breached
+    if sub is not None:
+        assert f.v.sub_mode == sub
+    if severity is None:
+        assert texts == []
+    else:
+        assert texts[-1][0] == severity and texts[-1][1].startswith(
+            "Failsafe: geofence breached, 1.2 m from home (GF_MAX_HOR_DIST 1 m)")
+    if not armed:
+        return
+    at(0.95)                               # inside, but not by 10 %: still the same breach
+    at(1.2)
+    assert len(f.texts) == n + len(texts)
+    at(0.85)                               # back well inside: a new breach acts again
+    at(1.2)
+    assert len(f.texts) == n + 2 * len(texts)
+    if action == 3:                        # the return stays under 90 % of the height limit
+        assert f.v.task.leg.end[2] == pytest.approx(3.6)
