@@ -365,6 +365,7 @@ class GcsLink:
     def command(self, command: int, *params: float, timeout: float = 1.0, retries: int = RETRIES):
         """COMMAND_LONG with retries; returns the COMMAND_ACK, raises LinkError unless accepted."""
         p = list(params) + [0.0] * (7 - len(params))
+        n_texts = len(self.texts)
         for confirmation in range(retries + 1):
             self.conn.mav.command_long_send(self.target[0], self.target[1], command, confirmation,
                                             *p)
@@ -377,7 +378,9 @@ class GcsLink:
                 return ack
             name = mavlink.enums["MAV_RESULT"][ack.result].name if ack.result in \
                 mavlink.enums["MAV_RESULT"] else str(ack.result)
-            reason = self._last_text()
+            if len(self.texts) == n_texts:
+                self._drain(0.2)    # the reason's STATUSTEXT may follow the ACK
+            reason = " ".join(self.texts[n_texts:])
             raise LinkError(f"command {_command_name(command)} refused: {name}"
                             + (f" ({reason})" if reason else ""))
         raise LinkError(f"command {_command_name(command)} not acknowledged after {retries + 1} "
@@ -390,10 +393,6 @@ class GcsLink:
             return ("; the autopilot signs its messages and accepts only signed ones: pass "
                     "--signing-key FILE with its key")
         return ""
-
-    def _last_text(self) -> str:
-        # Give a refusal's STATUSTEXT a moment to arrive: it is sent right before the ACK.
-        return self.texts[-1] if self.texts else ""
 
     def arm(self, force: bool = False):
         return self.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1, 21196 if force else 0)

@@ -172,7 +172,9 @@ def test_simulator_killed_mid_flight_is_reported_and_survived(tmp_path):
         # ...and the ground station is served: parameters, disarming, a refused arming with why.
         assert gcs.link.param_get("COM_NAN_HOLD") == 10
         gcs.link.disarm(force=True)
-        with pytest.raises(LinkError, match="DENIED"):
+        # The refusal names its reason, which the autopilot sends right after the ACK.
+        with pytest.raises(LinkError, match=r"DENIED \(Arming denied: no HIL data from the "
+                                            r"simulator\)"):
             gcs.link.arm()
         texts.wait("Arming denied: no HIL data from the simulator", None, 3.0)
         n = len(statuses)
