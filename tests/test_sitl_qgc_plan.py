@@ -15,6 +15,7 @@ About 2800 s of simulation time (kilometre legs at 2 and 10 m/s): minutes of wal
 import dataclasses
 import math
 import struct
+import time
 from pathlib import Path
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -71,10 +72,12 @@ def test_qgroundcontrol_px4_sitl_plan_is_refused_with_its_reason_then_flies_with
         log = []                     # MISSION_CURRENT and GLOBAL_POSITION_INT in arrival order
         gcs.link.listeners.append(lambda m: log.append(m) if m.get_type() in RECORD[1:] else None)
         gcs.link.arm()
+        armed_sim_s, armed_wall = gcs.sim_s, time.monotonic()
         gcs.link.set_mode(AUTO, MISSION)
         n = len(items)
         gcs.wait(lambda: len(gcs.link.reached) >= n, f"MISSION_ITEM_REACHED {n - 1}", 3600.0)
         gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "disarmed after landing", 30.0)
+        flown_s, wall_s = gcs.sim_s - armed_sim_s, time.monotonic() - armed_wall
         assert [m.seq for m in gcs.messages["MISSION_ITEM_REACHED"]] == list(range(n))
         mc = gcs.link.mission_current
         assert mc.mission_state == mavlink.MISSION_STATE_COMPLETE and mc.seq == mc.total == n
@@ -101,6 +104,10 @@ def test_qgroundcontrol_px4_sitl_plan_is_refused_with_its_reason_then_flies_with
         land = items[-1]
         n_m, e_m, _ = frames.geodetic_to_ned(last.lat * 1e-7, last.lon * 1e-7, home[2],
                                              land.x, land.y, home[2])
+        print(f"QGC plan: {flown_s:.0f} s simulated in {wall_s:.0f} s; ground speed medians "
+              f"{_median(speeds[1]):.2f} and {_median(speeds[3]):.2f} m/s; heading off the ROI "
+              f"median {_median(sorted(errors)):.2f}, max {max(errors):.2f} deg over "
+              f"{len(errors)} samples; landed {math.hypot(n_m, e_m):.2f} m from the land item")
         assert math.hypot(n_m, e_m) < 2.0 and last.relative_alt < 200, (n_m, e_m, last)
         sitl.check_alive()
 
