@@ -9,8 +9,10 @@ downloads with every field as uploaded (NaN parameters included, compared bit fo
 flies to its end: each item reported reached in order, the speed change and the ROI visible in
 the telemetry, the vehicle landed and disarmed.
 
-About 2800 s of simulation time (kilometre legs at 2 and 10 m/s): minutes of wall time at
-``--speed max``.
+The plan's legs are kilometres long. At this autopilot's default cruise (2 m/s) and climb (1 m/s)
+it takes about 2800 s of simulation time; the test flies it with a settings file that raises them
+to 5 and 3 m/s (PX4's MPC_XY_CRUISE and MPC_Z_VEL_MAX_UP defaults are 5 and 3), which leaves
+about 2000 s: a few minutes of wall time at ``--speed max``.
 """
 import dataclasses
 import math
@@ -26,6 +28,8 @@ from shared import frames
 from shared.protocol import rate_param
 
 PLAN = Path(__file__).parent / "plans" / "PX4SITL-PX4-MultiRotor.plan"
+SETTINGS = Path(__file__).parent.parent / "configs" / "autopilot.yaml"
+CRUISE_M_S, CLIMB_M_S = 5.0, 3.0
 RECORD = ("MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT", "MISSION_CURRENT")
 FIELDS = ("seq", "frame", "command", "autocontinue", "param1", "param2", "param3", "param4",
           "x", "y", "z", "mission_type")
@@ -49,7 +53,13 @@ def test_qgroundcontrol_px4_sitl_plan_is_refused_with_its_reason_then_flies_with
     assert [i.command for i in full][:6] == [22, 16, 178, 16, 195, 16]
     items = _flyable_items()
     messages = [item_to_message(i) for i in items]
-    with spawned(tmp_path, RECORD, scenario="waypoint") as (sitl, gcs):
+    settings = tmp_path / "autopilot.yaml"
+    text = SETTINGS.read_text()
+    assert "cruise_m_s: 2.0 " in text and "climb_m_s: 1.0 " in text
+    settings.write_text(text.replace("cruise_m_s: 2.0 ", f"cruise_m_s: {CRUISE_M_S} ")
+                        .replace("climb_m_s: 1.0 ", f"climb_m_s: {CLIMB_M_S} "))
+    with spawned(tmp_path, RECORD, scenario="waypoint",
+                 autopilot_args=("--config", str(settings))) as (sitl, gcs):
         # The stock plan: refused at item 5 (the first way-point without an altitude), saying why.
         try:
             gcs.link.mission_upload([item_to_message(i) for i in full])
@@ -89,7 +99,7 @@ def test_qgroundcontrol_px4_sitl_plan_is_refused_with_its_reason_then_flies_with
         by_item = _samples_by_item(log)
         speeds = {seq: sorted(math.hypot(m.vx, m.vy) * 0.01 for m in by_item[seq])
                   for seq in (1, 3)}
-        assert 1.8 < _median(speeds[1]) < 2.2, _median(speeds[1])        # the default cruise
+        assert 0.9 * CRUISE_M_S < _median(speeds[1]) < 1.1 * CRUISE_M_S, _median(speeds[1])
         assert 9.5 < _median(speeds[3]) < 10.5, _median(speeds[3])       # after DO_CHANGE_SPEED 10
         errors = []
         for seq in (6, 7):           # long after the ROI began: the nose points at it

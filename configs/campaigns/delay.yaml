@@ -12,4 +12,5 @@ seeds: 30
 factors:
   loop_delay_steps: [0, 1, 2, 3, 10]
 keep_logs: failed
-metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m]
+metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m, actuator_hf_rms,
+          max_tilt_deg]

@@ -14,4 +14,5 @@ seeds: 30
 factors:
   model_error.ix: [0.5, 2.0]
 keep_logs: failed
-metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m]
+metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m, actuator_hf_rms,
+          max_tilt_deg]

@@ -11,4 +11,5 @@ seeds: 30
 factors:
   model_error.k_f: [0.7, 1.3]
 keep_logs: failed
-metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m]
+metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m, actuator_hf_rms,
+          max_tilt_deg]
