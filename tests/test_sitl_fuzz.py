@@ -25,6 +25,7 @@ from shared.hil_codec import parse_datagram
 SEED = 3
 RATE = 1000         # datagrams a second to each of the three sockets
 POOL = 2000
+MIN_WALL_S = 6.0    # fuzz at least this long (wall time), the heartbeats' count
 
 
 def _malformed(pool, n: int) -> int:
@@ -53,9 +54,14 @@ def fuzzing(sitl, gcs, out, rate=RATE, seed=SEED):
                              *[a for t in targets for a in ("--target", t)]],
                             cwd=ROOT, stdout=subprocess.PIPE, text=True)
     assert proc.stdout.readline().strip() == "fuzzing"
+    start = clock()
     try:
         yield
     finally:
+        # The heartbeat is paced in wall time: fuzz long enough to count it, however fast the
+        # flight went (the SITL goes on, disarmed, after it).
+        while clock() < start + MIN_WALL_S:
+            gcs.pump(0.1)
         proc.terminate()
         report = json.loads(proc.communicate(timeout=30)[0].strip().splitlines()[-1])
         gcs.pump(0.5)         # the autopilot reads what is still queued for it
@@ -94,4 +100,4 @@ def test_fuzz_on_every_socket_changes_nothing(tmp_path):
     span = beats[-1] - beats[0]
     print(f"heartbeat: {len(beats)} in {span:.1f} s of wall time, longest gap {gaps.max():.2f} s; "
           f"{counts['steps']} steps")
-    assert span > 3.0 and len(beats) >= span and gaps.max() < 1.5
+    assert span > MIN_WALL_S - 1.5 and len(beats) >= span and gaps.max() < 1.5
