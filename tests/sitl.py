@@ -92,11 +92,12 @@ class Sitl:
     sim_args : sequence of str
         More simulator options (``--drop-every 7``).
     autopilot_args : sequence of str
-        More autopilot options (``--sim-port P``).
+        More autopilot options (``--signing-key FILE``, ``--sim-port P``).
     """
 
     def __init__(self, logdir, scenario: str = "waypoint", observer: str = "cdobc", seed: int = 0,
-                 speed: str = "max", sim_args=(), instance: int | None = None, autopilot_args=()):
+                 speed: str = "max", sim_args=(), instance: int | None = None,
+                 autopilot_args=()):
         self.logdir = Path(logdir)
         self.logdir.mkdir(parents=True, exist_ok=True)
         self.instance = pick_instance() if instance is None else instance
@@ -211,13 +212,13 @@ def log_tail(proc, chars: int = 3000) -> str:
 
 
 @contextmanager
-def spawned(tmp_path, record=("DEBUG_FLOAT_ARRAY",), **kwargs):
+def spawned(tmp_path, record=("DEBUG_FLOAT_ARRAY",), signing_key=None, **kwargs):
     """A started :class:`Sitl` (``kwargs``) and a connected, ready :class:`Client` recording
-    ``record``; both stopped after."""
+    ``record`` (signing with ``signing_key``, bytes); both stopped after."""
     sitl = Sitl(tmp_path, **kwargs).start()
     client = None
     try:
-        client = Client(sitl, record)
+        client = Client(sitl, record, signing_key=signing_key)
         client.wait_ready()
         yield sitl, client
     finally:
@@ -232,12 +233,15 @@ class Client:
     ``port``: listen there instead of the link's own port (behind a relay, say).
 
     ``record`` collects every message of the given types in :attr:`messages` (type -> list), and
-    DEBUG_FLOAT_ARRAYs by name (``TRUTH``, ``DIST_EST``) under that name.
+    DEBUG_FLOAT_ARRAYs by name (``TRUTH``, ``DIST_EST``) under that name. ``signing_key``
+    (bytes): MAVLink 2 signing on the link.
     """
 
-    def __init__(self, sitl: Sitl, record=("DEBUG_FLOAT_ARRAY",), port: int | None = None):
+    def __init__(self, sitl: Sitl, record=("DEBUG_FLOAT_ARRAY",), signing_key=None,
+                 port: int | None = None):
         self.sitl = sitl
-        self.link = GcsLink(f"udpin:127.0.0.1:{sitl.gcs_port if port is None else port}")
+        self.link = GcsLink(f"udpin:127.0.0.1:{sitl.gcs_port if port is None else port}",
+                            signing_key=signing_key)
         self.record = set(record)
         self.messages = defaultdict(list)
         self.sim_us = 0                  # the newest stamp, and it follows a restarted simulator
