@@ -19,7 +19,7 @@ from pymavlink.dialects.v20 import common as mavlink
 from shared.hil_codec import decode_frame, parse_datagram
 from shared.signing import configure
 
-from .daemon import GcsLink
+from .daemon import RECEIVE_BATCH, GcsLink
 
 __all__ = ["SignedGcsLink", "describe_frame"]
 
@@ -100,16 +100,18 @@ class SignedGcsLink(GcsLink):
 
         Each datagram gets a fresh parser (as :func:`shared.hil_codec.parse_datagram`) sharing
         this link's signing state; what pymavlink refused is counted and reported, and its
-        sender does not become a peer.
+        sender does not become a peer. At most ``RECEIVE_BATCH`` datagrams a call, as
+        :meth:`GcsLink.receive`, and frames of unknown message ids are no messages.
         """
         report, signing = self.report, self.signing
         report.poll(time.monotonic())
         signing.tick()
-        while True:
+        for _ in range(RECEIVE_BATCH):
             try:
                 data, addr = self.sock.recvfrom(4096)
             except (BlockingIOError, OSError):
                 return
+            self.datagrams += 1
             parser = mavlink.MAVLink(None)
             parser.robust_parsing = True
             parser.signing = signing
@@ -118,7 +120,8 @@ class SignedGcsLink(GcsLink):
                 msgs = parser.parse_buffer(data) or []
             except Exception:
                 msgs = []
-            msgs = [m for m in msgs if m.get_type() != "BAD_DATA"]
+            msgs = [m for m in msgs if m.get_type() != "BAD_DATA"
+                    and not isinstance(m, mavlink.MAVLink_unknown)]
             refused = signing.reject_count - before
             if refused:
                 self.rejected += refused
