@@ -50,7 +50,9 @@ def _gcs(*args, timeout=240):
 
 def test_gcs_works_through_20_percent_loss(tmp_path):
     scenario = load_scenario("short")
-    sitl = Sitl(tmp_path, scenario="short", seed=2)
+    # At 4x real time: the test is about the protocols, and at --speed max the telemetry a
+    # loaded machine's Python relay and client must move delays the answers by seconds.
+    sitl = Sitl(tmp_path, scenario="short", seed=2, speed="4")
     port = _free_port()
     relay = Relay(tmp_path, "gcs", sitl.gcs_port, port, loss=GCS_LOSS, seed=11)
     url = ["--connect", f"udpin:127.0.0.1:{port}", "--timeout", "30"]
