@@ -71,7 +71,11 @@ class ChunkedWriter:
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
         self._channel_counts: dict[int, int] = {}     # in the order of their first message
-        self._chunk_indexes: list[ChunkIndex] = []
+        # The summary's chunk indexes, serialised as each chunk closes: as objects (a dict of
+        # offsets per channel each) they cost about 1.5 kB a chunk, which over a long flight's
+        # thousands of chunks was most of a recording ground station's memory growth
+        # (benchmarks/soak.py); as bytes, what the summary will hold, about a fifth of that.
+        self._chunk_indexes = bytearray()
         self._metadata_indexes: list[MetadataIndex] = []
         self._message_count = 0
         self._start_time = self._end_time = 0
@@ -176,7 +180,7 @@ class ChunkedWriter:
             pieces.append(piece)
             self._channel_counts[channel_id] = self._channel_counts.get(channel_id, 0) + n // 2
         self._stream.write(b"".join(pieces))
-        self._chunk_indexes.append(ChunkIndex(
+        self._chunk_indexes += self._record_bytes(ChunkIndex(
             message_start_time=self._chunk_start, message_end_time=self._chunk_end,
             chunk_start_offset=chunk_offset, chunk_length=chunk_length,
             message_index_offsets=offsets, message_index_length=at - index_offset,
@@ -210,8 +214,11 @@ class ChunkedWriter:
 
         def group(opcode, records) -> None:
             start = builder.count
-            for record in records:
-                record.write(builder)
+            if isinstance(records, bytearray):       # serialised already
+                builder.write(records)
+            else:
+                for record in records:
+                    record.write(builder)
             offsets.append(SummaryOffset(group_opcode=opcode, group_start=summary_start + start,
                                          group_length=builder.count - start))
 
