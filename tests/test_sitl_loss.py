@@ -2,9 +2,8 @@
 
 - 20 % loss in both directions between the ``gcs`` program and the autopilot (a SITL at 4x real
   time): parameter download, mission upload, mission download and a flown mission (``gcs fly``)
-  complete, with the
-  client's retries (``gcs_tools/link.py``: the mission guide's 1.5 s protocol timeout and 5
-  retries; items, parameters and commands 1 s, 5 retries).
+  complete, with the client's retries (``gcs_tools/link.py``: the mission guide's 1.5 s
+  protocol timeout and 5 retries; items, parameters and commands 1 s, 5 retries).
 - 5 % loss in both directions on the HIL link (relay between the autopilot and the simulator):
   the simulator's watchdog resends every lost state (the autopilot answers a repeat from its
   cache), so a way-point mission completes and its truth equals the flight without losses to the
