@@ -1,9 +1,9 @@
 """End to end through the loss relay (``gcs_tools/loss_relay.py``): lossy links still work.
 
-- 20 % loss in both directions between the ``gcs`` program and the autopilot: parameter
-  download, mission upload, mission download and a flown mission (``gcs fly``) complete, with the
-  client's retries (``gcs_tools/link.py``: the mission guide's 1.5 s protocol timeout, 250 ms
-  per item, 5 retries; commands 1 s, 3 retries).
+- 20 % loss in both directions between the ``gcs`` program and the autopilot (a SITL at 4x real
+  time): parameter download, mission upload, mission download and a flown mission (``gcs fly``)
+  complete, with the client's retries (``gcs_tools/link.py``: the mission guide's 1.5 s
+  protocol timeout and 5 retries; items, parameters and commands 1 s, 5 retries).
 - 5 % loss in both directions on the HIL link (relay between the autopilot and the simulator):
   the simulator's watchdog resends every lost state (the autopilot answers a repeat from its
   cache), so a way-point mission completes and its truth equals the flight without losses to the
@@ -50,7 +50,9 @@ def _gcs(*args, timeout=240):
 
 def test_gcs_works_through_20_percent_loss(tmp_path):
     scenario = load_scenario("short")
-    sitl = Sitl(tmp_path, scenario="short", seed=2)
+    # At 4x real time: the test is about the protocols, and at --speed max the telemetry a
+    # loaded machine's Python relay and client must move delays the answers by seconds.
+    sitl = Sitl(tmp_path, scenario="short", seed=2, speed="4")
     port = _free_port()
     relay = Relay(tmp_path, "gcs", sitl.gcs_port, port, loss=GCS_LOSS, seed=11)
     url = ["--connect", f"udpin:127.0.0.1:{port}", "--timeout", "30"]
