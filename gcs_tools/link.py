@@ -9,7 +9,7 @@ Every request is sent once and then up to :data:`RETRIES` (5, the mission guide'
 times on timeout: 1 s for commands, parameters and mission items, 1.5 s (the guide's protocol
 timeout) for a MISSION_COUNT or PARAM_REQUEST_LIST nobody answered. On a link that loses 20 %
 of the datagrams each way a request and its answer both pass with p = 0.64, so one request
-fails for good with p = 0.36^6 = 0.2 % (docs/reliability_load.md).
+fails for good with p = 0.36^6 = 0.2 % (docs/reliability.md, "Load and loss").
 Timeouts here are wall time: this program runs on the wall clock, whatever the simulation speed.
 """
 from __future__ import annotations
