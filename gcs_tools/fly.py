@@ -224,13 +224,26 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
             raise LinkError(f"flight did not finish within {wall_timeout:.0f} s of wall time")
 
 
+LANDING_LIMIT_S = 60.0
+"""Simulation time a scripted flight's landing may take before the flight counts as failed: a
+landing from the scripts' end points takes seconds; a vehicle that hovers above its descending
+reference (backstepping's altitude law has no integral action: a thrust coefficient 30 % above
+the model holds it about a metre up) never lands, and would otherwise be waited for until the
+wall-clock timeout."""
+
+
 def _land_and_wait(link, progress, total_s, wall_timeout) -> None:
     link.set_mode(AUTO, LAND)
     since = time.monotonic()
+    since_sim = link.sim_time_s()
     deadline = since + wall_timeout
     while not link.disarmed_since(since):
         link.pump(timeout=0.05)
-        progress.show(link.sim_time_s(), "landing")
+        now = link.sim_time_s()
+        progress.show(now, "landing")
+        if now > since_sim + LANDING_LIMIT_S:
+            raise LinkError(f"the vehicle did not land within {LANDING_LIMIT_S:.0f} s of "
+                            "simulation time of the landing command")
         if time.monotonic() > deadline:
             raise LinkError("the vehicle did not land and disarm in time")
 
