@@ -232,7 +232,9 @@ the model holds it about a metre up) never lands, and would otherwise be waited 
 wall-clock timeout."""
 
 
-def _land_and_wait(link, progress, total_s, wall_timeout) -> None:
+def _land_and_wait(link, progress, total_s, wall_timeout) -> str:
+    """Land and wait for the disarm; '' once landed, else why not (a flight result: the flight's
+    metrics still count, and the flight is not completed)."""
     link.set_mode(AUTO, LAND)
     since = time.monotonic()
     since_sim = link.sim_time_s()
@@ -242,10 +244,12 @@ def _land_and_wait(link, progress, total_s, wall_timeout) -> None:
         now = link.sim_time_s()
         progress.show(now, "landing")
         if now > since_sim + LANDING_LIMIT_S:
-            raise LinkError(f"the vehicle did not land within {LANDING_LIMIT_S:.0f} s of "
-                            "simulation time of the landing command")
+            link.set_mode(AUTO, LOITER)      # left hovering where it is, as a pilot would
+            return (f"the vehicle did not land within {LANDING_LIMIT_S:.0f} s of simulation "
+                    "time of the landing command")
         if time.monotonic() > deadline:
             raise LinkError("the vehicle did not land and disarm in time")
+    return ""
 
 
 def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: float = 1800.0,
@@ -502,8 +506,8 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
 
     _stream_until(link, _grid_after(armed_at, t0[0], period), t0[0] + duration, send, period,
                   _Shifted(progress, t0), label, wall_timeout)
-    _land_and_wait(link, _Shifted(progress, t0), duration, wall_timeout)
-    result.completed = True
+    result.reason = _land_and_wait(link, _Shifted(progress, t0), duration, wall_timeout)
+    result.completed = not result.reason
     _lockstep_report(link, result)
 
 
@@ -546,6 +550,6 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
     period = 1.0 / float(ref.get("setpoint_rate_hz", 50.0))
     _stream_until(link, t0[0] + climb_s, t0[0] + scenario.duration_s, attitude, period, shifted,
                   lambda t: "attitude", wall_timeout)
-    _land_and_wait(link, shifted, scenario.duration_s, wall_timeout)
-    result.completed = True
+    result.reason = _land_and_wait(link, shifted, scenario.duration_s, wall_timeout)
+    result.completed = not result.reason
     _lockstep_report(link, result)

@@ -145,3 +145,19 @@ def test_loop_delay_of_3_steps_shows_in_the_log_as_3_ms(nominal, tmp_path):
     base_us = _command_to_effect_us(d / "autopilot.mcap")
     assert base_us > 100_000       # the rotors' spin-up to m g
     assert _command_to_effect_us(tmp_path / "autopilot.mcap") - base_us == 3000
+
+
+def test_a_vehicle_that_cannot_land_is_a_result_not_a_hang(tmp_path):
+    # K_F 30 % above the model: backstepping's altitude law (no integral action) holds the vehicle
+    # about a metre above its reference, and the landing reference stops 0.5 m below the ground,
+    # so it never touches down (found by configs/campaigns/model-error-kf.yaml). The flight ends
+    # 60 s of simulation time after the landing command, not completed, with its reason and its
+    # metrics, instead of waiting for the 30 min wall-clock timeout.
+    from gcs_tools.fly import LANDING_LIMIT_S
+    metrics = fly_once(HOVER, "none", 0, "max", str(tmp_path / "gcs.mcap"), quiet=True,
+                       sim_args=["--model-error", "k_f=1.3"])
+    assert not metrics["completed"]
+    assert metrics["reason"] == (f"the vehicle did not land within {LANDING_LIMIT_S:.0f} s of "
+                                 "simulation time of the landing command")
+    assert metrics["rms_position_error_m"]["z"] > 0.3
+    assert 8.0 + LANDING_LIMIT_S <= metrics["sim_time_s"] < 8.0 + LANDING_LIMIT_S + 5.0
