@@ -118,8 +118,9 @@ def side_by_side(summary, metric: str, rows: list[str]) -> str:
 
     A row per value of ``rows`` (columns of the summary: ``scenario`` and factors), a cell per
     observer: the mean over seeds, its 95 % interval in brackets when there are two seeds or
-    more, and ``(k/n diverged)`` when any flight of the cell diverged; ``-`` where no flight gave
-    a finite value.
+    more, and ``(k/n diverged)`` when any flight of the cell diverged (else ``(k/n not
+    completed)`` when any did not finish its mission, e.g. did not land); ``-`` where no flight
+    gave a finite value.
     """
     part = summary[summary["metric"] == metric]
     observers = list(dict.fromkeys(part["observer"]))
@@ -138,6 +139,8 @@ def side_by_side(summary, metric: str, rows: list[str]) -> str:
                 text += f" [{_fmt(float(c['ci_low']))}, {_fmt(float(c['ci_high']))}]"
             if c["diverged"]:
                 text += f" ({int(c['diverged'])}/{int(c['flights'])} diverged)"
+            elif c["completed"] < c["flights"]:
+                text += f" ({int(c['flights'] - c['completed'])}/{int(c['flights'])} not completed)"
             cells.append(text)
         lines.append("| " + " | ".join([*(_fmt(k) for k in key), *cells]) + " |")
     return "\n".join(lines)
@@ -185,7 +188,8 @@ def write_report(frame, spec, out_dir) -> Path:
             f"{BOOTSTRAP_RESAMPLES} resamples); n: flights with a finite value.", ""]
     text += ["## Observers side by side", "",
              "Mean over seeds [95 % interval] per observer; `(k/n diverged)` where flights "
-             "diverged.", ""]
+             "diverged, `(k/n not completed)` where flights did not finish (e.g. did not land).",
+             ""]
     for metric in spec.metrics:
         text += [f"### {metric}", "", side_by_side(summary, metric, ["scenario", *cond]), ""]
     text += ["## Every statistic", ""]
