@@ -3,7 +3,6 @@
 # observer's design (the delay margins of docs/frequency.md: UDEBC 0.2 steps, the others 40 to 72).
 # Dense where UDEBC is predicted to break; 10 checks the others' prediction. 5 x 6 x 30 = 900 flights; docs/robustness.md publishes
 # --seeds 1 (the seed draws only the noise).
-# Not yet run.
 name: delay
 description: "Loop delay 0 to 10 steps on the trajectory scenario, every observer"
 scenarios: [trajectory]
