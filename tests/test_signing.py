@@ -366,7 +366,7 @@ def test_a_signed_ground_station_refuses_an_unsigned_autopilot(tmp_path):
 def test_mavproxy_with_the_same_passphrase_arms_and_without_it_cannot(tmp_path):
     """MAVProxy's own ``signing key PASSPHRASE`` and ``gcs keygen --passphrase``: the same key."""
     pytest.importorskip("MAVProxy")
-    from tests.mavproxy_driver import Mavproxy
+    from tests.mavproxy_driver import Mavproxy, MavproxyTimeout
     key_path = tmp_path / "key"
     made = run("gcs_tools.cli", "keygen", "--passphrase", str(key_path), stdin="open-sesame\n")
     assert made.returncode == 0, made.stderr
@@ -379,7 +379,18 @@ def test_mavproxy_with_the_same_passphrase_arms_and_without_it_cannot(tmp_path):
             mp.wait_for(r"Signing: rejected", 20.0, since=mark, what="the rejection STATUSTEXT")
             assert not re.search(r"(?:^|> )ARMED$", mp.output(since=mark), re.M)
             mp.command("signing key open-sesame", r"Setup signing key", 10.0)
-            mp.command("arm throttle", r"(?:^|> )ARMED$", 20.0, what="armed with the key")
+            # Armed with the key; a denial for want of the simulator's first state (a loaded
+            # machine starts it late: "no HIL data") is retried, any other refusal fails.
+            for _ in range(5):
+                mark = mp.send("arm throttle")
+                try:
+                    mp.wait_for(r"(?:^|> )ARMED$", 20.0, since=mark, what="armed with the key")
+                    break
+                except MavproxyTimeout:
+                    if "no HIL data" not in mp.output(since=mark):
+                        raise
+            else:
+                raise AssertionError("MAVProxy could not arm: no HIL data from the simulator")
             mp.command("disarm", r"(?:^|> )DISARMED$", 20.0, what="disarmed with the key")
         sitl.check_alive()
     finally:
