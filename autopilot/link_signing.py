@@ -98,8 +98,8 @@ class SignedGcsLink(GcsLink):
     def receive(self):
         """Yield the messages with a good signature (or allowed unsigned) that arrived.
 
-        Each datagram gets a fresh parser (as :func:`shared.hil_codec.parse_datagram`) sharing
-        this link's signing state; what pymavlink refused is counted and reported, and its
+        Each datagram goes through :func:`shared.hil_codec.parse_datagram` with this link's
+        signing state; what pymavlink refused is counted and reported, and its
         sender does not become a peer. At most ``RECEIVE_BATCH`` datagrams a call, as
         :meth:`GcsLink.receive`, and frames of unknown message ids are no messages.
         """
@@ -112,16 +112,8 @@ class SignedGcsLink(GcsLink):
             except (BlockingIOError, OSError):
                 return
             self.datagrams += 1
-            parser = mavlink.MAVLink(None)
-            parser.robust_parsing = True
-            parser.signing = signing
             before = signing.reject_count
-            try:
-                msgs = parser.parse_buffer(data) or []
-            except Exception:
-                msgs = []
-            msgs = [m for m in msgs if m.get_type() != "BAD_DATA"
-                    and not isinstance(m, mavlink.MAVLink_unknown)]
+            msgs = parse_datagram(data, signing)
             refused = signing.reject_count - before
             if refused:
                 self.rejected += refused

@@ -287,8 +287,11 @@ def is_one_frame(data: bytes) -> bool:
     return cls is not None and data[1] <= cls.unpacker.size
 
 
-def parse_datagram(data: bytes) -> list:
+def parse_datagram(data: bytes, signing=None) -> list:
     """The valid MAVLink messages of one UDP datagram, through pymavlink; [] for garbage.
+
+    ``signing``: a pymavlink signing state the parser shares (a signed link's); what it refuses
+    is not returned, and counted in its ``reject_count``.
 
     A fresh parser for every datagram: a datagram holds whole frames, and a parser
     kept from one datagram to the next would keep a truncated frame's bytes and swallow the start
@@ -301,6 +304,8 @@ def parse_datagram(data: bytes) -> list:
     """
     parser = mavlink.MAVLink(None)
     parser.robust_parsing = True
+    if signing is not None:
+        parser.signing = signing
     try:
         msgs = parser.parse_buffer(data) or []
     except Exception:   # pymavlink raises several types on garbage; none may stop the caller
