@@ -353,8 +353,8 @@ metrics: [rms_position_error_m.norm]
 
 
 @pytest.mark.parametrize("name, flights", [("smoke", 8), ("paper-claims", 360),
-                                           ("model-error-mass", 300), ("model-error-inertia", 300),
-                                           ("model-error-kf", 300), ("delay", 900)])
+                                           ("model-error-mass", 900), ("model-error-inertia", 600),
+                                           ("model-error-kf", 600), ("delay", 900)])
 def test_shipped_specs_load_and_expand(name, flights):
     spec = load_spec(Path(__file__).parent.parent / "configs" / "campaigns" / f"{name}.yaml")
     assert len(expand(spec)) == flights

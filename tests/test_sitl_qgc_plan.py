@@ -10,9 +10,12 @@ flies to its end: each item reported reached in order, the speed change and the 
 the telemetry, the vehicle landed and disarmed.
 
 The plan's legs are kilometres long. At this autopilot's default cruise (2 m/s) and climb (1 m/s)
-it takes about 2800 s of simulation time; the test flies it with a settings file that raises them
-to 5 and 3 m/s (PX4's MPC_XY_CRUISE and MPC_Z_VEL_MAX_UP defaults are 5 and 3), which leaves
-about 2000 s: a few minutes of wall time at ``--speed max``.
+it takes about 2800 s of simulation time, and 2000 s at PX4's defaults (MPC_XY_CRUISE 5 m/s,
+MPC_Z_VEL_MAX_UP 3 m/s, which a settings file sets here): that one flight was 5 minutes of the
+suite on an idle machine, 16 on a busy one. The flight therefore flies the plan with every
+horizontal offset from the planned home scaled by ``SCALE`` (a quarter: legs of 120 m to 1.1 km,
+long enough for the 10 m/s of its speed change to settle), its items, frames, altitudes, speeds
+and loiter time unchanged; the upload and download compare the unscaled plan.
 """
 import dataclasses
 import math
@@ -30,6 +33,8 @@ from shared.protocol import rate_param
 PLAN = Path(__file__).parent / "plans" / "PX4SITL-PX4-MultiRotor.plan"
 SETTINGS = Path(__file__).parent.parent / "configs" / "autopilot.yaml"
 CRUISE_M_S, CLIMB_M_S = 5.0, 3.0
+HOME = (47.397742, 8.545594, 488.0)     # the plan's plannedHomePosition, the scenario's home
+SCALE = 0.25
 RECORD = ("MISSION_ITEM_REACHED", "GLOBAL_POSITION_INT", "MISSION_CURRENT")
 FIELDS = ("seq", "frame", "command", "autocontinue", "param1", "param2", "param3", "param4",
           "x", "y", "z", "mission_type")
@@ -46,6 +51,18 @@ def _flyable_items():
     kept = [i for i in items if not math.isnan(i.z)]
     assert len(items) - len(kept) == 2
     return [dataclasses.replace(item, seq=k) for k, item in enumerate(kept)]
+
+
+def _scaled(items, scale):
+    """The items with every position's latitude and longitude offset from HOME times ``scale``
+    (an item without a position, frame MISSION, is kept as it is)."""
+    out = []
+    for item in items:
+        if item.frame != mavlink.MAV_FRAME_MISSION:
+            item = dataclasses.replace(item, x=HOME[0] + scale * (item.x - HOME[0]),
+                                       y=HOME[1] + scale * (item.y - HOME[1]))
+        out.append(item)
+    return out
 
 
 def test_qgroundcontrol_px4_sitl_plan_is_refused_with_its_reason_then_flies_without_its_altitude_less_items(tmp_path):
@@ -77,6 +94,8 @@ def test_qgroundcontrol_px4_sitl_plan_is_refused_with_its_reason_then_flies_with
             assert item_from_message(got).seq == sent.seq
         assert math.isnan(down[0].param4) and math.isnan(down[1].param4)   # yaw unset, kept
 
+        items = _scaled(items, SCALE)
+        gcs.link.mission_upload([item_to_message(i) for i in items])
         # The telemetry budget back on (the test reads only 10 Hz position and the events).
         gcs.link.param_set(rate_param(0), 20000)
         log = []                     # MISSION_CURRENT and GLOBAL_POSITION_INT in arrival order
@@ -93,7 +112,7 @@ def test_qgroundcontrol_px4_sitl_plan_is_refused_with_its_reason_then_flies_with
         assert mc.mission_state == mavlink.MISSION_STATE_COMPLETE and mc.seq == mc.total == n
 
         # What the items did, from the 10 Hz GLOBAL_POSITION_INT tagged with the current item.
-        home = (47.397742, 8.545594, 488.0)
+        home = HOME
         roi = items[4]
         assert roi.command == mavlink.MAV_CMD_DO_SET_ROI_LOCATION
         by_item = _samples_by_item(log)
