@@ -107,6 +107,11 @@ def test_qgroundcontrol_px4_sitl_plan_is_refused_with_its_reason_then_flies_with
         gcs.wait(lambda: len(gcs.link.reached) >= n, f"MISSION_ITEM_REACHED {n - 1}", 3600.0)
         gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "disarmed after landing", 30.0)
         flown_s, wall_s = gcs.sim_s - armed_sim_s, time.monotonic() - armed_wall
+        # A position sent after the disarm: the stream keeps the link budget's wall-clock pace,
+        # so on a fast machine the last one before it can be from the descent (0.54 m up, once).
+        landed_at = len(gcs.messages["GLOBAL_POSITION_INT"])
+        gcs.wait(lambda: len(gcs.messages["GLOBAL_POSITION_INT"]) > landed_at,
+                 "GLOBAL_POSITION_INT after the disarm", None, 10.0)
         assert [m.seq for m in gcs.messages["MISSION_ITEM_REACHED"]] == list(range(n))
         mc = gcs.link.mission_current
         assert mc.mission_state == mavlink.MISSION_STATE_COMPLETE and mc.seq == mc.total == n
