@@ -14,7 +14,7 @@ from .link import GcsLink, autopilot_link_of, connect_url
 from .logreader import read_log
 from .spawn import Sitl
 
-__all__ = ["fly_once", "metrics_window"]
+__all__ = ["fly_once", "flight_reason", "metrics_window"]
 
 
 def metrics_window(scenario, result) -> tuple[float, float] | None:
@@ -32,6 +32,25 @@ def metrics_window(scenario, result) -> tuple[float, float] | None:
     if scenario.kind == "trajectory":
         return (t0, t0 + scenario.duration_s)
     return None
+
+
+def flight_reason(reason: str, metrics: dict) -> str:
+    """Why a flight did not complete: the ground station's ``reason``, or else the breaches of the
+    metrics' sanity envelope (``completed`` is false for either, ``docs/metrics.md``); '' for a
+    completed flight.
+
+    >>> flight_reason("", {"completed": False,
+    ...                    "envelope_violations": ["position error 5.77 m is beyond 5.0 m"]})
+    'outside the envelope: position error 5.77 m is beyond 5.0 m'
+    >>> flight_reason("", {"completed": True, "envelope_violations": []})
+    ''
+    """
+    if reason:
+        return reason
+    violations = metrics.get("envelope_violations") or []
+    if not metrics.get("completed") and violations:
+        return "outside the envelope: " + "; ".join(violations)
+    return ""
 
 
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
@@ -85,8 +104,9 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
                              window_s=metrics_window(scenario, result))
     metrics["sim_time_s"] = result.sim_time_s
     metrics["flight_wall_time_s"] = result.flight_wall_s
-    if result.reason:
-        metrics["reason"] = result.reason
+    reason = flight_reason(result.reason, metrics)
+    if reason:
+        metrics["reason"] = reason
     metrics["log"] = log_path
     if log_error is not None:
         metrics["log_error"] = log_error      # the metrics are of the part recorded

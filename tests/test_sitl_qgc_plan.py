@@ -109,15 +109,13 @@ def test_qgroundcontrol_px4_sitl_plan_is_refused_with_its_reason_then_flies_with
         flown_s, wall_s = gcs.sim_s - armed_sim_s, time.monotonic() - armed_wall
         # A position sent after the disarm: the stream keeps the link budget's wall-clock pace,
         # so on a fast machine the last one before it can be from the descent (0.54 m up, once).
-        landed_at = len(gcs.messages["GLOBAL_POSITION_INT"])
-        gcs.wait(lambda: len(gcs.messages["GLOBAL_POSITION_INT"]) > landed_at,
-                 "GLOBAL_POSITION_INT after the disarm", None, 10.0)
+        last = gcs.wait_message(lambda m: m.get_type() == "GLOBAL_POSITION_INT",
+                                "GLOBAL_POSITION_INT after the disarm", None, 10.0)
         assert [m.seq for m in gcs.messages["MISSION_ITEM_REACHED"]] == list(range(n))
         mc = gcs.link.mission_current
         assert mc.mission_state == mavlink.MISSION_STATE_COMPLETE and mc.seq == mc.total == n
 
         # What the items did, from the 10 Hz GLOBAL_POSITION_INT tagged with the current item.
-        home = HOME
         roi = items[4]
         assert roi.command == mavlink.MAV_CMD_DO_SET_ROI_LOCATION
         by_item = _samples_by_item(log)
@@ -128,18 +126,17 @@ def test_qgroundcontrol_px4_sitl_plan_is_refused_with_its_reason_then_flies_with
         errors = []
         for seq in (6, 7):           # long after the ROI began: the nose points at it
             for m in by_item[seq]:
-                n_m, e_m, _ = frames.geodetic_to_ned(roi.x, roi.y, home[2], m.lat * 1e-7,
-                                                     m.lon * 1e-7, home[2])
+                n_m, e_m, _ = frames.geodetic_to_ned(roi.x, roi.y, HOME[2], m.lat * 1e-7,
+                                                     m.lon * 1e-7, HOME[2])
                 bearing = math.degrees(math.atan2(e_m, n_m))
                 errors.append(abs(math.remainder(m.hdg * 0.01 - bearing, 360.0)))
         # The samples come at the link budget's pace in wall time, so a faster machine gives
         # fewer per simulated second: 99 on an idle machine, 558 on a loaded one, for these legs.
         assert len(errors) > 30 and _median(sorted(errors)) < 3.0 and max(errors) < 15.0, \
             (_median(sorted(errors)), max(errors))
-        last = gcs.messages["GLOBAL_POSITION_INT"][-1]
         land = items[-1]
-        n_m, e_m, _ = frames.geodetic_to_ned(last.lat * 1e-7, last.lon * 1e-7, home[2],
-                                             land.x, land.y, home[2])
+        n_m, e_m, _ = frames.geodetic_to_ned(last.lat * 1e-7, last.lon * 1e-7, HOME[2],
+                                             land.x, land.y, HOME[2])
         print(f"QGC plan: {flown_s:.0f} s simulated in {wall_s:.0f} s; ground speed medians "
               f"{_median(speeds[1]):.2f} and {_median(speeds[3]):.2f} m/s; heading off the ROI "
               f"median {_median(sorted(errors)):.2f}, max {max(errors):.2f} deg over "

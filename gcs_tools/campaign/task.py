@@ -25,7 +25,7 @@ from ..logreader import read_log
 from ..run_flight import fly_once
 from .spec import Task, project_version
 
-__all__ = ["run_task", "flatten_metrics", "flight_reason", "DIVERGED_TILT_DEG", "DIVERGED_POSITION_M"]
+__all__ = ["run_task", "flatten_metrics", "DIVERGED_TILT_DEG", "DIVERGED_POSITION_M"]
 
 DIVERGED_TILT_DEG = 60.0
 """A flight whose true roll or pitch went beyond this diverged."""
@@ -53,23 +53,6 @@ def flatten_metrics(metrics: dict) -> dict:
         else:
             out[key] = value
     return out
-
-
-def flight_reason(metrics: dict) -> str:
-    """Why a flight did not complete: the ground station's reason, or else the sanity envelope's
-    breaches (``completed`` is false for either, ``docs/metrics.md``); '' for a completed flight.
-
-    >>> flight_reason({"completed": False, "envelope_violations": ["position error 5.77 m is beyond 5.0 m"]})
-    'outside the envelope: position error 5.77 m is beyond 5.0 m'
-    >>> flight_reason({"completed": True, "envelope_violations": []})
-    ''
-    """
-    if metrics.get("reason"):
-        return metrics["reason"]
-    violations = metrics.get("envelope_violations") or []
-    if not metrics.get("completed") and violations:
-        return "outside the envelope: " + "; ".join(violations)
-    return ""
 
 
 def _max_tilt_deg(tables=None, log_path: str | None = None) -> float | None:
@@ -126,7 +109,7 @@ def run_task(task: Task, out_dir: str | None = None) -> dict:
                            on_tables=lambda tables: tilt.append(_max_tilt_deg(tables)))
         row.update(flatten_metrics(metrics))
         row["failed"] = False
-        row["reason"] = flight_reason(metrics)
+        row["reason"] = metrics.get("reason", "")
     except Exception as exc:       # a failed flight is a result with its reason
         row.update(completed=False, failed=True, reason=f"{type(exc).__name__}: {exc}")
     row["task_wall_time_s"] = time.monotonic() - wall0
