@@ -319,7 +319,8 @@ def _print_summary(metrics: dict, stream=sys.stdout) -> None:
     pos = metrics.get("rms_position_error_m") or {}
     est = metrics.get("disturbance_estimate_rms_error") or {}
     print(f"{metrics['scenario']} with {metrics['observer']} (seed {metrics['seed']}): "
-          f"{'completed' if metrics['completed'] else 'NOT completed'} in "
+          f"{'completed' if metrics['completed'] else 'NOT completed'}"
+          f"{' (' + metrics['reason'] + ')' if metrics.get('reason') else ''} in "
           f"{fmt(metrics.get('sim_time_s'), ' s')} simulated, {fmt(metrics.get('wall_time_s'), ' s')} wall",
           file=stream)
     print(f"  rms attitude error   roll {fmt(att.get('roll'))}  pitch {fmt(att.get('pitch'))}  "

@@ -132,7 +132,8 @@ def test_dry_run_counts_and_flies_nothing(tmp_path, capsys):
     assert cli.main(["campaign", str(spec), "--out", str(tmp_path / "out"), "--dry-run",
                      "--workers", "2"]) == 0
     err = capsys.readouterr().err
-    assert "8 tasks" in err and "8 to fly" in err and "on 2 workers" in err
+    assert "8 tasks (1 scenario x 2 factor points x 2 observers x 2 seeds)" in err
+    assert "8 to fly" in err and "on 2 workers" in err
     assert not (tmp_path / "out").exists()
 
 

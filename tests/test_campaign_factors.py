@@ -161,3 +161,10 @@ def test_a_vehicle_that_cannot_land_is_a_result_not_a_hang(tmp_path):
                                  "simulation time of the landing command")
     assert metrics["rms_position_error_m"]["z"] > 0.3
     assert 8.0 + LANDING_LIMIT_S <= metrics["sim_time_s"] < 8.0 + LANDING_LIMIT_S + 5.0
+    # gcs fly's printed summary gives the reason too, not only its --json.
+    import io
+
+    from gcs_tools import cli
+    out = io.StringIO()
+    cli._print_summary(metrics, out)
+    assert f"NOT completed ({metrics['reason']}) in " in out.getvalue().splitlines()[0]

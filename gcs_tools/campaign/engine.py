@@ -189,11 +189,12 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     if dry_run:
         n = workers or (os.cpu_count() or 1)
         est = estimate_wall_s(todo, n)
-        print(f"campaign {spec.name}: {len(tasks)} tasks ({len(spec.scenarios)} scenarios x "
-              f"{len(tasks) // max(1, len(spec.scenarios) * len(spec.observers) * len(spec.seeds))}"
-              f" factor points x {len(spec.observers)} observers x {len(spec.seeds)} seeds), "
+        points = len(tasks) // max(1, len(spec.scenarios) * len(spec.observers) * len(spec.seeds))
+        print(f"campaign {spec.name}: {_count(len(tasks), 'task')} ("
+              f"{_count(len(spec.scenarios), 'scenario')} x {_count(points, 'factor point')} x "
+              f"{_count(len(spec.observers), 'observer')} x {_count(len(spec.seeds), 'seed')}), "
               f"{len(tasks) - len(todo)} already in {out}, {len(todo)} to fly; about "
-              f"{_duration(est)} on {n} workers", file=stream)
+              f"{_duration(est)} on {_count(n, 'worker')}", file=stream)
         return None
     if not fly and len(todo) == len(tasks):
         raise ValueError(f"no flight of campaign {spec.name} is in {out} yet: nothing to report "
@@ -296,6 +297,15 @@ def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row) -> None:
 
     run_on_cluster(partial(run_task, out_dir=str(out.resolve())), todo, scheduler, workers,
                    stream, quiet, collect, keys=[f"flight-{t.task_id}" for t in todo])
+
+
+def _count(n: int, noun: str) -> str:
+    """``n`` and its noun, plural unless one.
+
+    >>> _count(1, "scenario"), _count(2, "factor point")
+    ('1 scenario', '2 factor points')
+    """
+    return f"{n} {noun}" if n == 1 else f"{n} {noun}s"
 
 
 def _duration(seconds: float) -> str:
