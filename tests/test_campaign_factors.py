@@ -7,11 +7,13 @@ station's product path (``fly_once``), on a short hover scenario (tests/scenario
 """
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+from gcs_tools import cli
 from gcs_tools.analysis import flight_data as fd
 from gcs_tools.logreader import read_log
 from gcs_tools.run_flight import fly_once
@@ -162,9 +164,6 @@ def test_a_vehicle_that_cannot_land_is_a_result_not_a_hang(tmp_path):
     assert metrics["rms_position_error_m"]["z"] > 0.3
     assert 8.0 + LANDING_LIMIT_S <= metrics["sim_time_s"] < 8.0 + LANDING_LIMIT_S + 5.0
     # gcs fly's printed summary gives the reason too, not only its --json.
-    import io
-
-    from gcs_tools import cli
     out = io.StringIO()
     cli._print_summary(metrics, out)
     assert f"NOT completed ({metrics['reason']}) in " in out.getvalue().splitlines()[0]
