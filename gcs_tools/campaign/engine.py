@@ -130,6 +130,16 @@ def write_table(rows: list[dict], out_dir: str | Path, factor_names=()):
     return frame
 
 
+def _print_dashboard(client, stream) -> None:
+    """The Dask dashboard's address, or why there is none (the scheduler serves it only where
+    bokeh is installed: the campaign extra has it)."""
+    if "dashboard" in client.scheduler_info().get("services", {}):
+        print(f"Dask dashboard at {client.dashboard_link}", file=stream)
+    else:
+        print("Dask dashboard: not served (the scheduler has no bokeh; pip install -e "
+              "'.[campaign]' where the scheduler runs)", file=stream)
+
+
 def _client(scheduler: str, workers: int | None):
     """A :class:`distributed.Client` and the cluster it started (None for an address)."""
     from distributed import Client, LocalCluster
@@ -246,6 +256,8 @@ def run_on_cluster(fn, jobs: list, scheduler: str = "local", workers: int | None
     t_start = time.monotonic()
     client, cluster = _client(scheduler, workers)
     try:
+        if not quiet:       # first, so the dashboard can be opened while the workers warm up
+            _print_dashboard(client, stream)
         # Each worker imports the flight code now (2 to 3 s here), in the campaign's fixed cost
         # rather than in its first flight.
         client.run(_warm_up, fn)
@@ -253,8 +265,6 @@ def run_on_cluster(fn, jobs: list, scheduler: str = "local", workers: int | None
             n = len(client.scheduler_info()["workers"])
             print(f"{len(jobs)} flights on {n} Dask workers at {client.scheduler.address} "
                   f"(cluster ready in {time.monotonic() - t_start:.1f} s)", file=stream)
-            if "dashboard" in client.scheduler_info().get("services", {}):
-                print(f"Dask dashboard at {client.dashboard_link}", file=stream)
         futures = [client.submit(fn, job, pure=False, retries=TASK_RETRIES,
                                  **({"key": keys[i]} if keys else {}))
                    for i, job in enumerate(jobs)]
