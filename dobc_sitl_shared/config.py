@@ -32,6 +32,10 @@ __all__ = [
     "AERO_TERMS",
     "check_aerodynamics",
     "check_wind",
+    "FAULT_KINDS",
+    "PAYLOAD_KINDS",
+    "check_faults",
+    "check_payload",
     "MODEL_ERROR_KEYS",
     "apply_model_error",
     "check_model_error",
@@ -434,6 +438,150 @@ def _gusts(items: Any, path, prefix: str) -> tuple:
     return tuple(gusts)
 
 
+# -- faults and payloads (a scenario's ``faults`` and ``payload``; docs/disturbances.md) ----------
+
+FAULT_KINDS = {
+    "rotor_loss": "one rotor's thrust scaled by 1 - loss (loss of effectiveness)",
+    "slow_rotor": "one rotor's time constant of eq. (7) replaced by time_constant_s",
+    "battery_sag": "the rotors' top speed falling with the energy drawn",
+}
+"""The ``kind`` of a scenario's ``faults`` items (``simulator/faults.py``), with what each does."""
+
+PAYLOAD_KINDS = {
+    "pick_up": "mass_kg added at start_s (released at end_s, if given)",
+    "drop": "mass_kg carried from arming, released at start_s",
+    "com_offset": "the centre of mass offset_m [x, y] (body FLU) from the rotors' centre",
+}
+"""The ``kind`` of a scenario's ``payload`` items (``simulator/payload.py``)."""
+
+
+def _kinds_list(items: Any, path, key: str, kinds: dict) -> list:
+    """A ``faults`` or ``payload`` list: mappings each with a ``kind`` of ``kinds``."""
+    if not isinstance(items, (list, tuple)):
+        raise ConfigError(path, key, f"must be a list of mappings with a kind ({', '.join(kinds)})"
+                          f", got {items!r}")
+    for i, item in enumerate(items):
+        if not isinstance(item, dict):
+            raise ConfigError(path, f"{key}[{i}]", f"must be a mapping with a kind, got {item!r}")
+        kind = item.get("kind")
+        if kind not in kinds:
+            raise ConfigError(path, f"{key}[{i}].kind", "must be one of "
+                              + "; ".join(f"{k} ({what})" for k, what in kinds.items())
+                              + f", got {kind!r}")
+    return list(items)
+
+
+def _rotor(item: dict, path, where: str) -> int:
+    rotor = require(item, "rotor", path, int, where)
+    if not 1 <= rotor <= 4:
+        raise ConfigError(path, f"{where}.rotor", "must be 1, 2, 3 or 4 (1 front-right, 2 "
+                          f"rear-right, 3 rear-left, 4 front-left), got {rotor!r}")
+    return rotor
+
+
+def check_faults(items: Any, path: str | Path, key: str = "faults") -> tuple:
+    """Validate a scenario's ``faults`` (``docs/disturbances.md``, "Faults and payloads").
+
+    Items: ``{kind: rotor_loss, rotor: 1..4, loss: 0..1, start_s}``, ``{kind: slow_rotor,
+    rotor, time_constant_s: > 0, start_s}``, ``{kind: battery_sag, capacity_j: > 0,
+    empty_speed_ratio: (0, 1], efficiency: (0, 1] (default 1), drawn_j: [0, capacity_j)
+    (default 0), start_s}``; ``start_s`` (scenario time, s, default 0) is when the fault begins.
+    One fault of a kind per rotor, one battery. Returns the items checked, as a tuple of dicts
+    with every key.
+
+    Examples
+    --------
+    >>> check_faults([{"kind": "rotor_loss", "rotor": 2, "loss": 0.3}], "s.yaml")
+    ({'kind': 'rotor_loss', 'rotor': 2, 'loss': 0.3, 'start_s': 0.0},)
+    """
+    out, seen = [], {}
+    for i, item in enumerate(_kinds_list(items, path, key, FAULT_KINDS)):
+        where = f"{key}[{i}]"
+        kind = item["kind"]
+        if kind == "rotor_loss":
+            _section(item, {"kind", "rotor", "loss", "start_s"}, path, where, "rotor, loss, start_s")
+            fault = {"kind": kind, "rotor": _rotor(item, path, where),
+                     "loss": _number(item, "loss", path, where, 0.0)}
+            if fault["loss"] > 1.0:
+                raise ConfigError(path, f"{where}.loss", "must be at most 1 (the fraction of the "
+                                  f"rotor's thrust lost: 0.3 keeps 70 %), got {fault['loss']!r}")
+        elif kind == "slow_rotor":
+            _section(item, {"kind", "rotor", "time_constant_s", "start_s"}, path, where,
+                     "rotor, time_constant_s, start_s")
+            fault = {"kind": kind, "rotor": _rotor(item, path, where),
+                     "time_constant_s": _number(item, "time_constant_s", path, where, 0.0,
+                                                strict=True)}
+        else:
+            _section(item, {"kind", "capacity_j", "empty_speed_ratio", "efficiency", "drawn_j",
+                            "start_s"}, path, where,
+                     "capacity_j, empty_speed_ratio, efficiency, drawn_j, start_s")
+            fault = {"kind": kind,
+                     "capacity_j": _number(item, "capacity_j", path, where, 0.0, strict=True),
+                     "empty_speed_ratio": _number(item, "empty_speed_ratio", path, where, 0.0,
+                                                  strict=True),
+                     "efficiency": _number(item, "efficiency", path, where, 0.0, strict=True,
+                                           default=1.0),
+                     "drawn_j": _number(item, "drawn_j", path, where, 0.0, default=0.0)}
+            for name in ("empty_speed_ratio", "efficiency"):
+                if fault[name] > 1.0:
+                    raise ConfigError(path, f"{where}.{name}", f"must be at most 1, got "
+                                      f"{fault[name]!r}")
+            if fault["drawn_j"] >= fault["capacity_j"]:
+                raise ConfigError(path, f"{where}.drawn_j", f"must be below capacity_j "
+                                  f"({fault['capacity_j']:g} J), got {fault['drawn_j']!r}")
+        fault["start_s"] = _number(item, "start_s", path, where, 0.0, default=0.0)
+        slot = (kind, fault.get("rotor"))
+        if slot in seen:
+            raise ConfigError(path, where, f"a second {kind}"
+                              + (f" of rotor {slot[1]}" if slot[1] else "")
+                              + f" (the first is {key}[{seen[slot]}]): give one")
+        seen[slot] = i
+        out.append(fault)
+    return tuple(out)
+
+
+def check_payload(items: Any, path: str | Path, key: str = "payload") -> tuple:
+    """Validate a scenario's ``payload`` (``docs/disturbances.md``, "Faults and payloads").
+
+    Items: ``{kind: pick_up, mass_kg: > 0, start_s, end_s: > start_s (optional)}``, ``{kind:
+    drop, mass_kg: > 0, start_s}`` (carried from arming), ``{kind: com_offset, offset_m: [x, y],
+    start_s}`` (m, body FLU; the simulator also checks it lies inside the rotors' square).
+    Returns the items checked, as a tuple of dicts with every key (``end_s`` None when not given).
+
+    Examples
+    --------
+    >>> check_payload([{"kind": "com_offset", "offset_m": [0.004, 0]}], "s.yaml")
+    ({'kind': 'com_offset', 'offset_m': (0.004, 0.0), 'start_s': 0.0},)
+    """
+    out = []
+    for i, item in enumerate(_kinds_list(items, path, key, PAYLOAD_KINDS)):
+        where = f"{key}[{i}]"
+        kind = item["kind"]
+        if kind == "com_offset":
+            _section(item, {"kind", "offset_m", "start_s"}, path, where, "offset_m, start_s")
+            offset = require(item, "offset_m", path, object, where)
+            if not isinstance(offset, (list, tuple)) or len(offset) != 2:
+                raise ConfigError(path, f"{where}.offset_m", "must be two numbers [x, y], m in "
+                                  f"the body frame FLU (x forward, y left), got {offset!r}")
+            payload = {"kind": kind, "offset_m": tuple(
+                _number({f"offset_m[{j}]": v}, f"offset_m[{j}]", path, where)
+                for j, v in enumerate(offset))}
+        else:
+            keys = {"kind", "mass_kg", "start_s"} | ({"end_s"} if kind == "pick_up" else set())
+            _section(item, keys, path, where, ", ".join(sorted(keys - {"kind"})))
+            payload = {"kind": kind,
+                       "mass_kg": _number(item, "mass_kg", path, where, 0.0, strict=True)}
+        payload["start_s"] = _number(item, "start_s", path, where, 0.0, default=0.0)
+        if kind == "pick_up":
+            end = _number(item, "end_s", path, where, default=None)
+            if end is not None and end <= payload["start_s"]:
+                raise ConfigError(path, f"{where}.end_s", f"must be after start_s "
+                                  f"({payload['start_s']:g} s), got {end!r}")
+            payload["end_s"] = end
+        out.append(payload)
+    return tuple(out)
+
+
 @dataclass(frozen=True)
 class Scenario:
     """One of the paper's missions as data (see ``configs/scenarios``).
@@ -475,6 +623,9 @@ class Scenario:
         aerodynamic terms; None (no ``aerodynamics`` key): the paper's plant. Simulator only.
     wind : dict or None
         The wind at the vehicle (:func:`check_wind`); None: no wind. Needs ``aerodynamics``.
+    faults, payload : tuple of dict
+        Rotor faults and battery sag (:func:`check_faults`), payloads and centre-of-mass
+        offsets (:func:`check_payload`), each from its ``start_s``; empty: none. Simulator only.
     sensing : str
         One of :data:`SENSING_RUNGS`: ``paper`` (the default) or ``imu``. Simulator only.
     sensors : dict
@@ -502,6 +653,8 @@ class Scenario:
     log_rate_hz: float | None = None
     aerodynamics: dict | None = None
     wind: dict | None = None
+    faults: tuple = ()
+    payload: tuple = ()
     sensing: str = "paper"
     sensors: dict = field(default_factory=dict)
     estimator: str = "paper"
@@ -525,7 +678,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     data = load_yaml(path)
     _reject_unknown(data, {"name", "description", "kind", "duration_s", "disturbance", "noise",
                            "reference", "home", "model_error", "loop_delay_steps",
-                           "aerodynamics", "wind",
+                           "aerodynamics", "wind", "faults", "payload",
                            "disturbance_scale", "noise_scale", "log_rate_hz", "sensing", "sensors",
                            "estimator"},
                    path)
@@ -594,6 +747,8 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         log_rate_hz=log_rate,
         aerodynamics=aerodynamics,
         wind=wind,
+        faults=check_faults(data.get("faults", ()), path),
+        payload=check_payload(data.get("payload", ()), path),
         sensing=sensing,
         sensors=sensors,
         estimator=estimator,
