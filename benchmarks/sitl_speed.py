@@ -1,7 +1,7 @@
 """Fly a scenario through a spawned SITL at --speed max; print the real-time factor and CPU use.
 
     python benchmarks/sitl_speed.py [--observer cdobc] [--scenario waypoint] [--seed 0] [--runs 1]
-                                    [--against waypoint-wind]
+                                    [--against waypoint-wind | --sensing imu [--estimator ekf]]
 
 Measures the whole product path: simulator and autopilot in lockstep over UDP, the ground station
 streaming and recording telemetry to MCAP. Prints the real-time factor of the flight (arming to
@@ -13,6 +13,10 @@ in turn (old, new, old, new), several runs each, and read the medians (``--runs 
 scenarios of one tree are compared the same way by ``--against OTHER``: N pairs, each order in
 turn (A B, B A, ...), and the ratio of the wall time per simulated step (and of the SITL's CPU
 time per simulated second) of OTHER to the scenario's, pair by pair and as medians.
+``--sensing RUNG`` (and ``--estimator NAME``) makes OTHER the scenario itself on that sensing
+rung with that estimator (the keys ``sensing`` and ``estimator`` set in a copy of its YAML), so
+``--scenario short --sensing imu --estimator ekf --runs 5`` alternates the paper rung's flight
+and the imu rung's with the EKF (issue 22's speed target).
 
 The flight is timed from the log: the STATUSTEXTs "Armed" and "Landed: disarmed" carry the
 simulation time (log time) and the ground station's wall clock when they arrived (publish time),
@@ -32,6 +36,8 @@ sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 from mcap.reader import make_reader  # noqa: E402
 
+from dobc_sitl_shared.config import ConfigError, load_scenario, load_yaml  # noqa: E402
+from dobc_sitl_shared.estimators import ESTIMATORS  # noqa: E402
 from gcs_tools.run_flight import fly_once  # noqa: E402
 
 
@@ -73,6 +79,26 @@ def _run(args, scenario: str | None = None) -> tuple[float, float]:
     return sim_flight / flight, sitl_cpu / sim
 
 
+def _variant(scenario: str, sensing: str, estimator: str | None, folder: str) -> str:
+    """A copy of ``scenario``'s YAML in ``folder`` with ``sensing`` (and ``estimator``) set; its
+    path. The copy is loaded once, so a rung that cannot fly the estimator is refused here."""
+    import yaml
+
+    base = load_scenario(scenario)
+    data = load_yaml(base.path)
+    data["sensing"] = sensing
+    if estimator is not None:
+        data["estimator"] = estimator
+    else:
+        data.pop("estimator", None)     # the rung's default
+    data["name"] = f"{base.name}-{sensing}" + (f"-{estimator}" if estimator else "")
+    path = os.path.join(folder, f"{data['name']}.yaml")
+    with open(path, "w") as f:
+        yaml.safe_dump(data, f, sort_keys=False)
+    load_scenario(path)
+    return path
+
+
 def _against(args) -> None:
     """``--runs`` interleaved pairs of the scenario and ``--against``; the ratios, other / one."""
     walls, cpus = [], []
@@ -99,9 +125,28 @@ def main() -> int:
                         help="flights in a row, or pairs with --against (default 1)")
     parser.add_argument("--against", metavar="SCENARIO",
                         help="fly this scenario in turn with --scenario and print the ratios")
+    parser.add_argument("--sensing", choices=("paper", "imu"),
+                        help="fly --scenario in turn with itself on this sensing rung (a copy "
+                             "of its YAML with 'sensing' set) and print the ratios; not with "
+                             "--against")
+    parser.add_argument("--estimator", choices=ESTIMATORS,
+                        help="with --sensing: the estimator of that flight (default: the "
+                             "rung's, ekf on imu)")
     args = parser.parse_args()
     if args.runs < 1:
         parser.error("--runs must be at least 1")
+    if args.estimator and not args.sensing:
+        parser.error("--estimator needs --sensing")
+    if args.sensing and args.against:
+        parser.error("--sensing and --against both name the other flight: give one")
+    if args.sensing:
+        with tempfile.TemporaryDirectory() as folder:
+            try:
+                args.against = _variant(args.scenario, args.sensing, args.estimator, folder)
+            except ConfigError as error:
+                parser.error(str(error))
+            _against(args)
+        return 0
     if args.against:
         _against(args)
         return 0
