@@ -25,6 +25,10 @@ Layout (also in ``docs/logs.md``):
   that much (the file is then read with a streaming reader up to the cut), and a
   finished one (``finish()``, also on SIGINT/SIGTERM through
   :func:`finish_on_signals`, or at interpreter exit) loses nothing;
+* other channels (the 3D view's Foxglove messages, ``gcs_tools/scene3d.py``) are added with
+  :meth:`Recorder.add_channel` and written with :meth:`Recorder.write`; every message written, of
+  any channel, is also given to the callables in :attr:`Recorder.taps` (the live view,
+  ``gcs_tools/live.py``), which :attr:`Recorder.channels` describes by channel id;
 * a write that fails (disk full, a file size limit, the file system gone read-only) stops the
   recording, not the program: one line on stderr says so, :attr:`Recorder.error` holds it,
   later messages are dropped, and the file keeps what was written before, readable like a
@@ -54,6 +58,7 @@ __all__ = [
     "SCHEMA_ENCODING",
     "RecorderClosedError",
     "Recorder",
+    "ChannelSpec",
     "message_schema",
     "finish_on_signals",
 ]
@@ -147,6 +152,18 @@ def message_schema(msg_class: type) -> dict:
     }
 
 
+@dataclass(frozen=True)
+class ChannelSpec:
+    """What a channel of the file is: what a live view needs to announce the same channel."""
+
+    topic: str
+    message_encoding: str
+    schema_name: str
+    schema_encoding: str
+    schema_data: bytes
+    metadata: dict
+
+
 @dataclass
 class _Channel:
     """What recording one (message type, link) needs, computed once."""
@@ -195,7 +212,12 @@ class Recorder:
         if metadata:
             self._writer.add_metadata("flight", {str(k): str(v) for k, v in metadata.items()})
         self._schemas: dict[type, int] = {}
+        self._schema_specs: dict[int, tuple[str, str, bytes]] = {}
         self._channels: dict[tuple[type, str], _Channel] = {}
+        self.channels: dict[int, ChannelSpec] = {}     # by channel id, every channel of the file
+        # Called with (channel_id, log_time_ns, data) after each message is written, outside the
+        # lock, in the recording thread: what a live view tees off (gcs_tools/live.py).
+        self.taps: list[Callable[[int, int, bytes], None]] = []
         self._last_time_ns = 0
         self.error: str | None = None      # why recording stopped (a write failed), else None
         self._count = 0
@@ -314,6 +336,8 @@ class Recorder:
                 raise RecorderClosedError(f"{self.path}: recorder already finished")
             self._writer.add_message(channel_id, log_time_ns, data, time.time_ns())
             self._count += 1
+        for tap in self.taps:
+            tap(channel_id, log_time_ns, data)
         if self._pending_signal is not None:
             self._run_pending_signal()  # a signal arrived inside the locked section above
 
@@ -326,16 +350,11 @@ class Recorder:
             schema_id = self._schemas.get(msg_class)
             if schema_id is None:
                 data = json.dumps(message_schema(msg_class)).encode()
-                schema_id = self._writer.register_schema(
-                    f"mavlink.{msg_class.msgname}", SCHEMA_ENCODING, data
-                )
+                schema_id = self._register_schema(f"mavlink.{msg_class.msgname}", SCHEMA_ENCODING,
+                                                  data)
                 self._schemas[msg_class] = schema_id
-            channel_id = self._writer.register_channel(
-                TOPIC_PREFIX + msg_class.msgname,
-                _MESSAGE_ENCODING,
-                schema_id,
-                {"link": link, "msgid": str(msg_class.id)},
-            )
+            channel_id = self._register_channel(TOPIC_PREFIX + msg_class.msgname, _MESSAGE_ENCODING,
+                                                schema_id, {"link": link, "msgid": str(msg_class.id)})
         names = msg_class.fieldnames
         time_field, factor = next(((f, k) for f, k in _TIME_FIELDS if f in names), (None, 0))
         channel = _Channel(channel_id, text_builder(msg_class), wire_text_builder(msg_class),
@@ -344,6 +363,48 @@ class Recorder:
                            factor)
         self._channels[(msg_class, link)] = channel
         return channel
+
+    def _register_schema(self, name: str, encoding: str, data: bytes) -> int:
+        schema_id = self._writer.register_schema(name, encoding, data)
+        self._schema_specs[schema_id] = (name, encoding, data)
+        return schema_id
+
+    def _register_channel(self, topic: str, message_encoding: str, schema_id: int,
+                          metadata: dict) -> int:
+        channel_id = self._writer.register_channel(topic, message_encoding, schema_id, metadata)
+        self.channels[channel_id] = ChannelSpec(topic, message_encoding,
+                                                *self._schema_specs[schema_id], dict(metadata))
+        return channel_id
+
+    def add_channel(self, topic: str, message_encoding: str, schema_name: str,
+                    schema_encoding: str, schema_data: bytes,
+                    metadata: dict[str, str] | None = None) -> int:
+        """A channel of messages that are not MAVLink (e.g. ``foxglove.SceneUpdate`` in protobuf),
+        with its own schema; returns its id, for :meth:`write`.
+
+        Raises
+        ------
+        RecorderClosedError
+            After :meth:`finish`.
+        """
+        with self._lock:
+            if self._finished:
+                raise RecorderClosedError(f"{self.path}: recorder already finished")
+            schema_id = self._register_schema(schema_name, schema_encoding, schema_data)
+            return self._register_channel(topic, message_encoding, schema_id, metadata or {})
+
+    def write(self, channel_id: int, log_time_ns: int, data: bytes) -> None:
+        """Write one encoded message to a channel of :meth:`add_channel` (nothing, once a write
+        failed). The log time is the caller's (simulation time, ns) and does not become the
+        time of later unstamped MAVLink messages."""
+        if self.error is not None:
+            return
+        if not 0 <= log_time_ns <= MAX_TIME_NS:
+            raise ValueError(f"log time {log_time_ns} ns is not an MCAP time (0 to 2**64 - 1)")
+        try:
+            self._write(channel_id, log_time_ns, data)
+        except OSError as exc:
+            self._fail(exc)
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         """One more MCAP metadata record (what became known during the flight, e.g. the
