@@ -42,6 +42,7 @@ from .control.command_filter import CommandFilter
 from .control.position import PositionController
 from .control.rotor_model import RotorModel
 from .core_types import MeasuredState, Setpoint
+from .observers import force_observer as fobs
 from .observers.base import ZERO3, AttitudeSignals, Observer
 from .observers.registry import REGISTRY
 from .parameters import ParamError, ParameterTable, ParamSpec, spec_from_config
@@ -98,6 +99,9 @@ class FlightController:
     ----------
     params : ParameterTable
         Every gain, as named, range-checked parameters.
+    force_estimate : tuple of 2 floats
+        Last estimate (East, North) of eq. (1)'s d_x, d_y by the force observer (``FOBS_ENABLE``,
+        ``observers/force_observer.py``), N; zeros while it is off.
     dist_estimate : tuple of 3 floats
         Last ``d_hat`` (N m) for phi, theta, psi; zeros for ``none``.
     attitude_target : tuple of 3 floats
@@ -120,6 +124,7 @@ class FlightController:
             specs += own
             for spec in own:
                 self._owner[spec.name] = cls
+        specs += fobs.param_specs(_observer_section(observers, "force_observer"))
         self.params = ParameterTable(specs)
         if observer is not None:
             self._check_name(observer)
@@ -130,6 +135,7 @@ class FlightController:
         self._position = PositionController(self.params, vehicle.g)
         self._filters = self._command_filters()
         self._observer = self._build(self.observer_name)
+        self._fobs = self._build_fobs()      # the force observer (issue 23), None while off
         self._pending: Observer | None = None
         self._sig = AttitudeSignals()
         self._bump_decay = math.exp(-dt / self.params.get("DOB_BUMP_TAU"))
@@ -147,6 +153,9 @@ class FlightController:
         if self._pending is not None:
             self._observer, self._pending = self._pending, None
         self._observer.reset()
+        if self._fobs is not None:
+            self._fobs.reset()
+        self.force_estimate = (0.0, 0.0)
         self._rotors.reset(omega_rad_s)
         self._omega = None        # the last step's command, held by the rotors until this one
         self._fade = ZERO3
@@ -205,8 +214,10 @@ class FlightController:
         self._psi_unwrapped += _wrap(psi - self._psi_prev)
         self._psi_prev = psi
         cf_phi, cf_theta = self._filters
+        dist_acc = None if self._fobs is None else self._force_step(vel, phi, theta, psi)
         if mode == "position":
-            phi_c, theta_c = self._position.attitude(pos, vel, pos_d, vel_d, acc_d, cos_tilt, psi)
+            phi_c, theta_c = self._position.attitude(pos, vel, pos_d, vel_d, acc_d, cos_tilt, psi,
+                                                     dist_acc)
             if fresh:
                 cf_phi.hold(phi_c, 0.0)
                 cf_theta.hold(theta_c, 0.0)
@@ -263,6 +274,20 @@ class FlightController:
     def _build(self, name: str) -> Observer:
         return REGISTRY[name](self.airframe, self.params, self.dt)
 
+    def _build_fobs(self):
+        if not self.params.get("FOBS_ENABLE"):
+            return None
+        return fobs.ForceObserver(self.airframe.m, self.params, self.dt)
+
+    def _force_step(self, vel, phi, theta, psi) -> tuple[float, float]:
+        """The force observer's update (eq. 1's horizontal thrust of the rotor model's speeds at
+        this step), its estimate kept in ``force_estimate`` (N); returns it over m, m/s^2."""
+        u_z = self.airframe.k_f * sum(w * w for w in self._rotors.omega)        # eq. (5)
+        d_x, d_y = self.force_estimate = self._fobs.update(
+            vel, fobs.horizontal_thrust(phi, theta, psi, u_z))
+        m = self.airframe.m
+        return d_x / m, d_y / m
+
     def _command_filters(self) -> tuple[CommandFilter, CommandFilter]:
         wn, zeta = self.params.get("POS_CF_WN"), self.params.get("POS_CF_ZETA")
         return CommandFilter(wn, zeta, self.dt), CommandFilter(wn, zeta, self.dt)
@@ -294,6 +319,15 @@ class FlightController:
         """Re-derive whatever depends on a changed parameter (ParameterTable listener)."""
         if name == "DOB_OBSERVER":
             self._switch(self._build(list(REGISTRY)[value]))
+        elif name in fobs.PARAMS:
+            # Building validates the gains (ParamError if unstable). New gains continue from the
+            # estimate; switching on starts from zero, switching off drops the compensation.
+            built = fobs.ForceObserver(self.airframe.m, self.params, self.dt)
+            if self._fobs is not None and self.params.get("FOBS_ENABLE"):
+                built.continue_from(self.force_estimate)
+            self._fobs = built if self.params.get("FOBS_ENABLE") else None
+            if self._fobs is None:
+                self.force_estimate = (0.0, 0.0)
         elif name == "DOB_BUMP_TAU":
             self._bump_decay = math.exp(-self.dt / value)
         elif name in ("POS_CF_WN", "POS_CF_ZETA"):

@@ -121,6 +121,6 @@ def test_defaults_are_the_yaml_values(controller):
 
 def test_the_parameter_set_covers_every_observer(controller):
     names = controller.params.names()
-    for prefix in ("BS_", "POS_", "CDOB_", "OEB_", "EID_", "TD_", "UDE_"):
+    for prefix in ("BS_", "POS_", "CDOB_", "OEB_", "EID_", "TD_", "UDE_", "FOBS_"):
         assert any(n.startswith(prefix) for n in names)
-    assert len(names) == 47
+    assert len(names) == 50     # 47 and the force observer's 3 (issue 23)

@@ -9,7 +9,9 @@ As implemented (ENU, ``p`` in x, y; setpoint feed-forward ``v_ff``, ``a_ff`` add
 
 both clipped to ``+/- POS_TILT_MAX``. ``a_p`` (the paper's ``x_p dot``) is a desired horizontal
 acceleration; the feed-forward terms make a trajectory with known derivatives (eqs 27 to 29)
-followed without a steady lag, and vanish for way-points.
+followed without a steady lag, and vanish for way-points. With the force observer on
+(``FOBS_ENABLE``, issue 23) its estimate of eq. (1)'s ``d_x / m``, ``d_y / m`` is subtracted from
+``a_p`` before eq. (24).
 
 Sign check of eq. (24) against eq. (1) in ENU. With the altitude law holding
 ``U_z cos(phi) cos(theta) = m g`` and yaw psi, eq. (1) gives, in the heading frame,
@@ -81,7 +83,7 @@ class PositionController:
             params.get(name) for name in self.PARAMS)
 
     def attitude(self, pos, vel, pos_d, vel_ff, acc_ff, cos_tilt: float,
-                 psi: float) -> tuple[float, float]:
+                 psi: float, dist_acc=None) -> tuple[float, float]:
         """Desired roll and pitch (rad) for a horizontal position setpoint.
 
         Parameters
@@ -94,11 +96,18 @@ class PositionController:
             cos(phi) cos(theta) of the measured attitude.
         psi : float
             Measured yaw, rad.
+        dist_acc : pair of floats, optional
+            The force observer's estimate of eq. (1)'s ``d_x, d_y`` over ``m`` (m/s^2, ENU;
+            ``autopilot/observers/force_observer.py``), subtracted from ``x_p dot``, ``y_p dot``
+            of eq. (25): the compensation of issue 23. Omitted: the paper's law, unchanged.
         """
         vdx = self._kp_x * (pos_d[0] - pos[0]) + vel_ff[0]
         vdy = self._kp_y * (pos_d[1] - pos[1]) + vel_ff[1]
         ax = self._kv_x * (vdx - vel[0]) + acc_ff[0]
         ay = self._kv_y * (vdy - vel[1]) + acc_ff[1]
+        if dist_acc is not None:
+            ax -= dist_acc[0]
+            ay -= dist_acc[1]
         s, c = math.sin(psi), math.cos(psi)
         k = cos_tilt / self._g
         lim = self._tilt

@@ -27,3 +27,10 @@ udebc:                # Table A7: parameters of eq. 19
   phi:   {k: 4.0, t_s: 0.001, lambda: 2.0}   # Table A7, K_phi, T_phi, lambda_phi
   theta: {k: 4.0, t_s: 0.001, lambda: 2.0}   # Table A7, K_theta, T_theta, lambda_theta
   psi:   {k: 4.0, t_s: 0.001, lambda: 2.0}   # Table A7, K_psi, T_psi, lambda_psi
+
+force_observer:       # issue 23, beyond the paper: CDOBC (eqs 10, 11) on eq. (1)'s x and y
+  enable: 0           # design: 0 off (the paper's flights), 1 on; parameter FOBS_ENABLE
+  # Q(s) = (K_d s + K_p) / (m s^2 + K_d s + K_p) with m s^2 + K_d s + K_p = m (s + wn)^2:
+  # wn = 2 rad/s, zeta = 1 (docs/design.md, "The force observer"), m = 0.028 kg (Table A1).
+  kp: 0.112           # design: K_p = m wn^2, N/m
+  kd: 0.112           # design: K_d = 2 zeta m wn, N s/m
