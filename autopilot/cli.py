@@ -19,13 +19,21 @@ __all__ = ["main", "build_parser"]
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from dobc_sitl_shared.controllers import CONTROLLERS
+
     from .observers.registry import REGISTRY
     parser = argparse.ArgumentParser(
         prog="autopilot", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="Example: autopilot --observer cdobc   (with 'simulator' running; then connect "
                "QGroundControl, or run 'gcs fly waypoint')")
-    parser.add_argument("--observer", default="cdobc", choices=sorted(REGISTRY),
-                        help="disturbance observer at start (parameter DOB_OBSERVER; default cdobc)")
+    parser.add_argument("--observer", choices=sorted(REGISTRY),
+                        help="disturbance observer at start (parameter DOB_OBSERVER; default "
+                             "cdobc with backstepping, none with any other controller)")
+    parser.add_argument("--controller", metavar="NAME", type=_controller_name,
+                        default="backstepping",
+                        help="controller at start (parameter CTRL_TYPE, which can change while "
+                             "disarmed): " + ", ".join(CONTROLLERS) + "; default backstepping, "
+                             "the paper's (docs/baselines.md)")
     parser.add_argument("--instance", type=int, default=0,
                         help="SITL instance N: every default port + N (default 0)")
     parser.add_argument("--sim-port", type=int, help="the simulator's UDP port (default 4560 + N)")
@@ -49,13 +57,22 @@ def build_parser() -> argparse.ArgumentParser:
                         help="AUTOPILOT_VERSION.uid, which a ground station reads to know which "
                              "autopilot it talks to (default: the instance number)")
     parser.add_argument("--vehicle", help="vehicle YAML (default configs/vehicle/crazyflie2.yaml)")
-    parser.add_argument("--controller", help="controller YAML file or folder "
-                                             "(default configs/controllers)")
+    parser.add_argument("--controller-config", metavar="PATH",
+                        help="controller YAML file or folder (default configs/controllers)")
     parser.add_argument("--config", help="autopilot settings YAML (default configs/autopilot.yaml)")
     parser.add_argument("--log", metavar="FILE.mcap",
                         help="record both links, both directions, at full rate to an MCAP file")
     parser.add_argument("--quiet", action="store_true", help="no status lines on stderr")
     return parser
+
+
+def _controller_name(text: str) -> str:
+    from .control.registry import check
+    from .parameters import ParamError
+    try:
+        return check(text)
+    except ParamError as exc:
+        raise argparse.ArgumentTypeError(exc.reason) from None
 
 
 def _int_list(text: str, what: str) -> list[int]:
@@ -171,13 +188,17 @@ def main(argv=None) -> int:
     from .commander import LOCKSTEP_SPEC, Commander
     from .daemon import Daemon, rate_specs
     from .flight_controller import FlightController
+    from .parameters import ParamError
     from .services.router import Router
     try:
         vehicle_params = load_vehicle(args.vehicle)
-        controller_config = load_controller(args.controller)
+        controller_config = load_controller(args.controller_config)
         settings, ports = _settings(args.config)
-        controller = FlightController(vehicle_params, controller_config, observer=args.observer)
-    except ConfigError as exc:
+        if args.observer is None:
+            args.observer = "cdobc" if args.controller == "backstepping" else "none"
+        controller = FlightController(vehicle_params, controller_config, observer=args.observer,
+                                      controller=args.controller)
+    except (ConfigError, ParamError) as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return 2
     if args.listen and args.link_fds:
@@ -243,7 +264,8 @@ def main(argv=None) -> int:
 
     signal.signal(signal.SIGINT, stop)
     signal.signal(signal.SIGTERM, stop)
-    daemon.say(f"observer {args.observer}; simulator at 127.0.0.1:{hil_port}; ground-station "
+    daemon.say(f"controller {args.controller}, observer {args.observer}; simulator at "
+               f"127.0.0.1:{hil_port}; ground-station "
                "links " + ", ".join(f"{link.name} {link.sock.getsockname()[1]} -> "
                                     f"{link.default[1] if link.default else '(first writer)'}"
                                     for link in links)

@@ -95,6 +95,7 @@ class Commander:
 
     def __init__(self, controller, settings: dict, notify=lambda severity, text: None):
         self.fc = controller
+        controller.armed = lambda: self.armed      # CTRL_TYPE is refused while armed
         self.settings = settings
         self.notify = notify
         self.listener = _Listener()

@@ -22,6 +22,13 @@ the command is: :meth:`FlightController.finish_step`, which the autopilot calls 
 has gone, prepares each of them (``autopilot/ahead.py``), and each step takes what was prepared or
 computes it itself.
 
+Other controllers (``CTRL_TYPE``, ``autopilot/control/registry.py``): each one's
+:meth:`~autopilot.control.interface.Controller.step` replaces steps 1 to 3 (eq. 3's Euler rates
+are still computed here for the observers), and steps 4 and 5 are as above: the observer's
+``d_hat`` is subtracted from the controller's torques and eq. (6) allocates. The controller can
+change only while disarmed (``armed``, which the commander sets, says when); backstepping, the
+default, runs the in-line code below unchanged.
+
 Switching observers in flight is bumpless: the new observer is started (``start_from``) so that
 its command at the switching step equals the old one's; whatever it cannot represent (switching
 to ``none`` drops the estimate) is faded out with the time constant ``DOB_BUMP_TAU``. Changing an
@@ -36,6 +43,7 @@ from math import cos, sin, tan
 from dobc_sitl_shared.config import ConfigError, VehicleParams, require
 
 from .control import backstepping, position
+from .control import registry as controllers
 from .control.allocation import Allocator
 from .control.backstepping import Backstepping
 from .control.command_filter import CommandFilter
@@ -92,6 +100,8 @@ class FlightController:
         ``observers`` (one file each in ``configs/controllers``, or one file with the three).
     observer : str, optional
         Registry name of the observer to start with; default ``observers.default`` of the YAML.
+    controller : str, optional
+        Name of the controller (``dobc_sitl_shared/controllers.py``); default ``backstepping``.
     dt : float
         Control period, s.
 
@@ -111,9 +121,11 @@ class FlightController:
     """
 
     def __init__(self, vehicle: VehicleParams, controller_config: dict,
-                 observer: str | None = None, dt: float = 0.001):
+                 observer: str | None = None, dt: float = 0.001, controller: str | None = None):
         self.airframe = vehicle
         self.dt = dt
+        self.armed = lambda: False      # the commander's: whether CTRL_TYPE changes are refused
+        self._config = controller_config
         observers = controller_config.get("observers", {})
         specs = (backstepping.param_specs(controller_config.get("backstepping", {}))
                  + position.param_specs(controller_config.get("position", {}))
@@ -125,7 +137,12 @@ class FlightController:
             for spec in own:
                 self._owner[spec.name] = cls
         specs += fobs.param_specs(_observer_section(observers, "force_observer"))
+        specs.append(controllers.param_spec())
         self.params = ParameterTable(specs)
+        if controller is not None:
+            self.params.set(controllers.CTRL_TYPE,
+                            controllers.CONTROLLERS.index(controllers.check(controller)))
+        self._law = controllers.build(self.controller_name, vehicle, controller_config, dt)
         if observer is not None:
             self._check_name(observer)
             self.params.set("DOB_OBSERVER", list(REGISTRY).index(observer))
@@ -144,6 +161,11 @@ class FlightController:
 
     # ------------------------------------------------------------------ public interface
     @property
+    def controller_name(self) -> str:
+        """Name of the controller selected by ``CTRL_TYPE``."""
+        return controllers.CONTROLLERS[self.params.get(controllers.CTRL_TYPE)]
+
+    @property
     def observer_name(self) -> str:
         """Registry name of the observer selected by ``DOB_OBSERVER``."""
         return list(REGISTRY)[self.params.get("DOB_OBSERVER")]
@@ -156,6 +178,8 @@ class FlightController:
         if self._fobs is not None:
             self._fobs.reset()
         self.force_estimate = (0.0, 0.0)
+        if self._law is not None:
+            self._law.reset()
         self._rotors.reset(omega_rad_s)
         self._omega = None        # the last step's command, held by the rotors until this one
         self._fade = ZERO3
@@ -194,6 +218,8 @@ class FlightController:
 
     def step(self, state: MeasuredState, sp: Setpoint) -> list[float]:
         """One control step: rotor-speed commands (rad/s) within [Omega_min, Omega_max]."""
+        if self._law is not None:
+            return self._step_law(state, sp)
         rotors = self._rotors
         if self._omega is not None:
             rotors.advance(self._omega)      # the last command, held over the last step
@@ -265,6 +291,74 @@ class FlightController:
         self.thrust_n = allocator.thrust_n
         return omega
 
+    def _step_law(self, state: MeasuredState, sp: Setpoint) -> list[float]:
+        """:meth:`step` with a controller other than backstepping: its thrust and torques, the
+        observer's correction, eq. (6)."""
+        rotors = self._rotors
+        if self._omega is not None:
+            rotors.advance(self._omega)
+        _, _, _, (phi, theta, psi), (p, q, r) = state
+        sphi, cphi = sin(phi), cos(phi)
+        qr = sphi * q + cphi * r
+        y_dot = (p + qr * tan(theta), cphi * q - sphi * r, qr / cos(theta))     # eq. (3)
+        if self._fresh:
+            self._psi_prev = self._psi_unwrapped = psi
+        self._psi_unwrapped += _wrap(psi - self._psi_prev)
+        self._psi_prev = psi
+        self._fresh = False
+        u_z, u_c, target, rd, rdd = self._law.step(state, sp, y_dot, rotors.omega_s)
+        if sp.thrust_n is not None:
+            u_z = sp.thrust_n
+        sig = self._sig
+        sig.y = (phi, theta, self._psi_unwrapped)
+        sig.y_dot = y_dot
+        sig.u_applied = rotors.torque
+        sig.e = (target[0] - phi, target[1] - theta, _wrap(target[2] - psi))
+        sig.e_dot = (rd[0] - y_dot[0], rd[1] - y_dot[1], rd[2] - y_dot[2])
+        sig.rd_ddot = rdd
+        obs = self._observer
+        d_hat = obs.update(sig)
+        u_nom = obs.nominal_torque(sig, u_c)
+        if self._pending is not None:
+            d_hat, u_nom = self._take_over(sig, u_c, d_hat, u_nom)
+        fade = self._fade
+        allocator = self._allocator
+        omega = allocator.speeds(u_z, u_nom[0] - d_hat[0] + fade[0], u_nom[1] - d_hat[1] + fade[1],
+                                 u_nom[2] - d_hat[2] + fade[2])
+        decay = self._bump_decay
+        self._fade = (fade[0] * decay, fade[1] * decay, fade[2] * decay)
+        self._omega = omega
+        self.dist_estimate = d_hat
+        self.attitude_target = tuple(target)
+        self.thrust_n = allocator.thrust_n
+        return omega
+
+    def _set_controller(self, name: str) -> None:
+        """CTRL_TYPE changed: the new controller, unless armed or unfit for the observer."""
+        if name == self._flying_controller:     # (also the table restoring a refused value)
+            return
+        if self.armed():
+            raise ParamError(f"{controllers.CTRL_TYPE}: the controller cannot change while armed "
+                             f"({self._flying_controller} in use); land and disarm first")
+        try:
+            law = controllers.build(name, self.airframe, self._config, self.dt)
+        except ConfigError as exc:
+            raise ParamError(f"{controllers.CTRL_TYPE}: {exc}") from None
+        self._check_pair(law, self.observer_name)
+        self._law = law
+        self._fresh = True
+
+    @property
+    def _flying_controller(self) -> str:
+        return "backstepping" if self._law is None else self._law.name
+
+    @staticmethod
+    def _check_pair(law, observer: str) -> None:
+        """An observer needs a torque command to correct."""
+        if law is not None and not law.torque_command and observer != "none":
+            raise ParamError(f"the {law.name} controller has no torque command for the "
+                             f"{observer} observer to correct; set DOB_OBSERVER 0 (none)")
+
     # ------------------------------------------------------------------ internals
     @staticmethod
     def _check_name(name: str) -> None:
@@ -318,7 +412,10 @@ class FlightController:
     def _on_param(self, name: str, value) -> None:
         """Re-derive whatever depends on a changed parameter (ParameterTable listener)."""
         if name == "DOB_OBSERVER":
+            self._check_pair(self._law, list(REGISTRY)[value])
             self._switch(self._build(list(REGISTRY)[value]))
+        elif name == controllers.CTRL_TYPE:
+            self._set_controller(controllers.CONTROLLERS[value])
         elif name in fobs.PARAMS:
             # Building validates the gains (ParamError if unstable). New gains continue from the
             # estimate; switching on starts from zero, switching off drops the compensation.

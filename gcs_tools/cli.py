@@ -21,6 +21,7 @@ import tempfile
 import time
 
 from dobc_sitl_shared import px4_modes
+from dobc_sitl_shared.controllers import CONTROLLERS, CTRL_TYPE
 from dobc_sitl_shared.estimators import ESTIMATORS
 
 from . import strict_json
@@ -105,8 +106,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="attitude, waypoint, trajectory or a scenario YAML path")
     p.add_argument("--spawn", action="store_true",
                    help="start a simulator and an autopilot of our own on free ports, stop them after")
-    p.add_argument("--observer", default="cdobc",
-                   help="observer for --spawn (cdobc, oebdobc, eidbc, tddobc, udebc, none)")
+    p.add_argument("--observer",
+                   help="observer for --spawn (cdobc, oebdobc, eidbc, tddobc, udebc, none; "
+                        "default cdobc with backstepping, none with another --controller)")
+    p.add_argument("--controller", choices=CONTROLLERS,
+                   help="controller (CTRL_TYPE, set before arming): " + ", ".join(CONTROLLERS)
+                        + "; default: the autopilot's (backstepping when spawned)")
     p.add_argument("--seed", type=int, default=0, help="noise seed for --spawn (default 0)")
     p.add_argument("--estimator", choices=ESTIMATORS,
                    help="state estimator (EST_TYPE) instead of the scenario's 'estimator'")
@@ -389,14 +394,19 @@ def _cmd_fly(args) -> int:
         fd, log_path = tempfile.mkstemp(suffix=".mcap", prefix="gcs-fly-")
         os.close(fd)
     from .run_flight import fly_once
-    metrics = fly_once(args.scenario, args.observer, args.seed, args.speed, log_path,
+    observer = args.observer or ("cdobc" if args.controller in (None, "backstepping") else "none")
+    params = {}
+    if args.estimator is not None:
+        params["EST_TYPE"] = ESTIMATORS.index(args.estimator)
+    if args.controller is not None:
+        params[CTRL_TYPE] = CONTROLLERS.index(args.controller)
+    metrics = fly_once(args.scenario, observer, args.seed, args.speed, log_path,
                        spawn=args.spawn, connect=args.connect,
                        instance=None if args.spawn else args.instance,
                        quiet=args.quiet, timeout=args.timeout,
                        signing_key=_signing_key(args), signing_key_file=args.signing_key,
                        retries=args.retries,
-                       params=None if args.estimator is None
-                       else {"EST_TYPE": ESTIMATORS.index(args.estimator)})
+                       params=params or None)
     _print_summary(metrics, sys.stderr if args.json else sys.stdout)
     if args.log is None:
         os.remove(log_path)

@@ -123,4 +123,5 @@ def test_the_parameter_set_covers_every_observer(controller):
     names = controller.params.names()
     for prefix in ("BS_", "POS_", "CDOB_", "OEB_", "EID_", "TD_", "UDE_", "FOBS_"):
         assert any(n.startswith(prefix) for n in names)
-    assert len(names) == 50     # 47 and the force observer's 3 (issue 23)
+    assert names[-1] == "CTRL_TYPE"      # the controller choice, after the observers'
+    assert len(names) == 51     # with the force observer's 3 (issue 23)

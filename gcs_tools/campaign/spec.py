@@ -32,6 +32,7 @@ from dobc_sitl_shared.config import (
     load_yaml,
     require,
 )
+from dobc_sitl_shared.controllers import CONTROLLERS, CTRL_TYPE
 from dobc_sitl_shared.estimators import ESTIMATORS
 from dobc_sitl_shared.observers import OBSERVERS
 
@@ -57,10 +58,12 @@ FACTOR_KINDS = {
     "wind.turbulence.w20_m_s": "non-negative",
     "sensing": SENSING_RUNGS,
     "estimator": ESTIMATORS,
+    "controller": CONTROLLERS,
 }
 """The simulator's factors by name, with the values each takes: a kind of number, or the names
 a choice takes (``sensing``, ``estimator``: a list of them, no range; an estimator must fit
-the scenario's rung, ``dobc_sitl_shared.config.check_estimator``). Besides these, ``param.NAME`` sets the
+the scenario's rung, ``dobc_sitl_shared.config.check_estimator``; ``controller``: sets
+``CTRL_TYPE``, also given as the SPEC's ``controllers: [...]``). Besides these, ``param.NAME`` sets the
 autopilot parameter NAME (any number) over MAVLink before arming."""
 
 WIND_MEAN_FACTORS = ("wind.east_m_s", "wind.north_m_s", "wind.up_m_s")
@@ -261,7 +264,8 @@ def load_spec(path: str | Path) -> CampaignSpec:
     """
     path = Path(path)
     data = load_yaml(path)
-    known = {"name", "description", "scenarios", "observers", "seeds", "factors", "design",
+    known = {"name", "description", "scenarios", "observers", "controllers", "seeds", "factors",
+             "design",
              "samples", "sampling_seed", "keep_logs", "speed", "metrics", "params"}
     unknown = sorted(set(data) - known)
     if unknown:
@@ -293,6 +297,7 @@ def load_spec(path: str | Path) -> CampaignSpec:
         raise _err(path, "design", f"must be one of {', '.join(DESIGNS)}, got {design!r}")
     factors_raw = require(data, "factors", path, dict, default={})
     factors = tuple(_factor(str(k), v, path, design) for k, v in factors_raw.items())
+    factors = _controllers(data, factors, path)
     _check_wind_factors(factors, scenarios, path)
     _check_estimator_factor(factors, scenarios, path)
     samples = require(data, "samples", path, int, default=0)
@@ -324,6 +329,27 @@ def load_spec(path: str | Path) -> CampaignSpec:
                         sampling_seed=require(data, "sampling_seed", path, int, default=0),
                         keep_logs=keep, speed=str(speed), metrics=tuple(metrics),
                         params=dict(params))
+
+
+def _controllers(data: dict, factors: tuple, path) -> tuple:
+    """The SPEC's ``controllers: [...]`` as the first factor ``controller`` (the results table's
+    column), each name checked against the autopilot's implemented controllers on load."""
+    if "controllers" in data:
+        if any(f.name == "controller" for f in factors):
+            raise _err(path, "controllers", "give controllers or factors.controller, not both")
+        names = _names(data["controllers"], CONTROLLERS, path, "controllers", "controller")
+        factors = (Factor("controller", names), *factors)
+    from autopilot.control.registry import check
+    from autopilot.parameters import ParamError
+    for factor in factors:
+        if factor.name == "controller":
+            for name in factor.values:
+                try:
+                    check(name)
+                except ParamError as exc:
+                    key = "controllers" if "controllers" in data else "factors.controller"
+                    raise _err(path, key, exc.reason) from None
+    return factors
 
 
 def _resolve_scenario(item: str, spec_path: Path, key: str) -> str:
@@ -359,6 +385,8 @@ def _apply(data: dict, factors: dict) -> tuple[dict, dict]:
     for name, value in factors.items():
         if name.startswith("param."):
             params[name[6:]] = value
+        elif name == "controller":
+            params[CTRL_TYPE] = CONTROLLERS.index(value)
         elif name.startswith("model_error."):
             data.setdefault("model_error", {})[name.split(".", 1)[1]] = value
         elif name.startswith("noise."):
