@@ -1,0 +1,143 @@
+"""The translational disturbance observer (autopilot/observers/force_observer.py, issue 23): its
+estimate of a force step against the continuous design, of a constant wind's drag through the real
+plant (simulator/aerodynamics.py, wind.py) with the flight controller in one process; the steady
+position error it removes; its parameters and their refusals.
+"""
+import math
+
+import numpy as np
+import pytest
+from harness import fly, hover_setpoint
+from scipy import signal
+
+from autopilot.core_types import MeasuredState
+from autopilot.flight_controller import FlightController
+from autopilot.observers.force_observer import ForceObserver, horizontal_thrust
+from autopilot.parameters import ParamError
+from dobc_sitl_shared.config import check_aerodynamics, check_wind, load_controller, load_vehicle
+from simulator.wind import DisturbanceAndWind, Wind
+
+DRAG_ONLY = check_aerodynamics({"rotor_drag": True}, "test")
+WIND_M_S = 3.0
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return load_vehicle()
+
+
+def controller(vehicle, enable: int, observer: str = "cdobc") -> FlightController:
+    fc = FlightController(vehicle, load_controller(), observer=observer)
+    fc.params.set("FOBS_ENABLE", enable)
+    return fc
+
+
+def test_a_force_step_on_the_double_integrator_follows_q(vehicle):
+    """On eq. (1)'s x axis alone (m x_ddot = F + d, integrated exactly over each 1 ms step with F
+    held), a 0.02 N step of d gives an estimate that follows Q(s)'s continuous step response
+    (K_d s + K_p) / (m s^2 + K_d s + K_p) within 0.2 % of the step, and settles on it."""
+    fc = controller(vehicle, 1)
+    m, kp, kd = vehicle.m, fc.params.get("FOBS_KP"), fc.params.get("FOBS_KD")
+    obs = ForceObserver(m, fc.params, 0.001)
+    dt, n, d, force = 0.001, 8000, 0.02, 0.003
+    x, v = 0.0, 0.0
+    est = []
+    for _ in range(n):
+        est.append(obs.update((v, 0.0), (force, 0.0))[0])
+        a = (force + d) / m
+        x, v = x + v * dt + 0.5 * a * dt * dt, v + a * dt
+    t = np.arange(n) * dt
+    _, q_step = signal.step(([kd, kp], [m, kd, kp]), T=t)
+    assert np.max(np.abs(np.array(est) - d * q_step)) < 2e-3 * d
+    assert est[-1] == pytest.approx(d, rel=1e-3)
+
+
+def drag_at_rest(vehicle, run) -> float:
+    """The rotor drag along the wind (N) on the vehicle at rest at the run's end, tilted by its
+    pitch theta, with its rotor speeds: 4 Omega W (k_d cos^2 theta + k_z sin^2 theta) (the body's
+    airspeed is -W along the wind; tests/test_aerodynamics.py's balance)."""
+    theta = run.state[-1, 7]
+    c, s = math.cos(theta), math.sin(theta)
+    return float(np.sum(run.omega[-1]) * WIND_M_S * (vehicle.k_d * c * c + vehicle.k_z * s * s))
+
+
+@pytest.fixture(scope="module")
+def windy_hovers(vehicle):
+    """Holding (0, 0, 1) for 16 s in a steady 3 m/s wind from the West, plant with rotor drag,
+    CDOBC on the attitude: without and with the force observer."""
+    runs = {}
+    for enable in (0, 1):
+        wind = Wind(check_wind({"mean_enu_m_s": [WIND_M_S, 0.0, 0.0]}, "test", DRAG_ONLY),
+                    0.001, 0)
+        fc = controller(vehicle, enable)
+        run = fly(hover_setpoint(1.0), 16.0, controller=fc, aerodynamics=DRAG_ONLY,
+                  dist=DisturbanceAndWind(lambda t: (0.0, 0.0, 0.0, 0.0), wind))
+        runs[enable] = (run, fc)
+    return runs
+
+
+def test_the_estimate_converges_to_a_constant_winds_drag_force(vehicle, windy_hovers):
+    """After 16 s the estimate East is the drag of the plant's aerodynamics (0.0254 N: 9 % of
+    the weight's 0.27 N) within 5 % (the issue's bound; it is within 0.1 %), and North zero."""
+    run, fc = windy_hovers[1]
+    drag = drag_at_rest(vehicle, run)
+    assert drag == pytest.approx(0.0254, rel=2e-3)
+    d_x, d_y = fc.force_estimate
+    assert d_x == pytest.approx(drag, rel=0.05)
+    assert d_x == pytest.approx(drag, rel=1e-3)
+    assert abs(d_y) < 1e-9
+
+
+def test_with_the_observer_on_the_steady_position_error_in_wind_falls(vehicle, windy_hovers):
+    """Without the force observer the vehicle sits downwind by drag / (m K_p K_v) = 0.30 m (no
+    integral action in eqs 25, 26); with it the offset after 16 s is below 3 mm, a hundredth."""
+    off, _ = windy_hovers[0]
+    on, _ = windy_hovers[1]
+    drag = drag_at_rest(vehicle, off)
+    predicted = drag / (vehicle.m * 1.0 * 3.0)
+    # (0.4 % more: eq. 24's small-angle inverse of the tangent at a 5.3 deg tilt)
+    assert off.state[-1, 0] == pytest.approx(predicted, rel=1e-2)
+    assert off.state[-1, 0] > 0.29
+    assert abs(on.state[-1, 0]) < 3e-3
+    assert abs(on.state[-1, 0]) < off.state[-1, 0] / 100.0
+    # Both level across the wind and tilted into it by the same balance angle.
+    assert on.state[-1, 7] == pytest.approx(off.state[-1, 7], abs=1e-4)
+
+
+def test_off_by_default_and_nothing_runs(vehicle):
+    fc = FlightController(vehicle, load_controller())
+    assert fc.params.get("FOBS_ENABLE") == 0 and fc._fobs is None
+    assert fc.force_estimate == (0.0, 0.0)
+
+
+def test_bad_values_are_refused_with_the_parameter(vehicle):
+    fc = controller(vehicle, 0)
+    with pytest.raises(ParamError, match="FOBS_ENABLE"):
+        fc.params.set("FOBS_ENABLE", 2)
+    with pytest.raises(ParamError, match="FOBS_KP"):
+        fc.params.set("FOBS_KP", -1.0)
+    with pytest.raises(ParamError, match="FOBS_KD"):
+        fc.params.set("FOBS_KD", float("nan"))
+    assert fc._fobs is None
+
+
+def test_new_gains_in_flight_continue_from_the_estimate(vehicle, windy_hovers):
+    """Changing FOBS_KD while flying keeps the estimate (no jump in the compensation);
+    switching FOBS_ENABLE off drops it."""
+    run, fc = windy_hovers[1]
+    before = fc.force_estimate
+    s = run.state[-1]
+    meas = MeasuredState(16.0, tuple(s[0:3]), tuple(s[3:6]), tuple(s[6:9]), tuple(s[9:12]))
+    fc.params.set("FOBS_KD", 0.2)
+    fc.step(meas, hover_setpoint(1.0))
+    assert fc.force_estimate[0] == pytest.approx(before[0], rel=1e-3)
+    fc.params.set("FOBS_ENABLE", 0)
+    assert fc._fobs is None and fc.force_estimate == (0.0, 0.0)
+
+
+def test_horizontal_thrust_is_eq_1():
+    """Pitch 0.1 rad, yaw 90 deg: the thrust leans North (x_ddot from c_psi s_theta c_phi ...)."""
+    fx, fy = horizontal_thrust(0.0, 0.1, math.pi / 2, 2.0)
+    assert fx == pytest.approx(0.0, abs=1e-15) and fy == pytest.approx(2.0 * math.sin(0.1))
+    fx, fy = horizontal_thrust(0.1, 0.0, 0.0, 2.0)     # roll right: thrust to -y (South)
+    assert fx == pytest.approx(0.0) and fy == pytest.approx(-2.0 * math.sin(0.1))
