@@ -7,9 +7,12 @@ from gcs_tools.run_flight import fly_once
 
 def test_tracking_error_same_at_max_speed_and_real_time(tmp_path):
     spec = yaml.safe_load((configs_dir() / "scenarios" / "trajectory.yaml").read_text())
-    spec["duration_s"] = 30.0          # the spiral's take-off and first 10 s of widening
-    spec["name"] = "trajectory30"
-    path = tmp_path / "trajectory30.yaml"
+    # The spiral's first 12 s (eqs 27-29 from t = 0), then the landing (about 20 s more). The
+    # real-time flight costs all of it in wall time: 30 s of spiral took about a minute of the
+    # suite; 12 s tests the same thing (every setpoint held to its stamp) in about 45 s.
+    spec["duration_s"] = 12.0
+    spec["name"] = "trajectory12"
+    path = tmp_path / "trajectory12.yaml"
     path.write_text(yaml.safe_dump(spec))
     errors = {}
     for speed in ("max", "1"):
