@@ -5,7 +5,9 @@ datagrams (``HilBridge._state_frame`` on the paper rung; ``simulator/sensor_fram
 the imu rung: ODOMETRY at 100 Hz, the exact state, HIL_SENSOR with the sensor models) and sending
 them over loopback UDP. The states replayed are those of the closed-loop hover of
 ``controller_step.py``, timed like the other benchmarks (best time of each chunk over the
-repeats). The imu rung has no C twin yet; the paper rung's state frame uses its twin where built.
+repeats). Each rung uses the C twins where built (the paper rung's state frame, the imu rung's
+state frame and inertial sensors, ``simulator/_native.c``); the imu rung is timed a second time
+all in Python (``DOBC_PURE_PYTHON=1`` times the paper rung in Python too).
 
 Run: ``python benchmarks/sensing_step.py [--steps N] [--repeat N]``.
 """
@@ -30,15 +32,15 @@ from simulator.sensor_frames import ImuRung  # noqa: E402
 HOME = (47.397742, 8.545594, 488.0)
 
 
-def _bridge(vehicle, imu: bool):
-    plant = Plant(vehicle)
+def _bridge(vehicle, imu: bool, compiled: bool | None = None):
+    plant = Plant(vehicle, compiled=compiled)
     sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sock.bind(("127.0.0.1", 0))
     sink = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     sink.bind(("127.0.0.1", 0))
     sink.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, 1 << 16)  # overflow: dropped, not kept
     sensing = ImuRung(plant._f, vehicle.g, load_sensors(), 0, plant.dt, HOME[2], SYSID,
-                      COMPID) if imu else None
+                      COMPID, compiled=compiled) if imu else None
     bridge = HilBridge(plant, DisturbanceProfile({}), MeasurementNoise(0, 1e-3, 1e-3), HOME, sock,
                        sensing=sensing)
     bridge.peer = sink.getsockname()
@@ -54,8 +56,9 @@ def main() -> None:
     vehicle = load_vehicle()
     flight, _ = record(vehicle, load_controller(), args.steps)
     states = [(k, list(s)) for k, (_, s, _, _) in enumerate(flight)]
-    for name, imu in (("paper", False), ("imu", True)):
-        bridge, sink = _bridge(vehicle, imu)
+    for name, imu, compiled in (("paper", False, None), ("imu", True, None),
+                                ("imu", True, False)):
+        bridge, sink = _bridge(vehicle, imu, compiled)
 
         def build(chunk, bridge=bridge):
             for k, s in chunk:
@@ -73,7 +76,8 @@ def main() -> None:
         sent = best_time(build_and_send, states, args.repeat)
         print(f"{name:5s} rung: frames {built:6.2f} us, frames and sends {sent:6.2f} us per step "
               f"(best of {args.repeat} x {len(states)} steps; plant in "
-              f"{'C' if bridge.plant.compiled else 'Python'})")
+              f"{'C' if bridge.plant.compiled else 'Python'}, imu sensors in "
+              f"{'C' if imu and bridge.sensing._twin else 'Python' if imu else '-'})")
         bridge.close()
         sink.close()
 

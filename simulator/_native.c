@@ -1,6 +1,8 @@
 /* The simulator's per-step arithmetic in C: the plant's RK4 step (simulator/plant.py and
- * dynamics.py, eqs 1 to 7; with aerodynamics, aerodynamics.py) and the measured state's HIL fields (simulator/sensors.py with the
- * frame and geodetic conversions of dobc_sitl_shared/frames.py). Each function is a transcription of its
+ * dynamics.py, eqs 1 to 7; with aerodynamics, aerodynamics.py), the measured state's HIL fields (simulator/sensors.py with the
+ * frame and geodetic conversions of dobc_sitl_shared/frames.py) and, on the imu sensing rung,
+ * the attitude, specific force and MPU-9250 samples of each step (simulator/sensor_frames.py
+ * ImuRung._inertial with simulator/imu.py InertialSensor.sample; tests/test_sensing_native.py). Each function is a transcription of its
  * Python reference, operation for operation in the same order, so the results are the same to
  * the bit (tests/test_simulator_native.py checks both on random and chained inputs).
  *
@@ -33,7 +35,13 @@
     "dobc_sitl_shared/frames.py euler_enu_flu_to_ned_frd 867b4a48777260c5\n" \
     "dobc_sitl_shared/frames.py euler_to_quat 70fa1500b0543155\n" \
     "dobc_sitl_shared/frames.py enu_to_ned ad4a18642de7efc7\n" \
-    "dobc_sitl_shared/frames.py ned_to_geodetic ec4ae70708c9f20c\n"
+    "dobc_sitl_shared/frames.py ned_to_geodetic ec4ae70708c9f20c\n" \
+    "simulator/sensor_frames.py ImuRung._inertial 44ca4c75c8941d77\n" \
+    "simulator/imu.py InertialSensor.sample 2f1d17d43b53aa8f\n" \
+    "simulator/imu.py InertialSensor.twin_terms b5a28db18f3d8247\n" \
+    "simulator/imu.py InertialSensor.twin_inputs 9fafa5399ebb2533\n" \
+    "dobc_sitl_shared/frames.py world_to_body 22add3946bffae5d\n" \
+    "dobc_sitl_shared/frames.py flu_to_frd e3ab726d2973e0fa\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -446,6 +454,156 @@ static PyObject *py_ned_to_geodetic(PyObject *module, PyObject *const *args, Py_
     return Py_BuildValue("(ddd)", lat, lon, alt);
 }
 
+/* -- the imu rung's attitude and inertial samples (simulator/sensor_frames.py ImuRung._inertial
+ * with simulator/imu.py InertialSensor.sample) ------------------------------------------------ */
+
+#define NT 4    /* terms: g, pi / 2, 2 pi, pi (sensor_frames.ImuRung's, from frames' constants) */
+#define NI 10   /* an inertial sensor's terms: imu.InertialSensor.twin_terms, the Inertial below */
+
+typedef struct {
+    double white, walk, b0, b1, b2, a1, a2, lsb, lo, hi;
+} Inertial;
+
+/* A float item of a list (the sensor's own bias and low-pass lists: lists by construction). */
+static int list_double(PyObject *list, Py_ssize_t i, double *out)
+{
+    if (!PyList_Check(list) || PyList_GET_SIZE(list) <= i) {
+        PyErr_SetString(PyExc_TypeError, "an inertial sensor's bias and low-pass states are lists");
+        return -1;
+    }
+    *out = PyFloat_AsDouble(PyList_GET_ITEM(list, i));
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static int list_set(PyObject *list, Py_ssize_t i, double v)
+{
+    PyObject *f = PyFloat_FromDouble(v);
+    return f == NULL ? -1 : PyList_SetItem(list, i, f);   /* steals f, releases the old item */
+}
+
+/* InertialSensor.sample(x, y, z) after its first sample: w is the step's row of six normals;
+ * bias (3 floats) and states (3 lists [z1, z2]) are updated in place, in Python's order. */
+static int inertial_sample(const double *in, const double *w, PyObject *bias, PyObject *states,
+                           const Inertial *t, double *out)
+{
+    double b[3], u[3];
+    for (int i = 0; i < 3; i++)
+        if (list_double(bias, i, &b[i]) < 0)
+            return -1;
+    for (int i = 0; i < 3; i++)
+        u[i] = in[i] + b[i] + t->white * w[i];
+    if (!PyList_Check(states) || PyList_GET_SIZE(states) != 3) {
+        PyErr_SetString(PyExc_TypeError, "an inertial sensor's low-pass states: 3 lists");
+        return -1;
+    }
+    for (int i = 0; i < 3; i++) {
+        PyObject *state = PyList_GET_ITEM(states, i);
+        double z1, z2;
+        if (list_double(state, 0, &z1) < 0 || list_double(state, 1, &z2) < 0)
+            return -1;
+        const double y = t->b0 * u[i] + z1;
+        if (list_set(state, 0, t->b1 * u[i] - t->a1 * y + z2) < 0
+            || list_set(state, 1, t->b2 * u[i] - t->a2 * y) < 0)
+            return -1;
+        /* round() gives an int, which has no -0: the + 0.0 makes a -0.0 code +0.0 */
+        const double code = py_round_double(y / t->lsb) + 0.0;
+        if (!isfinite(code)) {   /* round(): NaN is a ValueError, an infinity an OverflowError */
+            Py_XDECREF(PyLong_FromDouble(code));
+            return -1;
+        }
+        out[i] = (code < t->lo ? t->lo : code > t->hi ? t->hi : code) * t->lsb;
+    }
+    for (int i = 0; i < 3; i++)
+        if (list_set(bias, i, b[i] + t->walk * w[3 + i]) < 0)
+            return -1;
+    return 0;
+}
+
+/* inertial_fields(state, inputs, constants, terms, accel_bias, accel_states, accel_w, accel_terms,
+ * gyro_bias, gyro_states, gyro_w, gyro_terms) -> ImuRung._inertial's 13 floats. */
+static PyObject *inertial_fields(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    double s[NS], dist[7], cv[NC + NA], terms[NT], ti[2][NI], w[2][6], d[NS], f[3], out[6];
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError,
+                        "inertial_fields(state, inputs, constants, terms, accel_bias, "
+                        "accel_states, accel_w, accel_terms, gyro_bias, gyro_states, gyro_w, "
+                        "gyro_terms)");
+        return NULL;
+    }
+    const Py_ssize_t n_const = PySequence_Size(args[2]);
+    if (n_const < 0)
+        return NULL;
+    const int aero = n_const == NC + NA;
+    if (read_doubles(args[0], s, NS, "state") < 0
+        || read_doubles(args[1], dist, aero ? 7 : 4, "inputs") < 0
+        || read_doubles(args[2], cv, aero ? NC + NA : NC, "constants") < 0
+        || read_doubles(args[3], terms, NT, "terms") < 0
+        || read_doubles(args[6], w[0], 6, "accel_w") < 0
+        || read_doubles(args[7], ti[0], NI, "accel_terms") < 0
+        || read_doubles(args[10], w[1], 6, "gyro_w") < 0
+        || read_doubles(args[11], ti[1], NI, "gyro_terms") < 0)
+        return NULL;
+    const double g = terms[0], half_pi = terms[1], two_pi = terms[2], pi = terms[3];
+    const Consts c = {cv[0], cv[1], cv[2], cv[3], cv[4], cv[5], cv[6], cv[7], cv[8], cv[9],
+                      cv[10], cv[11], cv[12], cv[13], cv[14]};
+    const double *av = cv + NC;
+    const Aero a = {av[0], av[1], av[2], av[3], av[4], av[5], av[6], av[7], av[8]};
+    Inertial t[2];
+    for (int j = 0; j < 2; j++)
+        t[j] = (Inertial){ti[j][0], ti[j][1], ti[j][2], ti[j][3], ti[j][4], ti[j][5], ti[j][6],
+                          ti[j][7], ti[j][8], ti[j][9]};
+
+    /* frames.euler_enu_flu_to_ned_frd, then frames.euler_to_quat */
+    const double roll = s[6], pitch = -s[7], yaw = py_mod(half_pi - s[8] + pi, two_pi) - pi;
+    if (isinf(roll) || isinf(pitch) || isinf(yaw))
+        return math_domain_error();   /* math.cos(inf) */
+    const double cr = cos(0.5 * roll), sr = sin(0.5 * roll);
+    const double cp = cos(0.5 * pitch), sp = sin(0.5 * pitch);
+    const double cy = cos(0.5 * yaw), sy = sin(0.5 * yaw);
+    const double qw = cr * cp * cy + sr * sp * sy, qx = sr * cp * cy - cr * sp * sy;
+    const double qy = cr * sp * cy + sr * cp * sy, qz = cr * cp * sy - sr * sp * cy;
+    /* The plant's derivative at the state, the rotor command equal to the speeds. */
+    if (isinf(s[6]) || isinf(s[7]) || isinf(s[8]))
+        return math_domain_error();
+    if (aero)
+        derivative_aero(s, s + 12, dist, &c, &a, d);
+    else
+        derivative(s, s + 12, dist, &c, d);
+    if (s[2] <= 0.0 && d[5] <= 0.0) {
+        f[0] = 0.0; f[1] = 0.0; f[2] = -g;
+    }
+    else {
+        /* frames.enu_to_ned(d[3], d[4], d[5] + g), then frames.world_to_body */
+        const double vx = d[4], vy = d[3], vz = -(d[5] + g);
+        const double xx = qx * qx, yy = qy * qy, zz = qz * qz;
+        const double xy = qx * qy, xz = qx * qz, yz = qy * qz;
+        const double wx = qw * qx, wy = qw * qy, wz = qw * qz;
+        f[0] = (1.0 - 2.0 * (yy + zz)) * vx + 2.0 * (xy + wz) * vy + 2.0 * (xz - wy) * vz;
+        f[1] = 2.0 * (xy - wz) * vx + (1.0 - 2.0 * (xx + zz)) * vy + 2.0 * (yz + wx) * vz;
+        f[2] = 2.0 * (xz + wy) * vx + 2.0 * (yz - wx) * vy + (1.0 - 2.0 * (xx + yy)) * vz;
+    }
+    /* frames.flu_to_frd of the body rates */
+    const double rates[3] = {s[9], -s[10], -s[11]};
+    if (inertial_sample(f, w[0], args[4], args[5], &t[0], out) < 0
+        || inertial_sample(rates, w[1], args[8], args[9], &t[1], out + 3) < 0)
+        return NULL;
+    const double all[13] = {roll, pitch, yaw, qw, qx, qy, qz,
+                            out[0], out[1], out[2], out[3], out[4], out[5]};
+    PyObject *result = PyTuple_New(13);
+    if (result == NULL)
+        return NULL;
+    for (int i = 0; i < 13; i++) {
+        PyObject *v = PyFloat_FromDouble(all[i]);
+        if (v == NULL) {
+            Py_DECREF(result);
+            return NULL;
+        }
+        PyTuple_SET_ITEM(result, i, v);
+    }
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"rk4_step", (PyCFunction)(void (*)(void))rk4_step, METH_FASTCALL,
      "rk4_step(state, omega_cmd, dist, constants, h) -> list: one RK4 step of eqs (1) to (7).\n\n"
@@ -462,6 +620,11 @@ static PyMethodDef methods[] = {
     {"ned_to_geodetic", (PyCFunction)(void (*)(void))py_ned_to_geodetic, METH_FASTCALL,
      "ned_to_geodetic(north, east, down, geo) -> (lat_deg, lon_deg, alt_m): the conversion\n"
      "state_fields uses (frames.ned_to_geodetic's twin), exposed for the tests."},
+    {"inertial_fields", (PyCFunction)(void (*)(void))inertial_fields, METH_FASTCALL,
+     "inertial_fields(state, inputs, constants, terms, accel_bias, accel_states, accel_w,\n"
+     "accel_terms, gyro_bias, gyro_states, gyro_w, gyro_terms) -> tuple: the imu rung's\n"
+     "attitude and inertial samples (sensor_frames.ImuRung._inertial); the bias and low-pass\n"
+     "lists are updated in place as InertialSensor.sample updates them."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -105,6 +105,25 @@ class InertialSensor:
         self._code_max = 2 ** (params.adc_bits - 1) - 1
         self._states = None          # the low-pass's, per axis; set on the first sample
 
+    def twin_terms(self) -> tuple:
+        """The floats :meth:`sample` computes with, in the order of the C twin's ``Inertial``
+        (``simulator/_native.c`` ``inertial_fields``): the white noise's and the random walk's
+        standard deviations, the low-pass's b0, b1, b2, a1, a2, the quantisation step and the
+        lowest and highest ADC codes."""
+        f = self.lowpass
+        return (self._white, self._walk, f.b0, f.b1, f.b2, f.a1, f.a2, self.lsb,
+                float(self._code_min), float(self._code_max))
+
+    def twin_inputs(self):
+        """What the C twin's step needs of this sensor besides the true input, or None before
+        the first sample after a (re)start (which primes the low-pass in Python): the bias list
+        and the low-pass's three ``[z1, z2]`` lists, both updated in place as :meth:`sample`
+        updates them, and this step's row of six standard normals (drawn now, as :meth:`sample`
+        draws it)."""
+        if self._states is None:
+            return None
+        return self.bias, self._states, self._normals.next()
+
     def restart(self, rng) -> None:
         """Noise from ``rng`` from now on, the bias back at its turn-on value, the low-pass
         restarted on its next (noiseless) input."""

@@ -25,7 +25,10 @@ from dobc_sitl_shared import frames
 from dobc_sitl_shared.config import SensorParams
 from dobc_sitl_shared.hil_codec import FastFrame
 
+from . import native
+from .aerodynamics import AeroDerivative
 from .barometer import Barometer
+from .dynamics import Derivative
 from .imu import InertialSensor
 from .magnetometer import Magnetometer
 from .mocap import Mocap
@@ -64,10 +67,18 @@ class ImuRung:
         Altitude of the local frame's origin above mean sea level, m (the barometer's).
     sysid, compid : int
         The simulator's MAVLink identity.
+    compiled : bool or None
+        Compute the attitude, the specific force and the accelerometer's and gyroscope's samples
+        with the C twin (``simulator/_native.c`` ``inertial_fields``: bit for bit
+        :meth:`_inertial` with ``InertialSensor.sample``, about ten times faster). None (the
+        default): where it is built and current (``native.TWIN``) and ``derivative`` is the
+        plant's own ``Derivative`` or ``AeroDerivative`` (a bound ``__call__``, as the plant
+        keeps it), whose arithmetic the twin has; any other derivative runs in Python. True
+        requires both; False: Python.
     """
 
     def __init__(self, derivative, g: float, sensors: SensorParams, seed: int, dt: float,
-                 home_alt_m: float, sysid: int, compid: int):
+                 home_alt_m: float, sysid: int, compid: int, compiled: bool | None = None):
         self.gyro = InertialSensor(sensors.gyro, stream(seed, "gyro"), dt)
         self.accel = InertialSensor(sensors.accel, stream(seed, "accel"), dt)
         self.barometer = Barometer(sensors.barometer, stream(seed, "barometer"), dt, home_alt_m)
@@ -75,6 +86,18 @@ class ImuRung:
         self.mocap = Mocap(sensors.mocap, stream(seed, "mocap"), dt)
         self.mocap_rate_hz = sensors.mocap.rate_hz
         self._derivative, self._g = derivative, g
+        self._twin = None
+        owner = getattr(derivative, "__self__", None)
+        known = type(owner) in (Derivative, AeroDerivative)
+        if compiled and not known:
+            raise ValueError("the imu rung's C twin has only the plant's Derivative and "
+                             f"AeroDerivative, not {derivative!r}: pass compiled=None or False")
+        if known and native.TWIN.choose(compiled):
+            constants = native.rk4_constants(owner.v) + (
+                owner.aero_constants if type(owner) is AeroDerivative else ())
+            self._twin = native.module.inertial_fields
+            self._twin_terms = (constants, (g, frames._HALF_PI, frames._TWO_PI, math.pi),
+                                self.accel.twin_terms(), self.gyro.twin_terms())
         self._dt_us = round(dt * 1e6)
         self._seed = seed
         self._k0 = 0                 # the step the sensors' schedules count from
@@ -115,6 +138,22 @@ class ImuRung:
             getattr(self, name).restart(stream(seed, name, flight=True))
         self._k0 = k0
 
+    def _inertial(self, s, inputs) -> tuple:
+        """The step's attitude (NED/FRD Euler angles and quaternion) and inertial samples:
+        ``(roll, pitch, yaw, qw, qx, qy, qz, ax, ay, az, gx, gy, gz)``, the part of
+        :meth:`frames` that the C twin transcribes (``inertial_fields``)."""
+        roll, pitch, yaw = frames.euler_enu_flu_to_ned_frd(s[6], s[7], s[8])
+        q = frames.euler_to_quat(roll, pitch, yaw)
+        # The acceleration does not depend on the rotor command (only the rotors' rates do).
+        d = self._derivative(s, s[12:16], inputs)
+        if s[2] <= 0.0 and d[5] <= 0.0:
+            fx, fy, fz = 0.0, 0.0, -self._g      # resting: the ground's reaction, level
+        else:
+            fx, fy, fz = frames.world_to_body(*q, *frames.enu_to_ned(d[3], d[4], d[5] + self._g))
+        ax, ay, az = self.accel.sample(fx, fy, fz)
+        gx, gy, gz = self.gyro.sample(*frames.flu_to_frd(s[9], s[10], s[11]))
+        return (roll, pitch, yaw, *q, ax, ay, az, gx, gy, gz)
+
     def frames(self, k: int, time_usec: int, s, inputs, state_frame: bytes) -> tuple:
         """The step's datagrams, in sending order (ODOMETRY if due, the state, HIL_SENSOR).
 
@@ -130,16 +169,14 @@ class ImuRung:
         state_frame : bytes
             HIL_STATE_QUATERNION of the exact state (the bridge encodes it as on the paper rung).
         """
-        roll, pitch, yaw = frames.euler_enu_flu_to_ned_frd(s[6], s[7], s[8])
-        q = frames.euler_to_quat(roll, pitch, yaw)
-        # The acceleration does not depend on the rotor command (only the rotors' rates do).
-        d = self._derivative(s, s[12:16], inputs)
-        if s[2] <= 0.0 and d[5] <= 0.0:
-            fx, fy, fz = 0.0, 0.0, -self._g      # resting: the ground's reaction, level
+        twin, accel, gyro = self._twin, self.accel, self.gyro
+        if twin is not None and (accel_in := accel.twin_inputs()) is not None:
+            gyro_in = gyro.twin_inputs()    # primed with the accelerometer: both or neither
+            constants, terms, accel_terms, gyro_terms = self._twin_terms
+            roll, pitch, yaw, *q, ax, ay, az, gx, gy, gz = twin(
+                s, inputs, constants, terms, *accel_in, accel_terms, *gyro_in, gyro_terms)
         else:
-            fx, fy, fz = frames.world_to_body(*q, *frames.enu_to_ned(d[3], d[4], d[5] + self._g))
-        ax, ay, az = self.accel.sample(fx, fy, fz)
-        gx, gy, gz = self.gyro.sample(*frames.flu_to_frd(s[9], s[10], s[11]))
+            roll, pitch, yaw, *q, ax, ay, az, gx, gy, gz = self._inertial(s, inputs)
         if self.fault == "nan":
             gx = gy = gz = _NAN
         elif self.fault == "range":

@@ -1,0 +1,180 @@
+"""The C twin of the imu rung's per-step sensor work (simulator/_native.c ``inertial_fields``)
+against its Python reference (simulator/sensor_frames.py ``ImuRung._inertial`` with
+simulator/imu.py ``InertialSensor.sample``), to the bit: the attitude, the specific force and
+both inertial samples, the biases and low-pass states they leave, and so every datagram of a
+rung's batch, over chained steps of a flight-like state sequence, the ground, saturation,
+aerodynamics and a restart for the flight.
+
+As in tests/test_simulator_native.py, a missing twin fails unless DOBC_PURE_PYTHON=1 says so.
+"""
+import math
+import os
+import random
+
+import pytest
+
+from dobc_sitl_shared.config import load_sensors, load_vehicle
+from simulator import native
+from simulator.plant import Plant
+from simulator.rotors import hover_speed
+from simulator.sensor_frames import ImuRung
+
+if native.module is None:
+    if os.environ.get(native.PURE_PYTHON_ENV, "") not in ("", "0"):
+        pytest.skip("DOBC_PURE_PYTHON is set: the C twin is not built here", allow_module_level=True)
+    pytest.fail("simulator/_native.c is not built: `pip install -e .` with a C compiler at hand "
+                "builds it (or set DOBC_PURE_PYTHON=1 to run the Python sensors knowingly)",
+                pytrace=False)
+
+HOME_ALT = 488.0
+AERO = {"rotor_drag": True, "rotor_flapping": True, "body_drag": True, "ground_effect": True}
+
+
+def bits(values) -> tuple:
+    """Each float as its exact bit pattern (so 0.0 and -0.0 differ, NaN equals NaN)."""
+    return tuple(float(v).hex() for v in values)
+
+
+def pair(vehicle, seed=0, aerodynamics=None):
+    """A Python and a C rung on one plant's derivative, same seed."""
+    plant = Plant(vehicle, compiled=False, aerodynamics=aerodynamics)
+    sensors = load_sensors()
+    ref = ImuRung(plant._f, vehicle.g, sensors, seed, plant.dt, HOME_ALT, 1, 51, compiled=False)
+    fast = ImuRung(plant._f, vehicle.g, sensors, seed, plant.dt, HOME_ALT, 1, 51, compiled=True)
+    return plant, ref, fast
+
+
+def same_sensors(ref, fast):
+    for name in ("accel", "gyro"):
+        a, b = getattr(ref, name), getattr(fast, name)
+        assert bits(a.bias) == bits(b.bias)
+        assert bits(sum(a._states, [])) == bits(sum(b._states, []))
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return load_vehicle()
+
+
+def test_random_states_give_the_reference_batch_to_the_bit(vehicle):
+    """3000 chained steps from random states far outside hover (large angles and rates, the
+    ground, rotor speeds up to the maximum, disturbances of every sign), with accelerations
+    beyond the accelerometer's 16 g and rates beyond the gyro's 2000 deg/s now and then: the
+    same 13 floats, the same bias and low-pass states, the same datagrams (every HIL_SENSOR,
+    ODOMETRY and the mag and baro samples in them), step after step."""
+    plant, ref, fast = pair(vehicle, seed=5)
+    rng = random.Random(7)
+    top = vehicle.omega_max
+    state = [0.0] * 16
+    for k in range(3000):
+        if k % 3 == 0:
+            state = [rng.uniform(-5, 5), rng.uniform(-5, 5), rng.choice((0.0, -0.01, 3.0)),
+                     *(rng.uniform(-3, 3) for _ in range(3)),
+                     rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5), rng.uniform(-7, 7),
+                     *(rng.uniform(-60, 60) for _ in range(3)),
+                     *(rng.uniform(0, top) for _ in range(4))]
+        else:       # a small change, as from step to step
+            state = [v + rng.gauss(0, 1e-3) for v in state]
+        inputs = (rng.gauss(0, 1e-3), rng.gauss(0, 1e-3), rng.gauss(0, 1e-3), rng.gauss(0, 0.3))
+        sent = [rung.frames(k, k * 1000, state, inputs, b"truth") for rung in (ref, fast)]
+        assert sent[0] == sent[1], k
+        same_sensors(ref, fast)
+    assert fast._twin is not None and ref._twin is None
+
+
+def test_the_inertial_fields_are_the_reference_s_floats_with_aerodynamics(vehicle):
+    """The aerodynamic derivative's specific force (the drag the accelerometer feels) in a
+    hover-like climb with wind: the 13 floats of ``_inertial`` to the bit, 2000 steps."""
+    plant, ref, fast = pair(vehicle, seed=2, aerodynamics=AERO)
+    hover = hover_speed(vehicle)
+    rng = random.Random(3)
+    for k in range(2000):
+        state = [0.1 * k * 1e-3, 0.0, 1.0 + 1e-3 * k, 0.5, -0.2, 0.3,
+                 0.05 * math.sin(k * 0.01), -0.03, 0.2, 0.4, -0.1, 0.05,
+                 hover * 1.01, hover * 0.99, hover, hover * 1.02]
+        inputs = (1e-4, -1e-4, 0.0, 0.01, rng.uniform(-3, 3), rng.uniform(-3, 3), 0.2)
+        if k == 0:                  # primes both low-passes, in Python
+            assert bits(ref._inertial(state, inputs)) == bits(fast._inertial(state, inputs))
+            continue
+        a = ref._inertial(state, inputs)
+        accel_in, gyro_in = fast.accel.twin_inputs(), fast.gyro.twin_inputs()
+        b = fast._twin(state, inputs, *fast._twin_terms[:2], *accel_in, fast._twin_terms[2],
+                       *gyro_in, fast._twin_terms[3])
+        assert bits(a) == bits(b), k
+        same_sensors(ref, fast)
+
+
+def test_a_restart_for_the_flight_primes_in_python_then_the_twin_goes_on(vehicle):
+    """restart_for_flight empties the low-passes: the next sample primes them in Python (both
+    rungs alike), the ones after run in C, and every batch stays the reference's."""
+    plant, ref, fast = pair(vehicle, seed=9)
+    hover = hover_speed(vehicle)
+    state = [0.0, 0.0, 0.0] + [0.0] * 9 + [0.0] * 4
+    for k in range(400):
+        if k == 150:
+            for rung in (ref, fast):
+                rung.restart_for_flight(k)
+            assert fast.accel.twin_inputs() is None
+        if k > 200:
+            state = state[:2] + [0.002 * (k - 200)] + state[3:12] + [hover] * 4
+        out = [rung.frames(k, k * 1000, state, (0.0, 0.0, 0.0, 0.0), b"") for rung in (ref, fast)]
+        assert out[0] == out[1], k
+    same_sensors(ref, fast)
+
+
+def test_the_twin_refuses_bad_arguments_with_python_errors(vehicle):
+    plant, ref, fast = pair(vehicle)
+    state = [0.0] * 16
+    fast.frames(0, 0, state, (0.0,) * 4, b"")
+    accel_in, gyro_in = fast.accel.twin_inputs(), fast.gyro.twin_inputs()
+    constants, terms, accel_terms, gyro_terms = fast._twin_terms
+    call = fast._twin
+    with pytest.raises(TypeError, match="inertial_fields"):
+        call(state)
+    with pytest.raises(ValueError, match="state: expected 16 numbers"):
+        call(state[:5], (0.0,) * 4, constants, terms, *accel_in, accel_terms, *gyro_in, gyro_terms)
+    bad = list(state)
+    bad[7] = math.inf
+    with pytest.raises(ValueError, match="math domain error"):
+        call(bad, (0.0,) * 4, constants, terms, *accel_in, accel_terms, *gyro_in, gyro_terms)
+    bad = list(state)
+    bad[9] = math.nan
+    with pytest.raises(ValueError, match="NaN"):
+        call(bad, (0.0,) * 4, constants, terms, *accel_in, accel_terms, *gyro_in, gyro_terms)
+    with pytest.raises(ValueError, match="NaN"):
+        ref._inertial(bad, (0.0,) * 4)    # the reference says the same
+
+
+def test_the_twin_is_chosen_only_for_the_plant_s_own_derivative(vehicle):
+    """By default the rung takes the twin for the plant's Derivative (a bound __call__, as the
+    plant keeps it); any other derivative (a subclass that changes the forces, a function)
+    runs in Python, and asking for the twin with one is an error that says why."""
+    plant = Plant(vehicle, compiled=False)
+    sensors = load_sensors()
+    assert ImuRung(plant._f, vehicle.g, sensors, 0, plant.dt, HOME_ALT, 1, 51)._twin is not None
+
+    class Other(type(plant._f.__self__)):
+        pass
+
+    other = Other(vehicle).__call__
+    assert ImuRung(other, vehicle.g, sensors, 0, plant.dt, HOME_ALT, 1, 51)._twin is None
+    with pytest.raises(ValueError, match="only the plant's Derivative"):
+        ImuRung(other, vehicle.g, sensors, 0, plant.dt, HOME_ALT, 1, 51, compiled=True)
+
+
+def test_the_references_cover_what_the_python_runs(vehicle):
+    """Whatever ``_inertial`` and the sensors' sampling run in Python is under a digest of the
+    twin's TRANSCRIBES block (so an edit of any of it refuses the twin), apart from the
+    low-pass's priming on a sensor's first sample, which runs in Python on both paths."""
+    from test_twin_digest import covered, executed
+
+    plant, ref, _ = pair(vehicle)
+    state = [0.0, 0.0, 1.0, 0.1, 0.2, 0.3, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6] + [2000.0] * 4
+    ref._inertial(state, (0.0,) * 4)        # primes the low-passes (Python on both paths)
+    ran = executed(lambda: (ref._inertial(state, (0.0,) * 4),
+                            ref._inertial([0.0] * 16, (0.0,) * 4),
+                            ref.accel.twin_inputs(), ref.accel.twin_terms()))
+    assert ("simulator/dynamics.py", "Derivative.__call__") in ran
+    assert ("simulator/imu.py", "InertialSensor.sample") in ran
+    helpers = {("simulator/sensor_noise.py", "Normals.next")}   # the draws: Python on both
+    assert not ran - covered("simulator/_native.c") - helpers
