@@ -2,7 +2,8 @@
 
 Simulates the Crazyflie 2.0 model of eqs (1) to (7) (ENU world, SI units) at 1 ms with RK4, with
 the scenario's matched disturbance torques and measurement noise (and, where the scenario asks,
-rotor drag, ground effect and wind: docs/disturbances.md), and exchanges
+rotor drag, ground effect and wind, rotor faults, battery sag and payloads:
+docs/disturbances.md), and exchanges
 HIL_STATE_QUATERNION / HIL_ACTUATOR_CONTROLS with an autopilot over UDP, in lockstep by default.
 With ``--sensing imu`` it sends PX4's sensor-level messages instead (HIL_SENSOR every step,
 motion capture as ODOMETRY, the state as ground truth only; docs/protocol.md).
@@ -34,6 +35,7 @@ from dobc_sitl_shared.config import (
 from . import native
 from .bridge import COMPID, SYSID, TRUTH_EVERY, HilBridge
 from .disturbances import DisturbanceProfile
+from .faults import FaultInputs, FaultSchedule, PlantWithFaults
 from .noise import MeasurementNoise
 from .plant import Plant
 from .sensor_frames import ImuRung
@@ -205,6 +207,9 @@ def main(argv=None) -> int:
         if aerodynamics and aerodynamics["ground_effect"] and not vehicle.r_rotor > 0.0:
             raise ConfigError(args.vehicle or "the vehicle file", "r_rotor", "must be positive "
                               "with ground_effect on (the rotor radius, m)")
+        # The plant's rotor speeds, for a battery's energy: the plant is built below.
+        faults = (FaultSchedule(scenario.faults, scenario.payload, vehicle, lambda: plant.omega,
+                                scenario.path) if scenario.faults or scenario.payload else None)
     except ConfigError as exc:
         print(f"simulator: {exc}", file=sys.stderr)
         return 2
@@ -227,10 +232,12 @@ def main(argv=None) -> int:
         print(f"simulator: {exc.strerror or exc}", file=sys.stderr)
         return 2
     port = sock.getsockname()[1]
-    plant = Plant(vehicle, aerodynamics=aerodynamics)
+    plant = (Plant if faults is None else PlantWithFaults)(vehicle, aerodynamics=aerodynamics)
     if aerodynamics is not None:     # the plant's inputs: the disturbances, then the wind
         disturbance = DisturbanceAndWind(disturbance,
                                          Wind(wind, plant.dt, args.seed) if wind else None)
+    if faults is not None:           # then the fault vector (simulator/faults.py)
+        disturbance = FaultInputs(disturbance, faults)
     sensing = None
     if _override(args.sensing, scenario.sensing) == "imu":
         try:
@@ -279,6 +286,9 @@ def main(argv=None) -> int:
         print(f"simulator: aerodynamics {', '.join(on) or 'with every term off'}; "
               f"{disturbance.wind.describe() if disturbance.wind else 'still air'}", file=log,
               flush=True)
+    if faults is not None:
+        print(f"simulator: {faults.describe()} (the plant steps in Python while one is active)",
+              file=log, flush=True)
     stats = bridge.run(args.duration)
     print(f"simulator: stopped at t={bridge.plant.t:.3f}s after {stats.steps} steps, "
           f"{stats.resends} resends, {stats.bad_datagrams} malformed datagrams", file=log, flush=True)

@@ -37,7 +37,7 @@ def hover_setpoint(z: float = 1.0, yaw: float = 0.0) -> Setpoint:
 
 def fly(setpoint, duration_s: float, observer: str = "none", dist=None, noise=None,
         start_z: float = 1.0, vehicle=None, controller_config=None, dt: float = 0.001,
-        controller=None, aerodynamics=None) -> Run:
+        controller=None, aerodynamics=None, plant=None) -> Run:
     """Fly ``setpoint(t) -> Setpoint`` for ``duration_s`` from hover at ``start_z``.
 
     Parameters
@@ -56,11 +56,14 @@ def fly(setpoint, duration_s: float, observer: str = "none", dist=None, noise=No
     aerodynamics : dict, optional
         The plant's aerodynamic terms (``Plant(..., aerodynamics=...)``); the paper's plant when
         omitted.
+    plant : Plant, optional
+        Fly this plant (``simulator.faults.PlantWithFaults``, its inputs from ``dist``) instead
+        of a new ``Plant(vehicle, dt, aerodynamics=aerodynamics)``; it is reset to the start.
     """
     vehicle = vehicle or load_vehicle()
     ctrl = controller or FlightController(vehicle, controller_config or load_controller(),
                                           observer=observer, dt=dt)
-    plant = Plant(vehicle, dt, aerodynamics=aerodynamics)
+    plant = plant or Plant(vehicle, dt, aerodynamics=aerodynamics)
     h = hover_speed(vehicle)
     plant.reset(pos_enu=(0.0, 0.0, start_z), omega=(h,) * 4)
     sp_fn = setpoint if callable(setpoint) else (lambda _t: setpoint)
