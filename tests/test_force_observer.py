@@ -39,7 +39,7 @@ def test_a_force_step_on_the_double_integrator_follows_q(vehicle):
     fc = controller(vehicle, 1)
     m, kp, kd = vehicle.m, fc.params.get("FOBS_KP"), fc.params.get("FOBS_KD")
     obs = ForceObserver(m, fc.params, 0.001)
-    dt, n, d, force = 0.001, 8000, 0.02, 0.003
+    dt, n, d, force = 0.001, 12000, 0.02, 0.003
     x, v = 0.0, 0.0
     est = []
     for _ in range(n):
@@ -90,7 +90,10 @@ def test_the_estimate_converges_to_a_constant_winds_drag_force(vehicle, windy_ho
 
 def test_with_the_observer_on_the_steady_position_error_in_wind_falls(vehicle, windy_hovers):
     """Without the force observer the vehicle sits downwind by drag / (m K_p K_v) = 0.30 m (no
-    integral action in eqs 25, 26); with it the offset after 16 s is below 3 mm, a hundredth."""
+    integral action in eqs 25, 26); with it the offset after 16 s is below 3 mm, a hundredth (it
+    settles at 1.1 mm: eq. 24 commands theta_d = cos(theta) a / g where the force needs
+    tan(theta) = a / g, a 0.4 % gain error at 5.3 deg that the observer, which estimates forces
+    and not the actuator's gain, leaves to the position loop)."""
     off, _ = windy_hovers[0]
     on, _ = windy_hovers[1]
     drag = drag_at_rest(vehicle, off)
@@ -141,3 +144,86 @@ def test_horizontal_thrust_is_eq_1():
     assert fx == pytest.approx(0.0, abs=1e-15) and fy == pytest.approx(2.0 * math.sin(0.1))
     fx, fy = horizontal_thrust(0.1, 0.0, 0.0, 2.0)     # roll right: thrust to -y (South)
     assert fx == pytest.approx(0.0) and fy == pytest.approx(-2.0 * math.sin(0.1))
+
+
+# -- the position loop's margins (gcs_tools/frequency/position.py) against hand calculations ---
+
+def hand_loops(kp_pos=1.0, kv=3.0, wn_cf=20.0, zeta_cf=1.0, m=0.028, fobs_kp=0.028,
+               fobs_kd=0.056):
+    """By hand, continuous: the position law C(s) = K_v (K_p + s) on -x (eqs 25, 26), the command
+    filter's lag T(s) = wn^2 / (s^2 + 2 zeta wn s + wn^2) standing for the whole attitude loop, the
+    double integrator 1 / s^2 of eq. (1); with the force observer (d_hat / m = Q (s v - u), u the
+    thrust's acceleration, which the loop returns) L = T (C / s^2 + Q) / (1 - T Q)."""
+    def parts(f):
+        s = 2j * np.pi * np.atleast_1d(np.asarray(f, float))
+        c = kv * (kp_pos + s)
+        t = wn_cf ** 2 / (s * s + 2 * zeta_cf * wn_cf * s + wn_cf ** 2)
+        q = (fobs_kd * s + fobs_kp) / (m * s * s + fobs_kd * s + fobs_kp)
+        return s, c, t, q
+
+    def off(f):
+        s, c, t, _ = parts(f)
+        return t * c / (s * s)
+
+    def on(f):
+        s, c, t, q = parts(f)
+        return t * (c / (s * s) + q) / (1.0 - t * q)
+    return off, on, parts
+
+
+@pytest.fixture(scope="module")
+def predicted():
+    from gcs_tools.frequency.position import position_margins
+    return position_margins(("cdobc",), ("x",))["cdobc"]
+
+
+def test_predicted_position_margins_without_the_force_observer_are_the_hand_ones(predicted):
+    """Without: the offset per unit acceleration disturbance is 1 / (K_p K_v) = -9.54 dB; with the
+    command filter for the attitude loop the hand crossover is 0.490 Hz and the phase margin
+    atan(w_c / K_p) - 2 atan(w_c / 20) = 54.5 deg; the linearised loop (the attitude loop's gain
+    1.035 at 0.5 Hz with its rotor lag) says 0.506 Hz and 56.2 deg."""
+    from gcs_tools.frequency.lti import margins
+    off, _, _ = hand_loops()
+    hand = margins(off, None, 500.0).as_dict()
+    assert hand["crossover_hz"] == pytest.approx(0.4903, abs=1e-3)
+    assert hand["phase_deg"] == pytest.approx(54.50, abs=0.05)
+    m = predicted["off"]["x"]
+    assert m["d_to_pos_dc_db"] == pytest.approx(20 * math.log10(1.0 / 3.0), abs=0.01)
+    assert m["crossover_hz"] == pytest.approx(hand["crossover_hz"], rel=0.05)
+    assert m["phase_deg"] == pytest.approx(hand["phase_deg"], abs=3.0)
+    assert 9.0 < m["gain_db"] < 13.0 and m["gain_low_db"] == -math.inf
+
+
+def test_predicted_position_margins_with_the_force_observer_are_the_hand_formula(predicted):
+    """With: no steady offset (the estimate's steady gain is 1: integral action) and the loop is
+    T (C / s^2 + Q) / (1 - T Q), with T the attitude path read off the loop without the observer
+    (T = L_off s^2 / C): the linearised loop and this formula agree within 1 % from 0.02 to 3 Hz,
+    and so do their margins (phase 42.8 deg against 56.2 without; the thrust gain may rise 8.3 dB
+    and fall 11.3 dB: a conditionally stable loop). With the command filter for T, all by hand:
+    42.5 deg and -11.2 dB (its rise, 18.4 dB, misses the attitude loop's resonance near 2 Hz)."""
+    from gcs_tools.frequency.lti import loop_from_injection, margins
+    from gcs_tools.frequency.position import closed_loop
+    off_loop, _ = loop_from_injection(closed_loop("cdobc", False).channel("u_x", "w_x"))
+    on_loop, _ = loop_from_injection(closed_loop("cdobc", True).channel("u_x", "w_x"))
+    _, _, parts = hand_loops()
+
+    def formula(f):
+        s, c, _, q = parts(f)
+        t = off_loop(f) * s * s / c
+        return t * (c / (s * s) + q) / (1.0 - t * q)
+    f = np.geomspace(0.02, 3.0, 200)
+    assert np.max(np.abs(formula(f) / on_loop(f) - 1.0)) < 0.01
+    hand = margins(formula, None, 500.0).as_dict()
+    m = predicted["on"]["x"]
+    assert m["d_to_pos_dc_db"] == -math.inf and m["d_to_dhat_dc"] == pytest.approx(1.0, abs=1e-6)
+    assert m["phase_deg"] == pytest.approx(hand["phase_deg"], abs=0.5)
+    assert m["phase_deg"] == pytest.approx(42.8, abs=0.5)
+    assert m["crossover_hz"] == pytest.approx(hand["crossover_hz"], rel=0.01)
+    assert m["gain_db"] == pytest.approx(hand["gain_db"], abs=0.1)
+    assert m["gain_low_db"] == pytest.approx(hand["gain_low_db"], abs=0.1)
+    assert m["phase_deg"] < predicted["off"]["x"]["phase_deg"] - 10.0
+    # All by hand (the command filter for the attitude loop): 42.5 deg, down -11.2 dB.
+    _, on, _ = hand_loops()
+    by_hand = margins(on, None, 500.0).as_dict()
+    assert m["phase_deg"] == pytest.approx(by_hand["phase_deg"], abs=1.0)
+    assert m["gain_low_db"] == pytest.approx(by_hand["gain_low_db"], abs=0.5)

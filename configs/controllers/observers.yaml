@@ -31,6 +31,7 @@ udebc:                # Table A7: parameters of eq. 19
 force_observer:       # issue 23, beyond the paper: CDOBC (eqs 10, 11) on eq. (1)'s x and y
   enable: 0           # design: 0 off (the paper's flights), 1 on; parameter FOBS_ENABLE
   # Q(s) = (K_d s + K_p) / (m s^2 + K_d s + K_p) with m s^2 + K_d s + K_p = m (s + wn)^2:
-  # wn = 2 rad/s, zeta = 1 (docs/design.md, "The force observer"), m = 0.028 kg (Table A1).
-  kp: 0.112           # design: K_p = m wn^2, N/m
-  kd: 0.112           # design: K_d = 2 zeta m wn, N s/m
+  # wn = 1 rad/s, zeta = 1, m = 0.028 kg (Table A1): the position loop keeps PM 43 deg and
+  # M_s 1.8 (56 deg, 1.5 without); wn = 2 gives 37 deg and 2.1 (docs/design.md, "The force observer").
+  kp: 0.028           # design: K_p = m wn^2, N/m
+  kd: 0.056           # design: K_d = 2 zeta m wn, N s/m
