@@ -345,6 +345,9 @@ class FlightController:
         except ConfigError as exc:
             raise ParamError(f"{controllers.CTRL_TYPE}: {exc}") from None
         self._check_pair(law, self.observer_name)
+        if law is not None and self._fobs is not None:
+            raise ParamError(f"{controllers.CTRL_TYPE}: the force observer (FOBS_ENABLE 1) "
+                             "compensates the paper's position loop only; set FOBS_ENABLE 0 first")
         self._law = law
         self._fresh = True
 
@@ -417,6 +420,10 @@ class FlightController:
         elif name == controllers.CTRL_TYPE:
             self._set_controller(controllers.CONTROLLERS[value])
         elif name in fobs.PARAMS:
+            if self.params.get("FOBS_ENABLE") and self._law is not None:
+                raise ParamError(f"FOBS_ENABLE: the force observer compensates the paper's position "
+                                 f"loop (eqs 24 to 26), not the {self._law.name} controller's; "
+                                 f"set {controllers.CTRL_TYPE} 0 (backstepping) first")
             # Building validates the gains (ParamError if unstable). New gains continue from the
             # estimate; switching on starts from zero, switching off drops the compensation.
             built = fobs.ForceObserver(self.airframe.m, self.params, self.dt)

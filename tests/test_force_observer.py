@@ -15,6 +15,7 @@ from autopilot.flight_controller import FlightController
 from autopilot.observers.force_observer import ForceObserver, horizontal_thrust
 from autopilot.parameters import ParamError
 from dobc_sitl_shared.config import check_aerodynamics, check_wind, load_controller, load_vehicle
+from dobc_sitl_shared.controllers import CONTROLLERS
 from simulator.wind import DisturbanceAndWind, Wind
 
 DRAG_ONLY = check_aerodynamics({"rotor_drag": True}, "test")
@@ -227,3 +228,16 @@ def test_predicted_position_margins_with_the_force_observer_are_the_hand_formula
     by_hand = margins(on, None, 500.0).as_dict()
     assert m["phase_deg"] == pytest.approx(by_hand["phase_deg"], abs=1.0)
     assert m["gain_low_db"] == pytest.approx(by_hand["gain_low_db"], abs=0.5)
+
+
+def test_the_force_observer_is_refused_with_another_controller(vehicle):
+    """It compensates eqs (24) to (26) only: with CTRL_TYPE se3 FOBS_ENABLE 1 is refused, and
+    with it on CTRL_TYPE se3 is, each naming what to set first; nothing changes."""
+    fc = FlightController(vehicle, load_controller(), observer="none", controller="se3")
+    with pytest.raises(ParamError, match="set CTRL_TYPE 0"):
+        fc.params.set("FOBS_ENABLE", 1)
+    assert fc.params.get("FOBS_ENABLE") == 0 and fc._fobs is None
+    fc = controller(vehicle, 1, observer="none")
+    with pytest.raises(ParamError, match="set FOBS_ENABLE 0 first"):
+        fc.params.set("CTRL_TYPE", CONTROLLERS.index("se3"))
+    assert fc.params.get("CTRL_TYPE") == 0 and fc._fobs is not None
