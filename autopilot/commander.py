@@ -179,6 +179,9 @@ class Commander:
     def dist_estimate(self):
         return tuple(self.fc.dist_estimate)
 
+    def force_estimate(self):
+        return self.fc.force_estimate
+
     def rotor_speed_cmd(self):
         return tuple(self.omega_cmd)
 

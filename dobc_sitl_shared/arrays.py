@@ -7,7 +7,7 @@ from __future__ import annotations
 __all__ = ["TRUTH_NAME", "TRUTH_ARRAY_ID", "TRUTH_DIST", "TRUTH_DIST_Z", "TRUTH_OMEGA",
            "TRUTH_POS_ENU", "TRUTH_VEL_ENU", "TRUTH_EULER", "TRUTH_RATES",
            "TRUTH_SCENARIO_TIME", "TRUTH_LENGTH", "DIST_EST_NAME", "DIST_EST_ARRAY_ID",
-           "DIST_EST", "truth_array"]
+           "DIST_EST", "DIST_EST_FORCE", "truth_array"]
 
 # TRUTH, array_id 1, time_usec = simulation time; paper frames, SI units.
 TRUTH_NAME = "TRUTH"
@@ -26,6 +26,8 @@ TRUTH_LENGTH = 21               # the rest of the 58 floats are zero
 DIST_EST_NAME = "DIST_EST"
 DIST_EST_ARRAY_ID = 2
 DIST_EST = slice(0, 3)          # d_phi_hat, d_theta_hat, d_psi_hat, N m
+DIST_EST_FORCE = slice(3, 5)    # d_x_hat, d_y_hat of eq. (1), East and North, N: the force
+                                # observer's (FOBS_ENABLE, issue 23), 0 while it is off
 
 
 def truth_array(s, dist, scenario_time_s: float) -> list[float]:

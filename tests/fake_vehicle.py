@@ -52,6 +52,9 @@ class FakeVehicle:
     def dist_estimate(self):
         return (0.001, -0.002, 0.0005)
 
+    def force_estimate(self):
+        return (0.0125, -0.003)
+
     def rotor_speed_cmd(self):
         return (2000.0, 2100.0, 2200.0, 2300.0)
 

@@ -241,3 +241,20 @@ def test_the_force_observer_is_refused_with_another_controller(vehicle):
     with pytest.raises(ParamError, match="set FOBS_ENABLE 0 first"):
         fc.params.set("CTRL_TYPE", CONTROLLERS.index("se3"))
     assert fc.params.get("CTRL_TYPE") == 0 and fc._fobs is not None
+
+
+def test_the_estimate_is_logged_in_dist_est_after_the_torques():
+    """DIST_EST carries [d_phi, d_theta, d_psi] (N m) then the force estimate [d_x, d_y] (N),
+    at the indices dobc_sitl_shared/arrays.py names; the rest zero."""
+    from fake_vehicle import FakeVehicle
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from autopilot.services.telemetry import MessageBuilders
+    from dobc_sitl_shared.arrays import DIST_EST, DIST_EST_FORCE
+    vehicle = FakeVehicle()
+    msg = MessageBuilders(vehicle, (1, 2, 3), uid=42).builders()[
+        mavlink.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY](5000)
+    data = list(msg.data)
+    assert data[DIST_EST] == pytest.approx(vehicle.dist_estimate(), rel=1e-6)
+    assert data[DIST_EST_FORCE] == pytest.approx(vehicle.force_estimate(), rel=1e-6)
+    assert DIST_EST_FORCE.start == DIST_EST.stop and not any(data[DIST_EST_FORCE.stop:])

@@ -215,7 +215,8 @@ def test_dist_est_and_actuators():
     b = MessageBuilders(FakeVehicle())
     d = parsed(b.dist_est(4000))
     assert (d.name, d.array_id, d.time_usec) == ("DIST_EST", 2, 4000)
-    assert list(d.data[:3]) == pytest.approx([0.001, -0.002, 0.0005]) and not any(d.data[3:])
+    assert list(d.data[:3]) == pytest.approx([0.001, -0.002, 0.0005])
+    assert list(d.data[3:5]) == pytest.approx([0.0125, -0.003]) and not any(d.data[5:])   # force
     a = parsed(b.actuator_output_status(4000))
     assert a.active == 4 and list(a.actuator[:4]) == [2000.0, 2100.0, 2200.0, 2300.0]
     es = parsed(b.extended_sys_state(0))

@@ -232,8 +232,10 @@ class MessageBuilders:
         return _M.MAVLink_system_time_message(0, _ms(now_sim_us))
 
     def dist_est(self, now_sim_us: int):
-        """DEBUG_FLOAT_ARRAY 'DIST_EST' (array_id 2): [d_phi, d_theta, d_psi] estimates, N m."""
-        data = [*self._v.dist_estimate(), *([0.0] * (_DEBUG_ARRAY_LEN - 3))]
+        """DEBUG_FLOAT_ARRAY 'DIST_EST' (array_id 2): [d_phi, d_theta, d_psi] estimates, N m, then
+        the force observer's [d_x, d_y], N (``dobc_sitl_shared/arrays.py``)."""
+        data = [*self._v.dist_estimate(), *self._v.force_estimate(),
+                *([0.0] * (_DEBUG_ARRAY_LEN - 5))]
         return _M.MAVLink_debug_float_array_message(now_sim_us, _DIST_EST_NAME,
                                                     DIST_EST_ARRAY_ID, data)
 

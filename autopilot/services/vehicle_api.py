@@ -151,6 +151,9 @@ class Vehicle(Protocol):
     def dist_estimate(self) -> Vec3:
         """Disturbance estimate ``(d_phi, d_theta, d_psi)``, N m, paper's axes (0: no observer)."""
 
+    def force_estimate(self) -> tuple[float, float]:
+        """The force observer's ``(d_x, d_y)`` of eq. (1), N, East and North (0 while off)."""
+
     def rotor_speed_cmd(self) -> tuple[float, float, float, float]:
         """Commanded rotor speeds 1..4 (paper's numbering), rad/s; zeros while disarmed."""
 
