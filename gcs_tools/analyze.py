@@ -19,8 +19,8 @@ from .frequency import identify as ident
 from .frequency import predict as pred
 from .frequency.plots import plot_transfer
 
-__all__ = ["parse_observers", "parse_axes", "parse_freqs", "run_predict", "run_identify",
-           "through_estimator", "agreement_table"]
+__all__ = ["parse_observers", "parse_axes", "parse_freqs", "run_predict", "run_predict_position",
+           "through_estimator", "run_identify", "agreement_table"]
 
 
 def parse_observers(text: str) -> list[str]:
@@ -85,6 +85,20 @@ def run_predict(observers, axes, freqs=None, out_dir=None) -> tuple[dict, str]:
                               None, out / "predicted")
         (out / "margins.md").write_text(tables + "\n")
     return pred.json_ready(_shape(result, axes)), tables
+
+
+def run_predict_position(observers, out_dir=None) -> tuple[dict, str]:
+    """The position loop's margins with and without the force observer, per attitude observer
+    and horizontal axis (``gcs_tools/frequency/position.py``); the table also to
+    ``out_dir/position_margins.md`` if given."""
+    from .frequency import position
+    result = position.position_margins(observers)
+    table = position.position_table(result)
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "position_margins.md").write_text(table + "\n")
+    return pred.json_ready(result), table
 
 
 def through_estimator(rec: ident.FlightRecord, axis: str, window_s=None) -> dict:

@@ -198,7 +198,14 @@ d_to_rotor, r_to_angle (attitude reference to angle), r_to_rotor, r_to_dhat and 
 the plant input), with gain, phase and disk margins, M_s, the crossover and the bandwidths. Magnitudes in
 dB of SI units, phases in degrees of the output relative to the input.
 
-Prints the margins table and the bandwidth table (Markdown; docs/frequency.md holds them)."""
+Prints the margins table and the bandwidth table (Markdown; docs/frequency.md holds them).
+
+With --position: the position loop instead (position mode, hover at 1 m, eqs 24 to 26 with the
+command filter and the attitude loop inside), broken where the thrust's horizontal force meets
+the double integrator of eq. (1), for each attitude observer with the force observer off and on
+(FOBS_ENABLE, issue 23): gain, phase and disk margins, M_s, the crossover, the delay margin and
+the steady position offset per unit acceleration disturbance (docs/design.md, "The force
+observer")."""
 
 _IDENTIFY_DESCRIPTION = """\
 Estimate the frequency responses from chirp flights and compare them with the prediction:
@@ -237,6 +244,10 @@ def _analyze_parser(sub) -> None:
     pr.add_argument("--out", metavar="DIR",
                     help="write the Bode figures DIR/predicted/<transfer>_<axis>.png (one "
                          "line per observer) and the tables DIR/margins.md")
+    pr.add_argument("--position", action="store_true",
+                    help="the position loop's margins with and without the force observer "
+                         "(axes x, y; --axis and --freqs do not apply) instead of the attitude "
+                         "loop's; with --out the table goes to DIR/position_margins.md")
     pr.add_argument("--json", action="store_true",
                     help="print one JSON object as the last line: {OBSERVER: {TRANSFER: "
                          "{freq_hz, mag_db, phase_deg}, margins: {...}, bandwidths: {...}}} "
@@ -503,7 +514,11 @@ def _cmd_campaign(args) -> int:
 
 def _cmd_analyze(args) -> int:
     from . import analyze
-    if args.action == "predict":
+    if args.action == "predict" and args.position:
+        result, tables = analyze.run_predict_position(analyze.parse_observers(args.observers),
+                                                      args.out)
+        print(tables)
+    elif args.action == "predict":
         result, tables = analyze.run_predict(analyze.parse_observers(args.observers),
                                              analyze.parse_axes(args.axis),
                                              analyze.parse_freqs(args.freqs), args.out)
