@@ -1,0 +1,67 @@
+"""The baseline controllers through the SITL (issue 25): each one hovers, flies a short
+way-point mission, lands and disarms; the controller is chosen over MAVLink (``CTRL_TYPE``)
+while landed, and switching it while armed is refused with the reason.
+
+One spawned simulator and autopilot (observer ``none``: each baseline as its own design flies
+it), two short missions (take-off to 1.5 m, 1.5 m north, 1 m east, land: within the PID's
+1 m/s and 20 deg limits), the ground truth from the simulator's TRUTH arrays.
+"""
+import math
+
+from pymavlink.dialects.v20 import common as mavlink
+from sitl import ARMED, AUTO, MISSION, LinkError, short_mission, spawned, truth_rows
+
+from dobc_sitl_shared.config import load_scenario
+from dobc_sitl_shared.controllers import CONTROLLERS
+from gcs_tools.mission_files import item_to_message
+
+RECORD = ("DEBUG_FLOAT_ARRAY", "MISSION_ITEM_REACHED", "STATUSTEXT")
+
+
+def _fly(gcs, items, controller):
+    """Upload, arm, refuse a controller switch while armed, fly to the end: the truth rows."""
+    before = len(gcs.messages["TRUTH"])
+    gcs.link.reached.clear()
+    gcs.link.mission_upload([item_to_message(i) for i in items])
+    gcs.link.arm()
+    other = "pid" if controller != "pid" else "se3"
+    try:
+        gcs.link.param_set("CTRL_TYPE", CONTROLLERS.index(other))
+        raise AssertionError("CTRL_TYPE was changed while armed")
+    except LinkError as exc:
+        # (the reason arrives as STATUSTEXT chunks of 50 characters, joined with spaces)
+        assert f"cannotchangewhilearmed({controller}inuse)" in str(exc).replace(" ", ""), exc
+    assert gcs.link.param_get("CTRL_TYPE") == CONTROLLERS.index(controller)
+    gcs.link.set_mode(AUTO, MISSION)
+    n = len(items)
+    gcs.wait(lambda: len(gcs.link.reached) >= n, f"MISSION_ITEM_REACHED {n - 1}", 40.0)
+    gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED,
+                       "a disarmed heartbeat after the last item", sim_s=10.0)
+    rows = truth_rows(gcs.messages["TRUTH"][before:])
+    return [rows[k] for k in sorted(rows)]
+
+
+def test_se3_and_pid_hover_fly_a_mission_and_land(tmp_path):
+    scenario = load_scenario("waypoint")
+    items = short_mission(scenario)
+    wps = [(0.0, 0.0, 1.5), (0.0, 1.5, 1.5), (1.0, 1.5, 1.5)]      # ENU of the three items
+    with spawned(tmp_path, RECORD, scenario="waypoint", observer="none") as (sitl, gcs):
+        for controller in ("se3", "pid"):
+            assert gcs.link.param_set("CTRL_TYPE", CONTROLLERS.index(controller)) == \
+                CONTROLLERS.index(controller)                       # landed: accepted
+            rows = _fly(gcs, items, controller)
+            pos = [r[8:11] for r in rows]
+            tilt = max(max(abs(r[14]), abs(r[15])) for r in rows)   # true roll, pitch
+            top = max(p[2] for p in pos)
+            closest = [min(math.dist(p, wp) for p in pos) for wp in wps]
+            print(f"{controller}: top {top:.3f} m, closest to the way-points "
+                  + ", ".join(f"{c:.3f}" for c in closest) + f" m, tilt up to "
+                  f"{math.degrees(tilt):.1f} deg, {len(rows)} truth rows")
+            assert abs(top - 1.5) < 0.3, top
+            assert max(closest) < 0.3 + 0.05, closest
+            assert pos[-1][2] < 0.02 and math.dist(pos[-1][:2], wps[-1][:2]) < 0.3
+            if controller == "pid":
+                assert math.degrees(tilt) < 21.0                    # the firmware's 20 deg
+            gcs.wait(lambda: gcs.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND,
+                     "EXTENDED_SYS_STATE on the ground", 5.0)
+        sitl.check_alive()
