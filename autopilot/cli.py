@@ -34,6 +34,11 @@ def build_parser() -> argparse.ArgumentParser:
                         help="controller at start (parameter CTRL_TYPE, which can change while "
                              "disarmed): " + ", ".join(CONTROLLERS) + "; default backstepping, "
                              "the paper's (docs/baselines.md)")
+    parser.add_argument("--force-observer", action="store_true",
+                        help="start with the translational force observer on (parameter "
+                             "FOBS_ENABLE 1; issue 23, beyond the paper): it estimates the "
+                             "horizontal force of eq. (1) (wind drag) and the position loop "
+                             "compensates it; backstepping only")
     parser.add_argument("--instance", type=int, default=0,
                         help="SITL instance N: every default port + N (default 0)")
     parser.add_argument("--sim-port", type=int, help="the simulator's UDP port (default 4560 + N)")
@@ -198,6 +203,8 @@ def main(argv=None) -> int:
             args.observer = "cdobc" if args.controller == "backstepping" else "none"
         controller = FlightController(vehicle_params, controller_config, observer=args.observer,
                                       controller=args.controller)
+        if args.force_observer:
+            controller.params.set("FOBS_ENABLE", 1)
     except (ConfigError, ParamError) as exc:
         print(f"autopilot: {exc}", file=sys.stderr)
         return 2

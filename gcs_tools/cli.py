@@ -113,6 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="controller (CTRL_TYPE, set before arming): " + ", ".join(CONTROLLERS)
                         + "; default: the autopilot's (backstepping when spawned)")
     p.add_argument("--seed", type=int, default=0, help="noise seed for --spawn (default 0)")
+    p.add_argument("--force-observer", action="store_true",
+                   help="fly with the translational force observer on (FOBS_ENABLE 1, set "
+                        "before arming; issue 23): it estimates eq. (1)'s horizontal force "
+                        "(wind drag) and the position loop compensates it; backstepping only")
     p.add_argument("--estimator", choices=ESTIMATORS,
                    help="state estimator (EST_TYPE) instead of the scenario's 'estimator'")
     p.add_argument("--speed", default="max", help="simulation speed for --spawn: max or a factor")
@@ -411,6 +415,8 @@ def _cmd_fly(args) -> int:
         params["EST_TYPE"] = ESTIMATORS.index(args.estimator)
     if args.controller is not None:
         params[CTRL_TYPE] = CONTROLLERS.index(args.controller)
+    if args.force_observer:
+        params["FOBS_ENABLE"] = 1
     metrics = fly_once(args.scenario, observer, args.seed, args.speed, log_path,
                        spawn=args.spawn, connect=args.connect,
                        instance=None if args.spawn else args.instance,
