@@ -113,16 +113,31 @@ def build_parser() -> argparse.ArgumentParser:
                    help="controller (CTRL_TYPE, set before arming): " + ", ".join(CONTROLLERS)
                         + "; default: the autopilot's (backstepping when spawned)")
     p.add_argument("--seed", type=int, default=0, help="noise seed for --spawn (default 0)")
-    p.add_argument("--force-observer", action="store_true",
-                   help="fly with the translational force observer on (FOBS_ENABLE 1, set "
-                        "before arming; issue 23): it estimates eq. (1)'s horizontal force "
-                        "(wind drag) and the position loop compensates it; backstepping only")
     p.add_argument("--estimator", choices=ESTIMATORS,
                    help="state estimator (EST_TYPE) instead of the scenario's 'estimator'")
     p.add_argument("--speed", default="max", help="simulation speed for --spawn: max or a factor")
     p.add_argument("--log", metavar="FILE.mcap", help="record the flight (default: a temporary file)")
     p.add_argument("--json", action="store_true", help="print the metrics object as the last line")
     p.add_argument("--quiet", action="store_true", help="no progress display")
+    p.add_argument("--live", nargs="?", const="127.0.0.1:8765", metavar="[HOST:]PORT",
+                   help="serve the flight live over the Foxglove WebSocket protocol (default "
+                        "127.0.0.1:8765; open it in Foxglove with docs/foxglove/dobc-flight.json): "
+                        "the log's topics, thinned to --live-rate, never the log (docs/logs.md)")
+    p.add_argument("--live-rate", type=float, default=50.0, metavar="HZ",
+                   help="most messages a second of wall time per live stream (default 50)")
+
+    p = sub.add_parser("live", help="serve a running SITL's flight live to Foxglove", parents=link,
+                       description="Listen to an autopilot (--connect, --instance) and serve what "
+                                   "it sends, with the 3D view and the figures' signals, over the "
+                                   "Foxglove WebSocket protocol until Ctrl-C (docs/logs.md, "
+                                   "'Watching a flight live'). Sets nothing on the vehicle.")
+    p.add_argument("address", nargs="?", default="127.0.0.1:8765", metavar="[HOST:]PORT",
+                   help="where to serve (default 127.0.0.1:8765, Foxglove's default)")
+    p.add_argument("--scenario", help="draw this scenario's reference path and way-points")
+    p.add_argument("--log", metavar="FILE.mcap", help="also record what is served")
+    p.add_argument("--duration", type=float, help="stop after this many seconds of wall time")
+    p.add_argument("--live-rate", type=float, default=50.0, metavar="HZ",
+                   help="most messages a second of wall time per stream (default 50)")
 
     p = sub.add_parser("log", help="record, analyse, plot and export MCAP logs")
     lsub = p.add_subparsers(dest="action", required=True)
@@ -415,14 +430,12 @@ def _cmd_fly(args) -> int:
         params["EST_TYPE"] = ESTIMATORS.index(args.estimator)
     if args.controller is not None:
         params[CTRL_TYPE] = CONTROLLERS.index(args.controller)
-    if args.force_observer:
-        params["FOBS_ENABLE"] = 1
     metrics = fly_once(args.scenario, observer, args.seed, args.speed, log_path,
                        spawn=args.spawn, connect=args.connect,
                        instance=None if args.spawn else args.instance,
                        quiet=args.quiet, timeout=args.timeout,
                        signing_key=_signing_key(args), signing_key_file=args.signing_key,
-                       retries=args.retries,
+                       retries=args.retries, live=_live_server(args),
                        params=params or None)
     _print_summary(metrics, sys.stderr if args.json else sys.stdout)
     if args.log is None:
@@ -433,6 +446,26 @@ def _cmd_fly(args) -> int:
     if args.json:
         print(strict_json.dumps(metrics, what="--json"))
     return 0 if metrics["completed"] else 1
+
+
+def _live_server(args):
+    """The live server of ``--live``, started before the flight (a port in use is refused before
+    anything is spawned), stopped at exit; None without ``--live``."""
+    if args.live is None:
+        return None
+    import atexit
+
+    from .live import LiveServer, parse_address
+    server = LiveServer(*parse_address(args.live), rate_hz=args.live_rate)
+    atexit.register(server.close)
+    return server
+
+
+def _cmd_live(args) -> int:
+    from .live import watch
+    watch(lambda recorder: _connect(args, recorder), args.address, scenario=args.scenario,
+          log_path=args.log, duration_s=args.duration, rate_hz=args.live_rate)
+    return 0
 
 
 def _cmd_log(args) -> int:
@@ -554,7 +587,7 @@ def main(argv=None) -> int:
                 "land": _cmd_simple, "mode": _cmd_simple, "takeoff": _cmd_simple,
                 "mission": _cmd_mission, "fly": _cmd_fly, "log": _cmd_log,
                 "compare": _cmd_compare, "campaign": _cmd_campaign, "analyze": _cmd_analyze,
-                "keygen": _cmd_keygen}
+                "keygen": _cmd_keygen, "live": _cmd_live}
     try:
         return handlers[args.command](args)
     except (LinkError, ConfigError, CliError, OSError, ValueError, RuntimeError) as exc:

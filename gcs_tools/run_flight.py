@@ -5,6 +5,8 @@ What ``gcs fly`` runs, and every flight of ``gcs compare``; ``cli.py`` only pars
 """
 from __future__ import annotations
 
+import sys
+
 from dobc_sitl_shared.config import load_scenario
 from dobc_sitl_shared.recorder import Recorder
 
@@ -53,12 +55,30 @@ def flight_reason(reason: str, metrics: dict) -> str:
     return ""
 
 
+_told_no_scene = False
+
+
+def _add_scene(recorder, scenario) -> None:
+    """The 3D view and the figures' signals in the log, where foxglove-sdk (the live extra) is
+    installed; without it the log has the MAVLink channels only, and stderr says so once."""
+    global _told_no_scene
+    try:
+        from .scene3d import FlightScene
+    except ImportError as exc:
+        if not _told_no_scene:
+            _told_no_scene = True
+            print(f"gcs: the log has no 3D view ({exc}): pip install -e '.[live]'",
+                  file=sys.stderr)
+        return
+    recorder.taps.append(FlightScene(recorder, scenario))
+
+
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
              spawn: bool = True, connect: str | None = None, instance: int | None = None,
              quiet: bool = False, timeout: float = 10.0, params: dict | None = None,
              sim_args=(), autopilot_log: str | None = None, on_tables=None,
              signing_key: bytes | None = None, signing_key_file: str | None = None,
-             retries: int | None = None) -> dict:
+             retries: int | None = None, live=None) -> dict:
     """Fly one scenario (spawning a SITL if asked) and return its metrics object.
 
     The metrics' ``observer`` is the one the autopilot reports it flies (``DOB_OBSERVER``, read
@@ -69,6 +89,10 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     ``sim_args`` (more ``simulator`` options) and ``autopilot_log`` (``autopilot --log``) apply
     to a spawned SITL only. ``on_tables``: called with the log's tables (the ground station's
     link), so a caller that needs more from the log than the metrics need not read it again.
+
+    The log also holds the flight in 3D and the figures' signals (``gcs_tools/scene3d.py``).
+    ``live``: a :class:`gcs_tools.live.LiveServer` (started by the caller, so that a port in use
+    is refused before a SITL is spawned) that serves the log's messages while it is written.
     """
     scenario = load_scenario(scenario_name)
     sitl = Sitl(scenario.path, observer, seed, speed, autopilot_log=autopilot_log,
@@ -77,6 +101,12 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
         meta = {"scenario": scenario.name, "observer": observer, "seed": str(seed),
                 "speed": speed}
         with Recorder(log_path, metadata=meta) as recorder:
+            _add_scene(recorder, scenario)
+            if live is not None:
+                live.attach(recorder)
+                if not quiet:
+                    print(f"live: {live.url} (Foxglove: Open connection, Foxglove WebSocket)",
+                          file=sys.stderr)
             if sitl is not None:
                 link = GcsLink(sitl.gcs_url, recorder=recorder, sock=sitl.gcs_socket,
                                signing_key=signing_key, retries=retries)
@@ -93,6 +123,8 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
                                                     "uid": result.uid})
             finally:
                 link.close()
+                if live is not None:
+                    live.detach()
         log_error = recorder.error
     finally:
         if sitl is not None:

@@ -1,0 +1,231 @@
+"""The live view (gcs_tools/live.py) and the 3D scene (gcs_tools/scene3d.py).
+
+In process: the thinning of each stream, the scene's messages from known TRUTH and references,
+refusals of bad addresses. One SITL flight with ``gcs fly --live``, watched by a Foxglove
+WebSocket client (tests/foxglove_client.py) that checks what it receives against the flight's log,
+and by a misbehaving one (garbage, unknown channels, a connection dropped mid-flight); the flight's
+truth is then the same, to the bit, as that of a flight without ``--live``.
+"""
+from __future__ import annotations
+
+import base64
+import json
+import math
+import socket
+import subprocess
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("foxglove", reason="the live view needs foxglove-sdk (pip install -e '.[live]')")
+pytest.importorskip("websockets", reason="the live tests' client needs websockets")
+
+from foxglove import messages as fg  # noqa: E402
+from mcap.reader import make_reader  # noqa: E402
+from pymavlink.dialects.v20 import common as mavlink  # noqa: E402
+
+from dobc_sitl_shared import frames  # noqa: E402
+from dobc_sitl_shared.arrays import TRUTH_ARRAY_ID, truth_array  # noqa: E402
+from dobc_sitl_shared.config import load_scenario  # noqa: E402
+from dobc_sitl_shared.recorder import Recorder  # noqa: E402
+from gcs_tools import cli  # noqa: E402
+from gcs_tools.live import LiveError, LiveServer  # noqa: E402
+from gcs_tools.logreader import debug_array, read_log  # noqa: E402
+from gcs_tools.run_flight import fly_once  # noqa: E402
+from gcs_tools.scene3d import FlightScene, reference_path  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).parent))
+from foxglove_client import ClientThread  # noqa: E402
+from sitl import truth_rows  # noqa: E402
+
+TINY = str(Path(__file__).parent / "scenarios" / "tiny.yaml")
+MAV = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+
+
+def _packed(msg):
+    msg.pack(MAV)
+    return msg
+
+
+def _truth(t_s: float, pos=(1.0, 2.0, 3.0), euler=(0.1, -0.2, 0.3), omega=(2000.0,) * 4,
+           dist=(1e-4, 0.0, -2e-5, 0.0)):
+    state = [*pos, 0.0, 0.0, 0.0, *euler, 0.0, 0.0, 0.0, *omega]
+    data = truth_array(state, dist, t_s) + [0.0] * (58 - 21)
+    return _packed(mavlink.MAVLink_debug_float_array_message(round(t_s * 1e6), b"TRUTH",
+                                                             TRUTH_ARRAY_ID, data))
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+# -- in process ---------------------------------------------------------------------------------
+
+def test_each_stream_is_thinned_to_the_rate_and_named_arrays_apart(tmp_path):
+    recorder = Recorder(tmp_path / "thinned.mcap")
+    with LiveServer("127.0.0.1", 0, rate_hz=20.0) as server:
+        server.attach(recorder)
+        start = time.monotonic()
+        n = 0
+        while time.monotonic() - start < 0.5:
+            for name, array_id in ((b"TRUTH", 1), (b"DIST_EST", 2)):
+                recorder.record(_packed(mavlink.MAVLink_debug_float_array_message(
+                    n, name, array_id, [0.0] * 58)))
+            n += 1
+        elapsed = time.monotonic() - start
+    recorder.finish()
+    assert n > 200, "too few messages to thin"
+    # Each of the two named streams sends at most 20 a second (plus the first, and one period
+    # of burst allowance), and each sends some: they are thinned apart, not one starving the other.
+    assert 2 * 0.5 * 20 * 0.5 <= server.sent <= 2 * (elapsed * 20 + 2), (server.sent, elapsed)
+    assert server.sent + server.dropped == 2 * n
+
+
+def test_scene_from_a_known_truth_and_references(tmp_path):
+    recorder = Recorder(tmp_path / "scene.mcap")
+    recorder.taps.append(FlightScene(recorder, load_scenario(TINY)))
+    q_ned = frames.quat_enu_flu_to_ned_frd(*frames.euler_to_quat(0.05, 0.1, 0.2))
+    recorder.record(_packed(mavlink.MAVLink_attitude_target_message(1000, 0, list(q_ned), 0, 0, 0,
+                                                                   0.5)))
+    recorder.record(_packed(mavlink.MAVLink_position_target_local_ned_message(
+        1000, 1, 0, 2.5, 0.5, -2.0, 0, 0, 0, 0, 0, 0, 0, 0)))       # NED: x N, y E, z down
+    for k in range(60):
+        recorder.record(_truth(1.0 + 0.02 * k))
+    recorder.finish()
+    by_topic = defaultdict(list)
+    with open(tmp_path / "scene.mcap", "rb") as f:
+        for schema, channel, message in make_reader(f).iter_messages():
+            by_topic[channel.topic].append((schema, channel, message))
+    # The log keeps reading as before: the new channels are not MAVLink, and are skipped.
+    assert set(read_log(tmp_path / "scene.mcap").tables_for("gcs")) == {
+        "ATTITUDE_TARGET", "POSITION_TARGET_LOCAL_NED", "DEBUG_FLOAT_ARRAY"}
+    tf = by_topic["/tf"]
+    assert len(tf) == 60 and tf[0][0].name == "foxglove.FrameTransform"
+    assert tf[0][1].message_encoding == "protobuf"
+    # The pose is TRUTH's (the float32 values it travelled as), world ENU to body FLU.
+    t = _truth(1.0)
+    pos, euler = [float(v) for v in t.data[8:11]], [float(v) for v in t.data[14:17]]
+    q = frames.euler_to_quat(*euler)
+    expected = fg.FrameTransform(timestamp=fg.Timestamp(sec=1, nsec=0), parent_frame_id="world",
+                                 child_frame_id="body",
+                                 translation=fg.Vector3(x=pos[0], y=pos[1], z=pos[2]),
+                                 rotation=fg.Quaternion(w=q[0], x=q[1], y=q[2], z=q[3])).encode()
+    assert tf[0][2].data == expected and tf[0][2].log_time == 1_000_000_000
+    # Vehicle every 0.1 s, flown path every 1 s, reference at the first sample and every 5 s.
+    assert len(by_topic["/scene/vehicle"]) == 12
+    assert len(by_topic["/scene/flown"]) == 2 and len(by_topic["/scene/reference"]) == 1
+    figures = [json.loads(m.data) for _, _, m in by_topic["/figures"]]
+    assert len(figures) == 60
+    first = figures[0]
+    assert first["t_s"] == 1.0
+    for axis, value in zip(("roll", "pitch", "yaw"), (0.05, 0.1, 0.2)):
+        assert first["attitude_reference_deg"][axis] == pytest.approx(math.degrees(value),
+                                                                      abs=1e-4)
+        assert first["attitude_deg"][axis] == pytest.approx(
+            math.degrees({"roll": 0.1, "pitch": -0.2, "yaw": 0.3}[axis]), abs=1e-5)
+    assert first["position_reference_m"] == pytest.approx({"x": 0.5, "y": 2.5, "z": 2.0})
+    assert first["position_error_m"] == pytest.approx(
+        {"x": 0.5, "y": -0.5, "z": 1.0, "norm": math.sqrt(1.5)})
+    assert first["rotor_speed_rad_s"] == [2000.0] * 4
+    assert first["rotor_command_rad_s"] == [None] * 4       # none recorded yet: null, not 0
+    assert first["disturbance_Nm"]["roll"] == pytest.approx(1e-4)
+
+
+def test_reference_path_of_each_kind():
+    path, points = reference_path(load_scenario("trajectory"))
+    assert points == [] and len(path) == 561
+    assert path[0] == pytest.approx((0.0, 0.0, 0.0)) and path[-1] == pytest.approx((0.0, 0.0, 0.0))
+    assert max(math.hypot(x, y) for x, y, _ in path) == pytest.approx(30.0, abs=0.1)  # eq. 27
+    path, points = reference_path(load_scenario(TINY))
+    assert path == [(0.0, 0.0, 0.0), (0.0, 0.0, 1.0)] and points == [(0.0, 0.0, 1.0)]
+
+
+def test_bad_live_addresses_are_refused_before_anything_flies(capsys):
+    assert cli.main(["fly", TINY, "--spawn", "--live", "localhost:http"]) == 1
+    assert "--live takes [HOST:]PORT with PORT a number 0 to 65535" in capsys.readouterr().err
+    with socket.socket() as taken:
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        with pytest.raises(LiveError, match=f"cannot serve live on 127.0.0.1:{port}"):
+            LiveServer("127.0.0.1", port)
+        assert cli.main(["fly", TINY, "--spawn", "--live", f"127.0.0.1:{port}"]) == 1
+        assert "Address already in use" in capsys.readouterr().err
+    assert cli.main(["fly", TINY, "--spawn", "--live", "8765", "--live-rate", "0"]) == 1
+    assert "the live rate must be positive" in capsys.readouterr().err
+
+
+# -- a flight -----------------------------------------------------------------------------------
+
+WATCHED = {"/mavlink/ATTITUDE", "/mavlink/DEBUG_FLOAT_ARRAY", "/tf", "/figures"}
+
+
+def test_live_flight_serves_the_logs_messages_and_bad_clients_change_nothing(tmp_path):
+    port = _free_port()
+    url = f"ws://127.0.0.1:{port}"
+    good = ClientThread(url, WATCHED, wall_timeout_s=120.0)
+    bad = ClientThread(url, {"/mavlink/DEBUG_FLOAT_ARRAY", "/tf"}, wall_timeout_s=120.0,
+                       misbehave=True, abort_after=30)
+    log = tmp_path / "live.mcap"
+    proc = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "fly", TINY, "--spawn",
+                             "--quiet", "--live", f"127.0.0.1:{port}", "--log", str(log)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    good.start()
+    bad.start()
+    out, err = proc.communicate(timeout=180)
+    assert proc.returncode == 0, err[-2000:]
+    watched, dropped = good.result_or_raise(30.0), bad.result_or_raise(30.0)
+    assert watched["subprotocol"] in ("foxglove.websocket.v1", "foxglove.sdk.v1")
+    assert watched["server_info"]["name"] == "dobc-sitl"
+    assert len(dropped["messages"]) == 30          # it got its messages, then vanished
+
+    # Every channel is announced as the log has it: topic, encodings, schema.
+    with open(log, "rb") as f:
+        reader = make_reader(f)
+        summary = reader.get_summary()
+        logged = defaultdict(set)
+        for schema, channel, message in reader.iter_messages():
+            logged[(channel.topic, message.log_time)].add(bytes(message.data))
+    schemas = {c.topic: (c.message_encoding, summary.schemas[c.schema_id])
+               for c in summary.channels.values()}
+    for channel in watched["channels"].values():
+        encoding, schema = schemas[channel["topic"]]
+        assert channel["encoding"] == encoding and channel["schemaName"] == schema.name
+        text = channel["schema"]
+        got = base64.b64decode(text) if schema.encoding == "protobuf" else text.encode()
+        assert got == schema.data, channel["topic"]
+    # Every message received is the log's message of that topic and time, byte for byte.
+    counts = defaultdict(int)
+    for topic, log_time_ns, payload in watched["messages"]:
+        assert payload in logged[(topic, log_time_ns)], (topic, log_time_ns)
+        if topic == "/mavlink/DEBUG_FLOAT_ARRAY":
+            topic = json.loads(payload)["name"]
+        counts[topic] += 1
+    assert counts["TRUTH"] >= 50 and counts["DIST_EST"] >= 50, counts
+    assert counts["/mavlink/ATTITUDE"] >= 10 and counts["/tf"] >= 50, counts
+    assert counts["/figures"] >= 50, counts
+
+    # The same flight without --live: the same truth, to the bit.
+    fly_once(TINY, "cdobc", 0, "max", str(tmp_path / "plain.mcap"), quiet=True)
+    live_truth, plain_truth = (_truth_rows(p) for p in (log, tmp_path / "plain.mcap"))
+    common = set(live_truth) & set(plain_truth)
+    # The logs end at the drain after the disarm, a sample more or less; the flight is the same.
+    assert len(common) >= 150 and len(common) >= max(len(live_truth), len(plain_truth)) - 2
+    differ = sorted(k for k in common if live_truth[k] != plain_truth[k])
+    assert not differ, f"{len(differ)} of {len(common)} truth samples differ, first at {differ[0]} ms"
+
+
+def _truth_rows(path) -> dict:
+    """What tests/sitl.py's truth_rows keys by scenario step, from a log's TRUTH arrays."""
+    t_s, data = debug_array(read_log(path).tables_for("gcs"), "TRUTH")
+
+    class Row:
+        def __init__(self, row):
+            self.data = [float(v) for v in row]
+
+    return truth_rows(Row(row) for row in data)
