@@ -258,3 +258,28 @@ def test_the_estimate_is_logged_in_dist_est_after_the_torques():
     assert data[DIST_EST] == pytest.approx(vehicle.dist_estimate(), rel=1e-6)
     assert data[DIST_EST_FORCE] == pytest.approx(vehicle.force_estimate(), rel=1e-6)
     assert DIST_EST_FORCE.start == DIST_EST.stop and not any(data[DIST_EST_FORCE.stop:])
+
+
+# -- the campaign factor -------------------------------------------------------------------------
+
+def test_the_force_observer_factor_sets_fobs_enable(tmp_path):
+    """factors.force_observer: [off, on] (YAML's false, true) flies each cell with FOBS_ENABLE 0
+    and 1 (set before arming); a value not a switch, and on with another controller, refuse the
+    SPEC on load, naming the key."""
+    from dobc_sitl_shared.config import ConfigError
+    from gcs_tools.campaign.spec import expand, load_spec
+    spec = tmp_path / "c.yaml"
+    spec.write_text("scenarios: [short]\nobservers: [none, cdobc]\nseeds: 1\n"
+                    "factors:\n  force_observer: [off, on]\n")
+    tasks = expand(load_spec(spec))
+    assert sorted((t.observer, t.params["FOBS_ENABLE"]) for t in tasks) == [
+        ("cdobc", 0), ("cdobc", 1), ("none", 0), ("none", 1)]
+    assert all(t.params["FOBS_ENABLE"] == t.factors["force_observer"] for t in tasks)
+    spec.write_text("scenarios: [short]\nobservers: [cdobc]\nseeds: 1\n"
+                    "factors:\n  force_observer: [1]\n")
+    with pytest.raises(ConfigError, match=r"force_observer\[0\]: must be false or true"):
+        load_spec(spec)
+    spec.write_text("scenarios: [short]\nobservers: [none]\nseeds: 1\ncontrollers: [se3]\n"
+                    "factors:\n  force_observer: [on]\n")
+    with pytest.raises(ConfigError, match="controller se3 cannot fly it on"):
+        load_spec(spec)

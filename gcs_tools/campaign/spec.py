@@ -59,12 +59,15 @@ FACTOR_KINDS = {
     "sensing": SENSING_RUNGS,
     "estimator": ESTIMATORS,
     "controller": CONTROLLERS,
+    "force_observer": "switch",
 }
 """The simulator's factors by name, with the values each takes: a kind of number, or the names
 a choice takes (``sensing``, ``estimator``: a list of them, no range; an estimator must fit
 the scenario's rung, ``dobc_sitl_shared.config.check_estimator``; ``controller``: sets
-``CTRL_TYPE``, also given as the SPEC's ``controllers: [...]``). Besides these, ``param.NAME`` sets the
-autopilot parameter NAME (any number) over MAVLink before arming."""
+``CTRL_TYPE``, also given as the SPEC's ``controllers: [...]``; ``force_observer``, a switch
+(``[false, true]``; YAML reads ``off``, ``on`` as these): sets ``FOBS_ENABLE``, backstepping
+only). Besides these, ``param.NAME`` sets the autopilot parameter
+NAME (any number) over MAVLink before arming."""
 
 WIND_MEAN_FACTORS = ("wind.east_m_s", "wind.north_m_s", "wind.up_m_s")
 """The factors setting a component of the scenario's ``wind.mean_enu_m_s`` (E, N, U; the others
@@ -186,6 +189,10 @@ def _names(value, known, path, key, what) -> tuple[str, ...]:
 
 def _check_value(name: str, value, path, key):
     kind = "number" if name.startswith("param.") else FACTOR_KINDS[name]
+    if kind == "switch":
+        if not isinstance(value, bool):
+            raise _err(path, key, f"must be false or true (off or on), got {value!r}")
+        return value
     if isinstance(kind, tuple):
         if value not in kind:
             raise _err(path, key, f"must be one of {', '.join(kind)}, got {value!r}")
@@ -218,6 +225,8 @@ def _factor(name: str, raw, path, design: str) -> Factor:
         return Factor(name, values, integer=integer)
     if isinstance(FACTOR_KINDS.get(name), tuple):
         raise _err(path, key, f"must be a list of values among {', '.join(FACTOR_KINDS[name])}")
+    if FACTOR_KINDS.get(name) == "switch":
+        raise _err(path, key, "must be a list of false, true (off, on)")
     if not isinstance(raw, dict):
         raise _err(path, key, "must be a list of values or a range {from: A, to: B, num: N} "
                    "(or step: S; a Latin hypercube may leave both out)")
@@ -349,6 +358,12 @@ def _controllers(data: dict, factors: tuple, path) -> tuple:
                 except ParamError as exc:
                     key = "controllers" if "controllers" in data else "factors.controller"
                     raise _err(path, key, exc.reason) from None
+    force = [f for f in factors if f.name == "force_observer" and True in f.values]
+    others = [n for f in factors if f.name == "controller" for n in f.values
+              if n != "backstepping"]
+    if force and others:
+        raise _err(path, "factors.force_observer", "the force observer compensates the paper's "
+                   f"position loop only; controller {others[0]} cannot fly it on")
     return factors
 
 
@@ -387,6 +402,8 @@ def _apply(data: dict, factors: dict) -> tuple[dict, dict]:
             params[name[6:]] = value
         elif name == "controller":
             params[CTRL_TYPE] = CONTROLLERS.index(value)
+        elif name == "force_observer":
+            params["FOBS_ENABLE"] = int(value)
         elif name.startswith("model_error."):
             data.setdefault("model_error", {})[name.split(".", 1)[1]] = value
         elif name.startswith("noise."):
