@@ -51,6 +51,10 @@ observer's estimate (N; zero while it is off)."""
 AXES = {"x": ("w_x", "u_x", "x", "dhat_x"), "y": ("w_y", "u_y", "y", "dhat_y")}
 NYQUIST_HZ = 500.0
 _W_STEP = 1e-6          # m/s^2: the injection's central-difference step
+ZERO_OFFSET = 1e-4
+"""A steady offset below this (m per m/s^2, -80 dB, 1/3000 of the loop's 1 / (K_p K_v) without
+the force observer) is reported as the zero it is: with the observer's integral action the
+linearisation leaves 3e-6 (OEBDOBC) or less, rounding."""
 
 
 class PositionLoop:
@@ -196,7 +200,7 @@ def position_margins(observers=OBSERVERS, axes=("x", "y")) -> dict:
 
     ``d_to_pos_dc_db``: the steady position offset per unit horizontal acceleration disturbance
     (``20 log10`` of m / (m/s^2)), ``-inf`` when the force observer's integral action removes it
-    (below 1e-6 m per m/s^2); ``d_to_dhat_dc``: the estimate's steady gain, N per N.
+    (below :data:`ZERO_OFFSET`); ``d_to_dhat_dc``: the estimate's steady gain, N per N.
     """
     out = {}
     for obs in observers:
@@ -209,7 +213,7 @@ def position_margins(observers=OBSERVERS, axes=("x", "y")) -> dict:
                 loop, sens = loop_from_injection(system.channel(u, w))
                 m = margins(loop, sens, NYQUIST_HZ).as_dict()
                 dc = abs(system.channel(p, w).siso([0.0])[0])
-                m["d_to_pos_dc_db"] = 20.0 * math.log10(dc) if dc > 1e-6 else -math.inf
+                m["d_to_pos_dc_db"] = 20.0 * math.log10(dc) if dc > ZERO_OFFSET else -math.inf
                 mass = load_vehicle().m
                 m["d_to_dhat_dc"] = (float(system.channel(dhat, w).siso([0.0])[0].real) / mass
                                      if on else math.nan)
