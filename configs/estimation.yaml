@@ -34,6 +34,7 @@ ekf:
   attitude_std_rad: 4.5e-3   # CF: mocap attitude std (a pose update)
   baro_std_m: 2.0            # CF: measNoiseBaro
   use_baro: false            # CF: the barometer update is compiled out by default (KALMAN_USE_BARO_UPDATE)
+  gyro_before_lowpass: true  # design: predict on the gyro before the 80 Hz low-pass (CF: after it)
   initial_std:               # CF: stdDevInitial*
     position_xy_m: 100.0
     position_z_m: 1.0

@@ -183,10 +183,14 @@ class HilBridge:
             step = round((ts - self.bad_imu_at_s) / self.plant.dt) if ts >= 0.0 else -1
             self.sensing.fault = (BAD_IMU_FAULTS[step] if 0 <= step < len(BAD_IMU_FAULTS)
                                   else None)
-        return self.sensing.frames(self.k, time_usec, self.plant.state, dist,
+        plant = self.plant
+        impulse = plant.contact_impulse
+        if impulse is not None:
+            plant.contact_impulse = None     # felt once, at the step after the touchdown
+        return self.sensing.frames(self.k, time_usec, plant.state, dist,
                                    self._state_frame(time_usec, _CORRUPT_NOISE
                                                      if self.corrupt_truth and ts >= 0.0
-                                                     else _NO_NOISE))
+                                                     else _NO_NOISE), impulse)
 
     def _truth_on_grid(self, time_usec: int, dist) -> None:
         """TRUTH every ``truth_every`` steps and SIM_STATE every SIM_STATE_EVERY, counted from

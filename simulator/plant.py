@@ -12,7 +12,10 @@ business (autopilot/control/allocation.py).
 Start state: resting on the ground at the origin, rotors stopped, unless ``reset`` says otherwise.
 Ground contact: the vehicle cannot go below z = 0; while touching it, it stays level and still
 (a simple ground model; the highest touchdown speed is kept in ``touchdown_speed_m_s`` so a crash
-can be judged).
+can be judged). The ground stops a vehicle that meets it within the step; what it took away then
+(the velocity and the roll and pitch the vehicle had at the step's start) is kept in
+``contact_impulse`` for the imu rung's sensors, which feel it as a real IMU feels a touchdown
+(``simulator/sensor_frames.py``); the paper rung's state is unaffected.
 """
 from __future__ import annotations
 
@@ -89,6 +92,11 @@ class Plant:
         self.state = [*map(float, pos_enu), 0.0, 0.0, 0.0, 0.0, 0.0, float(yaw),
                       *map(float, rates), *map(float, omega)]
         self.touchdown_speed_m_s = 0.0
+        self.contact_impulse = None
+        """``(dvx, dvy, dvz, droll, dpitch)`` (ENU m/s, rad) the ground removed at the last
+        touchdown: the vehicle's velocity and tilt at the start of the step that met the ground,
+        negated; None when there was none since the sensors took the last (resting on the ground
+        it stays None: the contact then removes only the step's own fall)."""
         self._prepared = None
 
     def __getattr__(self, name):
@@ -162,6 +170,9 @@ class Plant:
 
     def _ground_contact(self, s: list[float]) -> None:
         self.touchdown_speed_m_s = max(self.touchdown_speed_m_s, -s[5])
+        before = self.state          # every caller sets the new state after this
+        if before[3] or before[4] or before[5] or before[6] or before[7]:
+            self.contact_impulse = (-before[3], -before[4], -before[5], -before[6], -before[7])
         s[2] = 0.0
         s[3] = s[4] = s[5] = 0.0
         s[6] = s[7] = 0.0

@@ -14,6 +14,14 @@ derivative at the step's state. Whatever forces the plant integrates, the accele
 with the paper's eqs (1) to (7) that is the rotor thrust along body z and the vertical
 disturbance force d_z, (0, 0, -T/m) + R^T (0, 0, -d_z/m). Resting on the ground, where the ground
 carries what the rotors do not, it is (0, 0, -g). The sensors sit at the centre of mass.
+
+A touchdown is felt too. The plant's ground stops a vehicle that meets it within one step (and
+levels it), a contact force the derivative does not contain; so at the next step the sensors' true
+inputs carry what the ground took away over that step (``Plant.contact_impulse``): the
+accelerometer the velocity removed over the step, R^T (-v / dt), the gyroscope the roll and pitch
+removed, (-phi, -theta) / dt about body x and y (to first order in the tilt). Without it the
+estimator saw a vehicle still descending at the touchdown speed, through the ground, until the
+motion capture pulled it back.
 """
 from __future__ import annotations
 
@@ -86,6 +94,7 @@ class ImuRung:
         self.mocap = Mocap(sensors.mocap, stream(seed, "mocap"), dt)
         self.mocap_rate_hz = sensors.mocap.rate_hz
         self._derivative, self._g = derivative, g
+        self._dt = dt
         self._twin = None
         owner = getattr(derivative, "__self__", None)
         known = type(owner) in (Derivative, AeroDerivative)
@@ -138,10 +147,21 @@ class ImuRung:
             getattr(self, name).restart(stream(seed, name, flight=True))
         self._k0 = k0
 
-    def _inertial(self, s, inputs) -> tuple:
+    def _felt(self, impulse, q, f_frd, rates_flu) -> tuple:
+        """The true specific force (FRD) and rates (FLU) with a touchdown's impulse: the
+        velocity removed over the step as a mean force, R^T dv / dt, and the roll and pitch
+        removed as a mean rate about body x and y (the module docstring)."""
+        dvx, dvy, dvz, droll, dpitch = impulse
+        k = 1.0 / self._dt
+        ix, iy, iz = frames.world_to_body(*q, *frames.enu_to_ned(dvx * k, dvy * k, dvz * k))
+        return ((f_frd[0] + ix, f_frd[1] + iy, f_frd[2] + iz),
+                (rates_flu[0] + droll * k, rates_flu[1] + dpitch * k, rates_flu[2]))
+
+    def _inertial(self, s, inputs, impulse=None) -> tuple:
         """The step's attitude (NED/FRD Euler angles and quaternion) and inertial samples:
         ``(roll, pitch, yaw, qw, qx, qy, qz, ax, ay, az, gx, gy, gz)``, the part of
-        :meth:`frames` that the C twin transcribes (``inertial_fields``)."""
+        :meth:`frames` that the C twin transcribes (``inertial_fields``), but for a touchdown's
+        ``impulse`` (:meth:`_felt`), which only this path adds."""
         roll, pitch, yaw = frames.euler_enu_flu_to_ned_frd(s[6], s[7], s[8])
         q = frames.euler_to_quat(roll, pitch, yaw)
         # The acceleration does not depend on the rotor command (only the rotors' rates do).
@@ -150,11 +170,15 @@ class ImuRung:
             fx, fy, fz = 0.0, 0.0, -self._g      # resting: the ground's reaction, level
         else:
             fx, fy, fz = frames.world_to_body(*q, *frames.enu_to_ned(d[3], d[4], d[5] + self._g))
+        rates = s[9], s[10], s[11]
+        if impulse is not None:
+            (fx, fy, fz), rates = self._felt(impulse, q, (fx, fy, fz), rates)
         ax, ay, az = self.accel.sample(fx, fy, fz)
-        gx, gy, gz = self.gyro.sample(*frames.flu_to_frd(s[9], s[10], s[11]))
+        gx, gy, gz = self.gyro.sample(*frames.flu_to_frd(*rates))
         return (roll, pitch, yaw, *q, ax, ay, az, gx, gy, gz)
 
-    def frames(self, k: int, time_usec: int, s, inputs, state_frame: bytes) -> tuple:
+    def frames(self, k: int, time_usec: int, s, inputs, state_frame: bytes,
+               impulse=None) -> tuple:
         """The step's datagrams, in sending order (ODOMETRY if due, the state, HIL_SENSOR).
 
         Parameters
@@ -168,15 +192,18 @@ class ImuRung:
             ``(d_phi, d_theta, d_psi, d_z)``), as ``Plant.step`` takes them.
         state_frame : bytes
             HIL_STATE_QUATERNION of the exact state (the bridge encodes it as on the paper rung).
+        impulse : tuple of 5 floats, optional
+            ``Plant.contact_impulse`` of the step that led here: what the ground removed (that
+            step's samples are computed in Python).
         """
         twin, accel, gyro = self._twin, self.accel, self.gyro
-        if twin is not None and (accel_in := accel.twin_inputs()) is not None:
+        if twin is not None and impulse is None and (accel_in := accel.twin_inputs()) is not None:
             gyro_in = gyro.twin_inputs()    # primed with the accelerometer: both or neither
             constants, terms, accel_terms, gyro_terms = self._twin_terms
             roll, pitch, yaw, *q, ax, ay, az, gx, gy, gz = twin(
                 s, inputs, constants, terms, *accel_in, accel_terms, *gyro_in, gyro_terms)
         else:
-            roll, pitch, yaw, *q, ax, ay, az, gx, gy, gz = self._inertial(s, inputs)
+            roll, pitch, yaw, *q, ax, ay, az, gx, gy, gz = self._inertial(s, inputs, impulse)
         if self.fault == "nan":
             gx = gy = gz = _NAN
         elif self.fault == "range":

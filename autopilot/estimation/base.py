@@ -153,10 +153,16 @@ class ImuEstimator(Estimator):
     """An estimator fed by the IMU and a position source, behind the shared front end.
 
     Subclasses implement ``_initialise(t, q, p)`` (start the filter at attitude ``q`` and
-    position ``p``, ENU / FLU), ``_sample(t, rates, accel)`` (one filtered, bias-corrected
-    sample, FLU), ``_position(t_measured, pos_enu, q_enu_flu)``, ``_output(t)`` and
-    optionally ``_baro(t, alt)`` and ``_restart()`` (forget filter state on reset).
+    position ``p``, ENU / FLU), ``_sample(t, rates, accel)`` (one bias-corrected sample, FLU:
+    the accelerometer low-passed, the gyro too unless :attr:`raw_gyro_in_filter`),
+    ``_position(t_measured, pos_enu, q_enu_flu)``, ``_output(t)`` and optionally
+    ``_baro(t, alt)`` and ``_restart()`` (forget filter state on reset).
     """
+
+    raw_gyro_in_filter = False
+    """Whether ``_sample`` gets the gyro before the 80 Hz low-pass (bias-corrected) instead of
+    after it; the controllers' rate (``MeasuredState.rates_rad_s``) is the filtered one either
+    way."""
 
     def __init__(self, config: dict, g: float):
         super().__init__(config, g)
@@ -277,7 +283,8 @@ class ImuEstimator(Estimator):
         self._rates = rates
         self._accel = accel
         if self._started:
-            self._sample(t_s, rates, accel)
+            self._sample(t_s, (gx - bx, gy - by, gz - bz) if self.raw_gyro_in_filter else rates,
+                         accel)
         elif cal.calibrated:
             self._start(t_s)
         return True

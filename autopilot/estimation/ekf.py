@@ -19,7 +19,12 @@ averaged, body) and ``g_b = R' (0, 0, -g)`` gravity in the body:
     p' = R v,    v' = f + g_b - w x v,    R' = R [w]x.
 
 Prediction at 100 Hz over ``dt`` (the time since the last one) on the means of the IMU samples
-since then (the firmware's sub-sampling):
+since then (the firmware's sub-sampling). ``w`` is the gyro *before* the 80 Hz low-pass (bias
+corrected) when ``ekf.gyro_before_lowpass`` (the default; the firmware feeds the filtered one):
+the low-pass delays the rate by 2.8 ms, on top of the sensor's own on-chip filter, and an
+attitude integrated from it lags the motion capture's by that much, which the mocap attitude's
+4.5 mrad cannot absorb in a fast manoeuvre (``docs/design.md``, "Divergence"). The integral
+filters the gyro's noise itself; the controllers keep the filtered rate.
 
     a = f + g_b - w x v
     p <- p + R (v dt + a dt^2 / 2),    v <- v + a dt,    q <- q exp(w dt)
@@ -116,6 +121,7 @@ class Ekf(ImuEstimator):
         self._r_att = value(config, "ekf.attitude_std_rad") ** 2
         self._r_baro = value(config, "ekf.baro_std_m") ** 2
         self.use_baro = value(config, "ekf.use_baro", bool)
+        self.raw_gyro_in_filter = value(config, "ekf.gyro_before_lowpass", bool)
         init = [value(config, f"ekf.initial_std.{key}") for key in
                 ("position_xy_m", "position_z_m", "velocity_m_s", "roll_pitch_rad", "yaw_rad")]
         pxy, pz, vel, rp, yaw = init
