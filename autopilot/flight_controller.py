@@ -379,7 +379,8 @@ class FlightController:
     def _force_step(self, vel, phi, theta, psi) -> tuple[float, float]:
         """The force observer's update (eq. 1's horizontal thrust of the rotor model's speeds at
         this step), its estimate kept in ``force_estimate`` (N); returns it over m, m/s^2."""
-        u_z = self.airframe.k_f * sum(w * w for w in self._rotors.omega)        # eq. (5)
+        w1, w2, w3, w4 = self._rotors.omega
+        u_z = self.airframe.k_f * (w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4)      # eq. (5)
         d_x, d_y = self.force_estimate = self._fobs.update(
             vel, fobs.horizontal_thrust(phi, theta, psi, u_z))
         m = self.airframe.m
