@@ -283,3 +283,19 @@ def test_the_force_observer_factor_sets_fobs_enable(tmp_path):
                     "factors:\n  force_observer: [on]\n")
     with pytest.raises(ConfigError, match="controller se3 cannot fly it on"):
         load_spec(spec)
+
+
+def test_gcs_analyze_predict_position_prints_the_table_and_json(capsys, predicted):
+    """``gcs analyze predict --position --observers cdobc --json``: the table's rows for off and on
+    per axis, then the JSON with the same margins as the module's."""
+    import json
+
+    from gcs_tools.cli import main
+    assert main(["analyze", "predict", "--position", "--observers", "cdobc", "--json"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    rows = [line for line in lines if line.startswith("| cdobc")]
+    assert [r.split("|")[2].strip() + r.split("|")[3].strip() for r in rows] == [
+        "offx", "offy", "onx", "ony"]
+    data = json.loads(lines[-1])
+    assert data["cdobc"]["on"]["x"]["phase_deg"] == pytest.approx(predicted["on"]["x"]["phase_deg"])
+    assert data["cdobc"]["on"]["x"]["d_to_pos_dc_db"] is None        # -inf, as JSON null
