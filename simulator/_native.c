@@ -36,7 +36,7 @@
     "dobc_sitl_shared/frames.py euler_to_quat 70fa1500b0543155\n" \
     "dobc_sitl_shared/frames.py enu_to_ned ad4a18642de7efc7\n" \
     "dobc_sitl_shared/frames.py ned_to_geodetic ec4ae70708c9f20c\n" \
-    "simulator/sensor_frames.py ImuRung._inertial 44ca4c75c8941d77\n" \
+    "simulator/sensor_frames.py ImuRung._inertial fdce893839d376e7\n" \
     "simulator/imu.py InertialSensor.sample 2f1d17d43b53aa8f\n" \
     "simulator/imu.py InertialSensor.twin_terms b5a28db18f3d8247\n" \
     "simulator/imu.py InertialSensor.twin_inputs 9fafa5399ebb2533\n" \
