@@ -106,11 +106,37 @@ def test_the_pid_limits_tilt_to_20_degrees_and_speed_to_1_m_s(vehicle, config):
 
 
 # ---------------------------------------------------------------- closed loop at hover
+class _Item:
+    """One number of a controller's state: ``obj.name`` or ``obj.name[index]``."""
+
+    def __init__(self, obj, name, index=None):
+        self.obj, self.name, self.index = obj, name, index
+
+    def get(self):
+        v = getattr(self.obj, self.name)
+        return v if self.index is None else v[self.index]
+
+    def set(self, value):
+        if self.index is None:
+            setattr(self.obj, self.name, value)
+        else:
+            v = list(getattr(self.obj, self.name))
+            v[self.index] = value
+            setattr(self.obj, self.name, type(getattr(self.obj, self.name))(v))
+
+
 def _states(law):
-    """``(loop, attribute)`` of each PID state that acts: an integral with ki != 0, a last
-    measurement with kd != 0 (the others change nothing but themselves: eigenvalues 1 and 0)."""
-    loops = [*law._pos, *law._vel, *law._att, *law._rate] if hasattr(law, "_pos") else []
-    return [(lp, "integ") for lp in loops if lp.ki] + [(lp, "prev") for lp in loops if lp.kd]
+    """The controller's states that act: a PID's integral with ki != 0 and last measurement
+    with kd != 0 (the others change nothing but themselves: eigenvalues 1 and 0); Mellinger's
+    position integrals, its yaw-attitude integral and its last roll and pitch rate errors."""
+    if law is None or law.name == "se3":
+        return []
+    if law.name == "mellinger":
+        return ([_Item(law, "i_pos", k) for k in range(3)] + [_Item(law, "i_att", 2)]
+                + [_Item(law, "_prev_ew", k) for k in range(3)])
+    loops = [*law._pos, *law._vel, *law._att, *law._rate]
+    return ([_Item(lp, "integ") for lp in loops if lp.ki]
+            + [_Item(lp, "prev") for lp in loops if lp.kd])
 
 
 def _closed_loop_map(vehicle, config, controller, period):
@@ -130,12 +156,12 @@ def _closed_loop_map(vehicle, config, controller, period):
     states = _states(law)
 
     def get():
-        return np.array([*plant.state, *(getattr(lp, name) for lp, name in states)])
+        return np.array([*plant.state, *(item.get() for item in states)])
 
     def step(z):
         plant.state = [float(v) for v in z[:16]]
-        for (lp, name), v in zip(states, z[16:]):
-            setattr(lp, name, float(v))
+        for item, v in zip(states, z[16:]):
+            item.set(float(v))
         if hasattr(law, "_tick"):
             law._tick = 0
             law._mode = "position"
@@ -148,11 +174,13 @@ def _closed_loop_map(vehicle, config, controller, period):
     return get(), step
 
 
-@pytest.mark.parametrize("controller, period, slowest", [("se3", 1, -1.0), ("pid", 10, -0.02)])
+@pytest.mark.parametrize("controller, period, slowest",
+                         [("se3", 1, -1.0), ("pid", 10, -0.02), ("mellinger", 2, -0.005)])
 def test_the_closed_loop_at_hover_is_stable(vehicle, config, controller, period, slowest):
     """Every eigenvalue of one period's Jacobian inside the unit circle, the slowest mode's
     continuous-time equivalent ``ln|lambda| / T`` below ``slowest`` (1/s): se3 about -1.6 (its
-    position gains), the PID about -0.04 (the velocity loops' integrals, ki = 1)."""
+    position gains), the PID about -0.04 (the velocity loops' integrals, ki = 1), Mellinger about
+    -0.008 (its integrals: a two-minute mode)."""
     z0, step = _closed_loop_map(vehicle, config, controller, period)
     assert np.abs(step(z0.copy()) - z0)[:12].max() < 1e-5          # an equilibrium
     n = len(z0)
@@ -173,7 +201,7 @@ def test_the_closed_loop_at_hover_is_stable(vehicle, config, controller, period,
 
 
 # ---------------------------------------------------------------- observers on a baseline
-@pytest.mark.parametrize("controller", ["se3", "pid"])
+@pytest.mark.parametrize("controller", ["se3", "pid", "mellinger"])
 def test_an_observer_corrects_a_baselines_torque(vehicle, config, controller):
     """A constant roll torque of 1e-4 N m (a tenth of the torque limit): with CDOBC's estimate
     subtracted the roll offset of the baseline alone shrinks and the estimate is the torque."""

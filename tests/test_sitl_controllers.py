@@ -3,9 +3,14 @@ way-point mission, lands and disarms; the controller is chosen over MAVLink (``C
 while landed, and switching it while armed is refused with the reason.
 
 One spawned simulator and autopilot (observer ``none``: each baseline as its own design flies
-it), two short missions (take-off to 1.5 m, 1.5 m north, 1 m east, land: within the PID's
-1 m/s and 20 deg limits), the ground truth from the simulator's TRUTH arrays.
+it), three short missions (DO_CHANGE_SPEED 0.5 m/s, take-off to 1.2 m, 1 m north, 0.6 m east,
+land), the ground truth from the simulator's TRUTH arrays. The cruise speed is lowered from the
+navigator's 2 m/s: its legs start and end with a velocity step, which the firmware's Mellinger
+gains (0.2 N/(m/s) on a 28 g vehicle) and RotorPy's SE(3) gains turn into tilts beyond 50 deg
+at 2 m/s (Mellinger then tumbles with the paper's 50 ms rotor lag; ``docs/baselines.md``);
+0.5 m/s is also within the PID's 1 m/s and 20 deg limits.
 """
+import dataclasses
 import math
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -13,7 +18,7 @@ from sitl import ARMED, AUTO, MISSION, LinkError, short_mission, spawned, truth_
 
 from dobc_sitl_shared.config import load_scenario
 from dobc_sitl_shared.controllers import CONTROLLERS
-from gcs_tools.mission_files import item_to_message
+from gcs_tools.mission_files import MissionItem, item_to_message
 
 RECORD = ("DEBUG_FLOAT_ARRAY", "MISSION_ITEM_REACHED", "STATUSTEXT")
 
@@ -41,12 +46,16 @@ def _fly(gcs, items, controller):
     return [rows[k] for k in sorted(rows)]
 
 
-def test_se3_and_pid_hover_fly_a_mission_and_land(tmp_path):
+def test_se3_pid_and_mellinger_hover_fly_a_mission_and_land(tmp_path):
     scenario = load_scenario("waypoint")
-    items = short_mission(scenario)
-    wps = [(0.0, 0.0, 1.5), (0.0, 1.5, 1.5), (1.0, 1.5, 1.5)]      # ENU of the three items
+    items = short_mission(scenario, alt_m=1.2, north_m=1.0, east_m=0.6)
+    # first, so that the take-off's move over home (from where the last flight landed) is slow too
+    speed = MissionItem(seq=0, frame=items[0].frame, command=mavlink.MAV_CMD_DO_CHANGE_SPEED,
+                        param1=1.0, param2=0.5, param3=-1.0, current=1)   # ground speed 0.5 m/s
+    items = [speed, *(dataclasses.replace(i, seq=i.seq + 1, current=0) for i in items)]
+    wps = [(0.0, 0.0, 1.2), (0.0, 1.0, 1.2), (0.6, 1.0, 1.2)]      # ENU of the three items
     with spawned(tmp_path, RECORD, scenario="waypoint", observer="none") as (sitl, gcs):
-        for controller in ("se3", "pid"):
+        for controller in ("se3", "pid", "mellinger"):
             assert gcs.link.param_set("CTRL_TYPE", CONTROLLERS.index(controller)) == \
                 CONTROLLERS.index(controller)                       # landed: accepted
             rows = _fly(gcs, items, controller)
@@ -57,11 +66,10 @@ def test_se3_and_pid_hover_fly_a_mission_and_land(tmp_path):
             print(f"{controller}: top {top:.3f} m, closest to the way-points "
                   + ", ".join(f"{c:.3f}" for c in closest) + f" m, tilt up to "
                   f"{math.degrees(tilt):.1f} deg, {len(rows)} truth rows")
-            assert abs(top - 1.5) < 0.3, top
+            assert abs(top - 1.2) < 0.3, top
             assert max(closest) < 0.3 + 0.05, closest
             assert pos[-1][2] < 0.02 and math.dist(pos[-1][:2], wps[-1][:2]) < 0.3
-            if controller == "pid":
-                assert math.degrees(tilt) < 21.0                    # the firmware's 20 deg
+            assert math.degrees(tilt) < (21.0 if controller == "pid" else 45.0)   # pid: 20 deg
             gcs.wait(lambda: gcs.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND,
                      "EXTENDED_SYS_STATE on the ground", 5.0)
         sitl.check_alive()
