@@ -187,3 +187,30 @@ def test_the_schema_refuses_bad_items_naming_file_and_key(tmp_path):
         assert err.value.key == key and err.value.path == str(path), str(err.value)
     with pytest.raises(ConfigError, match=r"payload\[0\].offset_m: must lie inside the rotors'"):
         _schedule(payload=[{"kind": "com_offset", "offset_m": [0.05, 0.0]}])
+
+
+def test_campaign_factors_set_the_first_item_of_their_kind_or_add_one(tmp_path):
+    from gcs_tools.campaign.spec import expand, load_spec
+
+    def spec(factors):
+        path = tmp_path / "spec.yaml"
+        path.write_text(yaml.safe_dump({"name": "t", "scenarios": ["short"], "observers": ["cdobc"],
+                                        "seeds": 1, "factors": factors}))
+        return path
+    tasks = expand(load_spec(spec({"faults.rotor_loss.loss": [0.1, 0.4],
+                                   "payload.com_offset.x_m": [0.004],
+                                   "payload.pick_up.mass_kg": [0, 0.003]})))
+    flown = {(t.factors["faults.rotor_loss.loss"], t.factors["payload.pick_up.mass_kg"]):
+             (t.scenario_yaml["faults"], t.scenario_yaml["payload"]) for t in tasks}
+    assert flown[(0.4, 0.003)] == ([{"kind": "rotor_loss", "rotor": 1, "loss": 0.4}],
+                                   [{"kind": "com_offset", "offset_m": [0.004, 0.0]},
+                                    {"kind": "pick_up", "mass_kg": 0.003}])
+    assert flown[(0.1, 0)][1] == [{"kind": "com_offset", "offset_m": [0.004, 0.0]}]   # 0: none
+    for factors, key, what in (({"faults.rotor_loss.loss": [0.5, 1.5]}, "faults.rotor_loss.loss",
+                                "faults[0].loss: must be at most 1"),
+                               ({"faults.battery_sag.capacity_j": {"from": 10, "to": 100, "num": 3}},
+                                "faults.battery_sag.capacity_j",
+                                "faults[0].empty_speed_ratio: missing key")):
+        with pytest.raises(ConfigError) as err:
+            load_spec(spec(factors))
+        assert err.value.key == f"factors.{key}" and what in str(err.value)

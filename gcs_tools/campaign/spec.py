@@ -27,6 +27,8 @@ from dobc_sitl_shared.config import (
     ConfigError,
     check_aerodynamics,
     check_estimator,
+    check_faults,
+    check_payload,
     check_wind,
     load_scenario,
     load_yaml,
@@ -56,6 +58,14 @@ FACTOR_KINDS = {
     "wind.north_m_s": "number",
     "wind.up_m_s": "number",
     "wind.turbulence.w20_m_s": "non-negative",
+    "faults.rotor_loss.loss": "non-negative",
+    "faults.slow_rotor.time_constant_s": "non-negative",
+    "faults.battery_sag.capacity_j": "non-negative",
+    "faults.battery_sag.empty_speed_ratio": "non-negative",
+    "payload.pick_up.mass_kg": "non-negative",
+    "payload.drop.mass_kg": "non-negative",
+    "payload.com_offset.x_m": "number",
+    "payload.com_offset.y_m": "number",
     "sensing": SENSING_RUNGS,
     "estimator": ESTIMATORS,
     "controller": CONTROLLERS,
@@ -73,6 +83,24 @@ WIND_MEAN_FACTORS = ("wind.east_m_s", "wind.north_m_s", "wind.up_m_s")
 """The factors setting a component of the scenario's ``wind.mean_enu_m_s`` (E, N, U; the others
 stay as the scenario has them, 0 without one). ``wind.turbulence.w20_m_s`` sets the turbulence's
 wind at 20 ft. A wind factor needs scenarios with ``aerodynamics`` (``docs/disturbances.md``)."""
+
+
+ITEM_FACTORS = {
+    "faults.rotor_loss.loss": ("faults", "rotor_loss", "loss", {"rotor": 1}),
+    "faults.slow_rotor.time_constant_s": ("faults", "slow_rotor", "time_constant_s", {"rotor": 1}),
+    "faults.battery_sag.capacity_j": ("faults", "battery_sag", "capacity_j", {}),
+    "faults.battery_sag.empty_speed_ratio": ("faults", "battery_sag", "empty_speed_ratio", {}),
+    "payload.pick_up.mass_kg": ("payload", "pick_up", "mass_kg", {}),
+    "payload.drop.mass_kg": ("payload", "drop", "mass_kg", {}),
+    "payload.com_offset.x_m": ("payload", "com_offset", 0, {"offset_m": [0.0, 0.0]}),
+    "payload.com_offset.y_m": ("payload", "com_offset", 1, {"offset_m": [0.0, 0.0]}),
+}
+"""The factors setting a key of the first item of a kind in the scenario's ``faults`` or
+``payload`` (``LIST.KIND.KEY``; ``com_offset``'s ``x_m``, ``y_m`` are ``offset_m``'s two
+components): ``(list, kind, key, the other keys of an item the factor adds when the scenario has
+none)``. An added rotor fault is rotor 1's from arming; a mass of 0 removes the payload item
+(nothing carried). Each scenario with the factors' first values is checked on load
+(``docs/disturbances.md``, "Faults and payloads")."""
 
 
 def project_version() -> str:
@@ -308,6 +336,7 @@ def load_spec(path: str | Path) -> CampaignSpec:
     factors = tuple(_factor(str(k), v, path, design) for k, v in factors_raw.items())
     factors = _controllers(data, factors, path)
     _check_wind_factors(factors, scenarios, path)
+    _check_item_factors(factors, scenarios, path)
     _check_estimator_factor(factors, scenarios, path)
     samples = require(data, "samples", path, int, default=0)
     if design == "lhs":
@@ -417,9 +446,50 @@ def _apply(data: dict, factors: dict) -> tuple[dict, dict]:
             wind["mean_enu_m_s"] = mean
         elif name == "wind.turbulence.w20_m_s":
             data.setdefault("wind", {}).setdefault("turbulence", {})["w20_m_s"] = value
+        elif name in ITEM_FACTORS:
+            _set_item(data, *ITEM_FACTORS[name], value)
         else:
             data[name] = value
     return data, params
+
+
+def _set_item(data: dict, section: str, kind: str, key, defaults: dict, value) -> None:
+    """Set ``key`` of the first ``kind`` item of ``data[section]`` (see :data:`ITEM_FACTORS`)."""
+    items = data.setdefault(section, [])
+    if not isinstance(items, list):
+        return          # the scenario's own mistake: its check names it
+    item = next((i for i in items if isinstance(i, dict) and i.get("kind") == kind), None)
+    if item is None:
+        item = {"kind": kind, **copy.deepcopy(defaults)}
+        items.append(item)
+    if key == "mass_kg" and value == 0:
+        items.remove(item)
+    elif isinstance(key, int):
+        offset = list(item.get("offset_m", [0.0, 0.0]))
+        offset[key] = value
+        item["offset_m"] = offset
+    else:
+        item[key] = value
+
+
+def _check_item_factors(factors: tuple, scenarios: list, path) -> None:
+    """Fault and payload factors must give each scenario valid ``faults`` and ``payload`` (a
+    loss of at most 1, a battery with all its keys...): each value of each (a range's two ends)
+    checked with the others' first values, before anything flies."""
+    items = [f for f in factors if f.name in ITEM_FACTORS]
+    first = {f.name: f.values[0] if f.values is not None else f.low for f in items}
+    for scenario in scenarios if items else ():
+        name, contents = _scenario_file(scenario)
+        for factor in items:
+            for value in factor.values if factor.values is not None else (factor.low,
+                                                                             factor.high):
+                data, _ = _apply(contents, {**first, factor.name: value})
+                try:
+                    check_faults(data.get("faults", []), name)
+                    check_payload(data.get("payload", []), name)
+                except ConfigError as exc:
+                    raise _err(path, f"factors.{factor.name}", f"scenario {name} with "
+                               f"{value!r}: {exc}") from None
 
 
 def _check_wind_factors(factors: tuple, scenarios: list, path) -> None:
