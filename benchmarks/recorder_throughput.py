@@ -1,6 +1,7 @@
 """Recorder throughput on the autopilot's traffic mix; and how much a SIGKILL loses.
 
 Usage: ``python benchmarks/recorder_throughput.py [sim_seconds] [kills]``
+       ``python benchmarks/recorder_throughput.py --writers [sim_seconds] [rounds]``
 
 One simulated second of traffic, as the autopilot logs it (docs/contracts.md): 1000
 HIL_STATE_QUATERNION and 1000 HIL_ACTUATOR_CONTROLS (HIL link), 200
@@ -8,6 +9,13 @@ ACTUATOR_OUTPUT_STATUS, 50 each of SIM_STATE, TRUTH, DIST_EST, ATTITUDE_TARGET a
 POSITION_TARGET_LOCAL_NED (GCS link): 2450 messages. Values vary with noise so
 compression is not flattered. Messages are parsed from bytes first (as the
 recorder gets them); only ``Recorder.record`` is timed.
+
+``--writers`` compares three MCAP writers on the records the recorder writes for that traffic
+(its JSON text, channels and schemas, taken through ``Recorder.taps``): the project's
+``dobc_sitl_shared/mcap_writer.py``, the ``mcap`` package's ``Writer`` and the Foxglove SDK's
+(``foxglove.open_mcap`` with ``Channel.log``), each with 64 KiB zstd chunks, the best of
+``rounds``; each file is read back with the ``mcap`` package's reader and must hold the same
+messages.
 
 The kill test runs a child recording as fast as it can (64 KiB chunks fill every few
 ms) and at about 1 kHz (the 0.5 s timed flush is what bounds the loss), SIGKILLs it
@@ -176,6 +184,94 @@ def throughput(sim_seconds: int) -> None:
     )
 
 
+def _records(sim_seconds: int):
+    """The (channels, messages) a Recorder writes for :func:`traffic`: {id: ChannelSpec} and
+    [(channel id, log time, data)]."""
+    msgs = traffic(sim_seconds)
+    with tempfile.TemporaryDirectory() as tmp:
+        rec = Recorder(Path(tmp) / "taps.mcap")
+        out = []
+        rec.taps.append(lambda channel_id, log_time, data: out.append((channel_id, log_time,
+                                                                        data)))
+        for msg, link in msgs:
+            rec.record(msg, link)
+        rec.finish()
+    return rec.channels, out
+
+
+def _ours(path, channels, records) -> None:
+    from dobc_sitl_shared.mcap_writer import ChunkedWriter
+    with open(path, "wb") as f:
+        writer = ChunkedWriter(f, chunk_size=64 * 1024)
+        writer.start()
+        ids = {}
+        for cid, spec in channels.items():
+            schema = writer.register_schema(spec.schema_name, spec.schema_encoding, spec.schema_data)
+            ids[cid] = writer.register_channel(spec.topic, spec.message_encoding, schema,
+                                               spec.metadata)
+        now = time.time_ns()
+        for cid, log_time, data in records:
+            writer.add_message(ids[cid], log_time, data, now)
+        writer.finish()
+
+
+def _mcap_package(path, channels, records) -> None:
+    from mcap.writer import CompressionType, Writer
+    with open(path, "wb") as f:
+        writer = Writer(f, chunk_size=64 * 1024, compression=CompressionType.ZSTD)
+        writer.start()
+        ids = {}
+        for cid, spec in channels.items():
+            schema = writer.register_schema(spec.schema_name, spec.schema_encoding, spec.schema_data)
+            ids[cid] = writer.register_channel(spec.topic, spec.message_encoding, schema,
+                                               spec.metadata)
+        now = time.time_ns()
+        for cid, log_time, data in records:
+            writer.add_message(ids[cid], log_time, data, now)
+        writer.finish()
+
+
+def _foxglove_sdk(path, channels, records) -> None:
+    import foxglove
+    from foxglove.mcap import MCAPWriteOptions
+    context = foxglove.Context()
+    writer = foxglove.open_mcap(path, allow_overwrite=True, context=context,
+                                writer_options=MCAPWriteOptions(chunk_size=64 * 1024))
+    out = {cid: foxglove.Channel(spec.topic, message_encoding=spec.message_encoding,
+                                 schema=foxglove.Schema(name=spec.schema_name,
+                                                        encoding=spec.schema_encoding,
+                                                        data=spec.schema_data),
+                                 metadata=spec.metadata, context=context)
+           for cid, spec in channels.items()}
+    for cid, log_time, data in records:
+        out[cid].log(data, log_time=log_time)
+    writer.close()
+
+
+def writers(sim_seconds: int, rounds: int) -> None:
+    from mcap.reader import make_reader
+    channels, records = _records(sim_seconds)
+    expected = sorted((channels[c].topic, t, d) for c, t, d in records)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, write in (("project (mcap_writer.py)", _ours), ("mcap package", _mcap_package),
+                            ("Foxglove SDK", _foxglove_sdk)):
+            path = Path(tmp) / "w.mcap"
+            best = min(_timed(write, path, channels, records) for _ in range(rounds))
+            with open(path, "rb") as f:
+                got = sorted((ch.topic, m.log_time, bytes(m.data))
+                             for _, ch, m in make_reader(f).iter_messages())
+            same = "same messages" if got == expected else "MESSAGES DIFFER"
+            print(f"{name:26s} {best * 1e6 / len(records):5.2f} us a message "
+                  f"({len(records) / best:,.0f} msg/s), {path.stat().st_size / len(records):5.1f} "
+                  f"B/msg on disk; the mcap reader reads it back: {same}")
+
+
+def _timed(write, path, channels, records) -> float:
+    start = time.perf_counter()
+    write(path, channels, records)
+    return time.perf_counter() - start
+
+
 CHILD = """
 import sys, time
 from pymavlink.dialects.v20 import common as mavlink
@@ -224,6 +320,10 @@ def kill_loss(runs: int, pause_s: float) -> None:
 
 
 if __name__ == "__main__":
+    if sys.argv[1:2] == ["--writers"]:
+        writers(int(sys.argv[2]) if len(sys.argv) > 2 else 10,
+                int(sys.argv[3]) if len(sys.argv) > 3 else 5)
+        sys.exit(0)
     throughput(int(sys.argv[1]) if len(sys.argv) > 1 else 10)
     for pause_s in (0.0, 0.001):  # as fast as possible (chunks fill), and ~1 kHz (timed flushes)
         kill_loss(int(sys.argv[2]) if len(sys.argv) > 2 else 3, pause_s)
