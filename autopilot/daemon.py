@@ -30,7 +30,7 @@ import traceback
 
 from pymavlink.dialects.v20 import common as mavlink
 
-from dobc_sitl_shared.hil_codec import is_one_frame, pack_message, parse_datagram
+from dobc_sitl_shared.hil_codec import is_one_frame, pack_message, parse_datagram, split_frames
 from dobc_sitl_shared.lockstep_wait import LONG_GAP_S, WaitPolicy
 from dobc_sitl_shared.protocol import rate_param
 
@@ -215,7 +215,24 @@ class Daemon:
     def _on_hil(self, data: bytes, addr, wall: float) -> bool:
         """Handle one HIL datagram from ``addr``; True if it was a state (answered), or on the
         imu rung a datagram of a batch before its HIL_SENSOR (which follows within
-        microseconds: the loop waits for it as for the next state)."""
+        microseconds: the loop waits for it as for the next state).
+
+        A datagram may hold several frames back to back: our simulator sends the imu rung's
+        batch of a step (ODOMETRY, the truth, HIL_SENSOR) as one datagram (``docs/protocol.md``),
+        a simulator written for PX4 one message a datagram. Each frame is handled in turn, as
+        if it had come alone."""
+        n = len(data)
+        if n > 25 and n >= 25 + data[1]:    # more than one unsigned frame: a batch?
+            frames = split_frames(data)
+            if len(frames) > 1:
+                got = False
+                for frame in frames:
+                    got |= self._on_hil_frame(frame, addr, wall)
+                return got
+        return self._on_hil_frame(data, addr, wall)
+
+    def _on_hil_frame(self, data: bytes, addr, wall: float) -> bool:
+        """:meth:`_on_hil` for one frame."""
         if addr != self.sim_addr:
             # Only the simulator's states are flown: a stray one (far in the future, say) would
             # otherwise make the next real state look like a simulator restart and reset us.

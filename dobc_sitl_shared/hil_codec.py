@@ -311,6 +311,35 @@ def is_one_frame(data: bytes) -> bool:
     return cls is not None and data[1] <= cls.unpacker.size
 
 
+def split_frames(data: bytes) -> list:
+    """The MAVLink 2 frames of a datagram that holds several back to back (the imu rung's batch
+    of a step, ``docs/protocol.md``), each as its own bytes, in order.
+
+    ``[data]`` when it holds one frame, and also when the frames' lengths do not tile it exactly
+    (garbage, a truncated frame, MAVLink 1): the caller's usual checks then judge it whole. Only
+    the headers' lengths are read; each frame's CRC is checked where it is decoded.
+
+    >>> one = STATE.encode(1, 51, *([0] * 19))
+    >>> split_frames(one + one) == [one, one], split_frames(one) == [one]
+    (True, True)
+    >>> split_frames(one + one[:5]) == [one + one[:5]]
+    True
+    """
+    n = len(data)
+    frames = []
+    start = 0
+    while start < n:
+        if n - start < 12 or data[start] != 0xFD:
+            return [data]
+        end = start + 12 + data[start + 1] + (
+            SIGNATURE_BLOCK_LEN if data[start + 2] & MAVLINK_IFLAG_SIGNED else 0)
+        if end > n:
+            return [data]
+        frames.append(data[start:end])
+        start = end
+    return frames if frames else [data]
+
+
 def parse_datagram(data: bytes, signing=None) -> list:
     """The valid MAVLink messages of one UDP datagram, through pymavlink; [] for garbage.
 

@@ -153,6 +153,10 @@ def build_parser() -> argparse.ArgumentParser:
     sensing.add_argument("--corrupt-truth-state", action="store_true",
                          help="imu rung, testing aid: once armed, HIL_STATE_QUATERNION (ground "
                               "truth there) is metres off; TRUTH stays exact")
+    sensing.add_argument("--message-per-datagram", action="store_true",
+                         help="imu rung: send each step's batch one message a datagram, as a "
+                              "simulator written for PX4 does (default: the batch in one "
+                              "datagram, docs/protocol.md)")
     sensing.add_argument("--bad-imu-at", type=_non_negative(float), metavar="S",
                          help="imu rung, testing aid: from this scenario time, 3 HIL_SENSORs "
                               "with a NaN gyro, then 2 with the accelerometer beyond full scale")
@@ -247,7 +251,7 @@ def main(argv=None) -> int:
                                                          latency_s=args.mocap_latency_ms / 1000.0))
             # The plant's own derivative: the accelerometer feels whatever forces it integrates.
             sensing = ImuRung(plant._f, vehicle.g, sensors, args.seed, plant.dt, home[2], SYSID,
-                              COMPID)
+                              COMPID, batched=not args.message_per_datagram)
         except (ConfigError, ValueError) as exc:
             print(f"simulator: {exc}", file=sys.stderr)
             sock.close()

@@ -1,7 +1,9 @@
 """The imu sensing rung's frames of one step: what the autopilot's sensors would tell it.
 
 On this rung the simulator speaks PX4's sensor-level simulator interface (``docs/protocol.md``,
-"HIL link, imu rung"). Each 1 ms step is a batch of datagrams, in this order:
+"HIL link, imu rung"). Each 1 ms step is a batch of messages, sent back to back in one UDP
+datagram (one wake-up of the autopilot a step, as on the paper rung, instead of three), in this
+order:
 
 1. ODOMETRY, on the steps where a motion-capture sample arrives (``simulator/mocap.py``),
 2. HIL_STATE_QUATERNION, the exact state: ground truth only, as in PX4 SITL,
@@ -83,10 +85,15 @@ class ImuRung:
         plant's own ``Derivative`` or ``AeroDerivative`` (a bound ``__call__``, as the plant
         keeps it), whose arithmetic the twin has; any other derivative runs in Python. True
         requires both; False: Python.
+    batched : bool
+        :meth:`frames` gives the step's batch as one datagram (its frames back to back, the
+        default) or, False, as a tuple of one-message datagrams, the way a simulator written
+        for PX4 sends them (``simulator --message-per-datagram``, for the autopilot's tests).
     """
 
     def __init__(self, derivative, g: float, sensors: SensorParams, seed: int, dt: float,
-                 home_alt_m: float, sysid: int, compid: int, compiled: bool | None = None):
+                 home_alt_m: float, sysid: int, compid: int, compiled: bool | None = None,
+                 batched: bool = True):
         self.gyro = InertialSensor(sensors.gyro, stream(seed, "gyro"), dt)
         self.accel = InertialSensor(sensors.accel, stream(seed, "accel"), dt)
         self.barometer = Barometer(sensors.barometer, stream(seed, "barometer"), dt, home_alt_m)
@@ -95,6 +102,7 @@ class ImuRung:
         self.mocap_rate_hz = sensors.mocap.rate_hz
         self._derivative, self._g = derivative, g
         self._dt = dt
+        self.batched = batched
         self._twin = None
         owner = getattr(derivative, "__self__", None)
         known = type(owner) in (Derivative, AeroDerivative)
@@ -178,8 +186,9 @@ class ImuRung:
         return (roll, pitch, yaw, *q, ax, ay, az, gx, gy, gz)
 
     def frames(self, k: int, time_usec: int, s, inputs, state_frame: bytes,
-               impulse=None) -> tuple:
-        """The step's datagrams, in sending order (ODOMETRY if due, the state, HIL_SENSOR).
+               impulse=None) -> bytes | tuple:
+        """The step's datagram: its frames back to back (ODOMETRY if due, the state, HIL_SENSOR),
+        or unless :attr:`batched` the tuple of their datagrams in sending order.
 
         Parameters
         ----------
@@ -222,11 +231,13 @@ class ImuRung:
         sample = self.mocap.step(k_sensors, frames.enu_to_ned(s[0], s[1], s[2]),
                                  (roll, pitch, yaw))
         if sample is None:
-            return (state_frame, sensor)
+            return state_frame + sensor if self.batched else (state_frame, sensor)
         measured_k, north, east, down, mq = sample
         odometry = self._odometry.encode(*self._ids, (measured_k + self._k0) * self._dt_us,
                                          north, east, down,
                                          *mq, *self._odometry_tail)
+        if self.batched:
+            return odometry + state_frame + sensor
         return (odometry, state_frame, sensor)
 
 

@@ -19,8 +19,8 @@ EXACT = load_sensors(overrides={"noise_scale": 0.0, "bias_scale": 0.0})
 
 def _reading(state, dist=(0.0, 0.0, 0.0, 0.0), k=1):
     rung = ImuRung(Derivative(VEHICLE).__call__, VEHICLE.g, EXACT, 0, 0.001, 488.0, 1, 51)
-    batch = rung.frames(k, k * 1000, state, dist, b"")
-    (msg,) = mavlink.MAVLink(None).parse_buffer(batch[-1])
+    batch = rung.frames(k, k * 1000, state, dist, b"")     # one datagram: HIL_SENSOR last
+    msg = mavlink.MAVLink(None).parse_buffer(batch)[-1]
     assert msg.get_type() == "HIL_SENSOR"
     return msg, rung
 

@@ -7,8 +7,10 @@ until the gyro bias is calibrated (at least 1 s of samples at rest), and ``EST_T
 while armed; a take-off, hover and landing on the EKF; a wrong HIL_STATE_QUATERNION
 (``--corrupt-truth-state``) leaves the flight's TRUTH unchanged to the bit; two runs of one seed
 armed at different simulation times give the same TRUTH after arming (the sensors and the
-estimator restart for the flight); NaN and out-of-range IMU samples are refused and counted
-while the hover holds level; a restarted simulator makes the estimator calibrate again.
+estimator restart for the flight); the step's batch sent one message a datagram, as a PX4
+simulator would, flies the same as in one datagram; NaN and out-of-range IMU samples are
+refused and counted while the hover holds level; a restarted simulator makes the estimator
+calibrate again.
 """
 from __future__ import annotations
 
@@ -145,6 +147,15 @@ def test_a_wrong_hil_state_quaternion_does_not_change_an_ekf_flight(tmp_path, re
         # The message is wrong (metres off) while the flight is the reference's to the bit.
         state = client.messages["LOCAL_POSITION_NED"][-1]
         assert abs(-state.z - ALT_M) < 0.1
+    _same(reference[0], rows)
+
+
+def test_one_message_a_datagram_as_from_a_px4_simulator_flies_the_same(tmp_path, reference):
+    """The simulator's batch of a step is one datagram (docs/protocol.md); a simulator written
+    for PX4 sends one message a datagram (``--message-per-datagram``): the autopilot takes
+    both, and the flight is the batched reference's to the bit."""
+    with _imu_sitl(tmp_path, "--message-per-datagram") as (_, client):
+        rows, _ = _hover(client)
     _same(reference[0], rows)
 
 

@@ -3,7 +3,8 @@ HIL peer written here, which answers each HIL_SENSOR (the lockstep trigger) as a
 would, first disarmed on the ground for 1.5 s, then armed with four equal rotor commands 5 % above
 hover speed (a straight climb of about 1 m/s^2).
 
-Every datagram decodes with pymavlink, and each field is checked against the simulator's TRUTH
+Every datagram decodes with pymavlink (a step's batch is one datagram, its messages back to
+back, HIL_SENSOR last; anything else one message a datagram), and each field is checked against the simulator's TRUTH
 arrays (50 Hz): at rest the specific force is (0, 0, -g) and in the climb (0, 0, -T/m) plus the
 drawn accelerometer bias, the gyro reads the drawn bias, the barometer's altitude follows the
 true one; ODOMETRY arrives at 100 Hz its configured latency after it was measured, with the
@@ -103,10 +104,13 @@ def _fly(tmp_path):
             except socket.timeout:
                 continue
             msgs = parser.parse_buffer(data)
-            assert msgs is not None and len(msgs) == 1, f"a datagram is not one message: {data!r}"
-            msg = msgs[0]
-            assert msg.get_type() != "BAD_DATA", msg
-            pending.append((msg, data))
+            assert msgs, f"a datagram holds no message: {data!r}"
+            types = [m.get_type() for m in msgs]
+            assert "BAD_DATA" not in types, msgs
+            # One message a datagram, except a step's batch: one datagram, HIL_SENSOR last.
+            assert len(msgs) == 1 or types[-1] == "HIL_SENSOR" and set(types) <= set(BATCH), types
+            pending.extend((m, data) for m in msgs)
+            msg = msgs[-1]
             if msg.get_type() != "HIL_SENSOR":
                 continue
             k = msg.time_usec // 1000
