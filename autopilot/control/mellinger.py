@@ -90,9 +90,11 @@ class Mellinger(Controller):
         self._target = (0.0, 0.0, 0.0)
 
     def step(self, state, sp, y_dot, omega_s):
-        if self._tick % self._every == 0:
-            self._update(state, sp)
-        self._tick += 1
+        tick = self._tick
+        self._tick = tick + 1
+        if tick % self._every:
+            return self._out                  # held between updates, as the firmware holds it
+        self._update(state, sp)
         t = self.thrust_pwm
         roll, pitch, yaw = self.commands
         r, p = roll / 2.0, pitch / 2.0
@@ -103,7 +105,8 @@ class Mellinger(Controller):
         arm = self._arm
         torques = (arm * (-f1 - f2 + f3 + f4), arm * (-f1 + f2 + f3 - f4),
                    self.airframe.kappa * (-f1 + f2 - f3 + f4))
-        return f1 + f2 + f3 + f4, torques, self._target, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
+        self._out = (f1 + f2 + f3 + f4, torques, self._target, _ZERO3, _ZERO3)
+        return self._out
 
     def _update(self, state, sp) -> None:
         v = self.airframe
@@ -116,13 +119,16 @@ class Mellinger(Controller):
         c3 = (cpsi * sth * cphi + spsi * sphi, spsi * sth * cphi - cpsi * sphi, cth * cphi)
         pos_d, vel_d, acc_d = sp.pos_m, sp.vel_m_s, sp.acc_m_s2
         i_pos = self.i_pos
-        F = [0.0, 0.0, 0.0]
-        for k in range(3):
-            e_p = pos_d[k] - pos[k]
-            lim = self._i_range[k]
-            i_pos[k] = min(max(i_pos[k] + e_p * dt, -lim), lim)
-            F[k] = (v.m * (acc_d[k] + (v.g if k == 2 else 0.0)) + self._kp[k] * e_p
-                    + self._kd[k] * (vel_d[k] - vel[k]) + self._ki[k] * i_pos[k])
+        kp, kd, ki, i_range = self._kp, self._kd, self._ki, self._i_range
+        m = v.m
+        ex, ey, ez = pos_d[0] - pos[0], pos_d[1] - pos[1], pos_d[2] - pos[2]
+        ix = min(max(i_pos[0] + ex * dt, -i_range[0]), i_range[0])
+        iy = min(max(i_pos[1] + ey * dt, -i_range[1]), i_range[1])
+        iz = min(max(i_pos[2] + ez * dt, -i_range[2]), i_range[2])
+        self.i_pos = [ix, iy, iz]
+        F = (m * acc_d[0] + kp[0] * ex + kd[0] * (vel_d[0] - vel[0]) + ki[0] * ix,
+             m * acc_d[1] + kp[1] * ey + kd[1] * (vel_d[1] - vel[1]) + ki[1] * iy,
+             m * (acc_d[2] + v.g) + kp[2] * ez + kd[2] * (vel_d[2] - vel[2]) + ki[2] * iz)
         if sp.mode == "position":
             thrust = F[0] * c3[0] + F[1] * c3[1] + F[2] * c3[2]
             norm = sqrt(F[0] * F[0] + F[1] * F[1] + F[2] * F[2])
@@ -153,23 +159,27 @@ class Mellinger(Controller):
         d_roll = d_pitch = 0.0
         if prev is not None:
             d_roll, d_pitch = (e_w[0] - prev[0]) / dt, (e_w[1] - prev[1]) / dt
-        i_att = self.i_att
-        for k in range(3):
-            lim = self._i_range_m[k]
-            i_att[k] = min(max(i_att[k] - e_r[k] * dt, -lim), lim)
-        m = [-self._kR[k] * e_r[k] + self._kw[k] * e_w[k] + self._ki_m[k] * i_att[k]
-             for k in range(3)]
-        m[0] += self._kd_omega * d_roll
-        m[1] += self._kd_omega * d_pitch
+        i_att, lims = self.i_att, self._i_range_m
+        ia = (min(max(i_att[0] - e_r[0] * dt, -lims[0]), lims[0]),
+              min(max(i_att[1] - e_r[1] * dt, -lims[1]), lims[1]),
+              min(max(i_att[2] - e_r[2] * dt, -lims[2]), lims[2]))
+        self.i_att = list(ia)
+        kR, kw, ki_m, kdo = self._kR, self._kw, self._ki_m, self._kd_omega
+        m_x = -kR[0] * e_r[0] + kw[0] * e_w[0] + ki_m[0] * ia[0] + kdo * d_roll
+        m_y = -kR[1] * e_r[1] + kw[1] * e_w[1] + ki_m[1] * ia[1] + kdo * d_pitch
+        m_z = -kR[2] * e_r[2] + kw[2] * e_w[2] + ki_m[2] * ia[2]
         lim = self._limit
         self.thrust_pwm = self._mass_thrust * thrust
         if self.thrust_pwm > 0.0:
-            self.commands = (min(max(m[0], -lim), lim), min(max(m[1], -lim), lim),
-                             min(max(-m[2], -lim), lim))
+            self.commands = (min(max(m_x, -lim), lim), min(max(m_y, -lim), lim),
+                             min(max(-m_z, -lim), lim))
         else:
             self.commands = (0.0, 0.0, 0.0)
             self.i_pos = [0.0, 0.0, 0.0]
             self.i_att = [0.0, 0.0, 0.0]
+
+
+_ZERO3 = (0.0, 0.0, 0.0)
 
 
 def _dot(a, b) -> float:

@@ -227,6 +227,8 @@ class Pid(Controller):
         tick = self._tick
         self._tick = tick + 1
         att_tick = tick % self._att_every == 0
+        if not att_tick and tick % self._pos_every:
+            return self._out                  # nothing updates on this step: the last output
         if att_tick:
             yaw = sp.yaw_rad if sp.mode == "position" else sp.euler_rad[2]
             self.attitude_sp[2] = _wrap180(math.remainder(yaw * DEG_PER_RAD, 360.0))
@@ -250,7 +252,8 @@ class Pid(Controller):
         target = (roll_sp / DEG_PER_RAD, -pitch_sp / DEG_PER_RAD, yaw_sp / DEG_PER_RAD)
         rate_sp = self.rate_sp
         rd = (rate_sp[0] / DEG_PER_RAD, -rate_sp[1] / DEG_PER_RAD, rate_sp[2] / DEG_PER_RAD)
-        return f1 + f2 + f3 + f4, torques, target, rd, (0.0, 0.0, 0.0)
+        self._out = (f1 + f2 + f3 + f4, torques, target, rd, (0.0, 0.0, 0.0))
+        return self._out
 
     def motor_pwm(self) -> tuple[float, float, float, float]:
         """The legacy mixer's four motor commands, "PWM", clipped to [0, 65535]."""
