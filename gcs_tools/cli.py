@@ -554,6 +554,9 @@ def _cmd_campaign(args) -> int:
 def _cmd_analyze(args) -> int:
     from . import analyze
     if args.action == "predict" and args.position:
+        if args.freqs is not None or args.axis != "roll":
+            raise CliError("--position gives the x and y axes of the position loop's margins; "
+                           "--axis and --freqs do not apply to it")
         result, tables = analyze.run_predict_position(analyze.parse_observers(args.observers),
                                                       args.out)
         print(tables)

@@ -299,3 +299,5 @@ def test_gcs_analyze_predict_position_prints_the_table_and_json(capsys, predicte
     data = json.loads(lines[-1])
     assert data["cdobc"]["on"]["x"]["phase_deg"] == pytest.approx(predicted["on"]["x"]["phase_deg"])
     assert data["cdobc"]["on"]["x"]["d_to_pos_dc_db"] is None        # -inf, as JSON null
+    assert main(["analyze", "predict", "--position", "--freqs", "1,2"]) == 1
+    assert "--axis and --freqs do not apply" in capsys.readouterr().err
