@@ -34,6 +34,8 @@ ekf:
   attitude_std_rad: 4.5e-3   # CF: mocap attitude std (a pose update)
   baro_std_m: 2.0            # CF: measNoiseBaro
   use_baro: false            # CF: the barometer update is compiled out by default (KALMAN_USE_BARO_UPDATE)
+  # design: the accelerometer bias's random walk, the simulated MPU-9250's figure (configs/vehicle/crazyflie2.yaml)
+  accel_bias_walk_m_s3_rthz: 6.0e-3
   gyro_before_lowpass: true  # design: predict on the gyro before the 80 Hz low-pass (CF: after it)
   initial_std:               # CF: stdDevInitial*
     position_xy_m: 100.0
@@ -41,3 +43,4 @@ ekf:
     velocity_m_s: 0.01
     roll_pitch_rad: 0.01
     yaw_rad: 0.01
+    accel_bias_m_s2: 0.05    # design: left after the calibration at rest (the mocap attitude's 4.5 mrad times g)

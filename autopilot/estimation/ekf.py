@@ -9,14 +9,18 @@ correction step for Kalman filtering with an attitude", J. Guidance, Control, an
 quoted: the derivation below is ours, checked against the structure the papers describe. The
 noise figures are the Crazyflie firmware's defaults (``configs/estimation.yaml``).
 
-State (9): position ``p`` (world ENU, m), velocity ``v`` in the *body* frame (FLU, m/s), and the
+State (12): position ``p`` (world ENU, m), velocity ``v`` in the *body* frame (FLU, m/s), the
 attitude error ``delta`` (body rotation vector, rad) about a reference quaternion ``q`` kept
-outside the state: ``R_true = R(q) exp([delta]x)``. ``delta`` is zero between updates.
+outside the state: ``R_true = R(q) exp([delta]x)`` (``delta`` is zero between updates), and,
+beyond the firmware's nine, the accelerometer's bias ``b`` (body FLU, m/s^2) left after the
+calibration at rest, a random walk (``docs/design.md``, "Divergence": without it the
+accelerometer's bias drift over the 140 s spiral biased the position innovations until the
+divergence check tripped).
 
-Model, with ``w`` the gyro, ``f`` the accelerometer's specific force (both filtered and
-averaged, body) and ``g_b = R' (0, 0, -g)`` gravity in the body:
+Model, with ``w`` the gyro, ``f`` the accelerometer's specific force (both averaged, body) and
+``g_b = R' (0, 0, -g)`` gravity in the body:
 
-    p' = R v,    v' = f + g_b - w x v,    R' = R [w]x.
+    p' = R v,    v' = f - b + g_b - w x v,    R' = R [w]x,    b' = white noise.
 
 Prediction at 100 Hz over ``dt`` (the time since the last one) on the means of the IMU samples
 since then (the firmware's sub-sampling). ``w`` is the gyro *before* the 80 Hz low-pass (bias
@@ -26,13 +30,14 @@ attitude integrated from it lags the motion capture's by that much, which the mo
 4.5 mrad cannot absorb in a fast manoeuvre (``docs/design.md``, "Divergence"). The integral
 filters the gyro's noise itself; the controllers keep the filtered rate.
 
-    a = f + g_b - w x v
+    a = f - b + g_b - w x v
     p <- p + R (v dt + a dt^2 / 2),    v <- v + a dt,    q <- q exp(w dt)
     P <- A P A' + Q
 
-    A = I + [[0, R dt, -R [v]x dt],
-             [0, -[w]x dt, [g_b]x dt],
-             [0, 0, exp(-[w dt]x) - I]]
+    A = I + [[0, R dt, -R [v]x dt, -R dt^2 / 2],
+             [0, -[w]x dt, [g_b]x dt, -I dt],
+             [0, 0, exp(-[w dt]x) - I, 0],
+             [0, 0, 0, 0]]
 
 (from ``R exp([delta]x) v = R v - R [v]x delta`` and ``exp(-[delta]x) g_b = g_b + [g_b]x
 delta``; the attitude-error block is the exact rotation by ``-w dt`` where the firmware uses its
@@ -45,6 +50,9 @@ body-velocity state (sigma 0.5 m/s^2 for x and y, 1.0 for z), ``(sigma dt_s^2)^2
 position state and ``(0.1 rad/s dt_s)^2`` on each attitude-error state, ``dt_s`` = 1 ms; a
 prediction adds ``n`` times that for its ``n`` samples. (The firmware's figures are thereby
 per-sample noises, not densities: the same numbers at another IMU rate mean another filter.)
+The bias gets ``sigma_b^2 dt`` per prediction, ``sigma_b`` the accelerometer's bias random walk
+(m/s^3/sqrt(Hz), ``ekf.accel_bias_walk_m_s3_rthz``), and starts at zero with
+``ekf.initial_std.accel_bias_m_s2``.
 
 Measurement update, for a measurement of a block of states (``H`` selects them): innovation
 ``y``, ``S = H P H' + R``, ``K = P H' S^-1``, ``x_err = K y``, ``P <- P - K S K'`` (float64, so
@@ -116,7 +124,8 @@ class Ekf(ImuEstimator):
         d = self.dt_imu
         self._q_sample = np.array([(xy * d * d) ** 2, (xy * d * d) ** 2, (z * d * d) ** 2,
                                    (xy * d) ** 2, (xy * d) ** 2, (z * d) ** 2,
-                                   (att * d) ** 2, (att * d) ** 2, (att * d) ** 2])
+                                   (att * d) ** 2, (att * d) ** 2, (att * d) ** 2,
+                                   0.0, 0.0, 0.0])
         self._r_pos = value(config, "ekf.position_std_m") ** 2
         self._r_att = value(config, "ekf.attitude_std_rad") ** 2
         self._r_baro = value(config, "ekf.baro_std_m") ** 2
@@ -125,8 +134,11 @@ class Ekf(ImuEstimator):
         init = [value(config, f"ekf.initial_std.{key}") for key in
                 ("position_xy_m", "position_z_m", "velocity_m_s", "roll_pitch_rad", "yaw_rad")]
         pxy, pz, vel, rp, yaw = init
-        self._p0 = np.diag(np.array([pxy, pxy, pz, vel, vel, vel, rp, rp, yaw]) ** 2)
-        self._diag = np.diag_indices(9)
+        ba = value(config, "ekf.initial_std.accel_bias_m_s2")
+        self._q_bias = value(config, "ekf.accel_bias_walk_m_s3_rthz") ** 2
+        self._p0 = np.diag(np.array([pxy, pxy, pz, vel, vel, vel, rp, rp, yaw, ba, ba, ba]) ** 2)
+        self._diag = np.diag_indices(12)
+        self._bias_diag = (np.arange(9, 12), np.arange(9, 12))
         self._history = History(self.max_age_s, self.period_s)
         window, p = self.nis_window, self.false_alarm_p
         self.monitors = {"position": NisMonitor(3, window, p, "position"),
@@ -138,12 +150,18 @@ class Ekf(ImuEstimator):
     # ------------------------------------------------------------------ filter state
     @property
     def covariance(self) -> np.ndarray:
-        """The 9x9 covariance (p, v, delta), a copy."""
+        """The 12x12 covariance (p, v, delta, accelerometer bias), a copy."""
         return self._P.copy()
+
+    @property
+    def accel_bias_estimate_m_s2(self) -> tuple:
+        """The filter's accelerometer bias (body FLU, m/s^2), beyond the calibration's."""
+        return self._b
 
     def report(self) -> dict:
         return super().report() | {f"nis_{name}_window": mon.window_sum
-                                   for name, mon in self.monitors.items()}
+                                   for name, mon in self.monitors.items()} | {
+            "accel_bias_estimate_m_s2": self._b}
 
     def _restart(self) -> None:
         self._history.clear()
@@ -153,6 +171,7 @@ class Ekf(ImuEstimator):
     def _initialise(self, t_s: float, quat, pos) -> None:
         self._p = tuple(pos)
         self._v = (0.0, 0.0, 0.0)
+        self._b = (0.0, 0.0, 0.0)
         self._q = quat
         self._P = self._p0.copy()
         self._R = rotation_matrix(quat)
@@ -177,7 +196,8 @@ class Ekf(ImuEstimator):
         n = self._n
         s = self._sums
         wx, wy, wz = s[0] / n, s[1] / n, s[2] / n
-        fx, fy, fz = s[3] / n, s[4] / n, s[5] / n
+        bx, by, bz = self._b
+        fx, fy, fz = s[3] / n - bx, s[4] / n - by, s[5] / n - bz
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = self._R
         vx, vy, vz = self._v
         g = self.g
@@ -187,6 +207,8 @@ class Ekf(ImuEstimator):
         az = fz + gz - (wx * vy - wy * vx)
         h = 0.5 * dt * dt
         bx, by, bz = vx * dt + ax * h, vy * dt + ay * h, vz * dt + az * h
+        rh = (-r00 * h, -r01 * h, -r02 * h, -r10 * h, -r11 * h, -r12 * h,
+              -r20 * h, -r21 * h, -r22 * h)
         px, py, pz = self._p
         self._p = (px + r00 * bx + r01 * by + r02 * bz,
                    py + r10 * bx + r11 * by + r12 * bz,
@@ -197,21 +219,28 @@ class Ekf(ImuEstimator):
             quat_exp(-wx * dt, -wy * dt, -wz * dt))
         a = np.array((
             (1.0, 0.0, 0.0, r00 * dt, r01 * dt, r02 * dt,
-             (r02 * vy - r01 * vz) * dt, (r00 * vz - r02 * vx) * dt, (r01 * vx - r00 * vy) * dt),
+             (r02 * vy - r01 * vz) * dt, (r00 * vz - r02 * vx) * dt, (r01 * vx - r00 * vy) * dt,
+             rh[0], rh[1], rh[2]),
             (0.0, 1.0, 0.0, r10 * dt, r11 * dt, r12 * dt,
-             (r12 * vy - r11 * vz) * dt, (r10 * vz - r12 * vx) * dt, (r11 * vx - r10 * vy) * dt),
+             (r12 * vy - r11 * vz) * dt, (r10 * vz - r12 * vx) * dt, (r11 * vx - r10 * vy) * dt,
+             rh[3], rh[4], rh[5]),
             (0.0, 0.0, 1.0, r20 * dt, r21 * dt, r22 * dt,
-             (r22 * vy - r21 * vz) * dt, (r20 * vz - r22 * vx) * dt, (r21 * vx - r20 * vy) * dt),
-            (0.0, 0.0, 0.0, 1.0, wz * dt, -wy * dt, 0.0, -gz * dt, gy * dt),
-            (0.0, 0.0, 0.0, -wz * dt, 1.0, wx * dt, gz * dt, 0.0, -gx * dt),
-            (0.0, 0.0, 0.0, wy * dt, -wx * dt, 1.0, -gy * dt, gx * dt, 0.0),
-            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d00, d01, d02),
-            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d10, d11, d12),
-            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d20, d21, d22)))
+             (r22 * vy - r21 * vz) * dt, (r20 * vz - r22 * vx) * dt, (r21 * vx - r20 * vy) * dt,
+             rh[6], rh[7], rh[8]),
+            (0.0, 0.0, 0.0, 1.0, wz * dt, -wy * dt, 0.0, -gz * dt, gy * dt, -dt, 0.0, 0.0),
+            (0.0, 0.0, 0.0, -wz * dt, 1.0, wx * dt, gz * dt, 0.0, -gx * dt, 0.0, -dt, 0.0),
+            (0.0, 0.0, 0.0, wy * dt, -wx * dt, 1.0, -gy * dt, gx * dt, 0.0, 0.0, 0.0, -dt),
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d00, d01, d02, 0.0, 0.0, 0.0),
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d10, d11, d12, 0.0, 0.0, 0.0),
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d20, d21, d22, 0.0, 0.0, 0.0),
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0),
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0),
+            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)))
         P = a @ self._P @ a.T
         # Symmetrised here, once per prediction: the updates' P - K S K' keeps it to rounding.
         P = 0.5 * (P + P.T)
         P[self._diag] += n * self._q_sample
+        P[self._bias_diag] += self._q_bias * dt
         self._P = P
         self._q = rotate_by(self._q, wx * dt, wy * dt, wz * dt)
         self._t_pred = t_s
@@ -268,6 +297,8 @@ class Ekf(ImuEstimator):
         vx, vy, vz = self._v
         self._p = (px + dx[0], py + dx[1], pz + dx[2])
         self._v = (vx + dx[3], vy + dx[4], vz + dx[5])
+        bx, by, bz = self._b
+        self._b = (bx + dx[9], by + dx[10], bz + dx[11])
         ex, ey, ez = dx[6], dx[7], dx[8]
         self._q = rotate_by(self._q, ex, ey, ez)
         # Reset (Mueller et al. 2016): P_att <- J P_att J', J = I - [delta/2]x.
