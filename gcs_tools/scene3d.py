@@ -162,15 +162,24 @@ _TRUTH_USED = max(s.stop for s in (TRUTH_DIST, TRUTH_OMEGA, TRUTH_POS_ENU, TRUTH
 _DATA_KEY = b'"data":['
 
 
+def _array_tokens(record: bytes, n: int) -> list[str]:
+    """The first ``n`` values of a DEBUG_FLOAT_ARRAY record's ``data`` as the record writes them
+    (JSON numbers, null for NaN), without parsing the whole record.
+
+    >>> _array_tokens(b'{"time_usec":1,"name":"TRUTH","array_id":1,"data":[0.5,null,2.0,3.0]}', 2)
+    ['0.5', 'null']
+    """
+    start = record.index(_DATA_KEY) + len(_DATA_KEY)
+    return record[start:].decode("ascii").split(",", n)[:n]
+
+
 def _array_head(record: bytes, n: int) -> list[float | None]:
-    """The first ``n`` values of a DEBUG_FLOAT_ARRAY record's ``data`` (null for NaN, as the
-    recorder writes it), without parsing the whole record: a third of the cost of json.loads.
+    """:func:`_array_tokens` as numbers, None for null: a third of the cost of json.loads.
 
     >>> _array_head(b'{"time_usec":1,"name":"TRUTH","array_id":1,"data":[0.5,null,2.0,3.0]}', 2)
     [0.5, None]
     """
-    start = record.index(_DATA_KEY) + len(_DATA_KEY)
-    return [None if v == b"null" else float(v) for v in record[start:].split(b",", n)[:n]]
+    return [None if v == "null" else float(v) for v in _array_tokens(record, n)]
 
 
 class _Parsed:
@@ -260,7 +269,7 @@ class FlightScene:
         if kind == "DEBUG_FLOAT_ARRAY":
             head = data[:48]
             if b'"name":"' + TRUTH_NAME.encode() + b'"' in head:
-                self._truth(log_time_ns, _array_head(data, _TRUTH_USED))
+                self._truth(log_time_ns, _array_tokens(data, _TRUTH_USED))
             elif b'"name":"' + DIST_EST_NAME.encode() + b'"' in head:
                 self._latest[DIST_EST_NAME] = data
         else:
@@ -275,9 +284,9 @@ class FlightScene:
                                 "POSITION_TARGET_LOCAL_NED") else None
 
     # -- what each TRUTH sample gives ----------------------------------------------------------
-    def _truth(self, t_ns: int, data: list) -> None:
-        x, y, z = (v if v is not None else math.nan for v in data[TRUTH_POS_ENU])
-        roll, pitch, yaw = (v if v is not None else math.nan for v in data[TRUTH_EULER])
+    def _truth(self, t_ns: int, tokens: list[str]) -> None:
+        x, y, z = (math.nan if v == "null" else float(v) for v in tokens[TRUTH_POS_ENU])
+        roll, pitch, yaw = (math.nan if v == "null" else float(v) for v in tokens[TRUTH_EULER])
         q = frames.euler_to_quat(roll, pitch, yaw)
         write = self.recorder.write
         stamp = _stamp(t_ns)
@@ -294,13 +303,15 @@ class FlightScene:
             write(self._reference, t_ns, self._reference_update(stamp))
         if t_ns >= self._next_vehicle:
             self._next_vehicle = t_ns + VEHICLE_PERIOD_NS
-            write(self._vehicle, t_ns, self._vehicle_update(stamp, data[TRUTH_OMEGA]))
+            omegas = [0.0 if v == "null" else float(v) for v in tokens[TRUTH_OMEGA]]
+            write(self._vehicle, t_ns, self._vehicle_update(stamp, omegas))
         if t_ns >= self._next_flown and self._flown_points:
             self._next_flown = t_ns + FLOWN_PERIOD_NS
             write(self._flown, t_ns, fg.SceneUpdate(entities=[fg.SceneEntity(
                 timestamp=stamp, frame_id=WORLD, id="flown",
                 lines=[_line(self._flown_points, _color(0.1, 0.5, 1.0), 0.08)])]).encode())
-        write(self._figures, t_ns, self._figures_record(t_ns, data, (x, y, z)))
+        write(self._figures, t_ns, self._figures_record(t_ns, tokens, (x, y, z),
+                                                        (roll, pitch, yaw)))
 
     def _vehicle_update(self, stamp, omegas) -> bytes:
         s, a = DRAW_SCALE, self._arm_xy_m
@@ -339,7 +350,7 @@ class FlightScene:
                          for p in self._waypoints]))
         return fg.SceneUpdate(entities=entities).encode()
 
-    def _figures_record(self, t_ns: int, data: list, position) -> bytes:
+    def _figures_record(self, t_ns: int, tokens: list[str], position, euler) -> bytes:
         latest, parsed = self._latest, self._parsed
         none3 = (None, None, None)
         att_ref = parsed["ATTITUDE_TARGET"].get(latest.get("ATTITUDE_TARGET"),
@@ -354,13 +365,15 @@ class FlightScene:
                  for p, r in zip(position, ref)]
         norm = math.sqrt(sum(e * e for e in error)) if None not in error else None
         deg = 180.0 / math.pi
-        euler = [None if v is None else v * deg for v in data[TRUTH_EULER]]
-        # Formatted here rather than by json.dumps: a third of its cost, the same text.
+        euler = [v * deg for v in euler]
+        d_roll, d_pitch, d_yaw = tokens[TRUTH_DIST]
+        # Formatted here rather than by json.dumps (a third of its cost, the same text), with the
+        # truth's numbers as the TRUTH record writes them.
         return (f'{{"t_s":{_num(t_ns * 1e-9)},"attitude_deg":{_rpy(euler)},'
                 f'"attitude_reference_deg":{_rpy(att_ref)},'
-                f'"disturbance_Nm":{_rpy(data[TRUTH_DIST])},'
+                f'"disturbance_Nm":{{"roll":{d_roll},"pitch":{d_pitch},"yaw":{d_yaw}}},'
                 f'"disturbance_estimate_Nm":{_rpy(est or none3)},'
-                f'"rotor_speed_rad_s":{_list(data[TRUTH_OMEGA])},'
+                f'"rotor_speed_rad_s":[{",".join(tokens[TRUTH_OMEGA])}],'
                 f'"rotor_command_rad_s":{_list(command or (None,) * 4)},'
                 f'"position_m":{_xyz(position)},"position_reference_m":{_xyz(ref)},'
                 f'"position_error_m":{_xyz(error)[:-1]},"norm":{_num(norm)}}}}}').encode()

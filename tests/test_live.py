@@ -3,14 +3,17 @@
 In process: the thinning of each stream, the scene's messages from known TRUTH and references,
 refusals of bad addresses. One SITL flight with ``gcs fly --live``, watched by a Foxglove
 WebSocket client (tests/foxglove_client.py) that checks what it receives against the flight's log,
-and by a misbehaving one (garbage, unknown channels, a connection dropped mid-flight); the flight's
-truth is then the same, to the bit, as that of a flight without ``--live``.
+by the protocol's own client library (@foxglove/ws-protocol, run with Node: skipped where Node or
+the library is absent; ``npm ci --prefix tests/node`` installs it) and by a misbehaving one
+(garbage, unknown channels, a connection dropped mid-flight); the flight's truth is then the same,
+to the bit, as that of a flight without ``--live``.
 """
 from __future__ import annotations
 
 import base64
 import json
 import math
+import shutil
 import socket
 import subprocess
 import sys
@@ -163,15 +166,33 @@ def test_bad_live_addresses_are_refused_before_anything_flies(capsys):
 # -- a flight -----------------------------------------------------------------------------------
 
 WATCHED = {"/mavlink/ATTITUDE", "/mavlink/DEBUG_FLOAT_ARRAY", "/tf", "/figures"}
+NODE_CLIENT = Path(__file__).parent / "node" / "watch.js"
 
 
-def test_live_flight_serves_the_logs_messages_and_bad_clients_change_nothing(tmp_path):
+def _node_missing() -> str | None:
+    """Why the Node client cannot run here, or None."""
+    if shutil.which("node") is None:
+        return "node is not installed"
+    if not (NODE_CLIENT.parent / "node_modules" / "@foxglove" / "ws-protocol").is_dir():
+        return "@foxglove/ws-protocol is not installed: npm ci --prefix tests/node"
+    return None
+
+
+@pytest.fixture(scope="module")
+def live_flight(tmp_path_factory):
+    """``gcs fly tiny --spawn --live``, watched by the Python client, a misbehaving one and (where
+    Node and the library are installed) @foxglove/ws-protocol's client, all at once."""
+    tmp = tmp_path_factory.mktemp("live")
     port = _free_port()
     url = f"ws://127.0.0.1:{port}"
     good = ClientThread(url, WATCHED, wall_timeout_s=120.0)
     bad = ClientThread(url, {"/mavlink/DEBUG_FLOAT_ARRAY", "/tf"}, wall_timeout_s=120.0,
                        misbehave=True, abort_after=30)
-    log = tmp_path / "live.mcap"
+    node = None
+    if _node_missing() is None:
+        node = subprocess.Popen(["node", str(NODE_CLIENT), url, *sorted(WATCHED)],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    log = tmp / "live.mcap"
     proc = subprocess.Popen([sys.executable, "-m", "gcs_tools.cli", "fly", TINY, "--spawn",
                              "--quiet", "--live", f"127.0.0.1:{port}", "--log", str(log)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -179,18 +200,45 @@ def test_live_flight_serves_the_logs_messages_and_bad_clients_change_nothing(tmp
     bad.start()
     out, err = proc.communicate(timeout=180)
     assert proc.returncode == 0, err[-2000:]
-    watched, dropped = good.result_or_raise(30.0), bad.result_or_raise(30.0)
-    assert watched["subprotocol"] in ("foxglove.websocket.v1", "foxglove.sdk.v1")
-    assert watched["server_info"]["name"] == "dobc-sitl"
-    assert len(dropped["messages"]) == 30          # it got its messages, then vanished
-
-    # Every channel is announced as the log has it: topic, encodings, schema.
+    node_out = None
+    if node is not None:
+        node_out, node_err = node.communicate(timeout=30)
+        assert node.returncode == 0, node_err[-2000:]
+        node_out = (node_out, node_err)
     with open(log, "rb") as f:
         reader = make_reader(f)
         summary = reader.get_summary()
         logged = defaultdict(set)
-        for schema, channel, message in reader.iter_messages():
+        for _, channel, message in reader.iter_messages():
             logged[(channel.topic, message.log_time)].add(bytes(message.data))
+    return {"log": log, "tmp": tmp, "good": good.result_or_raise(30.0),
+            "bad": bad.result_or_raise(30.0), "node": node_out, "summary": summary,
+            "logged": logged}
+
+
+def _check_against_log(messages, logged) -> dict:
+    """Every message received is the log's message of that topic and time, byte for byte;
+    returns the count per topic (per array name for DEBUG_FLOAT_ARRAY)."""
+    counts = defaultdict(int)
+    for topic, log_time_ns, payload in messages:
+        assert payload in logged[(topic, log_time_ns)], (topic, log_time_ns)
+        if topic == "/mavlink/DEBUG_FLOAT_ARRAY":
+            topic = json.loads(payload)["name"]
+        counts[topic] += 1
+    # Thinned to 50 a second of wall time each: a fast flight of a few seconds sends tens.
+    assert all(counts[k] >= 10 for k in ("TRUTH", "DIST_EST", "/mavlink/ATTITUDE", "/tf",
+                                         "/figures")), counts
+    return counts
+
+
+def test_live_flight_serves_the_logs_messages_and_bad_clients_change_nothing(live_flight,
+                                                                               tmp_path):
+    watched, dropped = live_flight["good"], live_flight["bad"]
+    assert watched["subprotocol"] in ("foxglove.websocket.v1", "foxglove.sdk.v1")
+    assert watched["server_info"]["name"] == "dobc-sitl"
+    assert len(dropped["messages"]) == 30          # it got its messages, then vanished
+    # Every channel is announced as the log has it: topic, encodings, schema.
+    summary = live_flight["summary"]
     schemas = {c.topic: (c.message_encoding, summary.schemas[c.schema_id])
                for c in summary.channels.values()}
     for channel in watched["channels"].values():
@@ -199,25 +247,30 @@ def test_live_flight_serves_the_logs_messages_and_bad_clients_change_nothing(tmp
         text = channel["schema"]
         got = base64.b64decode(text) if schema.encoding == "protobuf" else text.encode()
         assert got == schema.data, channel["topic"]
-    # Every message received is the log's message of that topic and time, byte for byte.
-    counts = defaultdict(int)
-    for topic, log_time_ns, payload in watched["messages"]:
-        assert payload in logged[(topic, log_time_ns)], (topic, log_time_ns)
-        if topic == "/mavlink/DEBUG_FLOAT_ARRAY":
-            topic = json.loads(payload)["name"]
-        counts[topic] += 1
-    assert counts["TRUTH"] >= 50 and counts["DIST_EST"] >= 50, counts
-    assert counts["/mavlink/ATTITUDE"] >= 10 and counts["/tf"] >= 50, counts
-    assert counts["/figures"] >= 50, counts
+    _check_against_log(watched["messages"], live_flight["logged"])
 
     # The same flight without --live: the same truth, to the bit.
     fly_once(TINY, "cdobc", 0, "max", str(tmp_path / "plain.mcap"), quiet=True)
-    live_truth, plain_truth = (_truth_rows(p) for p in (log, tmp_path / "plain.mcap"))
+    live_truth, plain_truth = (_truth_rows(p) for p in (live_flight["log"],
+                                                        tmp_path / "plain.mcap"))
     common = set(live_truth) & set(plain_truth)
-    # The logs end at the drain after the disarm, a sample more or less; the flight is the same.
-    assert len(common) >= 150 and len(common) >= max(len(live_truth), len(plain_truth)) - 2
+    # Both logs start at arming; each ends with the last batch the ground station took after the
+    # landing (a batch can hold a fraction of a second at full speed): the shorter one is the
+    # longer one's beginning.
+    assert len(common) >= 150 and len(common) == min(len(live_truth), len(plain_truth))
     differ = sorted(k for k in common if live_truth[k] != plain_truth[k])
     assert not differ, f"{len(differ)} of {len(common)} truth samples differ, first at {differ[0]} ms"
+
+
+def test_foxglove_ws_protocol_client_gets_the_logs_messages(live_flight):
+    """The protocol's own client library from npm, run with Node, watching the same flight."""
+    if live_flight["node"] is None:
+        pytest.skip(_node_missing())
+    out, err = live_flight["node"]
+    assert "subprotocol foxglove.sdk.v1" in err
+    messages = [(m["topic"], int(m["logTimeNs"]), base64.b64decode(m["data"]))
+                for m in map(json.loads, out.splitlines())]
+    _check_against_log(messages, live_flight["logged"])
 
 
 def _truth_rows(path) -> dict:
