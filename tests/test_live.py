@@ -17,6 +17,7 @@ import shutil
 import socket
 import subprocess
 import sys
+import threading
 import time
 from collections import defaultdict
 from pathlib import Path
@@ -161,6 +162,43 @@ def test_bad_live_addresses_are_refused_before_anything_flies(capsys):
         assert "Address already in use" in capsys.readouterr().err
     assert cli.main(["fly", TINY, "--spawn", "--live", "8765", "--live-rate", "0"]) == 1
     assert "the live rate must be positive" in capsys.readouterr().err
+
+
+def test_gcs_live_serves_what_an_autopilot_sends(tmp_path):
+    """``gcs live`` on a link where a stand-in autopilot (a UDP sender here) sends heartbeats and
+    TRUTH: the client gets them and the pose made from them; ``--log`` keeps what was served."""
+    ws_port, udp_port = _free_port(), _free_port()
+    stop = threading.Event()
+
+    def autopilot():
+        mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+        with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
+            k = 0
+            while not stop.is_set():
+                msgs = [_truth(0.02 * k, pos=(0.01 * k, 0.0, 1.0))]
+                if k % 10 == 0:
+                    msgs.append(mavlink.MAVLink_heartbeat_message(2, 12, 0, 0, 3, 3))
+                for msg in msgs:
+                    sock.sendto(msg.pack(mav), ("127.0.0.1", udp_port))
+                k += 1
+                time.sleep(0.02)
+
+    sender = threading.Thread(target=autopilot, daemon=True)
+    client = ClientThread(f"ws://127.0.0.1:{ws_port}", {"/tf", "/mavlink/HEARTBEAT"},
+                          wall_timeout_s=20.0)
+    sender.start()
+    client.start()
+    try:
+        assert cli.main(["live", f"127.0.0.1:{ws_port}", "--connect",
+                         f"udpin:127.0.0.1:{udp_port}", "--duration", "2",
+                         "--log", str(tmp_path / "served.mcap")]) == 0
+    finally:
+        stop.set()
+    got = client.result_or_raise(20.0)
+    topics = [m[0] for m in got["messages"]]
+    assert topics.count("/tf") >= 20 and topics.count("/mavlink/HEARTBEAT") >= 2
+    logged = read_log(tmp_path / "served.mcap").tables_for("gcs")
+    assert len(logged["DEBUG_FLOAT_ARRAY"]["t_s"]) >= topics.count("/tf")
 
 
 # -- a flight -----------------------------------------------------------------------------------
