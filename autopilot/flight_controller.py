@@ -146,6 +146,7 @@ class FlightController:
         if observer is not None:
             self._check_name(observer)
             self.params.set("DOB_OBSERVER", list(REGISTRY).index(observer))
+        self._check_pair(self._law, self.observer_name)
         self._allocator = Allocator(vehicle)
         self._rotors = RotorModel(vehicle, self._allocator, dt)
         self._backstepping = Backstepping(vehicle, self.params)
@@ -306,7 +307,7 @@ class FlightController:
         self._psi_unwrapped += _wrap(psi - self._psi_prev)
         self._psi_prev = psi
         self._fresh = False
-        u_z, u_c, target, rd, rdd = self._law.step(state, sp, y_dot, rotors.omega_s)
+        u_z, u_c, target, rd, rdd = self._law.step(state, sp, y_dot, rotors)
         if sp.thrust_n is not None:
             u_z = sp.thrust_n
         sig = self._sig
@@ -358,9 +359,14 @@ class FlightController:
     @staticmethod
     def _check_pair(law, observer: str) -> None:
         """An observer needs a torque command to correct."""
-        if law is not None and not law.torque_command and observer != "none":
+        if law is None or observer == "none":
+            return
+        if not law.torque_command:
             raise ParamError(f"the {law.name} controller has no torque command for the "
                              f"{observer} observer to correct; set DOB_OBSERVER 0 (none)")
+        if law.observer_refusal:
+            raise ParamError(f"the {law.name} controller takes no observer ({observer}): "
+                             f"{law.observer_refusal}; set DOB_OBSERVER 0 (none)")
 
     # ------------------------------------------------------------------ internals
     @staticmethod

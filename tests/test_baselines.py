@@ -125,12 +125,35 @@ class _Item:
             setattr(self.obj, self.name, type(getattr(self.obj, self.name))(v))
 
 
+class _Filter:
+    """One of a CommandFilter's two states (``r``, ``r_dot``) between steps (after the
+    transition it owes for the last input)."""
+
+    def __init__(self, f, index):
+        self.f, self.index = f, index
+
+    def get(self):
+        return self.f.state[self.index]
+
+    def set(self, value):
+        x = list(self.f.state)
+        x[self.index] = value
+        self.f.hold(*x)
+
+
 def _states(law):
     """The controller's states that act: a PID's integral with ki != 0 and last measurement
     with kd != 0 (the others change nothing but themselves: eigenvalues 1 and 0); Mellinger's
     position integrals, its yaw-attitude integral and its last roll and pitch rate errors."""
     if law is None or law.name == "se3":
         return []
+    if law.name == "indi":      # its outer (position, velocity) loops' and its filters' states
+        loops = [*law._outer._pos, *law._outer._vel]
+        items = ([_Item(lp, "integ") for lp in loops if lp.ki]
+                 + [_Item(lp, "prev") for lp in loops if lp.kd])
+        for f in (*law.rate_filters, *law.torque_filters):
+            items += [_Filter(f, 0), _Filter(f, 1)]
+        return items
     if law.name == "mellinger":
         return ([_Item(law, "i_pos", k) for k in range(3)] + [_Item(law, "i_att", 2)]
                 + [_Item(law, "_prev_ew", k) for k in range(3)])
@@ -141,7 +164,8 @@ def _states(law):
 
 def _closed_loop_map(vehicle, config, controller, period):
     """One period of the SITL's loop (command at k held from k to k+1) as z -> z', where z is
-    the plant's 16 states and the PID's states (:func:`_states`)."""
+    the plant's 16 states, the autopilot's rotor model and last command, and the controller's
+    states (:func:`_states`)."""
     fc = FlightController(vehicle, config, observer="none", controller=controller)
     plant = Plant(vehicle, 1e-3)
     h = math.sqrt(vehicle.m * vehicle.g / (4 * vehicle.k_f))
@@ -155,12 +179,18 @@ def _closed_loop_map(vehicle, config, controller, period):
     law = fc._law
     states = _states(law)
 
+    rotors = fc._rotors
+
     def get():
-        return np.array([*plant.state, *(item.get() for item in states)])
+        return np.array([*plant.state, *rotors.omega, *fc._omega,
+                         *(item.get() for item in states)])
 
     def step(z):
         plant.state = [float(v) for v in z[:16]]
-        for item, v in zip(states, z[16:]):
+        rotors.omega = [float(v) for v in z[16:20]]      # the rotor model (eq. 7), INDI's input
+        rotors.drop()
+        fc._omega = [float(v) for v in z[20:24]]         # the command it holds over the step
+        for item, v in zip(states, z[24:]):
             item.set(float(v))
         if hasattr(law, "_tick"):
             law._tick = 0
@@ -175,7 +205,8 @@ def _closed_loop_map(vehicle, config, controller, period):
 
 
 @pytest.mark.parametrize("controller, period, slowest",
-                         [("se3", 1, -1.0), ("pid", 10, -0.02), ("mellinger", 2, -0.005)])
+                         [("se3", 1, -1.0), ("pid", 10, -0.02), ("mellinger", 2, -0.005),
+                          ("indi", 10, -0.02)])
 def test_the_closed_loop_at_hover_is_stable(vehicle, config, controller, period, slowest):
     """Every eigenvalue of one period's Jacobian inside the unit circle, the slowest mode's
     continuous-time equivalent ``ln|lambda| / T`` below ``slowest`` (1/s): se3 about -1.6 (its
@@ -218,3 +249,19 @@ def test_an_observer_corrects_a_baselines_torque(vehicle, config, controller):
     assert estimate == pytest.approx(1e-4, rel=0.05)
     assert y_cdobc < 0.5 * y_none or y_none < 0.01
     assert roll_cdobc <= roll_none + 1e-4
+
+
+def test_indi_rejects_the_torque_alone_and_refuses_an_observer(vehicle, config):
+    """INDI's increment holds the applied torque: an observer's estimate subtracted every step
+    would be integrated, so it is refused with the reason; alone it rejects the 1e-4 N m."""
+    from autopilot.parameters import ParamError
+    with pytest.raises(ParamError, match="indi controller takes no observer \\(cdobc\\): its "
+                                         "torque command is incremental"):
+        FlightController(vehicle, config, observer="cdobc", controller="indi")
+    fc = FlightController(vehicle, config, observer="none", controller="indi")
+    with pytest.raises(ParamError, match="takes no observer \\(udebc\\)"):
+        fc.params.set("DOB_OBSERVER", 5)
+    run = fly(HOVER, 3.0, controller=fc, dist=lambda t: (1e-4, 0.0, 0.0, 0.0))
+    roll, y = np.abs(run.state[-500:, 6]).mean(), np.abs(run.state[-500:, 1]).mean()
+    print(f"indi: roll offset {roll:.2e} rad, y offset {y:.3f} m under 1e-4 N m")
+    assert roll < 3e-3 and y < 0.01

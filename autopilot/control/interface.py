@@ -4,9 +4,9 @@ The flight controller (``autopilot/flight_controller.py``) runs the paper's stac
 command filter, backstepping) in line, as it always has; any other controller is one
 :class:`Controller` subclass in ``autopilot/control/<name>.py`` whose ``name`` is in
 ``dobc_sitl_shared/controllers.py``. Per 1 ms step it is given the measured state, the setpoint,
-the Euler rates of eq. (3) and the rotor model's ``Omega_S``, and answers with a collective
-thrust (N) and three body torques (N m). The flight controller then does for it what it does for
-backstepping: the selected observer's ``d_hat`` is subtracted from the torques
+the Euler rates of eq. (3) and the rotor model (its ``Omega_S``, its applied torque), and
+answers with a collective thrust (N) and three body torques (N m). The flight controller then
+does for it what it does for backstepping: the selected observer's ``d_hat`` is subtracted from the torques
 (``U_corr = U - d_hat``, section 2.2), and eq. (6) with Table A1's limits gives the rotor speeds.
 A controller with its own mixer (the firmware's PID) converts its mixer's outputs to thrust and
 torques first (``Allocator.wrench``), so that the observer has a torque command to correct and
@@ -71,6 +71,9 @@ class Controller:
     torque_command: ClassVar[bool] = True
     """Whether the controller's output includes a torque command the observers can correct;
     the flight controller refuses an observer on a controller without one."""
+    observer_refusal: ClassVar[str] = ""
+    """Why no observer may correct this controller's torques, if one may not (the flight
+    controller then refuses every observer but ``none`` with this reason)."""
 
     def __init__(self, vehicle: VehicleParams, config: dict, dt: float):
         self.airframe = vehicle
@@ -79,7 +82,7 @@ class Controller:
     def reset(self) -> None:
         """Forget every state (integrators, held outer-loop outputs): on arming."""
 
-    def step(self, state, sp, y_dot, omega_s: float) -> StepOutput:
+    def step(self, state, sp, y_dot, rotors) -> StepOutput:
         """One control step (see :data:`StepOutput`).
 
         Parameters
@@ -88,7 +91,8 @@ class Controller:
         sp : Setpoint
         y_dot : tuple of 3 floats
             Euler rates of eq. (3), rad/s.
-        omega_s : float
-            Omega_S of eq. (2) from the rotor model, rad/s.
+        rotors : RotorModel
+            The autopilot's rotor model (``control/rotor_model.py``): ``omega_s`` (Omega_S of
+            eq. 2, rad/s), ``torque`` (the mean torque applied over the last step, N m).
         """
         raise NotImplementedError

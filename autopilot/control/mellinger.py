@@ -89,7 +89,7 @@ class Mellinger(Controller):
         self.commands = (0.0, 0.0, 0.0)
         self._target = (0.0, 0.0, 0.0)
 
-    def step(self, state, sp, y_dot, omega_s):
+    def step(self, state, sp, y_dot, rotors):
         tick = self._tick
         self._tick = tick + 1
         if tick % self._every:

@@ -216,7 +216,7 @@ class Pid(Controller):
         thrust = max(thrust, self._thrust_min)
         self.thrust_pwm = min(max(thrust, 0.0), self._pwm_max)
 
-    def step(self, state, sp, y_dot, omega_s):
+    def step(self, state, sp, y_dot, rotors):
         _, pos, vel, (phi, theta, psi), (p, q, r) = state
         attitude = to_firmware_attitude(phi, theta, psi)
         if sp.mode != self._mode:

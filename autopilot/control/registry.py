@@ -78,4 +78,10 @@ def build(name: str, vehicle, controller_config: dict, dt: float) -> Controller 
         raise ConfigError("configs/controllers", name,
                           f"no configuration for the {name} controller (configs/controllers/"
                           f"{name}.yaml)")
+    outer = getattr(cls, "outer_config", None)
+    if outer is not None:          # a controller built on another's loops (indi on pid's)
+        if controller_config.get(outer) is None:
+            raise ConfigError("configs/controllers", outer,
+                              f"the {name} controller needs configs/controllers/{outer}.yaml")
+        section = dict(section, __outer__=controller_config[outer])
     return cls(vehicle, section, dt)

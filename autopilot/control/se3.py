@@ -44,7 +44,7 @@ class Se3(Controller):
         self._kr = gain(config, "kp_att", "se3")
         self._kw = gain(config, "kd_att", "se3")
 
-    def step(self, state, sp, y_dot, omega_s):
+    def step(self, state, sp, y_dot, rotors):
         v = self.airframe
         m, g = v.m, v.g
         _, pos, vel, (phi, theta, psi), (p, q, r) = state
