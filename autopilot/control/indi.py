@@ -10,7 +10,7 @@ Attitude, every 1 ms step (the autopilot's rate; Smeur et al. ran 512 Hz):
 
     Omega_ref = k_att e,  e = (phi_d - phi, theta_d - theta, psi_d - psi)      (yaw wrapped)
     alpha_ref = k_rate (Omega_ref - Omega_f)
-    tau_cmd   = tau_f + I (alpha_ref - Omega_dot_f)                           (Smeur eq. 11)
+    tau_cmd   = tau_f + I (alpha_ref - Omega_dot_f)      (Smeur et al.'s INDI law, in torque units)
 
 ``Omega_f`` and ``Omega_dot_f`` are the measured body rates through a second-order low-pass and
 its derivative (``control/command_filter.py``'s filter); ``tau_f`` is the torque the rotors
@@ -102,7 +102,7 @@ class Indi(Controller):
             w_f, w_dot_f, _ = self.rate_filters[k].step(rates[k])
             tau_f = self.torque_filters[k].step(applied[k])[0]
             alpha_ref = k_rate * (k_att * e[k] - w_f)
-            torques.append(tau_f + inertia * (alpha_ref - w_dot_f))        # Smeur eq. (11)
+            torques.append(tau_f + inertia * (alpha_ref - w_dot_f))        # the INDI increment
         thrust = 4.0 * pwm_to_newton(outer.thrust_pwm, outer.thrust_map)
         rd = (k_att * e[0], k_att * e[1], k_att * e[2])
         return thrust, tuple(torques), target, rd, (0.0, 0.0, 0.0)

@@ -3,7 +3,7 @@
 # 2016), on top of the Crazyflie firmware's position and velocity loops (pid.yaml's position,
 # velocity and thrust_map sections, 100 Hz). Every number here is a design choice of ours
 # (docs/baselines.md gives the reasons): Smeur et al. tune for a Bebop with faster motors.
-#   tau_cmd = tau_f + I (alpha_ref - Omega_dot_f)        (Smeur eq. 11 in torque units)
+#   tau_cmd = tau_f + I (alpha_ref - Omega_dot_f)        (Smeur et al. 2016's INDI law, in torque units; the equation number not checked)
 #   alpha_ref = k_rate (k_att e - Omega_f)               (their attitude and rate P loops)
 # tau_f: the rotor model's applied torque (eq. 7 on the commanded speeds: the autopilot has no
 # rotor-speed sensor), filtered by the same filter as the gyro (their synchronisation).
