@@ -51,6 +51,7 @@ def rate_specs(defaults) -> list[ParamSpec]:
 sched_yield = os.sched_yield
 GREETING_S = 1.0
 GCS_CHECK_S = 0.002
+SENSOR_RELAY_US = 10_000        # imu rung: a HIL_SENSOR to the ground stations every 10 ms (sim)
 HIL_LOST_STATUS_S = 1.0          # SYS_STATUS period while the simulator is silent (wall time)
 RECEIVE_BATCH = 8                # ground-station datagrams read per link and look
 HELD_POLL_S = 0.01               # while a state waits for the offboard stream: its timeout's grain
@@ -256,6 +257,9 @@ class Daemon:
                         sample = mocap_sample(odometry, source.epoch_us)
                         for estimator in source.fed:
                             estimator.position(*sample)
+                        self._relay(data)       # the raw motion capture, for logs
+                        if self.recorder is not None:
+                            self.recorder.record("hil", "in", data, self.now_sim_us)
                         return True
                 self._on_hil_other(data)
                 return False
@@ -316,6 +320,8 @@ class Daemon:
         self.hil_sock.sendto(answer, self.sim_addr)
         # Everything below runs while the simulator integrates the next step.
         commander.finish_step()
+        if t_us % SENSOR_RELAY_US == 0 and commander.source.imu_rung:
+            self._relay(data)           # the raw IMU, thinned to 100 Hz, for logs
         self.now_sim_us = t_us
         self.steps += 1
         if self.hil_lost_since is not None:
@@ -393,12 +399,17 @@ class Daemon:
             if self.bad_hil in (1, 10, 100, 1000):
                 self.say(f"ignored {self.bad_hil} malformed HIL datagram(s)")
             return
-        # A stream of its own per message id (TRUTH 50 Hz, SIM_STATE 10 Hz), thinned like ours.
+        self._relay(data)
+        if self.recorder is not None:
+            self.recorder.record("hil", "in", data, self.now_sim_us)
+
+    def _relay(self, data: bytes) -> None:
+        """A simulator's frame to every ground station, never used here: a stream of its own
+        per message id (TRUTH 50 Hz, SIM_STATE 10 Hz; on the imu rung the motion capture's
+        ODOMETRY 100 Hz and HIL_SENSOR every :data:`SENSOR_RELAY_US`), thinned like ours."""
         key = ("relay", data[7:10] if data[0] == 0xFD else data[5:6])
         for link in self.links:
             link.send_stream(data, key)
-        if self.recorder is not None:
-            self.recorder.record("hil", "in", data, self.now_sim_us)
 
     # -- loop ---------------------------------------------------------------------------------
     def run(self) -> None:

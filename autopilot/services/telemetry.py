@@ -21,6 +21,7 @@ from typing import Callable
 from pymavlink.dialects.v20 import common as mavlink
 
 from autopilot.services.vehicle_api import Vehicle
+from dobc_sitl_shared import frames
 from dobc_sitl_shared.arrays import DIST_EST_ARRAY_ID, DIST_EST_NAME
 
 __all__ = ["Telemetry", "MessageBuilders", "DEFAULT_INTERVALS_US", "CAPABILITIES", "Builder"]
@@ -43,6 +44,7 @@ DEFAULT_INTERVALS_US: dict[int, int] = {
     _M.MAVLINK_MSG_ID_MISSION_CURRENT: 1_000_000,
     _M.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY: 20_000,          # DIST_EST
     _M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: 10_000,
+    _M.MAVLINK_MSG_ID_ODOMETRY: 20_000,                   # the estimate, imu rung only
     _M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: -1,              # on request only
 }
 """Default stream intervals, us of simulation time (-1: only on request)."""
@@ -84,6 +86,7 @@ _RATE_IGNORE = (_M.ATTITUDE_TARGET_TYPEMASK_BODY_ROLL_RATE_IGNORE,
 _DEBUG_ARRAY_LEN = 58
 _ACTUATOR_LEN = 32
 _DIST_EST_NAME = DIST_EST_NAME.encode()
+_NAN_21 = [math.nan] * 21
 
 
 def _ms(time_usec: int) -> int:
@@ -131,6 +134,7 @@ class MessageBuilders:
             _M.MAVLINK_MSG_ID_SYSTEM_TIME: self.system_time,
             _M.MAVLINK_MSG_ID_DEBUG_FLOAT_ARRAY: self.dist_est,
             _M.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_STATUS: self.actuator_output_status,
+            _M.MAVLINK_MSG_ID_ODOMETRY: self.odometry,
             _M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: self.autopilot_version,
         }
 
@@ -238,6 +242,21 @@ class MessageBuilders:
                 *([0.0] * (_DEBUG_ARRAY_LEN - 5))]
         return _M.MAVLink_debug_float_array_message(now_sim_us, _DIST_EST_NAME,
                                                     DIST_EST_ARRAY_ID, data)
+
+    def odometry(self, now_sim_us: int):
+        """ODOMETRY: the estimator's state on the imu rung (``EST_TYPE`` 1 or 2), as PX4 sends
+        it: position about home in LOCAL_NED, attitude of BODY_FRD, velocity in BODY_FRD, body
+        rates; no covariance (NaN); ``estimator_type`` AUTOPILOT. None on the paper rung, where
+        the state is the simulator's (ATTITUDE and LOCAL_POSITION_NED carry it)."""
+        source = getattr(self._v, "source", None)
+        s = self._v.state()
+        if s is None or source is None or source.uses_truth:
+            return None
+        q = s.q_ned_frd
+        vel = frames.world_to_body(*q, *s.vel_ned_m_s)
+        return _M.MAVLink_odometry_message(
+            s.time_usec, _M.MAV_FRAME_LOCAL_NED, _M.MAV_FRAME_BODY_FRD, *s.pos_ned_m, list(q),
+            *vel, *s.rates_frd_rad_s, _NAN_21, _NAN_21, 0, _M.MAV_ESTIMATOR_TYPE_AUTOPILOT, 100)
 
     def actuator_output_status(self, now_sim_us: int):
         """ACTUATOR_OUTPUT_STATUS: commanded rotor speeds 1..4, rad/s."""

@@ -27,6 +27,7 @@ import numpy as np
 from scipy import signal as sps
 
 from dobc_sitl_shared import frames
+from gcs_tools.analysis import estimation
 from gcs_tools.analysis import flight_data as fd
 from gcs_tools.logreader import Table
 
@@ -398,7 +399,10 @@ def flight_metrics(
         wall_time_s, window_s, rms_attitude_error_deg {roll, pitch, yaw},
         rms_position_error_m {x, y, z, norm}, max_position_error_m,
         disturbance_estimate_rms_error {roll, pitch, yaw} (N m),
-        actuator_hf_rms (rad/s), actuator_hf_rms_per_rotor, actuator_hf_cutoff_hz``, and
+        actuator_hf_rms (rad/s), actuator_hf_rms_per_rotor, actuator_hf_cutoff_hz,
+        estimation_error {attitude_rms_deg, rate_rms_deg_s, position_rms_m, samples}`` (the
+        imu rung's estimate against the truth, :mod:`gcs_tools.analysis.estimation`; None on the
+        paper rung), and
         ``missing`` ({metric: why it is None}) when a metric could not be computed (a
         position component without a reference is None without an entry: nothing was
         asked of it).
@@ -427,6 +431,8 @@ def flight_metrics(
     att = _optional(attitude, "rms_attitude_error_deg", missing)
     pos = _optional(position, "rms_position_error_m", missing)
     est = _optional(estimate, "disturbance_estimate_rms_error", missing)
+    state_est = _optional(lambda: estimation.estimation_errors(tables, window), "estimation_error",
+                          missing)
     hf = _optional(lambda: actuator_hf_rms(tables, window, hf_cutoff_hz), "actuator_hf_rms",
                    missing)
     if pos is None:
@@ -453,6 +459,7 @@ def flight_metrics(
         "actuator_hf_rms": None if hf is None else hf[0],
         "actuator_hf_rms_per_rotor": None if hf is None else hf[1],
         "actuator_hf_cutoff_hz": float(hf_cutoff_hz),
+        "estimation_error": state_est,
     }
     if missing:      # only then: a flight with every metric keeps the keys it always had
         metrics["missing"] = missing
