@@ -1,7 +1,9 @@
 /* The autopilot's HIL state decoding in C: services/hil.py:decode_state with the conversions of
  * frames.py it calls (quat_to_euler, geodetic_to_ned, the NED/ENU and FRD/FLU maps), operation for
  * operation in the same order, so the MeasuredState and the snapshot are the same to the bit
- * (tests/test_autopilot_native.py checks it on random states about several homes). The MAVLink 2
+ * (tests/test_autopilot_native.py checks it on random states about several homes); and on the
+ * imu rung the estimate's snapshot (services/hil.py:estimate_snapshot, with ned_to_geodetic;
+ * tests/test_sensing_native.py). The MAVLink 2
  * framing it once held is dobc_sitl_shared/_framing.c.
  *
  * Why it exists: the decoding is on the lockstep's critical path once a millisecond, before the
@@ -30,7 +32,13 @@
     "dobc_sitl_shared/frames.py geodetic_to_ned 87cd7dcf8c92dd59\n" \
     "dobc_sitl_shared/frames.py ned_to_enu 349a20684de41d95\n" \
     "dobc_sitl_shared/frames.py euler_ned_frd_to_enu_flu dbe1b219ab5de952\n" \
-    "dobc_sitl_shared/frames.py frd_to_flu 6238e0936a3bce54\n"
+    "dobc_sitl_shared/frames.py frd_to_flu 6238e0936a3bce54\n" \
+    "autopilot/services/hil.py estimate_snapshot 6788d0ffb78edb46\n" \
+    "dobc_sitl_shared/frames.py euler_enu_flu_to_ned_frd 867b4a48777260c5\n" \
+    "dobc_sitl_shared/frames.py euler_to_quat 70fa1500b0543155\n" \
+    "dobc_sitl_shared/frames.py flu_to_frd e3ab726d2973e0fa\n" \
+    "dobc_sitl_shared/frames.py enu_to_ned ad4a18642de7efc7\n" \
+    "dobc_sitl_shared/frames.py ned_to_geodetic ec4ae70708c9f20c\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -169,10 +177,140 @@ static PyObject *decode_state(PyObject *module, PyObject *const *args, Py_ssize_
     return result;
 }
 
+/* -- the imu rung's estimate snapshot (services/hil.py:estimate_snapshot) ----------------------
+ * The estimate in the snapshot's MAVLink frames, on the critical path of every imu-rung step
+ * (the daemon builds it before the controller runs). frames.ned_to_geodetic is transcribed here
+ * as in simulator/_native.c (each copy under its own file's TRANSCRIBES digest). */
+
+static PyObject *py_hypot;   /* math.hypot: CPython's own algorithm, not libm's hypot */
+
+/* math.hypot(x, y) through CPython itself, so the result is its own to the bit. */
+static int py_hypot2(double x, double y, double *out)
+{
+    PyObject *args[2] = {PyFloat_FromDouble(x), PyFloat_FromDouble(y)};
+    PyObject *r = NULL;
+    if (args[0] != NULL && args[1] != NULL)
+        r = PyObject_Vectorcall(py_hypot, args, 2, NULL);
+    Py_XDECREF(args[0]);
+    Py_XDECREF(args[1]);
+    if (r == NULL)
+        return -1;
+    *out = PyFloat_AsDouble(r);
+    Py_DECREF(r);
+    return 0;
+}
+
+/* CPython's round() of a float (float___round__ with no digits), before the int conversion. */
+static double py_round_double(double x)
+{
+    double r = round(x);
+    if (fabs(x - r) == 0.5)
+        r = 2.0 * round(x / 2.0);   /* halfway: to even */
+    return r;
+}
+
+#define NG 20   /* native.ned_to_geodetic_terms: the home's ECEF origin and rotation (7), the
+                   WGS-84 terms (9), pi / 2, 2 pi, degrees(1), pi */
+
+/* frames.ned_to_geodetic: the home's tangent plane to ECEF, then Heikkinen's closed form. */
+static int ned_to_geodetic(double north, double east, double down, const double *geo,
+                           double *lat_deg, double *lon_deg, double *alt_m)
+{
+    const double x0 = geo[0], y0 = geo[1], z0 = geo[2], slat = geo[3], clat = geo[4];
+    const double slon = geo[5], clon = geo[6];
+    const double a_m = geo[7], e2 = geo[8], ep2 = geo[9], one_m_e2 = geo[10], b2 = geo[11];
+    const double e4 = geo[12], two_e4 = geo[13], e2_a2_m_b2 = geo[14], half_a2 = geo[15];
+    const double rad_to_deg = geo[18];
+    const double t = -slat * north - clat * down;
+    const double x = x0 + clon * t - slon * east;
+    const double y = y0 + slon * t + clon * east;
+    const double z = z0 + clat * north - slat * down;
+    double p, u;
+    if (py_hypot2(x, y, &p) < 0)
+        return -1;
+    const double f = 54.0 * b2 * z * z;
+    const double gg = p * p + one_m_e2 * z * z - e2_a2_m_b2;
+    const double c = e4 * f * p * p / (gg * gg * gg);
+    const double sc = cbrt(1.0 + c + sqrt(c * c + 2.0 * c));
+    const double k = sc + 1.0 + 1.0 / sc;
+    const double pp = f / (3.0 * k * k * gg * gg);
+    const double q = sqrt(1.0 + two_e4 * pp);
+    const double inner = half_a2 * (1.0 + 1.0 / q) - pp * one_m_e2 * z * z / (q * (1.0 + q))
+                         - 0.5 * pp * p * p;
+    const double r0 = -(pp * e2 * p) / (1.0 + q) + sqrt(inner > 0.0 ? inner : 0.0);
+    if (py_hypot2(p - e2 * r0, z, &u) < 0)
+        return -1;
+    const double v = sqrt(pow(fabs(p - e2 * r0), 2.0) + one_m_e2 * z * z);   /* CPython's ** 2 */
+    const double zv = b2 * z / (a_m * v);
+    const double alt = u * (1.0 - b2 / (a_m * v));
+    *lat_deg = py_atan2(z + ep2 * zv, p) * rad_to_deg;
+    *lon_deg = py_atan2(y, x) * rad_to_deg;
+    *alt_m = alt;
+    return 0;
+}
+
+/* estimate_snapshot(t_us, state, geo) -> the 17-tuple of hil.estimate_snapshot; state: a
+ * MeasuredState (t, pos_m, vel_m_s, euler_rad, rates_rad_s); geo: ned_to_geodetic_terms(*home). */
+static PyObject *estimate_snapshot(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    double pos[3], vel[3], eul[3], rat[3], geo[NG];
+    if (nargs != 3 || !PyTuple_Check(args[1]) || PyTuple_GET_SIZE(args[1]) != 5) {
+        PyErr_SetString(PyExc_TypeError, "estimate_snapshot(t_us, state: MeasuredState, geo)");
+        return NULL;
+    }
+    PyObject *st = args[1];
+    if (read_doubles(PyTuple_GET_ITEM(st, 1), pos, 3, "pos_m") < 0
+        || read_doubles(PyTuple_GET_ITEM(st, 2), vel, 3, "vel_m_s") < 0
+        || read_doubles(PyTuple_GET_ITEM(st, 3), eul, 3, "euler_rad") < 0
+        || read_doubles(PyTuple_GET_ITEM(st, 4), rat, 3, "rates_rad_s") < 0
+        || read_doubles(args[2], geo, NG, "geo") < 0)
+        return NULL;
+    const double half_pi = geo[16], two_pi = geo[17], pi = geo[19];
+    /* frames.euler_enu_flu_to_ned_frd, then frames.euler_to_quat */
+    const double roll = eul[0], pitch = -eul[1], yaw = py_mod(half_pi - eul[2] + pi, two_pi) - pi;
+    if (isinf(roll) || isinf(pitch) || isinf(yaw))
+        return math_domain_error();   /* math.cos(inf) */
+    const double cr = cos(0.5 * roll), sr = sin(0.5 * roll);
+    const double cp = cos(0.5 * pitch), sp = sin(0.5 * pitch);
+    const double cy = cos(0.5 * yaw), sy = sin(0.5 * yaw);
+    /* frames.enu_to_ned of the position and the velocity, frames.ned_to_geodetic */
+    const double north = pos[1], east = pos[0], down = -pos[2];
+    const double vn = vel[1], ve = vel[0], vd = -vel[2];
+    double lat, lon, alt;
+    if (ned_to_geodetic(north, east, down, geo, &lat, &lon, &alt) < 0)
+        return NULL;
+    const double head[7] = {cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+                            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
+                            rat[0], -rat[1], -rat[2]};   /* q, then frames.flu_to_frd */
+    const double tail[6] = {vn, ve, vd, north, east, down};
+    const double ints[3] = {lat * 1e7, lon * 1e7, alt * 1e3};
+    PyObject *snapshot = PyTuple_New(17);
+    if (snapshot == NULL)
+        return NULL;
+    Py_INCREF(args[0]);
+    PyTuple_SET_ITEM(snapshot, 0, args[0]);
+    for (int i = 0; i < 7; i++)
+        PyTuple_SET_ITEM(snapshot, 1 + i, PyFloat_FromDouble(head[i]));
+    for (int i = 0; i < 3; i++)   /* int(round(x)): NaN is a ValueError, inf an OverflowError */
+        PyTuple_SET_ITEM(snapshot, 8 + i, PyLong_FromDouble(py_round_double(ints[i])));
+    for (int i = 0; i < 6; i++)
+        PyTuple_SET_ITEM(snapshot, 11 + i, PyFloat_FromDouble(tail[i]));
+    for (int i = 1; i < 17; i++) {
+        if (PyTuple_GET_ITEM(snapshot, i) == NULL) {
+            Py_DECREF(snapshot);
+            return NULL;
+        }
+    }
+    return snapshot;
+}
+
 static PyMethodDef methods[] = {
     {"decode_state", (PyCFunction)(void (*)(void))decode_state, METH_FASTCALL,
      "decode_state(fields, terms, MeasuredState) -> (MeasuredState, snapshot): hil.decode_state\n"
      "for HIL_STATE_QUATERNION's wire tuple; terms is native.geodetic_to_ned_terms(*home)."},
+    {"estimate_snapshot", (PyCFunction)(void (*)(void))estimate_snapshot, METH_FASTCALL,
+     "estimate_snapshot(t_us, state, geo) -> tuple: hil.estimate_snapshot of a MeasuredState;\n"
+     "geo is native.ned_to_geodetic_terms(*home)."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -183,6 +321,13 @@ static struct PyModuleDef module_def = {
 
 PyMODINIT_FUNC PyInit__native(void)
 {
+    PyObject *math = PyImport_ImportModule("math");
+    if (math == NULL)
+        return NULL;
+    py_hypot = PyObject_GetAttrString(math, "hypot");
+    Py_DECREF(math);
+    if (py_hypot == NULL)
+        return NULL;
     PyObject *module = PyModule_Create(&module_def);
     if (module != NULL && (PyModule_AddStringConstant(module, "TRANSCRIBES", TRANSCRIBES) < 0
                            || PyModule_AddStringConstant(module, "BUILT_FROM", BUILT_FROM) < 0))

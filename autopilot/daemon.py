@@ -36,7 +36,7 @@ from dobc_sitl_shared.protocol import rate_param
 
 from .link_budget import LinkBudget
 from .parameters import ParamSpec
-from .services.hil import ODOMETRY, SENSOR, HilLink, estimate_snapshot, mocap_sample, sensor_sample
+from .services.hil import ODOMETRY, SENSOR, HilLink, mocap_sample, sensor_sample
 
 __all__ = ["Daemon", "GcsLink", "rate_specs"]
 
@@ -347,7 +347,7 @@ class Daemon:
         meas = source.estimator.state(t_s)._replace(t=t_us * 1e-6)   # the estimator's clock: its own
         if flight_start:
             commander.on_flight_start(meas)
-        return meas, estimate_snapshot(t_us, meas, commander.home)
+        return meas, self.hil.snapshot(t_us, meas, commander.home)
 
     def _on_truth(self, data: bytes, fields) -> None:
         """The imu rung's HIL_STATE_QUATERNION: ground truth. It sets home (the local origin of

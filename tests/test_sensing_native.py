@@ -178,3 +178,66 @@ def test_the_references_cover_what_the_python_runs(vehicle):
     assert ("simulator/imu.py", "InertialSensor.sample") in ran
     helpers = {("simulator/sensor_noise.py", "Normals.next")}   # the draws: Python on both
     assert not ran - covered("simulator/_native.c") - helpers
+
+
+# -- the autopilot's side: the imu rung's estimate snapshot (autopilot/_native.c) ---------------
+
+HOMES = [(47.397742, 8.545594, 488.0), (-33.86, 151.21, 3.0), (0.0, 0.0, 0.0),
+         (64.1, -21.9, 50.0), (-77.85, 166.67, 10.0)]
+
+
+def test_the_estimate_snapshot_is_the_reference_s_to_the_bit():
+    """hil.estimate_snapshot and its C twin on 20 000 random estimates about five homes, from
+    hover to kilometres away and every attitude: the same 17 items, ints and floats alike."""
+    from autopilot.core_types import MeasuredState
+    from autopilot.services.hil import HilLink, estimate_snapshot
+
+    link = HilLink(2618.0, compiled=True)
+    assert link._native_snapshot is not None
+    rng = random.Random(13)
+    for i in range(20_000):
+        home = HOMES[i % len(HOMES)]
+        span = rng.choice((0.01, 10.0, 3000.0))
+        state = MeasuredState(rng.uniform(0, 100),
+                              tuple(rng.uniform(-span, span) for _ in range(3)),
+                              tuple(rng.uniform(-10, 10) for _ in range(3)),
+                              (rng.uniform(-3.2, 3.2), rng.uniform(-1.6, 1.6),
+                               rng.uniform(-7, 7)),
+                              tuple(rng.uniform(-30, 30) for _ in range(3)))
+        t_us = rng.randrange(10 ** 9)
+        a, b = estimate_snapshot(t_us, state, home), link.snapshot(t_us, state, home)
+        assert [type(v) for v in a] == [type(v) for v in b]
+        assert a[0] == b[0] and a[8:11] == b[8:11], (state, home)
+        floats = [j for j in range(17) if j not in (0, 8, 9, 10)]
+        assert bits([a[j] for j in floats]) == bits([b[j] for j in floats]), (state, home)
+
+
+def test_the_estimate_snapshot_refuses_what_the_reference_refuses():
+    from autopilot.core_types import MeasuredState
+    from autopilot.services.hil import HilLink, estimate_snapshot
+
+    link = HilLink(2618.0, compiled=True)
+    home = HOMES[0]
+    level = ((0.0, 0.0, 1.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+    for bad in ((math.nan, 0.0, 1.0), (0.0, math.inf, 1.0)):   # int(round(lat * 1e7)) refuses
+        state = MeasuredState(0.0, bad, *level[1:])
+        for fn in (estimate_snapshot, link.snapshot):
+            with pytest.raises((ValueError, OverflowError)):
+                fn(0, state, home)
+    spin = MeasuredState(0.0, *level[:2], (math.inf, 0.0, 0.0), level[3])   # math.cos(inf)
+    for fn in (estimate_snapshot, link.snapshot):
+        with pytest.raises(ValueError):
+            fn(0, spin, home)
+
+
+def test_the_snapshot_twin_s_references_cover_what_the_python_runs():
+    from test_twin_digest import covered, executed
+
+    from autopilot.core_types import MeasuredState
+    from autopilot.services.hil import estimate_snapshot
+
+    state = MeasuredState(1.0, (1.0, 2.0, 3.0), (0.1, 0.2, 0.3), (0.1, 0.2, 0.3), (0.4, 0.5, 0.6))
+    ran = executed(lambda: estimate_snapshot(1000, state, HOMES[0]))
+    assert ("dobc_sitl_shared/frames.py", "ned_to_geodetic") in ran
+    helpers = {("dobc_sitl_shared/frames.py", "_tangent_origin")}   # cached; in the terms
+    assert not ran - covered("autopilot/_native.c") - helpers

@@ -106,7 +106,9 @@ class HilLink:
         self.answer = b""
         self.compiled = native.TWIN.choose(compiled)
         self._native_decode = native.module.decode_state if self.compiled else None
+        self._native_snapshot = native.module.estimate_snapshot if self.compiled else None
         self._home = self._terms = None
+        self._snapshot_home = self._geo = None
 
     def decode(self, fields, home) -> tuple[MeasuredState, tuple]:
         """:func:`decode_state` of ``fields`` about ``home``, by the C twin if it is selected."""
@@ -115,6 +117,15 @@ class HilLink:
         if home is not self._home:
             self._home, self._terms = home, native.geodetic_to_ned_terms(*home)
         return self._native_decode(fields, self._terms, MeasuredState)
+
+    def snapshot(self, t_us: int, state: MeasuredState, home) -> tuple:
+        """:func:`estimate_snapshot` of an estimate, by the C twin if it is selected (the imu
+        rung's step builds it before the controller runs)."""
+        if self._native_snapshot is None:
+            return estimate_snapshot(t_us, state, home)
+        if home is not self._snapshot_home:
+            self._snapshot_home, self._geo = home, native.ned_to_geodetic_terms(*home)
+        return self._native_snapshot(t_us, state, self._geo)
 
     @staticmethod
     def parse(data: bytes):
