@@ -386,6 +386,11 @@ def _print_summary(metrics: dict, stream=sys.stdout) -> None:
           f"  yaw {fmt(est.get('yaw'))} N m", file=stream)
     print(f"  actuator high-frequency rms  {fmt(metrics.get('actuator_hf_rms'), ' rad/s')}",
           file=stream)
+    state = metrics.get("estimation_error")
+    if state:       # the imu rung's estimate against the truth
+        print(f"  state estimate rms error  attitude {fmt(state['attitude_rms_deg'])} deg  rates "
+              f"{fmt(state['rate_rms_deg_s'])} deg/s  position {fmt(state['position_rms_m'])} m",
+              file=stream)
     by_reason: dict[str, list[str]] = {}
     for metric, why in (metrics.get("missing") or {}).items():
         by_reason.setdefault(why, []).append(metric)
