@@ -91,6 +91,13 @@ def test_a_campaign_takes_controllers_as_a_factor(tmp_path):
             load_spec(_spec(tmp_path, f"controllers: [{pending}]\n"))
     with pytest.raises(ConfigError, match="unknown controller 'lqr'"):
         load_spec(_spec(tmp_path, "controllers: [lqr]\n"))
+    indi = tmp_path / "indi.yaml"
+    indi.write_text("name: c\nscenarios: [waypoint]\nobservers: [none, cdobc]\nseeds: 1\n"
+                    "controllers: [se3, indi]\n")
+    with pytest.raises(ConfigError, match="controllers.*controller indi takes no observer "
+                                          "\\(cdobc is listed\\)"):
+        load_spec(indi)
+    assert len(expand(load_spec(_spec(tmp_path, "controllers: [indi, se3]\n")))) == 2
     with pytest.raises(ConfigError, match="not both"):
         load_spec(_spec(tmp_path, "controllers: [backstepping]\n"
                                   "factors: {controller: [backstepping]}\n"))

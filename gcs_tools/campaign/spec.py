@@ -334,7 +334,7 @@ def load_spec(path: str | Path) -> CampaignSpec:
         raise _err(path, "design", f"must be one of {', '.join(DESIGNS)}, got {design!r}")
     factors_raw = require(data, "factors", path, dict, default={})
     factors = tuple(_factor(str(k), v, path, design) for k, v in factors_raw.items())
-    factors = _controllers(data, factors, path)
+    factors = _controllers(data, factors, path, observers)
     _check_wind_factors(factors, scenarios, path)
     _check_item_factors(factors, scenarios, path)
     _check_estimator_factor(factors, scenarios, path)
@@ -369,24 +369,30 @@ def load_spec(path: str | Path) -> CampaignSpec:
                         params=dict(params))
 
 
-def _controllers(data: dict, factors: tuple, path) -> tuple:
+def _controllers(data: dict, factors: tuple, path, observers=()) -> tuple:
     """The SPEC's ``controllers: [...]`` as the first factor ``controller`` (the results table's
-    column), each name checked against the autopilot's implemented controllers on load."""
+    column), each name checked against the autopilot's implemented controllers on load, and
+    against the observers (a controller that takes none, INDI, refuses any but ``none``)."""
     if "controllers" in data:
         if any(f.name == "controller" for f in factors):
             raise _err(path, "controllers", "give controllers or factors.controller, not both")
         names = _names(data["controllers"], CONTROLLERS, path, "controllers", "controller")
         factors = (Factor("controller", names), *factors)
-    from autopilot.control.registry import check
+    from autopilot.control.registry import IMPLEMENTED, check
     from autopilot.parameters import ParamError
     for factor in factors:
         if factor.name == "controller":
+            key = "controllers" if "controllers" in data else "factors.controller"
             for name in factor.values:
                 try:
                     check(name)
                 except ParamError as exc:
-                    key = "controllers" if "controllers" in data else "factors.controller"
                     raise _err(path, key, exc.reason) from None
+                refusal = getattr(IMPLEMENTED[name], "observer_refusal", "")
+                flown = [o for o in observers if o != "none"]
+                if refusal and flown:
+                    raise _err(path, key, f"controller {name} takes no observer ({flown[0]} is "
+                               f"listed): {refusal}; fly it in a SPEC whose observers are [none]")
     force = [f for f in factors if f.name == "force_observer" and True in f.values]
     others = [n for f in factors if f.name == "controller" for n in f.values
               if n != "backstepping"]
