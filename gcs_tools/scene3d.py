@@ -162,14 +162,15 @@ _TRUTH_USED = max(s.stop for s in (TRUTH_DIST, TRUTH_OMEGA, TRUTH_POS_ENU, TRUTH
 _DATA_KEY = b'"data":['
 
 
-def _array_tokens(record: bytes, n: int) -> list[str]:
-    """The first ``n`` values of a DEBUG_FLOAT_ARRAY record's ``data`` as the record writes them
-    (JSON numbers, null for NaN), without parsing the whole record.
+def _array_tokens(record: bytes, n: int, key: bytes = _DATA_KEY) -> list[str]:
+    """The first ``n`` values of a record's array field (``data`` of a DEBUG_FLOAT_ARRAY unless
+    ``key`` names another) as the record writes them (JSON numbers, null for NaN), without
+    parsing the whole record.
 
     >>> _array_tokens(b'{"time_usec":1,"name":"TRUTH","array_id":1,"data":[0.5,null,2.0,3.0]}', 2)
     ['0.5', 'null']
     """
-    start = record.index(_DATA_KEY) + len(_DATA_KEY)
+    start = record.index(key) + len(key)
     return record[start:].decode("ascii").split(",", n)[:n]
 
 
@@ -200,13 +201,34 @@ def _finite(v: float) -> float | None:
     return v if math.isfinite(v) else None
 
 
-def _attitude_reference(raw: bytes) -> list[float] | None:
-    """ATTITUDE_TARGET's attitude as the paper's Euler angles, deg; None where it is ignored."""
+def _attitude_reference(raw: bytes) -> str:
+    """ATTITUDE_TARGET's attitude as the paper's Euler angles, deg, as /figures writes them (null
+    where it is ignored)."""
     msg = json.loads(raw)
     if msg["type_mask"] & _ATTITUDE_IGNORE or None in msg["q"]:
-        return None
+        return _NULL_RPY
     euler = frames.quat_to_euler(*frames.quat_ned_frd_to_enu_flu(*msg["q"]))
-    return [math.degrees(v) for v in euler]
+    return _rpy([math.degrees(v) for v in euler])
+
+
+def _estimate(raw: bytes) -> str:
+    """DIST_EST's three torques as /figures writes them."""
+    return "{{\"roll\":{},\"pitch\":{},\"yaw\":{}}}".format(
+        *_array_tokens(raw, DIST_EST.stop)[DIST_EST])
+
+
+_ACTUATOR_KEY = b'"actuator":['
+
+
+def _rotor_commands(raw: bytes) -> str:
+    """ACTUATOR_OUTPUT_STATUS's first four outputs (the rotor commands) as /figures writes them."""
+    return "[" + ",".join(_array_tokens(raw, 4, _ACTUATOR_KEY)) + "]"
+
+
+def _position_reference_text(raw: bytes) -> tuple[list[float | None], str]:
+    """:func:`_position_reference`, and as /figures writes it."""
+    ref = _position_reference(raw)
+    return ref, _xyz(ref)
 
 
 def _position_reference(raw: bytes) -> list[float | None]:
@@ -351,31 +373,30 @@ class FlightScene:
         return fg.SceneUpdate(entities=entities).encode()
 
     def _figures_record(self, t_ns: int, tokens: list[str], position, euler) -> bytes:
+        # Formatted here rather than by json.dumps (the same text at a fraction of the cost): the
+        # truth's numbers as the TRUTH record writes them, each reference's text made once.
         latest, parsed = self._latest, self._parsed
-        none3 = (None, None, None)
         att_ref = parsed["ATTITUDE_TARGET"].get(latest.get("ATTITUDE_TARGET"),
-                                                _attitude_reference) or none3
-        est = parsed[DIST_EST_NAME].get(latest.get(DIST_EST_NAME),
-                                        lambda raw: _array_head(raw, DIST_EST.stop)[DIST_EST])
-        command = parsed["ACTUATOR_OUTPUT_STATUS"].get(
-            latest.get("ACTUATOR_OUTPUT_STATUS"), lambda raw: json.loads(raw)["actuator"][:4])
-        ref = parsed["POSITION_TARGET_LOCAL_NED"].get(latest.get("POSITION_TARGET_LOCAL_NED"),
-                                                      _position_reference) or none3
+                                                _attitude_reference) or _NULL_RPY
+        est = parsed[DIST_EST_NAME].get(latest.get(DIST_EST_NAME), _estimate) or _NULL_RPY
+        command = parsed["ACTUATOR_OUTPUT_STATUS"].get(latest.get("ACTUATOR_OUTPUT_STATUS"),
+                                                       _rotor_commands) or _NULL_ROTORS
+        ref, ref_text = parsed["POSITION_TARGET_LOCAL_NED"].get(
+            latest.get("POSITION_TARGET_LOCAL_NED"), _position_reference_text) \
+            or ((None, None, None), _xyz((None, None, None)))
         error = [None if r is None or not math.isfinite(p) else p - r
                  for p, r in zip(position, ref)]
         norm = math.sqrt(sum(e * e for e in error)) if None not in error else None
         deg = 180.0 / math.pi
-        euler = [v * deg for v in euler]
         d_roll, d_pitch, d_yaw = tokens[TRUTH_DIST]
-        # Formatted here rather than by json.dumps (a third of its cost, the same text), with the
-        # truth's numbers as the TRUTH record writes them.
-        return (f'{{"t_s":{_num(t_ns * 1e-9)},"attitude_deg":{_rpy(euler)},'
-                f'"attitude_reference_deg":{_rpy(att_ref)},'
+        x, y, z = tokens[TRUTH_POS_ENU]
+        return (f'{{"t_s":{_num(t_ns * 1e-9)},"attitude_deg":{_rpy([v * deg for v in euler])},'
+                f'"attitude_reference_deg":{att_ref},'
                 f'"disturbance_Nm":{{"roll":{d_roll},"pitch":{d_pitch},"yaw":{d_yaw}}},'
-                f'"disturbance_estimate_Nm":{_rpy(est or none3)},'
+                f'"disturbance_estimate_Nm":{est},'
                 f'"rotor_speed_rad_s":[{",".join(tokens[TRUTH_OMEGA])}],'
-                f'"rotor_command_rad_s":{_list(command or (None,) * 4)},'
-                f'"position_m":{_xyz(position)},"position_reference_m":{_xyz(ref)},'
+                f'"rotor_command_rad_s":{command},'
+                f'"position_m":{{"x":{x},"y":{y},"z":{z}}},"position_reference_m":{ref_text},'
                 f'"position_error_m":{_xyz(error)[:-1]},"norm":{_num(norm)}}}}}').encode()
 
 
@@ -398,5 +419,5 @@ def _xyz(values) -> str:
     return f'{{"x":{_num(x)},"y":{_num(y)},"z":{_num(z)}}}'
 
 
-def _list(values) -> str:
-    return "[" + ",".join(_num(v) for v in values) + "]"
+_NULL_RPY = '{"roll":null,"pitch":null,"yaw":null}'
+_NULL_ROTORS = "[null,null,null,null]"
