@@ -26,6 +26,7 @@ import time
 from pymavlink.dialects.v20 import common as mavlink
 
 from dobc_sitl_shared import frames
+from dobc_sitl_shared.controllers import CTRL_TYPE, controller_name
 from dobc_sitl_shared.estimators import ESTIMATORS
 from dobc_sitl_shared.observers import observer_name
 from dobc_sitl_shared.protocol import LOCKSTEP_PARAM, rate_param
@@ -59,6 +60,7 @@ class FlightResult:
         self.t0_wall_s = None      # wall clock at arming
         self.flight_wall_s = 0.0   # wall time from arming to the end (no start-up)
         self.observer = None       # what the autopilot reports flying (DOB_OBSERVER)
+        self.controller = None     # and its controller (CTRL_TYPE), read after the params
         self.lockstep = None       # offboard flights: "held", or "broken" (not the scripted one)
         self.uid = None            # the autopilot's AUTOPILOT_VERSION.uid
 
@@ -134,6 +136,14 @@ def identify(link: GcsLink, expect_uid: int | None = None) -> tuple[str, int]:
     number = link.param_get("DOB_OBSERVER")
     try:
         return observer_name(number), uid
+    except ValueError as exc:
+        raise LinkError(f"the autopilot's {exc}") from None
+
+
+def flown_controller(link: GcsLink) -> str:
+    """The controller the autopilot on ``link`` reports (``CTRL_TYPE``, read over MAVLink)."""
+    try:
+        return controller_name(link.param_get(CTRL_TYPE))
     except ValueError as exc:
         raise LinkError(f"the autopilot's {exc}") from None
 
@@ -272,6 +282,7 @@ def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: flo
     result.observer, result.uid = identify(link, expect_uid)
     for name, value in ({"EST_TYPE": ESTIMATORS.index(scenario.estimator)} | (params or {})).items():
         link.param_set(name, value)
+    result.controller = flown_controller(link)      # after the params: they may set CTRL_TYPE
     wait_ready(link, ready_timeout)
     # The metrics need every sample: lift this link's budget for the flight (docs/protocol.md,
     # "Link budgets"), and set it back after, for whoever uses the link next.

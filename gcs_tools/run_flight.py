@@ -73,6 +73,14 @@ def _add_scene(recorder, scenario) -> None:
     recorder.taps.append(FlightScene(recorder, scenario))
 
 
+def _with_controller(metrics: dict, controller: str) -> dict:
+    """``metrics`` with ``controller`` (the one flown, as the autopilot reported it) next to the
+    ``observer``, where ``docs/results/metrics.json`` has it."""
+    items = list(metrics.items())
+    at = [k for k, _ in items].index("observer") + 1
+    return dict(items[:at] + [("controller", controller)] + items[at:])
+
+
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
              spawn: bool = True, connect: str | None = None, instance: int | None = None,
              quiet: bool = False, timeout: float = 10.0, params: dict | None = None,
@@ -81,9 +89,10 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
              retries: int | None = None, live=None) -> dict:
     """Fly one scenario (spawning a SITL if asked) and return its metrics object.
 
-    The metrics' ``observer`` is the one the autopilot reports it flies (``DOB_OBSERVER``, read
-    over MAVLink before arming), not the one asked for; a spawned SITL must also report the
-    spawn's token as its AUTOPILOT_VERSION.uid, or the flight is refused.
+    The metrics' ``observer`` and ``controller`` are the ones the autopilot reports it flies
+    (``DOB_OBSERVER`` and ``CTRL_TYPE``, read over MAVLink before arming), not the ones asked
+    for; a spawned SITL must also report the spawn's token as its AUTOPILOT_VERSION.uid, or
+    the flight is refused.
 
     ``params``: autopilot parameters set over MAVLink before arming (``fly_scenario``).
     ``sim_args`` (more ``simulator`` options) and ``autopilot_log`` (``autopilot --log``) apply
@@ -120,6 +129,7 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
                                       expect_uid=None if sitl is None else sitl.token,
                                       params=params)
                 recorder.add_metadata("autopilot", {"observer": result.observer,
+                                                    "controller": result.controller,
                                                     "uid": result.uid})
             finally:
                 link.close()
@@ -135,6 +145,7 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     metrics = flight_metrics(tables, scenario=scenario.name, observer=result.observer, seed=seed,
                              completed=result.completed, wall_time_s=result.wall_time_s,
                              window_s=metrics_window(scenario, result))
+    metrics = _with_controller(metrics, result.controller)
     metrics["sim_time_s"] = result.sim_time_s
     metrics["flight_wall_time_s"] = result.flight_wall_s
     reason = flight_reason(result.reason, metrics)
