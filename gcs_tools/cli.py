@@ -148,6 +148,10 @@ def build_parser() -> argparse.ArgumentParser:
     m = lsub.add_parser("metrics", help="metrics of a flight log")
     m.add_argument("file")
     m.add_argument("--json", action="store_true", help="print JSON only")
+    m.add_argument("--gust-start", type=float, metavar="S",
+                   help="scenario time of the gust the gust metrics measure from (default: the "
+                        "first of the logged scenario's wind.gusts, where that scenario loads; "
+                        "docs/metrics.md)")
     pl = lsub.add_parser("plot", help="the paper's figures from a flight log")
     pl.add_argument("file")
     pl.add_argument("--out", required=True, help="output directory")
@@ -386,6 +390,15 @@ def _print_summary(metrics: dict, stream=sys.stdout) -> None:
           f"  yaw {fmt(est.get('yaw'))} N m", file=stream)
     print(f"  actuator high-frequency rms  {fmt(metrics.get('actuator_hf_rms'), ' rad/s')}",
           file=stream)
+    iae_pos = metrics.get("iae_position_m_s") or {}
+    iae_att = metrics.get("iae_attitude_deg_s") or {}
+    print(f"  iae position  norm {fmt(iae_pos.get('norm'))}  z {fmt(iae_pos.get('z'))} m s   "
+          f"iae attitude  roll {fmt(iae_att.get('roll'))}  pitch {fmt(iae_att.get('pitch'))} deg s",
+          file=stream)
+    print(f"  control effort {fmt(metrics.get('control_effort_rad2_s'), ' rad^2/s')}   peak tilt "
+          f"{fmt(metrics.get('peak_tilt_deg'), ' deg')}   gust peak "
+          f"{fmt(metrics.get('gust_peak_deviation_m'), ' m')}, recovery "
+          f"{fmt(metrics.get('gust_recovery_time_s'), ' s')}", file=stream)
     state = metrics.get("estimation_error")
     if state:       # the imu rung's estimate against the truth
         print(f"  state estimate rms error  attitude {fmt(state['attitude_rms_deg'])} deg  rates "
@@ -473,6 +486,17 @@ def _cmd_live(args) -> int:
     return 0
 
 
+def _logged_gust(meta: dict) -> float | None:
+    """The first gust of the scenario a log names, where a scenario of that name loads."""
+    from dobc_sitl_shared.config import ConfigError, load_scenario
+
+    from .analysis.response import first_gust_s
+    try:
+        return first_gust_s(load_scenario(meta["scenario"]).wind) if "scenario" in meta else None
+    except ConfigError:
+        return None
+
+
 def _cmd_log(args) -> int:
     if args.action == "record":
         from dobc_sitl_shared.recorder import Recorder, finish_on_signals
@@ -497,9 +521,11 @@ def _cmd_log(args) -> int:
         seed = meta.get("seed")
         # The observer the autopilot reported flying, where the log has it; else the one asked.
         flown = log.metadata.get("autopilot", {}).get("observer", meta.get("observer", "?"))
+        gust = args.gust_start if args.gust_start is not None else _logged_gust(meta)
         metrics = flight_metrics(log.tables_for("gcs" if "gcs" in log.tables else None),
                                  scenario=meta.get("scenario", "?"), observer=flown,
-                                 seed=int(seed) if seed not in (None, "") else None, completed=True)
+                                 seed=int(seed) if seed not in (None, "") else None, completed=True,
+                                 gust_start_s=gust)
         if args.json:
             print(strict_json.dumps(metrics, what="--json"))
         else:

@@ -11,6 +11,7 @@ from dobc_sitl_shared.config import load_scenario
 from dobc_sitl_shared.recorder import Recorder
 
 from .analysis.metrics import flight_metrics
+from .analysis.response import first_gust_s
 from .fly import fly_scenario
 from .link import GcsLink, autopilot_link_of, connect_url
 from .logreader import read_log
@@ -144,7 +145,8 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
         on_tables(tables)
     metrics = flight_metrics(tables, scenario=scenario.name, observer=result.observer, seed=seed,
                              completed=result.completed, wall_time_s=result.wall_time_s,
-                             window_s=metrics_window(scenario, result))
+                             window_s=metrics_window(scenario, result),
+                             gust_start_s=first_gust_s(scenario.wind))
     metrics = _with_controller(metrics, result.controller)
     metrics["sim_time_s"] = result.sim_time_s
     metrics["flight_wall_time_s"] = result.flight_wall_s

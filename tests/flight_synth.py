@@ -33,6 +33,7 @@ class Flight:
     position_mask: int = 0  # POSITION_TARGET_LOCAL_NED type_mask (1 X, 2 Y, 4 Z ignore)
     armed_at_s: float = 0.0  # rotor commands are zero before
     rotor_nan_at_s: float | None = None  # one rotor command that is NaN (null in the log)
+    position_offset_fn: object = None  # t -> ENU offset added to the truth (a gust's bump)
 
 
 def reference_attitude(t):
@@ -59,6 +60,8 @@ def write_flight(path, flight: Flight, metadata=None):
         ref_att = np.array(reference_attitude(t))
         att = ref_att + np.array(flight.attitude_offset_rad)
         pos = np.array(reference_position(t)) + np.array(flight.position_offset_enu_m)
+        if flight.position_offset_fn is not None:
+            pos = pos + np.array(flight.position_offset_fn(t))
         if flight.altitude_dip_m is not None and abs(t - flight.duration_s / 2) < 0.05:
             pos[2] = flight.altitude_dip_m
         dist = np.array(true_disturbance(t))
@@ -93,12 +96,13 @@ def write_flight(path, flight: Flight, metadata=None):
                 ),
             )
         )
-        truth = list(dist) + [0.0] + rotor + list(pos) + [0.0] * 3
+        truth = list(dist) + [0.0] + rotor + list(pos) + [0.0] * 9
+        truth.append(t - flight.armed_at_s if t >= flight.armed_at_s else -1.0)  # scenario time
         events.append(
             (
                 t,
                 mavlink.MAVLink_debug_float_array_message(
-                    int(t * 1e6), b"TRUTH", 1, truth + [0.0] * 44
+                    int(t * 1e6), b"TRUTH", 1, truth + [0.0] * 37
                 ),
             )
         )

@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 
+from gcs_tools.analysis.estimation import NO_ESTIMATE
+
 ROOT = Path(__file__).resolve().parent.parent
 ONE_SECOND = Path(__file__).parent / "scenarios" / "one-second.yaml"
 REASON = ("the analysis window holds 0.51 s of rotor commands, shorter than the 2 s "
@@ -40,7 +42,10 @@ def test_a_scenario_shorter_than_the_hf_window_gives_null_with_its_reason(compar
     assert metrics["completed"] is True and metrics["scenario"] == "one-second"
     assert metrics["window_s"][1] - metrics["window_s"][0] == pytest.approx(0.5, abs=1e-9)
     assert metrics["actuator_hf_rms"] is None and metrics["actuator_hf_rms_per_rotor"] is None
-    assert metrics["missing"] == {"actuator_hf_rms": REASON, "actuator_hf_rms_per_rotor": REASON}
+    no_gust = "the scenario has no gust (wind.gusts)"
+    assert metrics["missing"] == {"actuator_hf_rms": REASON, "actuator_hf_rms_per_rotor": REASON,
+                                  "gust_peak_deviation_m": no_gust, "gust_recovery_time_s": no_gust,
+                                  "estimation_error": NO_ESTIMATE}     # a paper-rung flight
     # The other metrics of the same window are there: level references, no disturbance.
     assert 0.0 <= metrics["rms_attitude_error_deg"]["roll"] < 1e-3
     assert metrics["rms_position_error_m"]["z"] > 0.0
@@ -54,5 +59,9 @@ def test_the_report_says_why_the_value_is_missing(compared):
     report = (out / "report.md").read_text()
     row = next(line for line in report.splitlines() if line.startswith("| one-second | cdobc |"))
     assert row.rstrip(" |").endswith("–")                 # the table's last column: rotor HF RMS
-    assert ("## Missing values\n\n- one-second / cdobc / seed 0: `actuator_hf_rms`, "
-            f"`actuator_hf_rms_per_rotor`: {REASON}\n") in report
+    # One line a reason under the heading (the estimator's and the gust's come with it).
+    missing = report.split("## Missing values\n\n", 1)[1].split("\n\n", 1)[0].splitlines()
+    assert ("- one-second / cdobc / seed 0: `actuator_hf_rms`, "
+            f"`actuator_hf_rms_per_rotor`: {REASON}") in missing
+    assert ("- one-second / cdobc / seed 0: `gust_peak_deviation_m`, `gust_recovery_time_s`: "
+            "the scenario has no gust (wind.gusts)") in missing

@@ -10,6 +10,10 @@ from gcs_tools import strict_json
 from gcs_tools.analysis.estimation import NO_ESTIMATE
 from gcs_tools.analysis.metrics import actuator_hf_rms, flight_metrics
 
+# A flight with no gust has no gust metrics, and says why (docs/metrics.md).
+NO_GUST = {key: "the scenario has no gust (wind.gusts)"
+           for key in ("gust_peak_deviation_m", "gust_recovery_time_s")}
+
 
 def metrics_of(tmp_path, completed=True, **flight):
     tables = write_flight(tmp_path / "f.mcap", Flight(**flight))
@@ -131,12 +135,12 @@ def test_a_window_shorter_than_ten_cutoff_periods_has_no_hf_rms_and_says_why(tmp
     reason = ("the analysis window holds 1.49 s of rotor commands, shorter than the 2 s "
               "high-frequency window (10 periods of the 5 Hz cut-off)")
     assert short["missing"] == {"actuator_hf_rms": reason, "actuator_hf_rms_per_rotor": reason,
-                                "estimation_error": NO_ESTIMATE}     # a paper-rung flight
+                                **NO_GUST, "estimation_error": NO_ESTIMATE}
     assert short["rms_attitude_error_deg"]["roll"] == pytest.approx(0.0, abs=1e-3)   # the rest is there
     strict_json.dumps(short)
     # Just over the 2 s the window is long enough, and the number is the sine's.
     enough = metrics_of(tmp_path, duration_s=2.1, rotor_sine=(20.0, 30.0))
-    assert enough["missing"] == {"estimation_error": NO_ESTIMATE}
+    assert enough["missing"] == NO_GUST | {"estimation_error": NO_ESTIMATE}
     assert enough["actuator_hf_rms"] == pytest.approx(20.0 / math.sqrt(2.0), rel=0.01)
 
 
@@ -152,5 +156,6 @@ def test_a_rotor_command_that_is_nan_gives_no_hf_rms_rather_than_nan(tmp_path):
 def test_a_missing_signal_is_named_in_missing(tmp_path):
     metrics = metrics_of(tmp_path, with_estimate=False)
     assert metrics["disturbance_estimate_rms_error"] is None
-    assert set(metrics["missing"]) == {"disturbance_estimate_rms_error", "estimation_error"}
+    assert set(metrics["missing"]) == {"disturbance_estimate_rms_error", "estimation_error",
+                                       *NO_GUST}
     assert "DIST_EST" in metrics["missing"]["disturbance_estimate_rms_error"]

@@ -58,5 +58,15 @@ def test_zero_coefficients_fly_the_documented_flight_to_the_last_digit(documente
     flown = fly_once(str(scenario), documented["observer"], documented["seed"], "max",
                      str(tmp_path / "flight.mcap"), quiet=True,
                      sim_args=("--vehicle", str(zero_vehicle)))
-    assert {k: v for k, v in flown.items() if k not in NOT_THE_FLIGHT} == \
-        {k: v for k, v in documented.items() if k not in NOT_THE_FLIGHT}
+    assert _the_flight(flown) == _the_flight(documented)
+
+
+GUST_METRICS = {"gust_peak_deviation_m", "gust_recovery_time_s"}
+
+
+def _the_flight(metrics: dict) -> dict:
+    """The metrics that describe the flight, but the gust's: the wind here has a gust and the
+    documented flights none, so those two (and their reasons) are measured only here."""
+    out = {k: v for k, v in metrics.items() if k not in NOT_THE_FLIGHT | GUST_METRICS}
+    out["missing"] = {k: v for k, v in out.get("missing", {}).items() if k not in GUST_METRICS}
+    return out

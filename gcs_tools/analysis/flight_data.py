@@ -13,6 +13,7 @@ true disturbance       TRUTH [0:3]                     paper's axes, N m
 disturbance estimate   DEBUG_FLOAT_ARRAY DIST_EST[0:3]  paper's axes, N m
 rotor commands         ACTUATOR_OUTPUT_STATUS [0:4]    rad/s, paper's rotor numbering
 true rotor speeds      TRUTH [4:8]                     rad/s
+scenario time          TRUTH [20]                      s since arming, -1 before
 =====================  ==============================  =================================
 
 Every signal is a :class:`Signal` of times (log time = simulation time, s) and values
@@ -28,7 +29,15 @@ from typing import NamedTuple
 import numpy as np
 
 from dobc_sitl_shared import frames
-from dobc_sitl_shared.arrays import DIST_EST, DIST_EST_NAME, TRUTH_DIST, TRUTH_NAME, TRUTH_OMEGA, TRUTH_POS_ENU
+from dobc_sitl_shared.arrays import (
+    DIST_EST,
+    DIST_EST_NAME,
+    TRUTH_DIST,
+    TRUTH_NAME,
+    TRUTH_OMEGA,
+    TRUTH_POS_ENU,
+    TRUTH_SCENARIO_TIME,
+)
 from gcs_tools.logreader import LogError, Table, debug_array
 
 __all__ = [
@@ -43,6 +52,7 @@ __all__ = [
     "disturbance_estimate",
     "rotor_commands",
     "true_rotor_speeds",
+    "scenario_time",
     "interpolate",
 ]
 
@@ -174,6 +184,12 @@ def true_rotor_speeds(tables: dict[str, Table]) -> Signal:
     """Actual rotor speeds 1..4 from TRUTH (after the rotor lag, eq. 7), rad/s."""
     t_s, data = _debug(tables, TRUTH_NAME)
     return _sorted(t_s, data[:, TRUTH_OMEGA])
+
+
+def scenario_time(tables: dict[str, Table]) -> Signal:
+    """The simulator's scenario clock from TRUTH (s since arming, -1 before), one column."""
+    t_s, data = _debug(tables, TRUTH_NAME)
+    return _sorted(t_s, data[:, [TRUTH_SCENARIO_TIME]])
 
 
 def _debug(tables: dict[str, Table], name: str) -> tuple[np.ndarray, np.ndarray]:

@@ -27,7 +27,8 @@ import numpy as np
 from scipy import signal as sps
 
 from dobc_sitl_shared import frames
-from gcs_tools.analysis import estimation
+from dobc_sitl_shared.config import load_vehicle
+from gcs_tools.analysis import estimation, response
 from gcs_tools.analysis import flight_data as fd
 from gcs_tools.logreader import Table
 
@@ -286,6 +287,12 @@ def envelope_violations(
     return out
 
 
+def _default_hover_rad_s() -> float:
+    """The hover speed of ``configs/vehicle/crazyflie2.yaml``: eq. (6) with U_z = m g."""
+    v = load_vehicle()
+    return math.sqrt(v.m * v.g / (4.0 * v.k_f))
+
+
 def _span(times: list[np.ndarray]) -> tuple[float, float] | None:
     times = [t for t in times if len(t)]
     if not times:
@@ -369,6 +376,8 @@ def flight_metrics(
     wall_time_s: float | None = None,
     window_s: tuple[float, float] | None = None,
     hf_cutoff_hz: float = DEFAULTS["hf_cutoff_hz"],
+    gust_start_s: float | None = None,
+    hover_rad_s: float | None = None,
 ) -> dict[str, Any]:
     """All metrics of one flight.
 
@@ -390,6 +399,12 @@ def flight_metrics(
         Default: :func:`analysis_window`.
     hf_cutoff_hz : float
         High-pass cut-off for ``actuator_hf_rms``, Hz.
+    gust_start_s : float, optional
+        The (first) gust's start in scenario time (s since arming, the simulator's clock in
+        TRUTH): the gust metrics are measured from it. None: no gust, and they are None.
+    hover_rad_s : float, optional
+        The hover speed ``control_effort_rad2_s`` counts deviations from, rad/s; default that of
+        ``configs/vehicle/crazyflie2.yaml``, ``sqrt(m g / (4 K_F))`` (eq. 6 at U_z = m g).
 
     Returns
     -------
@@ -402,7 +417,11 @@ def flight_metrics(
         actuator_hf_rms (rad/s), actuator_hf_rms_per_rotor, actuator_hf_cutoff_hz,
         estimation_error {attitude_rms_deg, rate_rms_deg_s, position_rms_m, samples}`` (the
         imu rung's estimate against the truth, :mod:`gcs_tools.analysis.estimation`; None on the
-        paper rung), and
+        paper rung), the
+        response metrics ``iae_position_m_s, itae_position_m_s2 {x, y, z, norm},
+        iae_attitude_deg_s, itae_attitude_deg_s2 {roll, pitch, yaw}, control_effort_rad2_s,
+        peak_tilt_deg, gust_peak_deviation_m, gust_recovery_time_s``
+        (:mod:`gcs_tools.analysis.response`), and
         ``missing`` ({metric: why it is None}) when a metric could not be computed (a
         position component without a reference is None without an entry: nothing was
         asked of it).
@@ -426,6 +445,41 @@ def flight_metrics(
         error = estimate_errors(tables, window)[1]
         return [_rms(error[:, k]) for k in range(3)]
 
+    def position_integrals() -> tuple:
+        t_s, error = position_errors(tables, window)
+        norm = np.linalg.norm(error, axis=1)      # NaN unless all three have a reference
+        error = np.column_stack([error, norm])
+        return tuple(response.integral_abs(t_s, error, weighted) for weighted in (False, True))
+
+    def attitude_integrals() -> tuple:
+        t_s, error = attitude_errors(tables, window)
+        return tuple(response.integral_abs(t_s, np.degrees(error), weighted)
+                     for weighted in (False, True))
+
+    def effort() -> float | None:
+        commands = fd.rotor_commands(tables)
+        keep = _in_window(commands.t_s, window)
+        hover = hover_rad_s if hover_rad_s is not None else _default_hover_rad_s()
+        return response.control_effort(commands.t_s[keep], commands.values[keep], hover)
+
+    def tilt() -> float | None:
+        truth = fd.truth_attitude(tables)
+        return response.peak_tilt_deg(truth.values[_in_window(truth.t_s, window)])
+
+    def gust() -> tuple:
+        clock = fd.scenario_time(tables)
+        armed = np.flatnonzero(clock.values[:, 0] >= 0.0)
+        if not armed.size:
+            raise fd.MissingSignalError("no TRUTH sample after arming to place the gust on")
+        at = clock.t_s[armed[0]] - clock.values[armed[0], 0] + gust_start_s
+        t_pos, e_pos = position_errors(tables, window)
+        asked = np.isfinite(e_pos).any(axis=0)
+        if not asked.any():
+            raise fd.MissingSignalError("no position reference in the window")
+        deviation = np.linalg.norm(e_pos[:, asked], axis=1)
+        return response.gust_response(t_pos, deviation, at,
+                                      None if window is None else window[1])
+
     violations = envelope_violations(tables, window)
     missing: dict[str, str] = {}
     att = _optional(attitude, "rms_attitude_error_deg", missing)
@@ -435,6 +489,23 @@ def flight_metrics(
                           missing)
     hf = _optional(lambda: actuator_hf_rms(tables, window, hf_cutoff_hz), "actuator_hf_rms",
                    missing)
+    pos_int = _optional(position_integrals, "iae_position_m_s", missing)
+    if pos_int is None:
+        missing["itae_position_m_s2"] = missing["iae_position_m_s"]
+    att_int = _optional(attitude_integrals, "iae_attitude_deg_s", missing)
+    if att_int is None:
+        missing["itae_attitude_deg_s2"] = missing["iae_attitude_deg_s"]
+    work = _optional(effort, "control_effort_rad2_s", missing)
+    peak_tilt = _optional(tilt, "peak_tilt_deg", missing)
+    if gust_start_s is None:
+        gusty = None
+        missing["gust_peak_deviation_m"] = "the scenario has no gust (wind.gusts)"
+    else:
+        gusty = _optional(gust, "gust_peak_deviation_m", missing)
+    if gusty is None:
+        missing["gust_recovery_time_s"] = missing["gust_peak_deviation_m"]
+    elif gusty[2]:
+        missing["gust_recovery_time_s"] = gusty[2]
     if pos is None:
         missing["max_position_error_m"] = missing["rms_position_error_m"]
     if hf is None:
@@ -460,7 +531,15 @@ def flight_metrics(
         "actuator_hf_rms_per_rotor": None if hf is None else hf[1],
         "actuator_hf_cutoff_hz": float(hf_cutoff_hz),
         "estimation_error": state_est,
+        "iae_position_m_s": _by_axis(pos_int and pos_int[0], (*_AXES_POS, "norm")),
+        "itae_position_m_s2": _by_axis(pos_int and pos_int[1], (*_AXES_POS, "norm")),
+        "iae_attitude_deg_s": _by_axis(att_int and att_int[0], _AXES_ATT),
+        "itae_attitude_deg_s2": _by_axis(att_int and att_int[1], _AXES_ATT),
+        "control_effort_rad2_s": work,
+        "peak_tilt_deg": peak_tilt,
+        "gust_peak_deviation_m": None if gusty is None else gusty[0],
+        "gust_recovery_time_s": None if gusty is None else gusty[1],
     }
-    if missing:      # only then: a flight with every metric keeps the keys it always had
+    if missing:      # only then (a flight without a gust always has the gust metrics' reason)
         metrics["missing"] = missing
     return metrics

@@ -1,0 +1,116 @@
+"""The response metrics (gcs_tools/analysis/response.py, issue 23) against hand-computed values:
+on arrays, and through flight_metrics on synthetic logs (real messages through the recorder,
+tests/flight_synth.py) whose truth is the reference plus known offsets."""
+
+import math
+
+import numpy as np
+import pytest
+from flight_synth import HOVER_RAD_S, Flight, write_flight
+
+from gcs_tools import strict_json
+from gcs_tools.analysis import response
+from gcs_tools.analysis.estimation import NO_ESTIMATE
+from gcs_tools.analysis.metrics import flight_metrics
+
+GUST_S = 3.0            # scenario time of the synthetic gust (the flight is armed at 0)
+BUMP_M, BASE_M = 0.3, 0.01
+
+
+def _metrics(tmp_path, gust_start_s=None, **flight):
+    tables = write_flight(tmp_path / "f.mcap", Flight(**flight))
+    return flight_metrics(tables, scenario="synthetic", observer="cdobc", seed=0, completed=True,
+                          gust_start_s=gust_start_s, hover_rad_s=HOVER_RAD_S)
+
+
+def _truth_times(metrics):
+    """The truth's sample times inside the window, counted from its start (as the metrics)."""
+    start, end = metrics["window_s"]
+    t = np.arange(0.0, 6.0, 0.02)
+    return t[(t >= start) & (t <= end)] - start
+
+
+def test_integrals_on_arrays_skip_the_intervals_next_to_a_gap():
+    t = np.array([0.0, 0.5, 1.0, 2.0, 3.0])
+    e = np.array([[1.0, np.nan], [-1.0, np.nan], [2.0, np.nan], [np.nan, np.nan], [4.0, np.nan]])
+    # IAE: (1 + 1)/2 0.5 + (1 + 2)/2 0.5, the intervals beside the NaN left out; ITAE likewise
+    # with t |e|: (0 + 0.5)/2 0.5 + (0.5 + 2)/2 0.5.
+    assert response.integral_abs(t, e) == [1.25, None]
+    assert response.integral_abs(t, e, time_weighted=True) == [0.75, None]
+    assert response.control_effort(t[:3], np.full((3, 4), 10.0) + [[0], [1], [2]], 10.0) == \
+        pytest.approx(4 * ((0 + 1) / 2 * 0.5 + (1 + 4) / 2 * 0.5))
+    # Tilt acos(cos 3 cos 4) = 4.9985 deg, then 5 deg: the peak is the second.
+    assert response.peak_tilt_deg(np.radians([[3.0, 4.0, 0.0], [0.0, -5.0, 1.0]])) == \
+        pytest.approx(5.0, rel=1e-12)
+    assert response.peak_tilt_deg(np.radians([[3.0, 4.0, 0.0]])) == pytest.approx(
+        math.degrees(math.acos(math.cos(math.radians(3)) * math.cos(math.radians(4)))))
+
+
+def test_iae_itae_effort_and_tilt_of_constant_offsets(tmp_path):
+    m = _metrics(tmp_path, position_offset_enu_m=(0.1, -0.05, 0.0),
+                 attitude_offset_rad=(math.radians(2.0), 0.0, math.radians(-1.0)),
+                 rotor_sine=(0.0, 30.0))
+    t = _truth_times(m)
+    span, weighted = t[-1] - t[0], (t[-1] ** 2 - t[0] ** 2) / 2
+    iae, itae = m["iae_position_m_s"], m["itae_position_m_s2"]
+    for axis, offset in (("x", 0.1), ("y", 0.05), ("norm", math.hypot(0.1, 0.05))):
+        assert iae[axis] == pytest.approx(offset * span, rel=1e-4)
+        assert itae[axis] == pytest.approx(offset * weighted, rel=1e-4)
+    assert iae["z"] == pytest.approx(0.0, abs=1e-4)
+    assert m["iae_attitude_deg_s"]["roll"] == pytest.approx(2.0 * span, rel=1e-4)
+    assert m["iae_attitude_deg_s"]["yaw"] == pytest.approx(1.0 * span, rel=1e-4)
+    assert m["itae_attitude_deg_s2"]["roll"] == pytest.approx(2.0 * weighted, rel=1e-4)
+    # Four rotors at hover + 200 sin(pi t): 4 * 200^2 int sin^2(pi t) dt over the commands'
+    # samples in the window (200 Hz, on the log's clock).
+    start, end = m["window_s"]
+    tc = np.arange(0.0, 6.0, 0.005)
+    tc = tc[(tc >= start) & (tc <= end)]
+
+    def primitive(x):
+        return x / 2 - math.sin(2 * math.pi * x) / (4 * math.pi)
+    assert m["control_effort_rad2_s"] == pytest.approx(
+        4 * 200.0 ** 2 * (primitive(tc[-1]) - primitive(tc[0])), rel=1e-4)
+    # Peak tilt of the truth: roll 0.2 sin(0.7 t) + 2 deg, pitch -0.15 cos(0.4 t).
+    fine = np.linspace(start, end, 200001)
+    tilt = np.arccos(np.cos(0.2 * np.sin(0.7 * fine) + math.radians(2.0))
+                     * np.cos(0.15 * np.cos(0.4 * fine)))
+    assert m["peak_tilt_deg"] == pytest.approx(math.degrees(tilt.max()), abs=0.02)
+    assert m["missing"] == {"estimation_error": NO_ESTIMATE,       # a paper-rung flight
+                            **{key: "the scenario has no gust (wind.gusts)"
+                               for key in ("gust_peak_deviation_m", "gust_recovery_time_s")}}
+    assert m["gust_peak_deviation_m"] is None and m["gust_recovery_time_s"] is None
+    strict_json.dumps(m)
+
+
+def _bump(t):
+    """0.01 m East all along, and a 0.3 m sin^2 bump over the 2 s after the gust."""
+    u = t - GUST_S
+    return (BASE_M + (BUMP_M * math.sin(math.pi * u / 2) ** 2 if 0.0 <= u <= 2.0 else 0.0),
+            0.0, 0.0)
+
+
+def test_gust_peak_and_recovery_by_hand(tmp_path):
+    m = _metrics(tmp_path, gust_start_s=GUST_S, position_offset_fn=_bump)
+    # The pre-gust RMS is 0.01 m, the band 0.02: the bump is back within it when 0.3 sin^2(pi u
+    # / 2) <= 0.01, u = 2 - 2 asin(sqrt(1/30)) / pi = 1.8831 s; the first truth sample after it
+    # is at 4.90 s on the log's clock, 1.90 s after the gust.
+    assert m["gust_peak_deviation_m"] == pytest.approx(BASE_M + BUMP_M, rel=1e-4)
+    u = 2.0 - 2.0 * math.asin(math.sqrt(BASE_M / BUMP_M)) / math.pi
+    assert u == pytest.approx(1.8831, abs=1e-4)
+    assert m["gust_recovery_time_s"] == pytest.approx(1.90, abs=1e-9)
+    assert m["missing"] == {"estimation_error": NO_ESTIMATE}
+
+
+def test_a_gust_not_recovered_from_or_too_early_is_null_with_its_reason(tmp_path):
+    stays = _metrics(tmp_path, gust_start_s=GUST_S,
+                     position_offset_fn=lambda t: (BASE_M + (0.2 if t >= GUST_S else 0.0), 0, 0))
+    assert stays["gust_peak_deviation_m"] == pytest.approx(0.21, rel=1e-4)
+    assert stays["gust_recovery_time_s"] is None
+    assert stays["missing"] == {"gust_recovery_time_s": "not back within 2 x the pre-gust RMS "
+                                "(0.02 m) for 1 s by the end of the window",
+                                "estimation_error": NO_ESTIMATE}
+    early = _metrics(tmp_path, gust_start_s=0.5, position_offset_fn=_bump)
+    assert early["gust_peak_deviation_m"] is None and early["gust_recovery_time_s"] is None
+    why = early["missing"]["gust_peak_deviation_m"]
+    assert why.startswith("the gust starts 0.48 s after the first sample") and "1 s" in why
+    assert early["missing"]["gust_recovery_time_s"] == why
