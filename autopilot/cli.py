@@ -42,6 +42,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--instance", type=int, default=0,
                         help="SITL instance N: every default port + N (default 0)")
     parser.add_argument("--sim-port", type=int, help="the simulator's UDP port (default 4560 + N)")
+    parser.add_argument("--sim-tcp", type=_tcp_address, metavar="[HOST:]PORT",
+                        help="speak HIL over TCP as PX4 SITL does instead of UDP: connect to a "
+                             "simulator serving HOST:PORT (host default 127.0.0.1), waiting up "
+                             "to 30 s for it (docs/protocol.md, 'HIL link over TCP')")
     parser.add_argument("--gcs-ports", type=_port_list, metavar="P,P",
                         help="where the two ground-station links send until a ground station "
                              "writes to them (default 14550+N,14540+N; 0: nowhere)")
@@ -105,6 +109,18 @@ def _ipv4(text: str) -> str:
     except ValueError:
         raise argparse.ArgumentTypeError("must be an IPv4 address such as 127.0.0.1 (this machine "
                                          "only) or 0.0.0.0 (every interface)") from None
+
+
+def _tcp_address(text: str) -> tuple[str, int]:
+    host, _, port = text.rpartition(":")
+    try:
+        number = int(port)
+    except ValueError:
+        number = -1
+    if not 0 < number < 65536:
+        raise argparse.ArgumentTypeError(f"{text!r}: must be [HOST:]PORT with PORT 1 to 65535, "
+                                         "e.g. 4560 or 127.0.0.1:4560")
+    return (host or "127.0.0.1", number)
 
 
 def _uid(text: str) -> int:
@@ -263,7 +279,16 @@ def main(argv=None) -> int:
     commander.notify = router.statustext
     commander.listener = router.mission
     hil_port = args.sim_port if args.sim_port is not None else ports["hil_port"] + n
-    daemon = Daemon(commander, router, hil_port, links, recorder=recorder, log=log)
+    hil_link = None
+    if args.sim_tcp is not None:
+        from .hil_tcp import connect
+        try:
+            hil_link = connect(*args.sim_tcp)
+        except OSError as exc:
+            print(f"autopilot: {exc}", file=sys.stderr)
+            return 2
+    daemon = Daemon(commander, router, hil_port, links, recorder=recorder, log=log,
+                    hil_link=hil_link)
     controller.params.subscribe(daemon.on_param)
 
     def stop(*_):

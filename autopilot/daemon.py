@@ -147,17 +147,21 @@ class Daemon:
     """
 
     def __init__(self, commander, router, hil_port: int, links, recorder=None, log=sys.stderr,
-                 sysid: int = 1, compid: int = 1):
+                 sysid: int = 1, compid: int = 1, hil_link=None):
         self.commander = commander
         self.router = router
         self.links = links
         self.recorder = recorder
         self.log = log
         self.hil = HilLink(commander.fc.airframe.omega_max, sysid, compid)
-        self.hil_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.hil_sock.bind(("127.0.0.1", 0))
-        self.hil_sock.setblocking(False)
-        self.sim_addr = ("127.0.0.1", hil_port)
+        if hil_link is None:
+            self.hil_sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            self.hil_sock.bind(("127.0.0.1", 0))
+            self.hil_sock.setblocking(False)
+            self.sim_addr = ("127.0.0.1", hil_port)
+        else:   # TCP as PX4 SITL (autopilot/hil_tcp.py): the same calls, a frame at a time
+            self.hil_sock = hil_link
+            self.sim_addr = hil_link.addr
         self.mav = mavlink.MAVLink(None, srcSystem=sysid, srcComponent=compid)
         self.next_greeting = 0.0
         self.now_sim_us = 0

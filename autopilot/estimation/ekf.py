@@ -250,7 +250,7 @@ class Ekf(ImuEstimator):
         if not (_isfinite(p[0]) and _isfinite(p[1]) and _isfinite(p[2]) and _isfinite(v[0])
                 and _isfinite(v[1]) and _isfinite(v[2])):
             self._flag(f"{self.name}: state not finite")
-        self._history.push(t_s, self._p, self._q, self._v_world)
+        self._history.push(t_s, self._p, self._q, self._v_world, (wx, wy, wz))
 
     def _refresh(self) -> None:
         """Rotation matrix and world velocity of the current q and v."""

@@ -7,8 +7,11 @@ and delivers it some latency later (10 ms on the imu rung by default). At the sp
 it were current (as the Crazyflie does), it drags the estimate back and makes the innovations
 look inconsistent. So each filter keeps its estimate at every prediction here and a measurement
 is compared with the estimate interpolated at its own time (linearly for the position,
-normalised-linearly for the attitude; from the newest entry, the estimate extrapolates with its
-velocity).
+normalised-linearly for the attitude; past the newest entry, the estimate extrapolates with its
+velocity and, when the filter gives it, its body rate: with a latency shorter than the
+prediction period a measurement is newer than the newest entry, and an attitude left unturned
+there differed from the measured one by the rate times up to one period, which made the EKF's
+mocap attitude innovations inconsistent in a PX4 simulator's fast turns without latency).
 
 The correction that results is applied to the *current* state with the current covariance, and
 the same correction is added to every stored entry, as if the whole recent trajectory had been
@@ -68,17 +71,20 @@ class History:
         """Forget the past (a filter restart)."""
         self._entries.clear()
         self._velocity = (0.0, 0.0, 0.0)
+        self._rate = None
         self._dp = (0.0, 0.0, 0.0)
         self._dq = (1.0, 0.0, 0.0, 0.0)
 
-    def push(self, t_s: float, pos, quat, vel) -> None:
-        """Record the estimate at ``t_s``: position (world, m), attitude quaternion and the world
-        velocity (m/s) that extrapolates the newest entry forward."""
+    def push(self, t_s: float, pos, quat, vel, rate=None) -> None:
+        """Record the estimate at ``t_s``: position (world, m), attitude quaternion, and the world
+        velocity (m/s) and body rate (rad/s, optional) that extrapolate the newest entry
+        forward."""
         dx, dy, dz = self._dp
         w, x, y, z = self._dq
         self._entries.append((t_s, (pos[0] - dx, pos[1] - dy, pos[2] - dz),
                               quat_mul(quat, (w, -x, -y, -z))))
         self._velocity = vel
+        self._rate = rate
 
     def at(self, t_s: float):
         """``(position, quaternion)`` estimated for time ``t_s``, or None if older than the
@@ -87,8 +93,12 @@ class History:
         if not entries:
             return None
         t_new, p_new, q_new = entries[-1]
+        turn = None
         if t_s >= t_new:
             dt = t_s - t_new
+            if self._rate is not None and dt > 0.0:
+                r = self._rate
+                turn = (r[0] * dt, r[1] * dt, r[2] * dt)
             v = self._velocity
             pos, quat = (p_new[0] + v[0] * dt, p_new[1] + v[1] * dt, p_new[2] + v[2] * dt), q_new
         elif t_s < entries[0][0] or t_new - t_s > self.span_s:
@@ -109,7 +119,10 @@ class History:
         dx, dy, dz = self._dp
         w, x, y, z = quat_mul(quat, self._dq)
         n = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
-        return ((pos[0] + dx, pos[1] + dy, pos[2] + dz), (w * n, x * n, y * n, z * n))
+        quat = (w * n, x * n, y * n, z * n)
+        if turn is not None:
+            quat = rotate_by(quat, *turn)
+        return ((pos[0] + dx, pos[1] + dy, pos[2] + dz), quat)
 
     def shift(self, dp, dv=None, delta=None) -> None:
         """Add a correction to every entry: ``dp`` to the positions (world, m), ``dv`` to the
