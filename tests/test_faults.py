@@ -18,9 +18,11 @@ from dobc_sitl_shared.config import (
     ConfigError,
     check_faults,
     check_payload,
+    configs_dir,
     load_scenario,
     load_vehicle,
 )
+from gcs_tools.campaign.spec import expand, load_spec
 from simulator import native
 from simulator.faults import FaultInputs, FaultSchedule, PlantWithFaults
 from simulator.plant import Plant
@@ -190,8 +192,6 @@ def test_the_schema_refuses_bad_items_naming_file_and_key(tmp_path):
 
 
 def test_campaign_factors_set_the_first_item_of_their_kind_or_add_one(tmp_path):
-    from gcs_tools.campaign.spec import expand, load_spec
-
     def spec(factors):
         path = tmp_path / "spec.yaml"
         path.write_text(yaml.safe_dump({"name": "t", "scenarios": ["short"], "observers": ["cdobc"],
@@ -214,3 +214,8 @@ def test_campaign_factors_set_the_first_item_of_their_kind_or_add_one(tmp_path):
         with pytest.raises(ConfigError) as err:
             load_spec(spec(factors))
         assert err.value.key == f"factors.{key}" and what in str(err.value)
+
+
+@pytest.mark.parametrize("name", ["faults-rotor-loss", "faults-com-offset"])
+def test_the_shipped_fault_campaigns_load_and_expand(name):
+    assert len(expand(load_spec(configs_dir() / "campaigns" / f"{name}.yaml"))) == 720
