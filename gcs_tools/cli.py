@@ -164,6 +164,11 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Fly each combination through spawned SITLs (several at once), "
                                    "write DIR/report.md, the figures, every log and metrics.json.")
     p.add_argument("--observers", default="all", help="all or a comma-separated list")
+    p.add_argument("--controllers", default="backstepping",
+                   help="all or a comma-separated list of " + ", ".join(CONTROLLERS) + " (CTRL_TYPE, "
+                        "set before arming; default backstepping): each flown with each observer; "
+                        "indi takes none (--observers none); a baseline's flights are labelled "
+                        "<controller> or <controller>+<observer> (docs/baselines.md)")
     p.add_argument("--scenarios", default="all", help="all or a comma-separated list")
     p.add_argument("--seeds", type=int, default=1, help="seeds 0..N-1 per combination (default 1)")
     p.add_argument("--jobs", type=int, default=1, help="flights at once (default 1)")
@@ -555,7 +560,7 @@ def _cmd_log(args) -> int:
 def _cmd_compare(args) -> int:
     from .compare import run_comparison
     metrics = run_comparison(args.observers, args.scenarios, args.seeds, args.jobs, args.speed,
-                             args.out)
+                             args.out, controllers=args.controllers)
     print(f"report: {os.path.join(args.out, 'report.md')}")
     if args.json:
         print(strict_json.dumps(metrics, what="--json"))

@@ -16,7 +16,7 @@ from typing import Any
 
 from .. import strict_json
 
-__all__ = ["COLUMNS", "write_report"]
+__all__ = ["COLUMNS", "flight_label", "write_report"]
 
 #: (header, path into the metrics dict, scale) of the report table's columns.
 COLUMNS: tuple[tuple[str, tuple[str, ...], float], ...] = (
@@ -45,18 +45,41 @@ def _cell(value: Any, scale: float) -> str:
     return _MISSING if value is None else f"{value * scale:.4g}"
 
 
+def flight_label(m: Mapping[str, Any]) -> str:
+    """A flight's controller and observer as the table and the figures name them: the observer
+    alone for the paper's backstepping (or a metrics object that names no controller, as the
+    paper's tables do), ``<controller>`` for a baseline without an observer, and
+    ``<controller>+<observer>`` for a baseline with one (``docs/baselines.md``).
+
+    Examples
+    --------
+    >>> flight_label({"observer": "cdobc", "controller": "backstepping"})
+    'cdobc'
+    >>> flight_label({"observer": "none", "controller": "pid"})
+    'pid'
+    >>> flight_label({"observer": "udebc", "controller": "se3"})
+    'se3+udebc'
+    """
+    observer, controller = str(m.get("observer")), m.get("controller")
+    if controller in (None, "backstepping"):
+        return observer
+    return str(controller) if observer == "none" else f"{controller}+{observer}"
+
+
 def _table(metrics: Sequence[Mapping[str, Any]]) -> list[str]:
-    headers = ["scenario", "observer", "seed", "completed", "sim time [s]"] + [
+    baselines = any(m.get("controller") not in (None, "backstepping") for m in metrics)
+    headers = ["scenario", "controller+observer" if baselines else "observer", "seed",
+               "completed", "sim time [s]"] + [
         c[0] for c in COLUMNS
     ]
     lines = ["| " + " | ".join(headers) + " |", "|" + "---|" * len(headers)]
     order = sorted(
-        metrics, key=lambda m: (str(m.get("scenario")), str(m.get("observer")), str(m.get("seed")))
+        metrics, key=lambda m: (str(m.get("scenario")), flight_label(m), str(m.get("seed")))
     )
     for m in order:
         cells = [
             str(m.get("scenario")),
-            str(m.get("observer")),
+            flight_label(m),
             _MISSING if m.get("seed") is None else str(m["seed"]),
             "yes" if m.get("completed") else "**no**",
             _cell(m.get("sim_time_s"), 1.0),
@@ -70,7 +93,7 @@ def _violations(metrics: Sequence[Mapping[str, Any]]) -> list[str]:
     for m in metrics:
         for text in m.get("envelope_violations") or []:
             lines.append(
-                f"- {m.get('scenario')} / {m.get('observer')} / seed {m.get('seed')}: {text}"
+                f"- {m.get('scenario')} / {flight_label(m)} / seed {m.get('seed')}: {text}"
             )
     return ["", "## Envelope violations", "", *lines] if lines else []
 
@@ -83,7 +106,7 @@ def _missing(metrics: Sequence[Mapping[str, Any]]) -> list[str]:
             by_reason.setdefault(why, []).append(f"`{metric}`")
         for why, names in by_reason.items():
             lines.append(
-                f"- {m.get('scenario')} / {m.get('observer')} / seed {m.get('seed')}: "
+                f"- {m.get('scenario')} / {flight_label(m)} / seed {m.get('seed')}: "
                 f"{', '.join(names)}: {why}"
             )
     return ["", "## Missing values", "", *lines] if lines else []
