@@ -9,7 +9,15 @@ The machine may be shared, so a run is timed in chunks of ``CHUNK`` steps and ea
 time over the repeats is kept (:func:`best_time`): a chunk is short enough that most repeats of
 it run undisturbed.
 
-Run: ``python benchmarks/controller_step.py [--steps N] [--repeat N]``.
+``--controller NAME`` (issue 25: a baseline's step must cost no more than backstepping with
+CDOBC): NAME (with ``--observer``, default ``none``) and backstepping with CDOBC are timed
+interleaved, chunk by chunk (:func:`best_times`), so a load that comes and goes on a shared
+machine falls on both alike. Both replay the same recorded states (backstepping+CDOBC's flight):
+the baseline is not closed around them, which changes what its integrators hold, not the work of
+a step.
+
+Run: ``python benchmarks/controller_step.py [--steps N] [--repeat N] [--controller NAME
+[--observer NAME]]``.
 """
 from __future__ import annotations
 
@@ -22,7 +30,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint  # noqa: E402
 from autopilot.observers.registry import REGISTRY  # noqa: E402
+from autopilot.parameters import ParamError  # noqa: E402
 from dobc_sitl_shared.config import load_controller, load_vehicle  # noqa: E402
+from dobc_sitl_shared.controllers import CONTROLLERS  # noqa: E402
 from simulator.plant import Plant  # noqa: E402
 from simulator.rotors import hover_speed  # noqa: E402
 
@@ -44,6 +54,22 @@ def best_time(run, items, repeat: int, reset=lambda: None) -> float:
             run(chunk)
             best[i] = min(best[i], time.perf_counter() - start)
     return sum(best) / len(items) * 1e6
+
+
+def best_times(runs, items, repeat: int, resets) -> list[float]:
+    """:func:`best_time` of several ``runs`` at once, interleaved: in each repeat every run is
+    reset, then each chunk is timed for every run in turn before the next chunk."""
+    chunks = [items[i:i + CHUNK] for i in range(0, len(items), CHUNK)]
+    best = [[float("inf")] * len(chunks) for _ in runs]
+    for _ in range(repeat):
+        for reset in resets:
+            reset()
+        for i, chunk in enumerate(chunks):
+            for j, run in enumerate(runs):
+                start = time.perf_counter()
+                run(chunk)
+                best[j][i] = min(best[j][i], time.perf_counter() - start)
+    return [sum(b) / len(items) * 1e6 for b in best]
 
 
 def record(vehicle, config, steps: int):
@@ -72,10 +98,38 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=5000)
     parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--controller", choices=CONTROLLERS,
+                        help="time this controller against backstepping with CDOBC, interleaved "
+                             "(default: backstepping with each observer, one after the other)")
+    parser.add_argument("--observer", choices=tuple(REGISTRY), default="none",
+                        help="the observer on --controller (default none)")
     args = parser.parse_args()
+    if args.steps < 1 or args.repeat < 1:
+        parser.error("--steps and --repeat must be at least 1")
     vehicle, config = load_vehicle(), load_controller()
     flight, sp = record(vehicle, config, args.steps)
     states = [meas for meas, _, _, _ in flight]
+    if args.controller is not None:
+        try:
+            pair = [FlightController(vehicle, config, observer=args.observer,
+                                     controller=args.controller),
+                    FlightController(vehicle, config, observer="cdobc")]
+        except ParamError as exc:
+            parser.error(exc.reason)
+
+        def runner(ctrl):
+            def run(chunk, step=ctrl.step):
+                for meas in chunk:
+                    step(meas, sp)
+            return run
+
+        mine, reference = best_times([runner(c) for c in pair], states, args.repeat,
+                                     [c.reset for c in pair])
+        label = args.controller + ("" if args.observer == "none" else f"+{args.observer}")
+        print(f"{label:18s} {mine:6.1f} us per step\nbackstepping+cdobc {reference:6.1f} us per "
+              f"step\nratio {mine / reference:.3f} (best of {args.repeat} x {len(states)} steps, "
+              "interleaved)")
+        return
     for name in REGISTRY:
         ctrl = FlightController(vehicle, config, observer=name)
 
