@@ -123,8 +123,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="serve the flight live over the Foxglove WebSocket protocol (default "
                         "127.0.0.1:8765; open it in Foxglove with docs/foxglove/dobc-flight.json): "
                         "the log's topics, thinned to --live-rate, never the log (docs/logs.md)")
-    p.add_argument("--live-rate", type=float, default=50.0, metavar="HZ",
-                   help="most messages a second of wall time per live stream (default 50)")
+    p.add_argument("--live-rate", type=float, default=20.0, metavar="HZ",
+                   help="most messages a second of wall time per live stream (default 20)")
 
     p = sub.add_parser("live", help="serve a running SITL's flight live to Foxglove", parents=link,
                        description="Listen to an autopilot (--connect, --instance) and serve what "
@@ -136,8 +136,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", help="draw this scenario's reference path and way-points")
     p.add_argument("--log", metavar="FILE.mcap", help="also record what is served")
     p.add_argument("--duration", type=float, help="stop after this many seconds of wall time")
-    p.add_argument("--live-rate", type=float, default=50.0, metavar="HZ",
-                   help="most messages a second of wall time per stream (default 50)")
+    p.add_argument("--live-rate", type=float, default=20.0, metavar="HZ",
+                   help="most messages a second of wall time per stream (default 20)")
 
     p = sub.add_parser("log", help="record, analyse, plot and export MCAP logs")
     lsub = p.add_subparsers(dest="action", required=True)

@@ -10,26 +10,42 @@ time). So a layout (``docs/foxglove/``) opens the live connection and a log alik
 
 The live stream is thinned, never the log: each stream (a channel, and for a DEBUG_FLOAT_ARRAY
 channel each named array, TRUTH and DIST_EST) sends at most ``rate_hz`` messages a second of wall
-time (``LIVE_RATE_HZ``, 50: every TRUTH at ``--speed 1``), the whole-path scenes at most
-``SLOW_TOPICS``' rates; the rest is dropped before it reaches the server. At full speed (a SITL
+time (``LIVE_RATE_HZ``, 20), the whole-path scenes at most ``SLOW_TOPICS``' rates; the rest is
+dropped before it reaches the server, and what is kept goes to it in bursts every ``BURST_S``. At full speed (a SITL
 running 10 to 40 times real time) that keeps what a viewer is sent, and what this process spends
 on it, to a few hundred messages a second. The server sends from threads of its own (Rust, not
 holding Python's lock), and a client that cannot keep up loses its oldest messages there (the SDK's
 per-client backlog): neither a viewer nor a misbehaving client ever holds up the recording, and
 so the lockstep (docs/performance.md, "Watching live").
+
+Channels are announced ahead, when the server starts, for every topic a flight is sure to have
+(the 3D scene's and ``ANNOUNCED_AHEAD``'s, with the schemas the recorder gives them), and are
+then used when the recorder's channel of that topic, schema and metadata appears; any other is
+announced when its first message is recorded. Announced ahead because the SDK's server (0.30)
+sends a new channel's advertisement to a connected client before it takes subscriptions to it:
+a client that answers at once is told the channel is unknown and never gets its messages (seen on
+a loaded machine for about one channel in three created while a client was connected).
 """
 from __future__ import annotations
 
 import json
 import time
 
-from dobc_sitl_shared.recorder import SCHEMA_ENCODING
+from dobc_sitl_shared.recorder import SCHEMA_ENCODING, TOPIC_PREFIX, message_schema
 
 __all__ = ["LiveServer", "parse_address", "DEFAULT_HOST", "DEFAULT_PORT", "LIVE_RATE_HZ",
-           "SLOW_TOPICS", "LiveError"]
+           "SLOW_TOPICS", "BURST_S", "LiveError"]
 
 DEFAULT_HOST, DEFAULT_PORT = "127.0.0.1", 8765
-LIVE_RATE_HZ = 50.0
+LIVE_RATE_HZ = 20.0
+BURST_S = 0.05      # wall time the messages kept are held, to go to the server together
+# The ground-station link's streams (autopilot/services/telemetry.py) and the heartbeat: their
+# channels are announced when the server starts (below, "announced ahead").
+ANNOUNCED_AHEAD = ("HEARTBEAT", "SYS_STATUS", "EXTENDED_SYS_STATE", "ATTITUDE",
+                   "ATTITUDE_QUATERNION", "LOCAL_POSITION_NED", "GLOBAL_POSITION_INT",
+                   "POSITION_TARGET_LOCAL_NED", "ATTITUDE_TARGET", "DEBUG_FLOAT_ARRAY",
+                   "ACTUATOR_OUTPUT_STATUS", "SIM_STATE", "HOME_POSITION", "SYSTEM_TIME",
+                   "MISSION_CURRENT", "STATUSTEXT", "ODOMETRY")
 SLOW_TOPICS = {"/scene/flown": 2.0, "/scene/reference": 1.0}    # whole paths, resent whole
 
 
@@ -107,7 +123,10 @@ class LiveServer:
         self.recorder = None
         self._period = 1.0 / rate_hz
         self._channels: dict[int, tuple] = {}     # channel id -> (foxglove channel, period, named)
+        self._ahead = {spec: self._channel(*spec) for spec in _ahead_specs()}
         self._next: dict = {}                     # stream -> wall time its next message may go
+        self._held: list[tuple] = []              # (channel, data, log time) kept, not yet sent
+        self._send_at = 0.0
         self.sent = self.dropped = 0
 
     def attach(self, recorder) -> None:
@@ -118,14 +137,11 @@ class LiveServer:
         recorder.taps.append(self)
 
     def detach(self) -> None:
-        """Stop serving the recorder's messages (its channels are withdrawn)."""
+        """Stop serving the recorder's messages (what is held is sent first)."""
         if self.recorder is not None and self in self.recorder.taps:
             self.recorder.taps.remove(self)
+        self._send_held()
         self.recorder = None
-        for channel, _, _ in self._channels.values():
-            channel.close()
-        self._channels.clear()
-        self._next.clear()
 
     @property
     def url(self) -> str:
@@ -150,23 +166,44 @@ class LiveServer:
         # Bursts (a batch of datagrams handled at once) pass up to one period early, so a stream
         # slower than the rate is never thinned by the jitter of its arrival.
         self._next[key] = max(due, now - period) + period
-        channel.log(data, log_time=log_time_ns)
-        self.sent += 1
+        self._held.append((channel, data, log_time_ns))
+        if now >= self._send_at:
+            self._send_at = now + BURST_S
+            self._send_held()
+
+    def _send_held(self) -> None:
+        """Hand the held messages to the server at once: its sending thread then wakes once a
+        burst, not once a message (each wake-up takes a core from the lockstep pair for a
+        moment; docs/performance.md, "Watching live")."""
+        for channel, data, log_time_ns in self._held:
+            channel.log(data, log_time=log_time_ns)
+        self.sent += len(self._held)
+        self._held.clear()
 
     def _announce(self, channel_id: int) -> tuple:
         spec = self.recorder.channels[channel_id]
-        fg = self._foxglove
-        channel = fg.Channel(spec.topic, message_encoding=spec.message_encoding,
-                             schema=fg.Schema(name=spec.schema_name, encoding=spec.schema_encoding,
-                                              data=spec.schema_data),
-                             metadata={str(k): str(v) for k, v in spec.metadata.items()},
-                             context=self._context)
+        metadata = tuple(sorted((str(k), str(v)) for k, v in spec.metadata.items()))
+        key = (spec.topic, spec.message_encoding, spec.schema_name, spec.schema_encoding,
+               bytes(spec.schema_data), metadata)
+        channel = self._ahead.pop(key, None) or self._channel(*key)
         period = max(self._period, 1.0 / SLOW_TOPICS.get(spec.topic, float("inf")))
         return channel, period, _multiplexed(spec)
+
+    def _channel(self, topic, message_encoding, schema_name, schema_encoding, schema_data,
+                 metadata):
+        fg = self._foxglove
+        return fg.Channel(topic, message_encoding=message_encoding,
+                          schema=fg.Schema(name=schema_name, encoding=schema_encoding,
+                                           data=schema_data),
+                          metadata=dict(metadata), context=self._context)
 
     def close(self) -> None:
         """Stop serving (clients are disconnected); the recorder goes on without it."""
         self.detach()
+        for channel in [c for c, _, _ in self._channels.values()] + list(self._ahead.values()):
+            channel.close()
+        self._channels.clear()
+        self._ahead.clear()
         self.server.stop()
 
     def __enter__(self) -> LiveServer:
@@ -174,6 +211,21 @@ class LiveServer:
 
     def __exit__(self, *exc_info: object) -> None:
         self.close()
+
+
+def _ahead_specs() -> list[tuple]:
+    """The channels announced when the server starts: the scene's (where foxglove-sdk makes
+    them) and the ground-station link's ``ANNOUNCED_AHEAD`` streams, as the recorder makes them."""
+    from pymavlink.dialects.v20 import common as mavlink
+
+    from .scene3d import channel_specs
+    specs = [spec + ((),) for spec in channel_specs()]
+    for name in ANNOUNCED_AHEAD:
+        cls = mavlink.mavlink_map[getattr(mavlink, f"MAVLINK_MSG_ID_{name}")]
+        specs.append((TOPIC_PREFIX + name, "json", f"mavlink.{name}", SCHEMA_ENCODING,
+                      json.dumps(message_schema(cls)).encode(),
+                      (("link", "gcs"), ("msgid", str(cls.id)))))
+    return specs
 
 
 def watch(connect, address: str, scenario: str | None = None, log_path: str | None = None,

@@ -69,7 +69,7 @@ from dobc_sitl_shared.recorder import TOPIC_PREFIX
 
 from .references import spiral
 
-__all__ = ["FlightScene", "reference_path", "TOPICS", "DRAW_SCALE", "FIGURES_SCHEMA"]
+__all__ = ["FlightScene", "reference_path", "channel_specs", "TOPICS", "DRAW_SCALE", "FIGURES_SCHEMA"]
 
 WORLD, BODY = "world", "body"
 TOPIC_TF, TOPIC_VEHICLE = "/tf", "/scene/vehicle"
@@ -112,6 +112,19 @@ FIGURES_SCHEMA = {
                                             for k in ("x", "y", "z", "norm")}},
     },
 }
+
+
+def channel_specs() -> list[tuple[str, str, str, str, bytes]]:
+    """``(topic, message encoding, schema name, schema encoding, schema)`` of each channel the
+    scene writes, in the order it adds them (what a live view announces before they exist)."""
+    specs = []
+    for topic, cls in ((TOPIC_TF, fg.FrameTransform), (TOPIC_VEHICLE, fg.SceneUpdate),
+                       (TOPIC_FLOWN, fg.SceneUpdate), (TOPIC_REFERENCE, fg.SceneUpdate)):
+        schema = cls.get_schema()
+        specs.append((topic, "protobuf", schema.name, schema.encoding, bytes(schema.data)))
+    specs.append((TOPIC_FIGURES, "json", "dobc.Figures", "jsonschema",
+                  json.dumps(FIGURES_SCHEMA).encode()))
+    return specs
 
 
 def reference_path(scenario) -> tuple[list[tuple[float, float, float]],
@@ -263,17 +276,11 @@ class FlightScene:
         self._rotor_diameter_m = 2.0 * (vehicle.r_rotor or 0.023)
         self._omega_max = vehicle.omega_max
         self._path, self._waypoints = reference_path(scenario) if scenario is not None else ([], [])
-        proto = {}
-        for topic, cls in ((TOPIC_TF, fg.FrameTransform), (TOPIC_VEHICLE, fg.SceneUpdate),
-                           (TOPIC_FLOWN, fg.SceneUpdate), (TOPIC_REFERENCE, fg.SceneUpdate)):
-            schema = cls.get_schema()
-            proto[topic] = recorder.add_channel(topic, "protobuf", schema.name, schema.encoding,
-                                                bytes(schema.data))
-        self._tf, self._vehicle = proto[TOPIC_TF], proto[TOPIC_VEHICLE]
-        self._flown, self._reference = proto[TOPIC_FLOWN], proto[TOPIC_REFERENCE]
-        self._figures = recorder.add_channel(TOPIC_FIGURES, "json", "dobc.Figures", "jsonschema",
-                                             json.dumps(FIGURES_SCHEMA).encode())
-        self._own = set(proto.values()) | {self._figures}
+        ids = {spec[0]: recorder.add_channel(*spec) for spec in channel_specs()}
+        self._tf, self._vehicle = ids[TOPIC_TF], ids[TOPIC_VEHICLE]
+        self._flown, self._reference = ids[TOPIC_FLOWN], ids[TOPIC_REFERENCE]
+        self._figures = ids[TOPIC_FIGURES]
+        self._own = set(ids.values())
         self._kinds: dict[int, str | None] = {}   # MAVLink channel id -> what it is to us
         self._latest: dict[str, bytes] = {}       # newest record of each reference / estimate
         self._parsed = {k: _Parsed() for k in ("ATTITUDE_TARGET", DIST_EST_NAME,

@@ -34,15 +34,19 @@ async def _connect(url: str, wall_timeout_s: float):
 
 
 async def collect(url: str, topics: set[str], wall_timeout_s: float = 60.0,
-                  misbehave: bool = False, abort_after: int | None = None) -> dict:
+                  misbehave: bool = False, abort_after: int | None = None,
+                  connected: threading.Event | None = None) -> dict:
     """Subscribe to ``topics`` as they are advertised and take every message until the server
     closes the connection (or, with ``abort_after``, drop the connection without a close frame
     once that many messages arrived). ``misbehave``: send garbage first (text that is not JSON,
     JSON that is no operation, a binary frame of an unknown opcode) and subscribe to channels
-    that do not exist. Returns {"subprotocol", "channels" (id -> advertisement), "messages"
-    [(topic, log_time_ns, payload)], "server_info"}."""
+    that do not exist. ``connected``: set once connected. Returns {"subprotocol", "channels"
+    (id -> advertisement), "messages" [(topic, log_time_ns, payload)], "server_info"}."""
     ws = await _connect(url, wall_timeout_s)
-    out = {"subprotocol": ws.subprotocol, "channels": {}, "messages": [], "server_info": None}
+    if connected is not None:
+        connected.set()
+    out = {"subprotocol": ws.subprotocol, "channels": {}, "messages": [], "server_info": None,
+           "events": []}
     subscriptions: dict[int, str] = {}
     if misbehave:
         await ws.send("this is not JSON {")
@@ -62,7 +66,11 @@ async def collect(url: str, topics: set[str], wall_timeout_s: float = 60.0,
                 msg = json.loads(frame)
                 if msg.get("op") == "serverInfo":
                     out["server_info"] = msg
+                elif msg.get("op") in ("unadvertise", "status"):
+                    out["events"].append(msg)
                 elif msg.get("op") == "advertise":
+                    out["events"].append({"op": "advertise",
+                                          "ids": [c["id"] for c in msg["channels"]]})
                     new = []
                     for channel in msg["channels"]:
                         out["channels"][channel["id"]] = channel
@@ -91,7 +99,8 @@ class ClientThread(threading.Thread):
 
     def __init__(self, url: str, topics: set[str], **kwargs):
         super().__init__(daemon=True)
-        self.args, self.kwargs = (url, topics), kwargs
+        self.connected = threading.Event()
+        self.args, self.kwargs = (url, topics), kwargs | {"connected": self.connected}
         self.result = None
         self.error = None
 

@@ -36,7 +36,7 @@ from dobc_sitl_shared.arrays import TRUTH_ARRAY_ID, truth_array  # noqa: E402
 from dobc_sitl_shared.config import load_scenario  # noqa: E402
 from dobc_sitl_shared.recorder import Recorder  # noqa: E402
 from gcs_tools import cli  # noqa: E402
-from gcs_tools.live import LiveError, LiveServer  # noqa: E402
+from gcs_tools.live import ANNOUNCED_AHEAD, LiveError, LiveServer  # noqa: E402
 from gcs_tools.logreader import debug_array, read_log  # noqa: E402
 from gcs_tools.run_flight import fly_once  # noqa: E402
 from gcs_tools.scene3d import FlightScene, reference_path  # noqa: E402
@@ -171,6 +171,9 @@ def test_gcs_live_serves_what_an_autopilot_sends(tmp_path):
     stop = threading.Event()
 
     def autopilot():
+        # Silent until the viewer is connected: gcs live waits for the first heartbeat, so its
+        # two seconds of serving start with a viewer there, however loaded the machine.
+        client.connected.wait(30.0)
         mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
         with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
             k = 0
@@ -183,20 +186,20 @@ def test_gcs_live_serves_what_an_autopilot_sends(tmp_path):
                 k += 1
                 time.sleep(0.02)
 
-    sender = threading.Thread(target=autopilot, daemon=True)
     client = ClientThread(f"ws://127.0.0.1:{ws_port}", {"/tf", "/mavlink/HEARTBEAT"},
-                          wall_timeout_s=20.0)
+                          wall_timeout_s=40.0)
+    sender = threading.Thread(target=autopilot, daemon=True)
     sender.start()
     client.start()
     try:
         assert cli.main(["live", f"127.0.0.1:{ws_port}", "--connect",
-                         f"udpin:127.0.0.1:{udp_port}", "--duration", "2",
+                         f"udpin:127.0.0.1:{udp_port}", "--duration", "2", "--timeout", "30",
                          "--log", str(tmp_path / "served.mcap")]) == 0
     finally:
         stop.set()
     got = client.result_or_raise(20.0)
     topics = [m[0] for m in got["messages"]]
-    assert topics.count("/tf") >= 20 and topics.count("/mavlink/HEARTBEAT") >= 2
+    assert topics.count("/tf") >= 10 and topics.count("/mavlink/HEARTBEAT") >= 2
     logged = read_log(tmp_path / "served.mcap").tables_for("gcs")
     assert len(logged["DEBUG_FLOAT_ARRAY"]["t_s"]) >= topics.count("/tf")
 
@@ -263,8 +266,8 @@ def _check_against_log(messages, logged) -> dict:
         if topic == "/mavlink/DEBUG_FLOAT_ARRAY":
             topic = json.loads(payload)["name"]
         counts[topic] += 1
-    # Thinned to 50 a second of wall time each: a fast flight of a few seconds sends tens.
-    assert all(counts[k] >= 10 for k in ("TRUTH", "DIST_EST", "/mavlink/ATTITUDE", "/tf",
+    # Thinned to 20 a second of wall time each: a fast flight of a second or two sends tens.
+    assert all(counts[k] >= 5 for k in ("TRUTH", "DIST_EST", "/mavlink/ATTITUDE", "/tf",
                                          "/figures")), counts
     return counts
 
@@ -279,7 +282,11 @@ def test_live_flight_serves_the_logs_messages_and_bad_clients_change_nothing(liv
     summary = live_flight["summary"]
     schemas = {c.topic: (c.message_encoding, summary.schemas[c.schema_id])
                for c in summary.channels.values()}
+    ahead = {"/mavlink/" + name for name in ANNOUNCED_AHEAD}
     for channel in watched["channels"].values():
+        if channel["topic"] not in schemas:      # announced ahead, never flown: no messages
+            assert channel["topic"] in ahead, channel["topic"]
+            continue
         encoding, schema = schemas[channel["topic"]]
         assert channel["encoding"] == encoding and channel["schemaName"] == schema.name
         text = channel["schema"]
