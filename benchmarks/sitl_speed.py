@@ -101,18 +101,22 @@ def _variant(scenario: str, sensing: str, estimator: str | None, folder: str) ->
 
 def _against(args) -> None:
     """``--runs`` interleaved pairs of the scenario and ``--against``; the ratios, other / one."""
-    walls, cpus = [], []
+    walls, cpus, loads = [], [], []
     for i in range(args.runs):
         order = (args.scenario, args.against) if i % 2 == 0 else (args.against, args.scenario)
         result = {name: _run(args, name) for name in order}
         (rtf_a, cpu_a), (rtf_b, cpu_b) = result[args.scenario], result[args.against]
         walls.append(rtf_a / rtf_b)
         cpus.append(cpu_b / cpu_a)
+        loads.append(os.getloadavg()[0])
         print(f"pair {i + 1}: {args.against} / {args.scenario}, wall per simulated step "
-              f"{walls[-1]:.3f}, SITL CPU per simulated second {cpus[-1]:.3f}", flush=True)
+              f"{walls[-1]:.3f}, SITL CPU per simulated second {cpus[-1]:.3f} (load average "
+              f"{loads[-1]:.1f})", flush=True)
     print(f"{args.runs} pairs: wall per step ratio median {statistics.median(walls):.3f} "
           f"({min(walls):.3f}-{max(walls):.3f}), CPU ratio median {statistics.median(cpus):.3f} "
-          f"({min(cpus):.3f}-{max(cpus):.3f})")
+          f"({min(cpus):.3f}-{max(cpus):.3f}); load average {min(loads):.1f} to "
+          f"{max(loads):.1f} (this machine has {os.cpu_count()} cores: above that the lockstep's "
+          f"waits block and the ratios follow the load)")
 
 
 def main() -> int:
