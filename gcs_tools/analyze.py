@@ -19,8 +19,8 @@ from .frequency import identify as ident
 from .frequency import predict as pred
 from .frequency.plots import plot_transfer
 
-__all__ = ["parse_observers", "parse_axes", "parse_freqs", "run_predict", "run_predict_position",
-           "through_estimator", "run_identify", "agreement_table"]
+__all__ = ["parse_observers", "parse_controllers", "parse_axes", "parse_freqs", "run_predict",
+           "run_predict_position", "through_estimator", "run_identify", "agreement_table"]
 
 
 def parse_observers(text: str) -> list[str]:
@@ -33,6 +33,22 @@ def parse_observers(text: str) -> list[str]:
         raise ValueError(f"unknown observer(s) {', '.join(unknown) or text!r}; "
                          f"choose from {', '.join(OBSERVERS)} or all")
     return names
+
+
+def parse_controllers(text: str) -> list[str]:
+    """``--controllers``: ``all`` (those ``gcs analyze predict`` linearises) or a comma-separated
+    list; a controller it cannot linearise is refused with the reason."""
+    from .frequency.linearise import LINEARISED, NOT_LINEARISED
+    if text.strip() == "all":
+        return list(LINEARISED)
+    chosen = [t.strip() for t in text.split(",") if t.strip()]
+    for name in chosen or [""]:
+        if name not in LINEARISED:
+            why = NOT_LINEARISED.get(name)
+            raise ValueError(f"controller {name} {why}" if why else
+                             f"unknown controller {name!r}; one of {', '.join(LINEARISED)} "
+                             "or all")
+    return chosen
 
 
 def parse_axes(text: str) -> list[str]:
@@ -65,23 +81,28 @@ def _shape(result: dict, axes: list[str]) -> dict:
     return result
 
 
-def run_predict(observers, axes, freqs=None, out_dir=None) -> tuple[dict, str]:
+def run_predict(observers, axes, freqs=None, out_dir=None,
+                controllers=("backstepping",)) -> tuple[dict, str]:
     """Predict; write the figures and the tables under ``out_dir`` if given.
+
+    ``controllers``: each with each observer (``predict.predict``), rows and lines labelled
+    ``predict.label``'s way.
 
     Returns
     -------
     (dict, str)
         The JSON-ready result (shaped as the CLI prints it) and the two Markdown tables.
     """
-    result = pred.predict(observers, axes, freqs)
+    result = pred.predict(observers, axes, freqs, controllers)
     tables = pred.margins_table(result) + "\n\n" + pred.responses_table(result)
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        curves = result if freqs is None else pred.predict(observers, axes)
+        curves = result if freqs is None else pred.predict(observers, axes,
+                                                           controllers=controllers)
         for axis in axes:
             for transfer in pred.TRANSFERS:
-                plot_transfer(transfer, axis, {o: curves[o][axis][transfer] for o in observers},
+                plot_transfer(transfer, axis, {o: curves[o][axis][transfer] for o in curves},
                               None, out / "predicted")
         (out / "margins.md").write_text(tables + "\n")
     return pred.json_ready(_shape(result, axes)), tables

@@ -263,6 +263,11 @@ def _analyze_parser(sub) -> None:
     pr.add_argument("--observers", default="all",
                     help="all (default) or a comma-separated list: none, cdobc, oebdobc, eidbc, "
                          "tddobc, udebc")
+    pr.add_argument("--controllers", default="backstepping",
+                    help="backstepping (default), se3, a comma-separated list, or all: each with "
+                         "each observer, rows labelled <observer> for backstepping, <controller> "
+                         "or <controller>+<observer> otherwise; pid, indi and mellinger are "
+                         "refused with the reason (multi-rate loops, docs/baselines.md)")
     pr.add_argument("--axis", default="roll",
                     help="roll (default), pitch, yaw, a comma-separated list, or all; with more "
                          "than one the JSON is keyed by observer, then axis")
@@ -590,16 +595,17 @@ def _cmd_campaign(args) -> int:
 def _cmd_analyze(args) -> int:
     from . import analyze
     if args.action == "predict" and args.position:
-        if args.freqs is not None or args.axis != "roll":
+        if args.freqs is not None or args.axis != "roll" or args.controllers != "backstepping":
             raise CliError("--position gives the x and y axes of the position loop's margins; "
-                           "--axis and --freqs do not apply to it")
+                           "--axis, --freqs and --controllers do not apply to it")
         result, tables = analyze.run_predict_position(analyze.parse_observers(args.observers),
                                                       args.out)
         print(tables)
     elif args.action == "predict":
         result, tables = analyze.run_predict(analyze.parse_observers(args.observers),
                                              analyze.parse_axes(args.axis),
-                                             analyze.parse_freqs(args.freqs), args.out)
+                                             analyze.parse_freqs(args.freqs), args.out,
+                                             analyze.parse_controllers(args.controllers))
         print(tables)
     else:
         window = None

@@ -26,6 +26,15 @@ The yaw unwrapping is set so the unwrapped yaw equals the measured one. An obser
 kind raises ``NotImplementedError`` until :class:`ControllerState` learns where it keeps its
 state.
 
+Controllers (``CTRL_TYPE``, issue 25): :data:`LINEARISED` are linearised the same way. ``se3``
+runs every law at the 1 ms step and keeps no state between steps (each step is recomputed from
+the measurement and the setpoint), so the closed loop's state is backstepping's less the command
+filters: the same composition, the same inputs and outputs, the same transfers. The firmware's
+``pid`` and ``indi`` (attitude and rate loops at 500 Hz, outer loops at 100 Hz) and ``mellinger``
+(500 Hz) hold their outputs between their loops' updates, so one 1 ms step is periodic, not
+time-invariant; they are refused (:data:`NOT_LINEARISED` says why) until the loop is lifted over
+its period (``docs/baselines.md``).
+
 Inputs (:data:`INPUTS`): the disturbance torques and vertical force (the simulator's, held over
 the step), the attitude reference (as an offboard attitude setpoint carries it: angles, no rate
 or acceleration feed-forward, altitude held), measurement noise on the angles and on the body
@@ -51,7 +60,21 @@ from simulator.plant import Plant
 from .lti import DiscreteSystem
 
 __all__ = ["HoverLoop", "ControllerState", "PLANT_STATES", "KEPT_STATES", "INPUTS", "OUTPUTS",
-           "AXES", "ANGLE_OF", "hover_speed"]
+           "AXES", "ANGLE_OF", "hover_speed", "LINEARISED", "NOT_LINEARISED"]
+
+LINEARISED = ("backstepping", "se3")
+"""The controllers :class:`HoverLoop` linearises (``CTRL_TYPE`` names)."""
+_MULTI_RATE = ("holds its outputs between its loops' updates ({rates}), so the 1 ms closed loop "
+               "is periodic, not time-invariant; not linearised until the loop is lifted over "
+               "its {period} ms period (docs/baselines.md, Not done)")
+NOT_LINEARISED = {
+    "pid": _MULTI_RATE.format(rates="attitude and rate at 500 Hz, position and velocity at "
+                              "100 Hz", period=10),
+    "indi": _MULTI_RATE.format(rates="its outer position and velocity loops at 100 Hz",
+                               period=10),
+    "mellinger": _MULTI_RATE.format(rates="500 Hz", period=2),
+}
+"""Why each other controller is refused."""
 
 PLANT_STATES = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
                 "omega1", "omega2", "omega3", "omega4")
@@ -188,6 +211,8 @@ class HoverLoop:
     ----------
     observer : str
         Registry name (``none``, ``cdobc``, ...).
+    controller : str
+        One of :data:`LINEARISED` (default ``backstepping``).
     vehicle : VehicleParams, optional
         Default ``dobc_sitl_shared.config.load_vehicle()``.
     controller_config : dict, optional
@@ -206,20 +231,31 @@ class HoverLoop:
         The equilibrium: kept plant states, then the controller's state.
     omega_hover : float
         Hover rotor speed, rad/s.
+    controller : str
     directions : ndarray, shape (4, 4)
         Columns: change of the four rotor commands per unit thrust (N) and per unit roll, pitch
         and yaw torque (N m) at hover, from the allocation itself (central differences of
         ``Allocator.speeds``).
+
+    Raises
+    ------
+    NotImplementedError
+        For a controller not in :data:`LINEARISED`, with the reason.
     """
 
     def __init__(self, observer: str, vehicle=None, controller_config=None,
-                 altitude_m: float = 1.0, dt: float = 0.001):
+                 altitude_m: float = 1.0, dt: float = 0.001, controller: str = "backstepping"):
+        if controller not in LINEARISED:
+            why = NOT_LINEARISED.get(controller, "is not a controller name")
+            raise NotImplementedError(f"controller {controller} {why}")
         self.vehicle = vehicle = vehicle or load_vehicle()
         self.observer = observer
+        self.controller = controller
         self.dt = dt
         self.altitude_m = altitude_m
         self.fc = FlightController(vehicle, controller_config or load_controller(),
-                                   observer=observer, dt=dt)
+                                   observer=observer, dt=dt,
+                                   controller=None if controller == "backstepping" else controller)
         self.plant = Plant(vehicle, dt)
         w = self.omega_hover = hover_speed(vehicle)
         self.fc.reset((w, w, w, w))

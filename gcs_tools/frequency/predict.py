@@ -37,6 +37,10 @@ gain, the gain at the attitude scenario's 0.5 Hz and the peak of ``d_to_angle``,
 noise paths) summarise each axis; :func:`margins_table` and :func:`responses_table` print them as
 the tables of ``docs/frequency.md``, with ``d_to_rotor`` at 10 Hz (in the band of the
 rotor-activity metric) and the peaks of the rotor paths.
+
+Baseline controllers (``controllers=``, ``linearise.LINEARISED``) stand in the same result and
+tables, labelled ``<controller>`` alone or ``<controller>+<observer>`` (as ``gcs compare``
+labels them); backstepping's rows keep the observer's name.
 """
 from __future__ import annotations
 
@@ -48,11 +52,11 @@ from scipy.optimize import brentq
 
 from dobc_sitl_shared.observers import OBSERVERS
 
-from .linearise import ANGLE_OF, HoverLoop
+from .linearise import ANGLE_OF, LINEARISED, NOT_LINEARISED, HoverLoop
 from .lti import DiscreteSystem, log_grid, loop_from_injection, margins, peak, to_db, to_deg
 
 __all__ = ["AXIS_NAMES", "TRANSFERS", "TRANSFER_UNITS", "SINE_HZ", "closed_loop", "default_grid",
-           "predict", "margins_table", "responses_table", "json_ready", "transfer_system"]
+           "predict", "label", "check_controllers", "margins_table", "responses_table", "json_ready", "transfer_system"]
 
 AXIS_NAMES = ("roll", "pitch", "yaw")
 TRANSFERS = ("d_to_angle", "d_to_dhat", "noise_to_rotor", "rate_noise_to_rotor", "d_to_rotor",
@@ -78,9 +82,31 @@ def default_grid() -> np.ndarray:
 
 
 @lru_cache(maxsize=None)
-def closed_loop(observer: str) -> DiscreteSystem:
+def closed_loop(observer: str, controller: str = "backstepping") -> DiscreteSystem:
     """The linearised closed loop about hover at 1 m with the default configs (cached)."""
-    return HoverLoop(observer).linearise()
+    return HoverLoop(observer, controller=controller).linearise()
+
+
+def label(controller: str, observer: str) -> str:
+    """A row's name: the observer for backstepping, else ``<controller>[+<observer>]``."""
+    if controller == "backstepping":
+        return observer
+    return controller if observer == "none" else f"{controller}+{observer}"
+
+
+def check_controllers(controllers, observers) -> None:
+    """Refuse, with the reason, a controller this module cannot linearise, or one that takes
+    no observer listed beside an observer (``ValueError``)."""
+    from autopilot.control.registry import IMPLEMENTED
+    for name in controllers:
+        if name not in LINEARISED:
+            why = NOT_LINEARISED.get(name)
+            raise ValueError(f"controller {name} {why}" if why else
+                             f"unknown controller {name!r}; one of {', '.join(LINEARISED)}")
+        refusal = getattr(IMPLEMENTED.get(name), "observer_refusal", "")
+        flown = [o for o in observers if o != "none"]
+        if refusal and flown:
+            raise ValueError(f"controller {name} takes no observer ({flown[0]}): {refusal}")
 
 
 def transfer_system(system: DiscreteSystem, transfer: str, axis: str) -> DiscreteSystem:
@@ -182,7 +208,8 @@ def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -
     return out
 
 
-def predict(observers=OBSERVERS, axes=AXIS_NAMES, freqs_hz=None) -> dict:
+def predict(observers=OBSERVERS, axes=AXIS_NAMES, freqs_hz=None,
+            controllers=("backstepping",)) -> dict:
     """Predicted responses, margins and bandwidths: ``{observer: {axis: {...}}}``.
 
     Parameters
@@ -193,6 +220,9 @@ def predict(observers=OBSERVERS, axes=AXIS_NAMES, freqs_hz=None) -> dict:
     freqs_hz : array_like, optional
         Frequencies to evaluate at (Hz, within [0, 500]); default :func:`default_grid`. The
         margins and bandwidths are searched on their own dense grids whatever this is.
+    controllers : sequence of str
+        ``CTRL_TYPE`` names from ``linearise.LINEARISED``, each with every observer; the keys
+        are then :func:`label`'s (the observer's name alone for backstepping).
 
     Returns
     -------
@@ -204,8 +234,10 @@ def predict(observers=OBSERVERS, axes=AXIS_NAMES, freqs_hz=None) -> dict:
     freqs = default_grid() if freqs_hz is None else np.asarray(freqs_hz, float)
     if np.any(freqs < 0.0) or np.any(freqs > NYQUIST_HZ):
         raise ValueError(f"frequencies must lie in [0, {NYQUIST_HZ:g}] Hz (Nyquist at 1 ms)")
-    return {obs: {axis: _axis(closed_loop(obs), obs, axis, freqs) for axis in axes}
-            for obs in observers}
+    check_controllers(controllers, observers)
+    return {label(ctrl, obs): {axis: _axis(closed_loop(obs, ctrl), obs, axis, freqs)
+                               for axis in axes}
+            for ctrl in controllers for obs in observers}
 
 
 def json_ready(value):

@@ -1,0 +1,68 @@
+"""``gcs analyze predict --controllers`` (issue 25): a baseline's closed loop at hover linearised
+from the code that flies, as backstepping's is (``gcs_tools/frequency/linearise.py``), its
+margins in the same table; the controllers whose loops are multi-rate refused with the reason.
+
+The numbers asserted are those ``gcs analyze predict --controllers se3 --observers none,cdobc``
+prints (``docs/baselines.md``, "Closed loops at hover").
+"""
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from gcs_tools.frequency import predict as pred
+from gcs_tools.frequency.linearise import HoverLoop
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.fixture(scope="module")
+def se3():
+    return pred.predict(["none", "cdobc"], ["roll", "pitch"], controllers=["se3"])
+
+
+def test_se3s_hover_margins_as_printed(se3):
+    assert list(se3) == ["se3", "se3+cdobc"]
+    table = pred.margins_table(se3)
+    for row in ("| se3 | roll | 28.2 | -∞ | 21.9 | 4.97 | 0.380 | 3.35 / 21.5 | 2.80 | 5.4 | 12.2 |",
+                "| se3+cdobc | roll | 36.6 | -10.4 | 23.2 | 5.65 | 0.384 | 3.37 / 21.7 | 2.52 | "
+                "5.4 | 11.4 |"):
+        assert row in table, table
+    m = se3["se3"]["roll"]["margins"]
+    # RotorPy's kp_att 544, kd_att 46.64 with the paper's 50 ms rotor lag: a 5 Hz crossover
+    # with 22 deg of phase, a quarter of backstepping's delay margin
+    assert m["phase_deg"] == pytest.approx(21.9, abs=0.05)
+    assert m["crossover_hz"] == pytest.approx(4.97, abs=0.005)
+    assert se3["se3"]["roll"]["spectral_radius"] < 1.0
+    # no integral: a constant torque leaves an offset (45.8 dB rad/(N m)); CDOBC removes it
+    b = se3["se3"]["roll"]["bandwidths"]
+    assert b["d_to_angle_dc_db"] == pytest.approx(45.8, abs=0.05)
+    assert se3["se3+cdobc"]["roll"]["bandwidths"]["d_to_angle_dc_db"] == float("-inf")
+
+
+def test_backsteppings_rows_keep_their_names_and_numbers(se3):
+    both = pred.predict(["cdobc"], ["roll"], controllers=["backstepping", "se3"])
+    assert list(both) == ["cdobc", "se3+cdobc"]
+    assert both["cdobc"]["roll"]["margins"] == pred.predict(["cdobc"], ["roll"])["cdobc"]["roll"][
+        "margins"]
+    assert both["se3+cdobc"]["roll"]["margins"] == se3["se3+cdobc"]["roll"]["margins"]
+
+
+@pytest.mark.parametrize("controller, period", [("pid", 10), ("indi", 10), ("mellinger", 2)])
+def test_a_multi_rate_controller_is_refused_with_the_reason(controller, period):
+    with pytest.raises(NotImplementedError, match=f"controller {controller} holds its outputs "
+                       f".*lifted over its {period} ms period"):
+        HoverLoop("none", controller=controller)
+    with pytest.raises(ValueError, match=f"controller {controller} holds its outputs"):
+        pred.predict(["none"], ["roll"], controllers=["se3", controller])
+
+
+def test_the_cli_refuses_in_one_line_before_linearising_anything():
+    run = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "analyze", "predict",
+                          "--controllers", "se3,pid", "--observers", "none"],
+                         capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert run.returncode == 1 and run.stdout == ""
+    assert run.stderr.startswith("gcs: controller pid holds its outputs between its loops' "
+                                 "updates (attitude and rate at 500 Hz"), run.stderr
+    assert run.stderr.count("\n") == 1
