@@ -30,7 +30,7 @@ def test_se3s_hover_margins_as_printed(se3):
                 "5.4 | 11.4 |"):
         assert row in table, table
     m = se3["se3"]["roll"]["margins"]
-    # RotorPy's kp_att 544, kd_att 46.64 with the paper's 50 ms rotor lag: a 5 Hz crossover
+    # RotorPy's kp_att 310, kd_att 57 with the paper's 50 ms rotor lag: a 5 Hz crossover
     # with 22 deg of phase, a quarter of backstepping's delay margin
     assert m["phase_deg"] == pytest.approx(21.9, abs=0.05)
     assert m["crossover_hz"] == pytest.approx(4.97, abs=0.005)
