@@ -536,6 +536,11 @@ def _cmd_log(args) -> int:
                                  scenario=meta.get("scenario", "?"), observer=flown,
                                  seed=int(seed) if seed not in (None, "") else None, completed=True,
                                  gust_start_s=gust)
+        # The controller the autopilot reported, where the log has it (logs since issue 25's).
+        controller = log.metadata.get("autopilot", {}).get("controller")
+        if controller is not None:
+            from .run_flight import _with_controller
+            metrics = _with_controller(metrics, controller)
         if args.json:
             print(strict_json.dumps(metrics, what="--json"))
         else:

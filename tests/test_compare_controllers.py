@@ -40,6 +40,13 @@ def test_each_flight_names_the_controller_the_autopilot_flew(compared):
     assert Path(flight["log"]).name == "one-second-pid-cdobc-s0.mcap"
     from gcs_tools.logreader import read_log
     assert read_log(flight["log"]).metadata["autopilot"]["controller"] == "pid"
+    # and the metrics recomputed from the log name it too
+    run = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "log", "metrics", flight["log"],
+                          "--json"], capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert run.returncode == 0, run.stderr[-2000:]
+    again = json.loads(run.stdout.strip().splitlines()[-1])
+    assert (again["controller"], again["observer"]) == ("pid", "cdobc")
+    assert list(again)[:3] == ["scenario", "observer", "controller"]
 
 
 def test_the_report_labels_controller_and_observer(compared):
