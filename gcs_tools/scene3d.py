@@ -10,8 +10,8 @@ simulator's ground truth, ``dobc_sitl_shared/arrays.py``), as the MAVLink channe
 topic                     schema                      what, how often (simulation time)
 ========================  ==========================  ==============================================
 ``/tf``                   ``foxglove.FrameTransform``  ``world`` (ENU, z up, origin at home) to
-                                                       ``body`` (FLU): the true pose, every TRUTH
-                                                       (50 Hz)
+                                                       ``body`` (FLU): the true pose, every other
+                                                       TRUTH (25 Hz)
 ``/scene/vehicle``        ``foxglove.SceneUpdate``     in ``body``: hub, two arms, the four rotors
                                                        (1 front-right, 2 rear-right, 3 rear-left,
                                                        4 front-left) as cylinders whose height is
@@ -23,8 +23,8 @@ topic                     schema                      what, how often (simulatio
                                                        of eqs 27-29, the way-point mission's legs,
                                                        the attitude flight's climb) and way-points;
                                                        at the first TRUTH and every 5 s
-``/figures``              ``dobc.Figures`` (JSON)      the paper's figures' signals at each TRUTH
-                                                       (below)
+``/figures``              ``dobc.Figures`` (JSON)      the paper's figures' signals with each pose
+                                                       (25 Hz; below)
 ========================  ==========================  ==============================================
 
 The Foxglove messages are protobuf with the schemas of the ``foxglove-sdk`` package; what is
@@ -77,6 +77,7 @@ TOPIC_FLOWN, TOPIC_REFERENCE, TOPIC_FIGURES = "/scene/flown", "/scene/reference"
 TOPICS = (TOPIC_TF, TOPIC_VEHICLE, TOPIC_FLOWN, TOPIC_REFERENCE, TOPIC_FIGURES)
 
 DRAW_SCALE = 10.0
+SAMPLE_PERIOD_NS = 39_000_000     # every other TRUTH (50 Hz): /tf and /figures at 25 Hz
 VEHICLE_PERIOD_NS = 100_000_000
 FLOWN_POINT_NS = 100_000_000
 FLOWN_PERIOD_NS = 1_000_000_000
@@ -287,7 +288,8 @@ class FlightScene:
                                                "ACTUATOR_OUTPUT_STATUS",
                                                "POSITION_TARGET_LOCAL_NED")}
         self._flown_points: list[tuple[float, float, float]] = []
-        self._next_vehicle = self._next_point = self._next_flown = self._next_reference = 0
+        self._next_sample = self._next_vehicle = self._next_point = 0
+        self._next_flown = self._next_reference = 0
 
     def __call__(self, channel_id: int, log_time_ns: int, data: bytes) -> None:
         kind = self._kinds.get(channel_id, "?")
@@ -314,6 +316,11 @@ class FlightScene:
 
     # -- what each TRUTH sample gives ----------------------------------------------------------
     def _truth(self, t_ns: int, tokens: list[str]) -> None:
+        # Every other sample: the scene doubled the ground station's recording cost at every one
+        # (docs/performance.md, "Watching live"), and 25 Hz moves and plots smoothly.
+        if t_ns < self._next_sample:
+            return
+        self._next_sample = t_ns + SAMPLE_PERIOD_NS
         x, y, z = (math.nan if v == "null" else float(v) for v in tokens[TRUTH_POS_ENU])
         roll, pitch, yaw = (math.nan if v == "null" else float(v) for v in tokens[TRUTH_EULER])
         q = frames.euler_to_quat(roll, pitch, yaw)

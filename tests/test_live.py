@@ -109,7 +109,7 @@ def test_scene_from_a_known_truth_and_references(tmp_path):
     assert set(read_log(tmp_path / "scene.mcap").tables_for("gcs")) == {
         "ATTITUDE_TARGET", "POSITION_TARGET_LOCAL_NED", "DEBUG_FLOAT_ARRAY"}
     tf = by_topic["/tf"]
-    assert len(tf) == 60 and tf[0][0].name == "foxglove.FrameTransform"
+    assert len(tf) == 30 and tf[0][0].name == "foxglove.FrameTransform"   # every other TRUTH
     assert tf[0][1].message_encoding == "protobuf"
     # The pose is TRUTH's (the float32 values it travelled as), world ENU to body FLU.
     t = _truth(1.0)
@@ -120,11 +120,12 @@ def test_scene_from_a_known_truth_and_references(tmp_path):
                                  translation=fg.Vector3(x=pos[0], y=pos[1], z=pos[2]),
                                  rotation=fg.Quaternion(w=q[0], x=q[1], y=q[2], z=q[3])).encode()
     assert tf[0][2].data == expected and tf[0][2].log_time == 1_000_000_000
-    # Vehicle every 0.1 s, flown path every 1 s, reference at the first sample and every 5 s.
-    assert len(by_topic["/scene/vehicle"]) == 12
+    # Vehicle with the first pose 0.1 s or more after the last (every 0.12 s at 25 Hz), flown
+    # path every 1 s, reference at the first sample and every 5 s.
+    assert len(by_topic["/scene/vehicle"]) == 10
     assert len(by_topic["/scene/flown"]) == 2 and len(by_topic["/scene/reference"]) == 1
     figures = [json.loads(m.data) for _, _, m in by_topic["/figures"]]
-    assert len(figures) == 60
+    assert len(figures) == 30
     first = figures[0]
     assert first["t_s"] == 1.0
     for axis, value in zip(("roll", "pitch", "yaw"), (0.05, 0.1, 0.2)):
@@ -199,7 +200,7 @@ def test_gcs_live_serves_what_an_autopilot_sends(tmp_path):
         stop.set()
     got = client.result_or_raise(20.0)
     topics = [m[0] for m in got["messages"]]
-    assert topics.count("/tf") >= 10 and topics.count("/mavlink/HEARTBEAT") >= 2
+    assert topics.count("/tf") >= 5 and topics.count("/mavlink/HEARTBEAT") >= 2
     logged = read_log(tmp_path / "served.mcap").tables_for("gcs")
     assert len(logged["DEBUG_FLOAT_ARRAY"]["t_s"]) >= topics.count("/tf")
 
