@@ -264,10 +264,11 @@ def _analyze_parser(sub) -> None:
                     help="all (default) or a comma-separated list: none, cdobc, oebdobc, eidbc, "
                          "tddobc, udebc")
     pr.add_argument("--controllers", default="backstepping",
-                    help="backstepping (default), se3, a comma-separated list, or all: each with "
-                         "each observer, rows labelled <observer> for backstepping, <controller> "
-                         "or <controller>+<observer> otherwise; pid, indi and mellinger are "
-                         "refused with the reason (multi-rate loops, docs/baselines.md)")
+                    help="backstepping (default), se3, mellinger, a comma-separated list, or "
+                         "all: each with each observer, rows labelled <observer> for "
+                         "backstepping, <controller> or <controller>+<observer> otherwise; "
+                         "mellinger's loop is linearised over its 2 ms period (responses up to "
+                         "250 Hz); pid and indi are refused with the reason (docs/baselines.md)")
     pr.add_argument("--axis", default="roll",
                     help="roll (default), pitch, yaw, a comma-separated list, or all; with more "
                          "than one the JSON is keyed by observer, then axis")
@@ -600,9 +601,13 @@ def _cmd_campaign(args) -> int:
 def _cmd_analyze(args) -> int:
     from . import analyze
     if args.action == "predict" and args.position:
-        if args.freqs is not None or args.axis != "roll" or args.controllers != "backstepping":
+        if args.freqs is not None or args.axis != "roll":
             raise CliError("--position gives the x and y axes of the position loop's margins; "
-                           "--axis, --freqs and --controllers do not apply to it")
+                           "--axis and --freqs do not apply to it")
+        if args.controllers != "backstepping":
+            raise CliError("--position gives the margins of the paper's position loop "
+                           "(backstepping's, with and without the force observer); --controllers "
+                           "does not apply to it")
         result, tables = analyze.run_predict_position(analyze.parse_observers(args.observers),
                                                       args.out)
         print(tables)

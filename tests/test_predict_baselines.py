@@ -2,8 +2,10 @@
 from the code that flies, as backstepping's is (``gcs_tools/frequency/linearise.py``), its
 margins in the same table; the controllers whose loops are multi-rate refused with the reason.
 
-The numbers asserted are those ``gcs analyze predict --controllers se3 --observers none,cdobc``
-prints (``docs/baselines.md``, "Closed loops at hover").
+The numbers asserted are those ``gcs analyze predict --controllers se3,mellinger --observers
+none,cdobc`` prints (``docs/baselines.md``, "Closed loops at hover"). Mellinger's loop, updated
+every 2 ms as the firmware runs it, is linearised over that period (lifted: two 1 ms steps with
+the inputs held), so its responses end at 250 Hz.
 """
 import subprocess
 import sys
@@ -49,7 +51,31 @@ def test_backsteppings_rows_keep_their_names_and_numbers(se3):
     assert both["se3+cdobc"]["roll"]["margins"] == se3["se3+cdobc"]["roll"]["margins"]
 
 
-@pytest.mark.parametrize("controller, period", [("pid", 10), ("indi", 10), ("mellinger", 2)])
+@pytest.fixture(scope="module")
+def mellinger():
+    return pred.predict(["none", "cdobc"], ["roll", "yaw"], controllers=["mellinger"])
+
+
+def test_mellingers_hover_margins_as_printed(mellinger):
+    table = pred.margins_table(mellinger)
+    for row in ("| mellinger | roll | 23.2 | -∞ | 44.1 | 13.80 | 0.799 | 7.35 / 43.6 | 1.38 | "
+                "16.4 | 8.9 |",
+                "| mellinger | yaw | 25.7 | -63.6 | 17.2 | 3.22 | 0.302 | 2.64 / 17.2 | 3.43 | "
+                "3.3 | 14.8 |",
+                "| mellinger+cdobc | roll | 21.9 | -21.1 | 40.4 | 15.18 | 0.705 | 6.39 / 38.8 | "
+                "1.46 | 16.8 | 7.4 |"):
+        assert row in table, table
+    roll = mellinger["mellinger"]["roll"]
+    assert roll["loop"]["freq_hz"][-1] <= 250.0            # the lifted loop's Nyquist
+    assert roll["spectral_radius"] == pytest.approx(0.9999833, abs=1e-6)   # test_baselines'
+    # no roll integral (ki_m_xy = 0): an offset of 29.4 dB rad/(N m); the yaw integral none
+    assert roll["bandwidths"]["d_to_angle_dc_db"] == pytest.approx(29.4, abs=0.05)
+    assert mellinger["mellinger"]["yaw"]["bandwidths"]["d_to_angle_dc_db"] == float("-inf")
+    with pytest.raises(ValueError, match="sampled every 2 ms: frequencies must lie in"):
+        pred.predict(["none"], ["roll"], freqs_hz=[1.0, 300.0], controllers=["mellinger"])
+
+
+@pytest.mark.parametrize("controller, period", [("pid", 10), ("indi", 10)])
 def test_a_multi_rate_controller_is_refused_with_the_reason(controller, period):
     with pytest.raises(NotImplementedError, match=f"controller {controller} holds its outputs "
                        f".*lifted over its {period} ms period"):

@@ -29,11 +29,16 @@ state.
 Controllers (``CTRL_TYPE``, issue 25): :data:`LINEARISED` are linearised the same way. ``se3``
 runs every law at the 1 ms step and keeps no state between steps (each step is recomputed from
 the measurement and the setpoint), so the closed loop's state is backstepping's less the command
-filters: the same composition, the same inputs and outputs, the same transfers. The firmware's
-``pid`` and ``indi`` (attitude and rate loops at 500 Hz, outer loops at 100 Hz) and ``mellinger``
-(500 Hz) hold their outputs between their loops' updates, so one 1 ms step is periodic, not
-time-invariant; they are refused (:data:`NOT_LINEARISED` says why) until the loop is lifted over
-its period (``docs/baselines.md``).
+filters: the same composition, the same inputs and outputs, the same transfers. ``mellinger``
+runs its whole law at 500 Hz and holds its output for the 2 ms between updates, so the 1 ms
+loop is periodic; it is linearised over its period instead (lifted: :attr:`HoverLoop.period`
+1 ms steps with the inputs held, the law updating at the first, the outputs those of the first
+step), a time-invariant system sampled every 2 ms (Nyquist 250 Hz). Its state adds the law's
+integrals and last rate errors that act (:func:`_law_items`), and its hover point is found by
+Newton's method on that map (the altitude integral holds the thrust its model misses). The
+firmware's ``pid`` and ``indi`` (attitude and rate loops at 500 Hz, outer loops at 100 Hz, so a
+2 ms lift is still periodic and a 10 ms one samples the 500 Hz loop at 100 Hz) are refused
+(:data:`NOT_LINEARISED` says why; ``docs/baselines.md``).
 
 Inputs (:data:`INPUTS`): the disturbance torques and vertical force (the simulator's, held over
 the step), the attitude reference (as an offboard attitude setpoint carries it: angles, no rate
@@ -62,7 +67,7 @@ from .lti import DiscreteSystem
 __all__ = ["HoverLoop", "ControllerState", "PLANT_STATES", "KEPT_STATES", "INPUTS", "OUTPUTS",
            "AXES", "ANGLE_OF", "hover_speed", "LINEARISED", "NOT_LINEARISED"]
 
-LINEARISED = ("backstepping", "se3")
+LINEARISED = ("backstepping", "se3", "mellinger")
 """The controllers :class:`HoverLoop` linearises (``CTRL_TYPE`` names)."""
 _MULTI_RATE = ("holds its outputs between its loops' updates ({rates}), so the 1 ms closed loop "
                "is periodic, not time-invariant; not linearised until the loop is lifted over "
@@ -70,9 +75,8 @@ _MULTI_RATE = ("holds its outputs between its loops' updates ({rates}), so the 1
 NOT_LINEARISED = {
     "pid": _MULTI_RATE.format(rates="attitude and rate at 500 Hz, position and velocity at "
                               "100 Hz", period=10),
-    "indi": _MULTI_RATE.format(rates="its outer position and velocity loops at 100 Hz",
-                               period=10),
-    "mellinger": _MULTI_RATE.format(rates="500 Hz", period=2),
+    "indi": _MULTI_RATE.format(rates="its outer position and velocity loops at 100 Hz, its "
+                               "attitude at 500 Hz", period=10),
 }
 """Why each other controller is refused."""
 
@@ -106,6 +110,19 @@ _OMEGA_FLOOR = 1e-4
 def hover_speed(vehicle) -> float:
     """Rotor speed of hover, ``sqrt(m g / (4 K_F))`` (eq. 5 with equal rotors), rad/s."""
     return math.sqrt(vehicle.m * vehicle.g / (4.0 * vehicle.k_f))
+
+
+def _law_items(law) -> list[tuple[str, int]]:
+    """A baseline's states that act in attitude mode, as ``(attribute, index)``: Mellinger's
+    altitude integral (``i_pos[2]``, ki_z), its yaw-attitude integral (``i_att[2]``, ki_m_z; the
+    roll and pitch ones have ki_m_xy = 0) and its last roll and pitch rate errors (``_prev_ew``,
+    the kd_omega_rp derivative). Its horizontal position integrals integrate x and y, which
+    attitude mode does not use: left out, as x and y are."""
+    if law is None or law.name == "se3":
+        return []
+    if law.name == "mellinger":
+        return [("i_pos", 2), ("i_att", 2), ("_prev_ew", 0), ("_prev_ew", 1)]
+    raise NotImplementedError(f"controller {law.name} {NOT_LINEARISED[law.name]}")
 
 
 class ControllerState:
@@ -144,6 +161,8 @@ class ControllerState:
             raise NotImplementedError(
                 f"gcs_tools.frequency.linearise.ControllerState does not know where the "
                 f"{type(obs).__name__} observer keeps its state")
+        self.items = _law_items(fc._law)
+        names += [f"{fc._law.name}_{attr}{index}" for attr, index in self.items]
         self.names = tuple(names)
 
     def read(self) -> np.ndarray:
@@ -167,6 +186,8 @@ class ControllerState:
                 values.extend(x)
         elif self.kind == "udebc":
             values.extend(obs._integral)
+        law = fc._law
+        values.extend(getattr(law, attr)[index] for attr, index in self.items)
         return np.array(values, float)
 
     def load(self, c) -> None:
@@ -202,6 +223,14 @@ class ControllerState:
             obs._prev = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         elif self.kind == "udebc":
             obs._integral = c[4:7]
+        law = fc._law
+        if self.items:
+            k = len(c) - len(self.items)
+            for (attr, index), v in zip(self.items, c[k:]):
+                values = list(getattr(law, attr) or (0.0, 0.0, 0.0))
+                values[index] = v
+                setattr(law, attr, values)
+            law._tick = 0              # each (lifted) step starts at the law's update
 
 
 class HoverLoop:
@@ -232,6 +261,9 @@ class HoverLoop:
     omega_hover : float
         Hover rotor speed, rad/s.
     controller : str
+    period : int
+        1 ms steps per step of the linearised loop: 1, or a law's update period (2 for
+        Mellinger); the system's ``dt`` is ``period * dt``.
     directions : ndarray, shape (4, 4)
         Columns: change of the four rotor commands per unit thrust (N) and per unit roll, pitch
         and yaw torque (N m) at hover, from the allocation itself (central differences of
@@ -268,11 +300,15 @@ class HoverLoop:
         self.fc.step(self._measure(self._s0, np.zeros(6)), self._sp0)
         self.fc.finish_step()
         self.state = ControllerState(self.fc)
+        law = self.fc._law
+        self.period = getattr(law, "_every", 1) if law is not None else 1
         self._kept = [PLANT_STATES.index(s) for s in KEPT_STATES]
         self.x0 = np.concatenate([self._s0[self._kept], self.state.read()])
         self.directions = self._allocation_directions()
         self._inverse = np.linalg.inv(self.directions)
         self.state_names = KEPT_STATES + self.state.names
+        if self.state.items:
+            self.x0 = self._equilibrium(self.x0)
 
     # ------------------------------------------------------------------ one step
     def _measure(self, s, noise) -> MeasuredState:
@@ -313,23 +349,45 @@ class HoverLoop:
         return self._step_full(s, np.asarray(x[nk:], float), w)
 
     def _step_full(self, s, c, w):
+        """One period (:attr:`period` steps of 1 ms, the inputs held over it); the outputs are
+        those of its first step, where a multi-rate law updates."""
         fc = self.fc
         self.state.load(c)
         sp = self._sp0._replace(euler_rad=(float(w[4]), float(w[5]), float(w[6])))
-        u = np.array(fc.step(self._measure(s, w[7:13]), sp))
-        d_hat = np.array(fc.dist_estimate, float)
-        fc.finish_step()
-        c_next = self.state.read()
-        u_plant = u + self.directions @ w[13:17]
         plant = self.plant
         plant.state = [float(v) for v in s]
         plant.t = 0.0
-        plant.step([float(v) for v in u_plant], (float(w[0]), float(w[1]), float(w[2]),
-                                                 float(w[3])))
+        outputs = None
+        for _ in range(self.period):
+            s_now = np.array(plant.state)
+            u = np.array(fc.step(self._measure(s_now, w[7:13]), sp))
+            if outputs is None:
+                v = self._inverse @ (u - self.omega_hover)
+                outputs = np.concatenate([s[self._kept], u, np.array(fc.dist_estimate, float), v])
+            fc.finish_step()
+            u_plant = u + self.directions @ w[13:17]
+            plant.step([float(x) for x in u_plant], (float(w[0]), float(w[1]), float(w[2]),
+                                                     float(w[3])))
+        c_next = self.state.read()
         s_next = np.array(plant.state)
-        v = self._inverse @ (u - self.omega_hover)
-        outputs = np.concatenate([s[self._kept], u, d_hat, v])
         return np.concatenate([s_next[self._kept], c_next]), outputs
+
+    def _equilibrium(self, x, iterations: int = 8) -> np.ndarray:
+        """The hover point of a law with integrals (which hold the thrust its model misses):
+        Newton's method on one period's map, from ``x``."""
+        w0 = np.zeros(len(INPUTS))
+        n = len(x)
+        for _ in range(iterations):
+            x1, _ = self.step(x, w0)
+            if np.all(np.abs(x1 - x) <= 1e-11 * np.maximum(np.abs(x), 1.0)):
+                break
+            jac = np.empty((n, n))
+            for j in range(n):
+                e = np.zeros(n)
+                e[j] = 1e-6 * max(1.0, abs(x[j]))
+                jac[:, j] = (self.step(x + e, w0)[0] - self.step(x - e, w0)[0]) / (2 * e[j])
+            x = x - np.linalg.solve(jac - np.eye(n), x1 - x)
+        return x
 
     def _full_step_dropped(self, s, c):
         """Next kept state from a full plant state (to check what the dropped states touch)."""
@@ -400,7 +458,7 @@ class HoverLoop:
             b[:, j] = (xp - xm) / (2 * hw[j])
             d[:, j] = (yp - ym) / (2 * hw[j])
         self._check_dropped(x0)
-        return DiscreteSystem(a, b, c, d, self.dt, INPUTS, OUTPUTS)
+        return DiscreteSystem(a, b, c, d, self.dt * self.period, INPUTS, OUTPUTS)
 
     def _check_dropped(self, x0) -> None:
         nk = len(self._kept)

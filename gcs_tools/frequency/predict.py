@@ -126,7 +126,13 @@ def _loop(system: DiscreteSystem, axis: str):
     return loop_from_injection(system.channel(f"v_{angle}", f"w_{angle}"))
 
 
-def _curve(freqs: np.ndarray, response, lagging: bool = False) -> dict:
+def _nyquist(system: DiscreteSystem) -> float:
+    """Half the system's sampling rate, Hz: 500 at 1 ms; 250 for Mellinger's 2 ms period."""
+    return round(0.5 / system.dt, 6)
+
+
+def _curve(freqs: np.ndarray, response, lagging: bool = False,
+           nyquist_hz: float = NYQUIST_HZ) -> dict:
     """Magnitude and phase of ``response`` (a function of f) at ``freqs``.
 
     The phase is unwrapped along a dense grid from 1 mHz up, then read at ``freqs``: the same
@@ -134,7 +140,7 @@ def _curve(freqs: np.ndarray, response, lagging: bool = False) -> dict:
     (the loop transfer) puts the branch in (-360, 0] at 1 mHz, so the phase margin is read
     against -180 degrees as usual."""
     positive = freqs[freqs > 0.0]
-    dense = np.union1d(log_grid(1e-3, NYQUIST_HZ, 100), positive)
+    dense = np.union1d(log_grid(1e-3, nyquist_hz, 100), positive)
     unwrapped = to_deg(response(dense))
     if lagging:
         unwrapped = unwrapped - 360.0 * np.ceil(unwrapped[0] / 360.0)
@@ -145,8 +151,9 @@ def _curve(freqs: np.ndarray, response, lagging: bool = False) -> dict:
     return {"freq_hz": freqs.tolist(), "mag_db": to_db(h).tolist(), "phase_deg": out_phase}
 
 
-def _bandwidth(siso: DiscreteSystem, f_max: float = NYQUIST_HZ) -> float:
+def _bandwidth(siso: DiscreteSystem, f_max: float | None = None) -> float:
     """Lowest frequency where ``|H|`` falls 3 dB below ``|H(0)|``, Hz (nan: never)."""
+    f_max = _nyquist(siso) if f_max is None else f_max
     dc = abs(siso.siso([0.0])[0])
     grid = log_grid(1e-3, f_max, 50)
     excess = np.abs(siso.siso(grid)) - dc / math.sqrt(2.0)
@@ -162,23 +169,24 @@ def _bandwidth(siso: DiscreteSystem, f_max: float = NYQUIST_HZ) -> float:
 
 def _peak(siso: DiscreteSystem) -> tuple[float, float]:
     """Frequency (Hz) and height (dB) of the largest ``|H|`` from 1 mHz to Nyquist."""
-    grid = log_grid(1e-3, NYQUIST_HZ, 100)
+    grid = log_grid(1e-3, _nyquist(siso), 100)
     f, top = peak(lambda f: abs(siso.siso([f])[0]), grid, np.abs(siso.siso(grid)))
     return f, float(to_db(top))
 
 
 def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -> dict:
     out = {}
+    nyq = _nyquist(system)
     for name in TRANSFERS:
         if name == "loop":
             loop, _ = _loop(system, axis)
-            out[name] = _curve(freqs, loop, lagging=True)
+            out[name] = _curve(freqs, loop, lagging=True, nyquist_hz=nyq)
         elif name in ("d_to_dhat", "r_to_dhat") and observer == "none":
             out[name] = None        # backstepping alone estimates nothing
         else:
-            out[name] = _curve(freqs, transfer_system(system, name, axis).siso)
+            out[name] = _curve(freqs, transfer_system(system, name, axis).siso, nyquist_hz=nyq)
     loop, sens = _loop(system, axis)
-    out["margins"] = margins(loop, sens, NYQUIST_HZ).as_dict()
+    out["margins"] = margins(loop, sens, nyq).as_dict()
     d_angle = transfer_system(system, "d_to_angle", axis)
     peak_hz, peak_db = _peak(d_angle)
     noise_hz, noise_db = _peak(transfer_system(system, "noise_to_rotor", axis))
@@ -235,9 +243,20 @@ def predict(observers=OBSERVERS, axes=AXIS_NAMES, freqs_hz=None,
     if np.any(freqs < 0.0) or np.any(freqs > NYQUIST_HZ):
         raise ValueError(f"frequencies must lie in [0, {NYQUIST_HZ:g}] Hz (Nyquist at 1 ms)")
     check_controllers(controllers, observers)
-    return {label(ctrl, obs): {axis: _axis(closed_loop(obs, ctrl), obs, axis, freqs)
-                               for axis in axes}
-            for ctrl in controllers for obs in observers}
+    result = {}
+    for ctrl in controllers:
+        for obs in observers:
+            system = closed_loop(obs, ctrl)
+            nyq = _nyquist(system)
+            if freqs_hz is None:
+                mine = freqs[freqs <= nyq]      # a lifted loop's Nyquist: 250 Hz at 2 ms
+            elif np.any(freqs > nyq):
+                raise ValueError(f"{ctrl}'s closed loop is sampled every {system.dt * 1e3:g} ms:"
+                                 f" frequencies must lie in [0, {nyq:g}] Hz")
+            else:
+                mine = freqs
+            result[label(ctrl, obs)] = {axis: _axis(system, obs, axis, mine) for axis in axes}
+    return result
 
 
 def json_ready(value):
