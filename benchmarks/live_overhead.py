@@ -8,8 +8,9 @@ Flies ``--pairs`` pairs of ``gcs fly SCENARIO --spawn --json --quiet`` processes
 one with ``--live 127.0.0.1:PORT`` watched by a Foxglove WebSocket client (tests/foxglove_client.py)
 subscribed to the topics the shipped layout shows (``--topics all``: the MAVLink topics too;
 ``--no-client``: nobody connects), alternating which goes first from pair to pair. Prints each
-flight's ``wall_time_s`` (first heartbeat wait to the end),
-``flight_wall_time_s`` (arming to the end), the three processes' CPU time and the messages the
+flight's ``wall_time_s`` (first heartbeat wait to the end), ``flight_wall_time_s`` (arming to the
+end), the three processes' CPU time, the ground station's own (read from /proc until it exits;
+the lockstep pair spins while it waits, so theirs grows with the wall time) and the messages the
 client got; then the medians, the ratios live / plain of the medians and the median of the pairs'
 ratios. The two flights of a pair must have the same metrics (watching does not touch the flight).
 
@@ -39,13 +40,23 @@ sys.path.insert(0, os.path.join(ROOT, "tests"))
 
 __all__ = ["main"]
 
-TIMES = ("wall_time_s", "flight_wall_time_s", "cpu_s")
+TIMES = ("wall_time_s", "flight_wall_time_s", "cpu_s", "gcs_cpu_s")
 _NOT_FLIGHT = {*TIMES, "sim_time_s", "window_s", "log", "messages"}
 
 
 def _children_cpu_s() -> float:
     usage = resource.getrusage(resource.RUSAGE_CHILDREN)
     return usage.ru_utime + usage.ru_stime
+
+
+def _own_cpu_s(pid: int) -> float | None:
+    """A live process's own CPU time (utime + stime, not its children's), from /proc."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            fields = f.read().rpartition(")")[2].split()
+    except OSError:
+        return None
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
 def _free_port() -> int:
@@ -77,11 +88,18 @@ def _fly(scenario: str, live: bool, client: bool, rate_hz: float, topics: str) -
                             text=True)
     if watcher is not None:
         watcher.start()
+    # The ground station's own CPU (its SITL's excluded), read until it exits: the lockstep pair
+    # spins while it waits, so the total grows with the wall time whatever the ground station does.
+    gcs_cpu = 0.0
+    while proc.poll() is None:
+        gcs_cpu = _own_cpu_s(proc.pid) or gcs_cpu
+        time.sleep(0.1)
     out, err = proc.communicate()
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(cmd)} failed: {err[-2000:]}")
     metrics = json.loads(out.strip().splitlines()[-1])
     metrics["cpu_s"] = _children_cpu_s() - cpu0
+    metrics["gcs_cpu_s"] = gcs_cpu
     metrics["messages"] = None if watcher is None else len(watcher.result_or_raise(60.0)["messages"])
     return metrics
 
@@ -96,8 +114,8 @@ def _flights(args) -> None:
                              args.topics)
             m = got[kind]
             print(f"pair {pair} {kind:5s} wall {m['wall_time_s']:7.2f} s  flight "
-                  f"{m['flight_wall_time_s']:7.2f} s  cpu {m['cpu_s']:7.2f} s  "
-                  f"client messages {m['messages']}", flush=True)
+                  f"{m['flight_wall_time_s']:7.2f} s  cpu {m['cpu_s']:7.2f} s  ground station "
+                  f"cpu {m['gcs_cpu_s']:6.2f} s  client messages {m['messages']}", flush=True)
         same = {k: v for k, v in got["plain"].items() if k not in _NOT_FLIGHT} == \
             {k: v for k, v in got["live"].items() if k not in _NOT_FLIGHT}
         if not same:
