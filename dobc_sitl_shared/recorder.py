@@ -216,7 +216,8 @@ class Recorder:
         self._channels: dict[tuple[type, str], _Channel] = {}
         self.channels: dict[int, ChannelSpec] = {}     # by channel id, every channel of the file
         # Called with (channel_id, log_time_ns, data) after each message is written, outside the
-        # lock, in the recording thread: what a live view tees off (gcs_tools/live.py).
+        # lock, in the recording thread: what a live view tees off (gcs_tools/live.py). A tap that
+        # raises is removed, with one line on stderr; the recording goes on.
         self.taps: list[Callable[[int, int, bytes], None]] = []
         self._last_time_ns = 0
         self.error: str | None = None      # why recording stopped (a write failed), else None
@@ -336,10 +337,19 @@ class Recorder:
                 raise RecorderClosedError(f"{self.path}: recorder already finished")
             self._writer.add_message(channel_id, log_time_ns, data, time.time_ns())
             self._count += 1
-        for tap in self.taps:
-            tap(channel_id, log_time_ns, data)
+        for tap in tuple(self.taps) if self.taps else ():
+            try:
+                tap(channel_id, log_time_ns, data)
+            except Exception as exc:       # a tap's failure ends the tap, never the recording
+                self._drop_tap(tap, exc)
         if self._pending_signal is not None:
             self._run_pending_signal()  # a signal arrived inside the locked section above
+
+    def _drop_tap(self, tap, exc: Exception) -> None:
+        if tap in self.taps:
+            self.taps.remove(tap)
+            print(f"recorder: {tap!r} failed ({type(exc).__name__}: {exc}) and gets no more "
+                  "messages; the recording goes on", file=sys.stderr, flush=True)
 
     def _new_channel(self, msg_class: type, link: str) -> _Channel:
         if msg_class.__name__ == "MAVLink_bad_data":   # what a parser makes of garbage

@@ -328,3 +328,19 @@ def _truth_rows(path) -> dict:
             self.data = [float(v) for v in row]
 
     return truth_rows(Row(row) for row in data)
+
+
+def test_a_failing_tap_is_removed_and_the_recording_goes_on(tmp_path, capsys):
+    recorder = Recorder(tmp_path / "tap.mcap")
+    seen = []
+
+    def broken(channel_id, log_time_ns, data):
+        raise RuntimeError("viewer gone")
+
+    recorder.taps += [broken, lambda *record: seen.append(record)]
+    for k in range(5):
+        recorder.record(_truth(0.02 * k))
+    recorder.finish()
+    assert recorder.taps[0] is not broken and len(seen) == 5
+    assert "failed (RuntimeError: viewer gone)" in capsys.readouterr().err
+    assert len(read_log(tmp_path / "tap.mcap").tables_for("gcs")["DEBUG_FLOAT_ARRAY"]["t_s"]) == 5
