@@ -15,10 +15,10 @@ topic                     schema                      what, how often (simulatio
 ``/scene/vehicle``        ``foxglove.SceneUpdate``     in ``body``: hub, two arms, the four rotors
                                                        (1 front-right, 2 rear-right, 3 rear-left,
                                                        4 front-left) as cylinders whose height is
-                                                       the rotor's speed over ``omega_max``; every
-                                                       0.1 s
+                                                       the rotor's speed over ``omega_max``; with
+                                                       the first pose 0.1 s after the last (0.12 s)
 ``/scene/flown``          ``foxglove.SceneUpdate``     in ``world``: the path flown, a point every
-                                                       0.1 s, the whole line every 1 s
+                                                       0.12 s, the whole line every 1 s
 ``/scene/reference``      ``foxglove.SceneUpdate``     in ``world``: the reference path (the spiral
                                                        of eqs 27-29, the way-point mission's legs,
                                                        the attitude flight's climb) and way-points;
