@@ -72,8 +72,11 @@ def test_report_embeds_figures_and_writes_metrics(logs, figures, tmp_path):
     roll_column = text.splitlines()[4].split(" | ").index("RMS roll err [deg]")
     assert float(rows[0].split(" | ")[roll_column]) == pytest.approx(math.degrees(0.02), rel=1e-3)
     assert rows[1].split(" | ")[roll_column + 6] == "–"  # udebc logged no estimate
-    assert "\n## Missing values\n\n- attitude / udebc / seed 1: `disturbance_estimate_rms_error`: " \
-        in text                                            # and the report says so
+    # and the report says so: each flight's missing values are listed (both flights miss the
+    # imu rung's estimation error and the gust's metrics), the estimate's for udebc only.
+    missing = text.split("\n## Missing values\n\n", 1)[1].split("\n\n", 1)[0].splitlines()
+    estimate = [line for line in missing if "`disturbance_estimate_rms_error`: " in line]
+    assert [line.split(":")[0] for line in estimate] == ["- attitude / udebc / seed 1"]
     assert json.loads(metrics_json.read_text()) == metrics
 
 
