@@ -226,6 +226,14 @@ class Daemon:
         batch of a step (ODOMETRY, the truth, HIL_SENSOR) as one datagram (``docs/protocol.md``),
         a simulator written for PX4 one message a datagram. Each frame is handled in turn, as
         if it had come alone."""
+        if addr != self.sim_addr:
+            # Only the simulator's states are flown: a stray one (far in the future, say) would
+            # otherwise make the next real state look like a simulator restart and reset us.
+            # Counted a datagram at a time, however many frames it holds.
+            self.foreign_hil += 1
+            if self.foreign_hil in (1, 10, 100, 1000):
+                self.say(f"ignored {self.foreign_hil} HIL datagram(s) not from the simulator")
+            return False
         n = len(data)
         if n > 25 and n >= 25 + data[1]:    # more than one unsigned frame: a batch?
             frames = split_frames(data)
@@ -237,14 +245,7 @@ class Daemon:
         return self._on_hil_frame(data, addr, wall)
 
     def _on_hil_frame(self, data: bytes, addr, wall: float) -> bool:
-        """:meth:`_on_hil` for one frame."""
-        if addr != self.sim_addr:
-            # Only the simulator's states are flown: a stray one (far in the future, say) would
-            # otherwise make the next real state look like a simulator restart and reset us.
-            self.foreign_hil += 1
-            if self.foreign_hil in (1, 10, 100, 1000):
-                self.say(f"ignored {self.foreign_hil} HIL datagram(s) not from the simulator")
-            return False
+        """:meth:`_on_hil` for one frame of the simulator's (``addr`` already checked)."""
         fields = self.hil.parse(data)
         hil, commander = self.hil, self.commander
         source = commander.source
