@@ -92,16 +92,22 @@ def test_no_autopilot_gives_one_line_reason():
     assert "no autopilot heartbeat" in result.stderr
 
 
-def test_fly_waypoint_spawn_json_completes(tmp_path):
-    log = tmp_path / "wp.mcap"
-    result = gcs("fly", "waypoint", "--spawn", "--json", "--log", str(log), timeout=600)
+def test_fly_spawn_json_completes_and_logs(tmp_path):
+    """``gcs fly NAME --spawn --json --log``, the command a user types, on the short way-point
+    scenario (the paper's way-point flight is flown to the last digit of its documented metrics by
+    tests/test_sitl_aerodynamics.py, and its mission item by item by tests/test_sitl_mission.py)."""
+    log = tmp_path / "short.mcap"
+    result = gcs("fly", "short", "--spawn", "--json", "--log", str(log), timeout=600)
     assert result.returncode == 0, result.stderr[-2000:]
     metrics = json.loads(result.stdout.strip().splitlines()[-1])
-    assert metrics["completed"] is True and metrics["scenario"] == "waypoint"
+    assert metrics["completed"] is True and metrics["scenario"] == "short"
     assert metrics["observer"] == "cdobc" and metrics["seed"] == 0
-    assert 100.0 < metrics["sim_time_s"] < 200.0
-    # CDOBC follows the way-points closely despite the disturbances (backstepping alone: ~0.5 m).
-    assert metrics["rms_position_error_m"]["norm"] < 0.5
+    assert metrics["controller"] == "backstepping"
+    assert 5.0 < metrics["sim_time_s"] < 40.0
+    # CDOBC rejects the roll step: y RMS 9 mm and roll 0.42 deg here; backstepping alone (observer
+    # none) holds the way-point 0.34 m off in y with 6.4 deg of roll.
+    assert metrics["rms_position_error_m"]["y"] < 0.05
+    assert metrics["rms_attitude_error_deg"]["roll"] < 1.5
     assert all(v < 3.0 for v in metrics["rms_attitude_error_deg"].values())
     assert metrics["actuator_hf_rms"] > 0.0
     assert log.stat().st_size > 100_000

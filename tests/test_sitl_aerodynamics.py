@@ -9,9 +9,11 @@ wind as inputs and draws the turbulence from its own stream, and must give the p
 the last digit of every metric (ground effect, which has no coefficient, stays off).
 
 Eighteen flights of 80 to 200 s of simulation time are ten minutes of the suite's two cores, so
-the suite flies one: trajectory/udebc, the spiral's fastest manoeuvres under the observer most
-sensitive to any change (the in-process test of tests/test_aerodynamics.py covers the plant's
-identity for the rest); ``DOBC_ALL_DOCUMENTED_FLIGHTS=1`` flies all eighteen.
+the suite flies one: waypoint/cdobc, the documented flight no other test flies to the last digit
+(tests/test_sitl_side_by_side.py flies trajectory/udebc and trajectory/cdobc, the spiral under the
+observer most sensitive to any change, without aerodynamics; the in-process test of
+tests/test_aerodynamics.py covers the aerodynamic plant's identity for the rest);
+``DOBC_ALL_DOCUMENTED_FLIGHTS=1`` flies all eighteen.
 """
 import json
 import os
@@ -27,7 +29,7 @@ RESULTS = ROOT / "docs" / "results" / "metrics.json"
 # As in tests/test_sitl_side_by_side.py: what differs from run to run and is not the flight.
 NOT_THE_FLIGHT = {"wall_time_s", "flight_wall_time_s", "log", "sim_time_s", "window_s"}
 DOCUMENTED = json.loads(RESULTS.read_text())
-IN_THE_SUITE = {("trajectory", "udebc")}
+IN_THE_SUITE = {("waypoint", "cdobc")}
 EVERY_FLIGHT = os.environ.get("DOBC_ALL_DOCUMENTED_FLIGHTS", "") not in ("", "0")
 FLOWN = [m for m in DOCUMENTED if EVERY_FLIGHT or (m["scenario"], m["observer"]) in IN_THE_SUITE]
 WIND = {"mean_enu_m_s": [2.5, -1.0, 0.0],
