@@ -113,6 +113,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="controller (CTRL_TYPE, set before arming): " + ", ".join(CONTROLLERS)
                         + "; default: the autopilot's (backstepping when spawned)")
     p.add_argument("--seed", type=int, default=0, help="noise seed for --spawn (default 0)")
+    p.add_argument("--force-observer", action="store_true",
+                   help="fly with the translational force observer on (FOBS_ENABLE 1, set "
+                        "before arming; issue 23): it estimates eq. (1)'s horizontal force "
+                        "(wind drag) and the position loop compensates it; backstepping only")
     p.add_argument("--estimator", choices=ESTIMATORS,
                    help="state estimator (EST_TYPE) instead of the scenario's 'estimator'")
     p.add_argument("--speed", default="max", help="simulation speed for --spawn: max or a factor")
@@ -401,6 +405,11 @@ def _print_summary(metrics: dict, stream=sys.stdout) -> None:
           f"  yaw {fmt(est.get('yaw'))} N m", file=stream)
     print(f"  actuator high-frequency rms  {fmt(metrics.get('actuator_hf_rms'), ' rad/s')}",
           file=stream)
+    state = metrics.get("estimation_error")
+    if state:       # the imu rung's estimate against the truth
+        print(f"  state estimate rms error  attitude {fmt(state['attitude_rms_deg'])} deg  rates "
+              f"{fmt(state['rate_rms_deg_s'])} deg/s  position {fmt(state['position_rms_m'])} m",
+              file=stream)
     iae_pos = metrics.get("iae_position_m_s") or {}
     iae_att = metrics.get("iae_attitude_deg_s") or {}
     print(f"  iae position  norm {fmt(iae_pos.get('norm'))}  z {fmt(iae_pos.get('z'))} m s   "
@@ -410,11 +419,6 @@ def _print_summary(metrics: dict, stream=sys.stdout) -> None:
           f"{fmt(metrics.get('peak_tilt_deg'), ' deg')}   gust peak "
           f"{fmt(metrics.get('gust_peak_deviation_m'), ' m')}, recovery "
           f"{fmt(metrics.get('gust_recovery_time_s'), ' s')}", file=stream)
-    state = metrics.get("estimation_error")
-    if state:       # the imu rung's estimate against the truth
-        print(f"  state estimate rms error  attitude {fmt(state['attitude_rms_deg'])} deg  rates "
-              f"{fmt(state['rate_rms_deg_s'])} deg/s  position {fmt(state['position_rms_m'])} m",
-              file=stream)
     by_reason: dict[str, list[str]] = {}
     for metric, why in (metrics.get("missing") or {}).items():
         by_reason.setdefault(why, []).append(metric)
@@ -459,6 +463,8 @@ def _cmd_fly(args) -> int:
         params["EST_TYPE"] = ESTIMATORS.index(args.estimator)
     if args.controller is not None:
         params[CTRL_TYPE] = CONTROLLERS.index(args.controller)
+    if args.force_observer:
+        params["FOBS_ENABLE"] = 1
     metrics = fly_once(args.scenario, observer, args.seed, args.speed, log_path,
                        spawn=args.spawn, connect=args.connect,
                        instance=None if args.spawn else args.instance,

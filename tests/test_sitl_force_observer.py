@@ -1,20 +1,24 @@
 """The force observer through the whole SITL (issue 23): one short flight, set by the ground station.
 
-``gcs fly``'s path (``fly_once``) spawns a simulator and an autopilot, sets ``FOBS_ENABLE`` 1 over
-MAVLink before arming (as ``gcs fly --force-observer`` does), and flies a take-off to 1 m, a 9 s
+``gcs fly SCENARIO --spawn --force-observer``, the command a user types, spawns a simulator and an
+autopilot, sets ``FOBS_ENABLE`` 1 over MAVLink before arming, and flies a take-off to 1 m, a 9 s
 hold at (0, 0, 1) and a landing in a steady 3 m/s wind from the West through the plant's rotor
 drag, with Table 1's measurement noise. The log's DIST_EST carries the estimate: during the hold
 it is the drag (4 Omega_hover W k_d = 0.0254 N East, tests/test_aerodynamics.py) and the vehicle
 holds the set point, where without the observer it would sit 0.30 m downwind
 (tests/test_force_observer.py, in one process).
 """
+import json
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 import yaml
+from sitl import ROOT
 
 from dobc_sitl_shared.arrays import DIST_EST_FORCE, TRUTH_POS_ENU, TRUTH_SCENARIO_TIME
-from gcs_tools.logreader import debug_array
-from gcs_tools.run_flight import fly_once
+from gcs_tools.logreader import debug_array, read_log
 
 DRAG_N = 0.0254
 SCENARIO = {
@@ -31,12 +35,14 @@ SCENARIO = {
 def test_a_hover_in_wind_with_the_force_observer_set_over_mavlink(tmp_path):
     scenario = tmp_path / "hover-wind.yaml"
     scenario.write_text(yaml.safe_dump(SCENARIO))
-    seen = {}
-    metrics = fly_once(str(scenario), "cdobc", 0, "max", str(tmp_path / "flight.mcap"),
-                       quiet=True, params={"FOBS_ENABLE": 1},
-                       on_tables=lambda tables: seen.update(tables=tables))
-    assert metrics["completed"], metrics
-    tables = seen["tables"]
+    log = tmp_path / "flight.mcap"
+    run = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "fly", str(scenario), "--spawn",
+                          "--force-observer", "--json", "--quiet", "--log", str(log)],
+                         capture_output=True, text=True, timeout=600, cwd=ROOT)
+    assert run.returncode == 0, run.stderr[-2000:]
+    metrics = json.loads(run.stdout.strip().splitlines()[-1])
+    assert metrics["completed"] and metrics["observer"] == "cdobc", metrics
+    tables = read_log(log).tables_for("gcs")
     t_est, est = debug_array(tables, "DIST_EST")
     t_truth, truth = debug_array(tables, "TRUTH")
     # The hold: scenario time 4 to 10 s (take-off done by 2 s, the landing starts after 10.5 s).
