@@ -42,8 +42,8 @@ class LinkBudget:
     >>> for k in range(2000):         # 100 bytes every ms: 100 kB/s offered for 2 s
     ...     now[0] = k * 0.001
     ...     sent += budget.admit("ATTITUDE", 100)
-    >>> sent                          # 100 in the first window, then about 1 kB/s: 10 a second
-    119
+    >>> sent                          # 1 kB/s of 100-byte samples: 10 a second, the first too
+    20
     """
 
     def __init__(self, rate_bytes_s: int, clock: Callable[[], float] = time.monotonic):
@@ -53,7 +53,8 @@ class LinkBudget:
         self.factor = 1.0
         self._clock = clock
         self._credit: dict[Hashable, float] = {}
-        self._offered = self._replies = 0
+        self._offered = self._replies = self._sent = 0
+        self._allowance = rate_bytes_s * WINDOW_S
         self._window_start = clock()
 
     def admit(self, key: Hashable, nbytes: int) -> bool:
@@ -64,7 +65,13 @@ class LinkBudget:
             self._update(now)
         credit = self._credit.get(key, 1.0)
         if credit >= 1.0:
+            if self._sent + self._replies + nbytes > self._allowance:
+                # The window's bytes are spent: the factor, set from the window before, lags a
+                # rise in what is offered (the SITL speeding up after a stall on a busy machine).
+                # The sample waits with its credit kept, so the streams keep their proportions.
+                return False
             self._credit[key] = credit - 1.0 + self.factor
+            self._sent += nbytes
             return True
         self._credit[key] = credit + self.factor
         return False
@@ -79,5 +86,5 @@ class LinkBudget:
         if offered > 0.0:
             room = self.rate_bytes_s - self._replies / elapsed
             self.factor = min(1.0, max(MIN_FACTOR, room / offered))
-        self._offered = self._replies = 0
+        self._offered = self._replies = self._sent = 0
         self._window_start = now

@@ -89,6 +89,25 @@ def test_the_factor_follows_the_speed_and_has_a_floor():
     assert budget.factor == 1.0
 
 
+def test_a_rise_in_what_is_offered_does_not_overshoot_the_budget():
+    """The factor is set from the window before; when the SITL speeds up tenfold (a busy
+    machine's stall ending), the window's allowance holds the link to its budget meanwhile."""
+    clock = Clock()
+    budget = LinkBudget(10_000, clock=clock)
+    sent_by_window = {}
+    for tick in range(3000):                        # 1 ms ticks: 1.5 s slow, then 1.5 s fast
+        clock.now = tick * 0.001
+        for _ in range(1 if tick < 1500 else 10):   # 50 then 500 kB/s offered, 50 B samples
+            if budget.admit("att", 50):
+                window = int(clock.now / WINDOW_S + 1e-9)
+                sent_by_window[window] = sent_by_window.get(window, 0) + 50
+    assert budget.factor == pytest.approx(10_000 / 500_000, rel=0.1)   # it follows, a window late
+    # (this count's windows and the budget's can be a tick apart: one sample of slack)
+    assert max(sent_by_window.values()) <= 10_000 * WINDOW_S + 50, sent_by_window   # 5950 uncapped
+    after = [sent_by_window.get(w, 0) for w in range(16, 30)]            # the fast windows
+    assert min(after) >= 0.8 * 10_000 * WINDOW_S, after
+
+
 def test_a_budget_is_positive():
     with pytest.raises(ValueError):
         LinkBudget(0)
@@ -118,9 +137,10 @@ def test_a_daemon_link_sends_replies_always_and_samples_as_admitted():
                 break
         samples = sum(1 for d in got if d != b"reply")
         assert got.count(b"reply") == 10
-        # The first window (0.1 s) goes whole (nothing measured yet), then the budget holds.
-        first_window = round(WINDOW_S * 1000)
-        assert first_window <= samples <= first_window + 20, samples
+        # Every window holds to the budget, the first one too (nothing is measured yet, the
+        # window's allowance caps it): 1 kB/s of 100-byte samples is 10 in the second. Before the
+        # cap the first window went whole: 100 samples, 10 kB in 0.1 s.
+        assert 8 <= samples <= 10, samples
         link.set_rate(0)
         assert link.budget is None                     # 0: no budget
     finally:
