@@ -111,12 +111,13 @@ def test_set_home_moves_home_position_and_the_mission_goes_on_to_land_there(tmp_
         first = homes[0]
         assert first[:3] == (round(HOME[0] * 1e7), round(HOME[1] * 1e7), round(HOME[2] * 1e3))
         assert first[3:] == (0.0, 0.0, 0.0)
-        # Item 2: where the vehicle was when it reached A (within the 0.3 m radius), 1.5 m up;
+        # Item 2: where the vehicle was when it reached A, 1.5 m up: inside A's 0.3 m acceptance
+        # sphere (the navigator measures it in three dimensions: once 0.22 m short, 0.20 m high);
         # its latitude and longitude are that local position's.
         at_a = [h for h in homes if abs(h[3] - 1.5) < 0.3 + NOISE_M]
         assert at_a, homes
         north, east, down = at_a[0][3:]
-        assert abs(east) < 0.3 + NOISE_M and abs(-down - ALT_M) < NOISE_M, at_a[0]
+        assert math.dist((north, east, -down), (1.5, 0.0, ALT_M)) < 0.3 + NOISE_M, at_a[0]
         lat, lon, alt = frames.ned_to_geodetic(north, east, down, *HOME)
         assert abs(at_a[0][0] - lat * 1e7) <= 1 and abs(at_a[0][1] - lon * 1e7) <= 1
         assert abs(at_a[0][2] - alt * 1e3) <= 1
