@@ -42,18 +42,6 @@ def geodetic_to_ned_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: 
             f._ONE_M_E2, math.radians(1.0), f._HALF_PI, f._TWO_PI, math.pi, f._GIMBAL_LOCK_SIN)
 
 
-def ned_to_geodetic_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
-    """The ``geo`` of the twin's ``estimate_snapshot``: every float ``frames.ned_to_geodetic`` and
-    ``frames.euler_enu_flu_to_ned_frd`` use for a home (the same 20 as the simulator twin's
-    ``simulator.native.ned_to_geodetic_terms``, built the same way).
-
-    Returns
-    -------
-    tuple of 20 floats
-        The home's ECEF origin and rotation terms (7), the WGS-84 terms (a, e^2, e'^2, 1 - e^2,
-        b^2, e^4, 2 e^4, e^2 (a^2 - b^2), a^2 / 2), then pi / 2, 2 pi, ``degrees(1.0)`` and pi.
-    """
-    f = frames
-    return (*f._tangent_origin(home_lat_deg, home_lon_deg, home_alt_m),
-            f.WGS84_A_M, f._E2, f._EP2, f._ONE_M_E2, f._B2, f._E4, f._TWO_E4, f._E2_A2_M_B2,
-            f._HALF_A2, f._HALF_PI, f._TWO_PI, math.degrees(1.0), math.pi)
+ned_to_geodetic_terms = frames.ned_to_geodetic_terms
+"""The ``geo`` of the twin's ``estimate_snapshot``
+(:func:`dobc_sitl_shared.frames.ned_to_geodetic_terms`, the simulator twin's too)."""

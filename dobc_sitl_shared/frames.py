@@ -51,6 +51,7 @@ __all__ = [
     "world_to_body",
     "geodetic_to_ned",
     "ned_to_geodetic",
+    "ned_to_geodetic_terms",
     "WGS84_A_M",
     "WGS84_F",
 ]
@@ -450,3 +451,26 @@ def ned_to_geodetic(north: float, east: float, down: float,
     lat = atan2(z + _EP2 * zv, p)
     lon = atan2(y, x)
     return (degrees(lat), degrees(lon), alt)
+
+
+def ned_to_geodetic_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
+    """Every float :func:`ned_to_geodetic` and :func:`euler_enu_flu_to_ned_frd` use for a home,
+    built by the same expressions: what the C twins that transcribe them are handed (the
+    simulator's ``state_fields`` and ``ned_to_geodetic``, the autopilot's ``estimate_snapshot``).
+
+    Parameters
+    ----------
+    home_lat_deg, home_lon_deg : float
+        Latitude and longitude of the origin, degrees.
+    home_alt_m : float
+        Altitude of the origin, m.
+
+    Returns
+    -------
+    tuple of 20 floats
+        The home's ECEF origin and rotation terms (7), the WGS-84 terms (a, e^2, e'^2, 1 - e^2,
+        b^2, e^4, 2 e^4, e^2 (a^2 - b^2), a^2 / 2), then pi / 2, 2 pi, ``degrees(1.0)`` and pi.
+    """
+    return (*_tangent_origin(home_lat_deg, home_lon_deg, home_alt_m),
+            WGS84_A_M, _E2, _EP2, _ONE_M_E2, _B2, _E4, _TWO_E4, _E2_A2_M_B2,
+            _HALF_A2, _HALF_PI, _TWO_PI, math.degrees(1.0), math.pi)

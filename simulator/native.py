@@ -51,24 +51,6 @@ def rk4_constants(vehicle: VehicleParams) -> tuple:
             v.iy - v.iz, v.iz - v.ix, v.ix - v.iy, 1.0 / v.t_rot, v.omega_min, v.omega_max)
 
 
-def ned_to_geodetic_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
-    """The ``geo`` of the twin's ``state_fields`` and ``ned_to_geodetic``: every float
-    ``frames.ned_to_geodetic`` and ``frames.euler_enu_flu_to_ned_frd`` use for a home.
-
-    Parameters
-    ----------
-    home_lat_deg, home_lon_deg : float
-        Latitude and longitude of the origin, degrees.
-    home_alt_m : float
-        Altitude of the origin, m.
-
-    Returns
-    -------
-    tuple of 20 floats
-        The home's ECEF origin and rotation terms (7), the WGS-84 terms (a, e^2, e'^2, 1 - e^2,
-        b^2, e^4, 2 e^4, e^2 (a^2 - b^2), a^2 / 2), then pi / 2, 2 pi, ``degrees(1.0)`` and pi.
-    """
-    f = frames
-    return (*f._tangent_origin(home_lat_deg, home_lon_deg, home_alt_m),
-            f.WGS84_A_M, f._E2, f._EP2, f._ONE_M_E2, f._B2, f._E4, f._TWO_E4, f._E2_A2_M_B2,
-            f._HALF_A2, f._HALF_PI, f._TWO_PI, math.degrees(1.0), math.pi)
+ned_to_geodetic_terms = frames.ned_to_geodetic_terms
+"""The ``geo`` of the twin's ``state_fields`` and ``ned_to_geodetic``
+(:func:`dobc_sitl_shared.frames.ned_to_geodetic_terms`, shared with the autopilot's twin)."""
