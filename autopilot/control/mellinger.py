@@ -33,6 +33,7 @@ from dobc_sitl_shared.config import ConfigError
 
 from .interface import Controller, gain
 from .pid import pwm_to_newton
+from .rotation import body_axes, dot
 
 __all__ = ["Mellinger"]
 
@@ -112,11 +113,7 @@ class Mellinger(Controller):
         v = self.airframe
         dt = self._dt
         _, pos, vel, (phi, theta, psi), (p, q, r) = state
-        sphi, cphi, sth, cth, spsi, cpsi = sin(phi), cos(phi), sin(theta), cos(theta), sin(psi), \
-            cos(psi)
-        c1 = (cpsi * cth, spsi * cth, -sth)
-        c2 = (cpsi * sth * sphi - spsi * cphi, spsi * sth * sphi + cpsi * cphi, cth * sphi)
-        c3 = (cpsi * sth * cphi + spsi * sphi, spsi * sth * cphi - cpsi * sphi, cth * cphi)
+        c1, c2, c3 = body_axes(phi, theta, psi)       # columns of R = Rz Ry Rx
         pos_d, vel_d, acc_d = sp.pos_m, sp.vel_m_s, sp.acc_m_s2
         i_pos = self.i_pos
         kp, kd, ki, i_range = self._kp, self._kd, self._ki, self._i_range
@@ -147,13 +144,13 @@ class Mellinger(Controller):
             xd = (cyd * ctd, syd * ctd, -std)
             yd = (cyd * std * spd - syd * cpd, syd * std * spd + cyd * cpd, ctd * spd)
             zd = (cyd * std * cpd + syd * spd, syd * std * cpd - cyd * spd, ctd * cpd)
-            cos_tilt = cth * cphi
+            cos_tilt = c3[2]
             thrust = F[2] / cos_tilt if cos_tilt > 0.1 else F[2]
         else:
             raise ValueError(f"unknown setpoint mode {sp.mode!r}")
         # e_R = vee(R_d^T R - R^T R_d): (R_d^T R)_ij = d_i . c_j; the pitch component negated.
-        e_r = (_dot(zd, c2) - _dot(yd, c3), -(_dot(xd, c3) - _dot(zd, c1)),
-               _dot(yd, c1) - _dot(xd, c2))
+        e_r = (dot(zd, c2) - dot(yd, c3), -(dot(xd, c3) - dot(zd, c1)),
+               dot(yd, c1) - dot(xd, c2))
         e_w = (-p, q, -r)                 # w_d - w, legacy pitch: -(0) - (-q)
         prev, self._prev_ew = self._prev_ew, e_w
         d_roll = d_pitch = 0.0
@@ -180,7 +177,3 @@ class Mellinger(Controller):
 
 
 _ZERO3 = (0.0, 0.0, 0.0)
-
-
-def _dot(a, b) -> float:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]

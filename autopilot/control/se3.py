@@ -28,6 +28,7 @@ from __future__ import annotations
 from math import asin, atan2, cos, sin, sqrt
 
 from .interface import Controller, gain
+from .rotation import body_axes, dot
 
 __all__ = ["Se3"]
 
@@ -48,12 +49,7 @@ class Se3(Controller):
         v = self.airframe
         m, g = v.m, v.g
         _, pos, vel, (phi, theta, psi), (p, q, r) = state
-        sphi, cphi, sth, cth, spsi, cpsi = sin(phi), cos(phi), sin(theta), cos(theta), sin(psi), \
-            cos(psi)
-        # Columns of R = Rz Ry Rx (body axes in the world).
-        c1 = (cpsi * cth, spsi * cth, -sth)
-        c2 = (cpsi * sth * sphi - spsi * cphi, spsi * sth * sphi + cpsi * cphi, cth * sphi)
-        c3 = (cpsi * sth * cphi + spsi * sphi, spsi * sth * cphi - cpsi * sphi, cth * cphi)
+        c1, c2, c3 = body_axes(phi, theta, psi)       # columns of R = Rz Ry Rx
         kx, kv = self._kx, self._kv
         pos_d, vel_d, acc_d = sp.pos_m, sp.vel_m_s, sp.acc_m_s2
         fz = m * (-kx[2] * (pos[2] - pos_d[2]) - kv[2] * (vel[2] - vel_d[2]) + acc_d[2] + g)
@@ -84,14 +80,14 @@ class Se3(Controller):
             # Body rates of the Euler rates (eq. 3 inverted) at the target.
             w_d = (rd[0] - std * rd[2], cpd * rd[1] + spd * ctd * rd[2],
                    -spd * rd[1] + cpd * ctd * rd[2])
-            cos_tilt = cth * cphi
+            cos_tilt = c3[2]
             u1 = fz / cos_tilt if 0.0 < fz < v.u1_max * cos_tilt else min(fz, v.u1_max)
         else:
             raise ValueError(f"unknown setpoint mode {sp.mode!r}")
         # A = R_d^T R: A[i][j] = b_i . c_j; e_R = vee(A - A^T) / 2.
-        e_r = (0.5 * (_dot(b3, c2) - _dot(b2, c3)),
-               0.5 * (_dot(b1, c3) - _dot(b3, c1)),
-               0.5 * (_dot(b2, c1) - _dot(b1, c2)))
+        e_r = (0.5 * (dot(b3, c2) - dot(b2, c3)),
+               0.5 * (dot(b1, c3) - dot(b3, c1)),
+               0.5 * (dot(b2, c1) - dot(b1, c2)))
         kr, kw = self._kr, self._kw
         ix, iy, iz = v.ix, v.iy, v.iz
         ew = (p - w_d[0], q - w_d[1], r - w_d[2])
@@ -103,9 +99,3 @@ class Se3(Controller):
 
 
 _ZERO3 = (0.0, 0.0, 0.0)
-
-
-def _dot(a, b) -> float:
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
