@@ -42,6 +42,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from dobc_sitl_shared import frames
 from dobc_sitl_shared.protocol import rate_param
+from dobc_sitl_shared.px4_modes import split_custom_mode
 from gcs_tools.link import GcsLink, LinkError
 from gcs_tools.mission_files import MissionItem
 
@@ -281,6 +282,7 @@ class Client:
         self._advanced_wall = time.monotonic()   # wall time the simulation time last advanced
         self.sys_status = None
         self.landed_state = None
+        self.modes = []                  # (simulation s, (main, sub)) at each reported change
         self.link.listeners.append(self._on_message)
 
     def close(self) -> None:
@@ -295,6 +297,12 @@ class Client:
             return
         if kind == "SYS_STATUS":
             self.sys_status = msg
+        elif kind == "HEARTBEAT" and msg.get_srcComponent() == 1:
+            # Every mode a heartbeat reported, in order: a mode held for less wall time than a
+            # wait's catch-up (a 2 s hold is 40 ms at 50x real time) is still on record here.
+            mode = split_custom_mode(msg.custom_mode)
+            if not self.modes or self.modes[-1][1] != mode:
+                self.modes.append((self.sim_s, mode))
         elif kind == "EXTENDED_SYS_STATE":
             self.landed_state = msg.landed_state
         stamp = getattr(msg, "time_boot_ms", None)
@@ -421,6 +429,17 @@ class Client:
             return self.wait(lambda: found and found[0], what, sim_s, wall_s, report_wall_s)
         finally:
             self.link.listeners.remove(listener)
+
+    def wait_mode(self, mode, what: str, since_s: float, wall_s: float | None = None):
+        """The first heartbeat-reported change to ``mode`` (main, sub) received at simulation
+        time ``since_s`` or later, from :attr:`modes`: a mode held for less wall time than one
+        heartbeat period (a landing at 50x real time) is found after it has ended. Heartbeats are
+        paced in wall time and a change is sent at once: the limit is ``wall_s``, by default
+        :func:`wall_budget` of a heartbeat period."""
+        def found():
+            return next((t for t, m in self.modes if t >= since_s and m == mode), None)
+        return self.wait(lambda: found() is not None and (found(),), what, None,
+                         wall_budget(1.0) if wall_s is None else wall_s)[0]
 
     def wait_ready(self, wall_s: float = STARTUP_WALL_S) -> None:
         """Heartbeat seen and the pre-arm checks passing (SYS_STATUS), i.e. HIL data flows; then

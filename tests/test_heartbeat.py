@@ -4,7 +4,7 @@ from fake_vehicle import FakeVehicle
 from gcs_wire import Wire
 from pymavlink.dialects.v20 import common as mavlink
 
-from autopilot.services.heartbeat import Heartbeat
+from autopilot.services.heartbeat import CHANGES_PER_PERIOD, Heartbeat
 from autopilot.services.vehicle_api import AutoSubMode, MainMode
 from dobc_sitl_shared.px4_modes import custom_mode as px4_custom_mode
 
@@ -58,7 +58,7 @@ def test_one_hertz_wall_time_without_catch_up_burst():
     assert len(wire.sent) == 5
 
 
-def test_a_change_of_armed_state_or_mode_is_sent_at_once_but_not_in_a_burst():
+def test_every_change_of_armed_state_or_mode_is_sent_at_once_but_not_in_a_flood():
     wire = Wire()
     vehicle = FakeVehicle()
     hb = Heartbeat(vehicle, wire.send)
@@ -66,14 +66,36 @@ def test_a_change_of_armed_state_or_mode_is_sent_at_once_but_not_in_a_burst():
     hb.poll(100.2)                            # nothing changed: nothing sent
     vehicle.armed = True
     hb.poll(100.21)                           # armed: at once
-    vehicle.main_mode, vehicle.sub_mode = MainMode.AUTO, AutoSubMode.MISSION
-    hb.poll(100.23)                           # a change within 50 ms of the last: waits
-    hb.poll(100.27)                           # ... and goes now
+    vehicle.main_mode, vehicle.sub_mode = MainMode.AUTO, AutoSubMode.LOITER
+    hb.poll(100.22)                           # a hold 10 ms later: at once too
+    vehicle.sub_mode = AutoSubMode.LAND
+    hb.poll(100.23)                           # and the landing after it
     hb.poll(100.5)
     vehicle.armed = False
     hb.poll(100.9)                            # disarmed: at once
     hb.poll(101.0)                            # the 1 Hz grid goes on regardless
     sent = [(bool(m.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED), m.custom_mode) for m in wire.sent]
-    mission = px4_custom_mode(MainMode.AUTO, AutoSubMode.MISSION)
-    assert sent == [(False, sent[0][1]), (True, sent[0][1]), (True, mission), (False, mission),
-                    (False, mission)]
+    loiter = px4_custom_mode(MainMode.AUTO, AutoSubMode.LOITER)
+    land = px4_custom_mode(MainMode.AUTO, AutoSubMode.LAND)
+    assert sent == [(False, sent[0][1]), (True, sent[0][1]), (True, loiter), (True, land),
+                    (False, land), (False, land)]
+
+
+def test_changes_beyond_the_budget_wait_for_it():
+    wire = Wire()
+    vehicle = FakeVehicle()
+    hb = Heartbeat(vehicle, wire.send)
+    hb.poll(100.0)
+    for k in range(CHANGES_PER_PERIOD + 3):  # a flood of arm/disarm flips, 10 ms apart
+        vehicle.armed = not vehicle.armed
+        hb.poll(100.1 + 0.01 * k)
+    assert len(wire.sent) == 1 + CHANGES_PER_PERIOD
+    vehicle.armed = not vehicle.armed
+    hb.poll(100.99)                           # the budget's first extra is 0.89 s old: still full
+    assert len(wire.sent) == 1 + CHANGES_PER_PERIOD
+    hb.poll(101.0)                            # the grid: the state now, whatever the budget
+    assert len(wire.sent) == 2 + CHANGES_PER_PERIOD
+    assert bool(wire.sent[-1].base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED) == vehicle.armed
+    vehicle.armed = not vehicle.armed
+    hb.poll(101.11)                           # the first extra left the window: at once again
+    assert len(wire.sent) == 3 + CHANGES_PER_PERIOD

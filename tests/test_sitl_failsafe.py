@@ -123,11 +123,17 @@ def test_offboard_stream_lost_holds_then_lands(tmp_path):
         t_lost, _, text = texts.wait("Offboard setpoints lost", None,
                                      wall_budget(gcs.link.param_get("COM_OF_LOSS_T")))
         assert text == "Offboard setpoints lost: holding, land in 2 s"
-        gcs.wait(lambda: gcs.mode == (AUTO, LOITER), "AUTO.LOITER on the loss", None, HEARTBEAT)
         # ...then land COM_FAIL_ACT_T (simulation time) later, at CRITICAL severity.
         t_act, severity, _ = texts.wait("Failsafe: offboard setpoints lost: land", 5.0)
         assert severity == M.MAV_SEVERITY_CRITICAL
         assert 1.9 < t_act - t_lost < 2.2, (t_lost, t_act)
+        # The heartbeats reported the hold and then the landing, in that order, however little
+        # wall time the 2 s hold took (40 ms at 50x real time): a change is sent at once.
+        gcs.wait_mode((AUTO, LAND), "AUTO.LAND on the failsafe", t_lost)
+        modes = [mode for _, mode in gcs.modes]
+        last_offboard = len(modes) - 1 - modes[::-1].index((OFFBOARD, 0))
+        assert modes[last_offboard:last_offboard + 3] == [(OFFBOARD, 0), (AUTO, LOITER),
+                                                          (AUTO, LAND)], gcs.modes
         held = [m.data for m in truth if t_lost + 0.2 <= m.time_usec * 1e-6 <= t_act]
         gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "a disarmed heartbeat after the "
                            "landing", sim_s=30.0)
@@ -316,7 +322,7 @@ def test_geofence_breach_by_a_disturbance_lands(tmp_path):
         assert text.endswith("m from home (GF_MAX_HOR_DIST 0.8 m): land"), text
         scenario_t = [m.data[20] for m in truth if m.time_usec * 1e-6 <= t_breach]
         assert scenario_t[-1] > 15.0                 # not before the disturbance starts
-        gcs.wait(lambda: gcs.mode == (AUTO, LAND), "AUTO.LAND", None, HEARTBEAT)
+        gcs.wait_mode((AUTO, LAND), "AUTO.LAND", t_breach - 0.5)
         gcs.wait_heartbeat(lambda hb: not hb.base_mode & ARMED, "a disarmed heartbeat", sim_s=30.0)
         assert texts.find("Landed: disarmed")
         assert sum(1 for _, _, t in texts.got if "geofence breached" in t) == 1

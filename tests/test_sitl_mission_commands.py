@@ -149,8 +149,7 @@ def test_rtl_during_the_mission_flies_its_landing_sequence_and_lands_at_its_land
              and gcs.link.mission_current.seq == 2, "item 2 (the loiter) current", 30.0)
         t_rtl = gcs.sim_s
         gcs.command(mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH)
-        gcs.wait_heartbeat(lambda hb: (hb.custom_mode >> 16) & 0xFF == AUTO
-                           and hb.custom_mode >> 24 == RTL, "AUTO.RTL in the heartbeat")
+        gcs.wait_mode((AUTO, RTL), "AUTO.RTL in the heartbeat", t_rtl)
         touchdown = _landed_at(gcs, sitl, 6, 40.0)
         assert gcs.link.reached == [0, 1, 5, 6]
         top = max(p[2] for t, p in _positions(gcs, t_rtl))

@@ -159,9 +159,18 @@ def test_malformed_datagrams_change_nothing(hovering):
 
 def test_restarted_autopilot_is_picked_up_by_the_simulator(hovering):
     sitl, gcs = hovering
-    killed_at_s = gcs.sim_s
     Sitl.stop_process(sitl.autopilot, signal.SIGKILL)
     gcs.pump(0.3)
+    killed_at_s = gcs.sim_s              # the old autopilot's last stamp, all of it received
+    first_stamps = []                    # the new autopilot's stamped messages, simulation s
+
+    def stamps(msg):
+        stamp_us = (msg.time_boot_ms * 1000 if hasattr(msg, "time_boot_ms")
+                    else getattr(msg, "time_usec", 0))
+        if stamp_us and not first_stamps:
+            first_stamps.append(stamp_us * 1e-6)
+
+    gcs.link.listeners.append(stamps)
     sitl.start_autopilot()
     hb = gcs.wait_heartbeat(lambda hb: hb.system_status == M.MAV_STATE_STANDBY,
                             "a heartbeat of the new autopilot with HIL data", wall_s=STARTUP_WALL_S)
@@ -171,8 +180,13 @@ def test_restarted_autopilot_is_picked_up_by_the_simulator(hovering):
     gcs.wait(lambda: gcs.sys_status is not None and gcs.sim_s > killed_at_s + 0.5
              and gcs.sys_status.onboard_control_sensors_health & HIL_SENSORS == HIL_SENSORS,
              "SYS_STATUS with healthy HIL sensors", 5.0)
-    # The simulator went on from where it was: its clock was not reset.
-    assert killed_at_s < gcs.sim_s < killed_at_s + 60.0 and gcs.clock_restarts == restarts
+    gcs.link.listeners.remove(stamps)
+    # The simulator went on from where it was: its clock was not reset, and in lockstep it
+    # waited for the new autopilot (its first stamp is where the old one stopped, give or take
+    # a telemetry period), however fast the simulation then ran on.
+    assert gcs.sim_s > killed_at_s and gcs.clock_restarts == restarts
+    assert first_stamps and killed_at_s - 0.5 < first_stamps[0] < killed_at_s + 0.5, \
+        (killed_at_s, first_stamps)
     assert sitl.sim_log().count("autopilot at") == 2
     sitl.check_alive()
 

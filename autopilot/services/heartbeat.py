@@ -13,6 +13,7 @@ which are ours too. MAVProxy then shows PX4 mode names.
 """
 from __future__ import annotations
 
+from collections import deque
 from typing import Callable
 
 from pymavlink.dialects.v20 import common as mavlink
@@ -21,12 +22,15 @@ from autopilot.services.vehicle_api import MainMode, Vehicle
 from dobc_sitl_shared.px4_modes import custom_mode
 
 __all__ = ["Heartbeat", "base_mode", "system_status", "HEARTBEAT_PERIOD_S",
-           "CHANGE_MIN_S"]
+           "CHANGES_PER_PERIOD"]
 
 HEARTBEAT_PERIOD_S = 1.0
 """Interval between heartbeats, wall seconds."""
-CHANGE_MIN_S = 0.05
-"""Least wall time between a heartbeat and an extra one for a change of armed state or mode."""
+CHANGES_PER_PERIOD = 8
+"""Most extra heartbeats (for a change of armed state or mode) in any :data:`HEARTBEAT_PERIOD_S`
+of wall time. Every change is sent at once up to that: a mode a failsafe holds for 2 s of
+simulation time lasts 40 ms of wall time at 50x real time, and a ground station must still see
+it. Beyond it (a fuzzer flipping modes) the change waits for the budget or the 1 Hz grid."""
 
 _F = mavlink
 # The standard base_mode flags PX4 reports per main mode, for ground stations that read them
@@ -80,7 +84,7 @@ class Heartbeat:
         self._send = send
         self._next_s = -float("inf")
         self._sent_state = None        # (armed, main mode, sub mode) of the last heartbeat
-        self._sent_s = -float("inf")
+        self._extra_s = deque(maxlen=CHANGES_PER_PERIOD)   # wall times of the extra heartbeats
 
     def message(self) -> mavlink.MAVLink_heartbeat_message:
         """The HEARTBEAT describing the vehicle now."""
@@ -92,20 +96,24 @@ class Heartbeat:
     def poll(self, now_wall_s: float) -> None:
         """Send a heartbeat if one is due at wall time ``now_wall_s``, s.
 
-        Due: on the 1 Hz grid, and also at once (at most every :data:`CHANGE_MIN_S`) when the
-        armed state or the mode has changed since the last one, so that a ground station sees
-        an arming, a disarming or a mode change without waiting up to a second for it (at 15x
-        real time a second is 15 s of flight).
+        Due: on the 1 Hz grid, and also at once (up to :data:`CHANGES_PER_PERIOD` in a period)
+        when the armed state or the mode has changed since the last one, so that a ground
+        station sees an arming, a disarming or every mode of a failsafe sequence without waiting
+        up to a second for it (at 50x real time a second is 50 s of flight).
         """
         v = self._vehicle
         state = (v.armed, v.main_mode, v.sub_mode)
         if now_wall_s < self._next_s:
-            if state == self._sent_state or now_wall_s < self._sent_s + CHANGE_MIN_S:
+            if state == self._sent_state:
                 return
+            extra = self._extra_s
+            if len(extra) == CHANGES_PER_PERIOD and now_wall_s < extra[0] + HEARTBEAT_PERIOD_S:
+                return
+            extra.append(now_wall_s)
         else:
             # Keep the 1 Hz grid; after a stall longer than a period, restart it, not burst.
             self._next_s += HEARTBEAT_PERIOD_S
             if self._next_s <= now_wall_s:
                 self._next_s = now_wall_s + HEARTBEAT_PERIOD_S
         self._send(self.message())
-        self._sent_state, self._sent_s = state, now_wall_s
+        self._sent_state = state
