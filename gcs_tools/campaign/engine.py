@@ -195,7 +195,9 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     tasks = expand(spec)
     out = Path(out_dir)
     done = load_rows(out) if out.exists() else {}
-    todo = [t for t in tasks if t.task_id not in done]
+    # Seed by seed: an interrupted campaign leaves every cell with the same seeds flown, and a
+    # rerun (or one with more --seeds) completes them in the same order.
+    todo = sorted((t for t in tasks if t.task_id not in done), key=lambda t: t.seed)
     if dry_run:
         n = workers or (os.cpu_count() or 1)
         est = estimate_wall_s(todo, n)
