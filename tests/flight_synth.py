@@ -15,6 +15,9 @@ from dobc_sitl_shared.recorder import Recorder
 from gcs_tools.logreader import read_log
 
 HOVER_RAD_S = 1500.0
+NO_LANDING = {key: "no touchdown after the last time at 0.15 m" for key in (
+    "landing_final_descent_s", "landing_touchdown_speed_m_s", "landing_rebound_m")}
+"""The landing metrics' reason in a synthetic flight (it hovers at 3 m throughout)."""
 
 
 @dataclass

@@ -45,7 +45,10 @@ def test_a_scenario_shorter_than_the_hf_window_gives_null_with_its_reason(compar
     no_gust = "the scenario has no gust (wind.gusts)"
     assert metrics["missing"] == {"actuator_hf_rms": REASON, "actuator_hf_rms_per_rotor": REASON,
                                   "gust_peak_deviation_m": no_gust, "gust_recovery_time_s": no_gust,
-                                  "estimation_error": NO_ESTIMATE}     # a paper-rung flight
+                                  "estimation_error": NO_ESTIMATE,     # a paper-rung flight
+                                  **{key: "the vehicle never rose to 0.15 m"   # one second
+                                     for key in ("landing_final_descent_s", "landing_rebound_m",
+                                                 "landing_touchdown_speed_m_s")}}
     # The other metrics of the same window are there: level references, no disturbance.
     assert 0.0 <= metrics["rms_attitude_error_deg"]["roll"] < 1e-3
     assert metrics["rms_position_error_m"]["z"] > 0.0

@@ -4,7 +4,7 @@ import json
 import math
 
 import pytest
-from flight_synth import Flight, write_flight
+from flight_synth import NO_LANDING, Flight, write_flight
 
 from gcs_tools import strict_json
 from gcs_tools.analysis.estimation import NO_ESTIMATE
@@ -135,12 +135,12 @@ def test_a_window_shorter_than_ten_cutoff_periods_has_no_hf_rms_and_says_why(tmp
     reason = ("the analysis window holds 1.49 s of rotor commands, shorter than the 2 s "
               "high-frequency window (10 periods of the 5 Hz cut-off)")
     assert short["missing"] == {"actuator_hf_rms": reason, "actuator_hf_rms_per_rotor": reason,
-                                **NO_GUST, "estimation_error": NO_ESTIMATE}
+                                **NO_GUST, "estimation_error": NO_ESTIMATE, **NO_LANDING}
     assert short["rms_attitude_error_deg"]["roll"] == pytest.approx(0.0, abs=1e-3)   # the rest is there
     strict_json.dumps(short)
     # Just over the 2 s the window is long enough, and the number is the sine's.
     enough = metrics_of(tmp_path, duration_s=2.1, rotor_sine=(20.0, 30.0))
-    assert enough["missing"] == NO_GUST | {"estimation_error": NO_ESTIMATE}
+    assert enough["missing"] == NO_GUST | {"estimation_error": NO_ESTIMATE} | NO_LANDING
     assert enough["actuator_hf_rms"] == pytest.approx(20.0 / math.sqrt(2.0), rel=0.01)
 
 
@@ -157,5 +157,5 @@ def test_a_missing_signal_is_named_in_missing(tmp_path):
     metrics = metrics_of(tmp_path, with_estimate=False)
     assert metrics["disturbance_estimate_rms_error"] is None
     assert set(metrics["missing"]) == {"disturbance_estimate_rms_error", "estimation_error",
-                                       *NO_GUST}
+                                       *NO_GUST, *NO_LANDING}
     assert "DIST_EST" in metrics["missing"]["disturbance_estimate_rms_error"]

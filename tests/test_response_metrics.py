@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from flight_synth import HOVER_RAD_S, Flight, write_flight
+from flight_synth import HOVER_RAD_S, NO_LANDING, Flight, write_flight
 
 from gcs_tools import strict_json
 from gcs_tools.analysis import response
@@ -28,6 +28,27 @@ def _truth_times(metrics):
     start, end = metrics["window_s"]
     t = np.arange(0.0, 6.0, 0.02)
     return t[(t >= start) & (t <= end)] - start
+
+
+def test_landing_by_hand_on_arrays():
+    """A descent at 0.5 m/s from 0.3 m, a bounce to 4 mm after the touchdown, and down again:
+    timed from the last sample at 0.15 m, the speed the last one before the contact's."""
+    t = np.arange(0.0, 1.2, 0.02)
+    z = np.maximum(0.3 - 0.5 * t, 0.0)
+    vz = np.where(z > 0.0, -0.5, 0.0)
+    z[(t > 0.7) & (t < 0.8)] = 0.004                  # the bounce (z at 0 again after it)
+    descent_s, speed, rebound = response.landing(t, z, vz)
+    assert descent_s == pytest.approx(0.3, abs=1e-12)   # 0.15 m at t 0.30 s to 0 m at 0.60 s
+    assert speed == 0.5 and rebound == 0.004
+    # A second climb through 0.15 m and landing: the metrics are the last landing's.
+    z2 = np.concatenate([z, np.maximum(0.2 - 0.25 * t[:50], 0.0)])
+    vz2 = np.concatenate([vz, np.where(z2[60:] > 0.0, -0.25, 0.0)])
+    t2 = np.concatenate([t, 1.2 + t[:50]])
+    assert response.landing(t2, z2, vz2) == (pytest.approx(0.6, abs=1e-9), 0.25, 0.0)  # 0.15 / 0.25
+    with pytest.raises(Exception, match="no touchdown after the last time at 0.15 m"):
+        response.landing(t, z + 1.0, vz)
+    with pytest.raises(Exception, match="never rose to 0.15 m"):
+        response.landing(t, z * 0.1, vz)
 
 
 def test_integrals_on_arrays_skip_the_intervals_next_to_a_gap():
@@ -75,7 +96,7 @@ def test_iae_itae_effort_and_tilt_of_constant_offsets(tmp_path):
     tilt = np.arccos(np.cos(0.2 * np.sin(0.7 * fine) + math.radians(2.0))
                      * np.cos(0.15 * np.cos(0.4 * fine)))
     assert m["peak_tilt_deg"] == pytest.approx(math.degrees(tilt.max()), abs=0.02)
-    assert m["missing"] == {"estimation_error": NO_ESTIMATE,       # a paper-rung flight
+    assert m["missing"] == {"estimation_error": NO_ESTIMATE, **NO_LANDING,   # paper rung, no landing
                             **{key: "the scenario has no gust (wind.gusts)"
                                for key in ("gust_peak_deviation_m", "gust_recovery_time_s")}}
     assert m["gust_peak_deviation_m"] is None and m["gust_recovery_time_s"] is None
@@ -98,7 +119,7 @@ def test_gust_peak_and_recovery_by_hand(tmp_path):
     u = 2.0 - 2.0 * math.asin(math.sqrt(BASE_M / BUMP_M)) / math.pi
     assert u == pytest.approx(1.8831, abs=1e-4)
     assert m["gust_recovery_time_s"] == pytest.approx(1.90, abs=1e-9)
-    assert m["missing"] == {"estimation_error": NO_ESTIMATE}
+    assert m["missing"] == {"estimation_error": NO_ESTIMATE, **NO_LANDING}
 
 
 def test_a_gust_not_recovered_from_or_too_early_is_null_with_its_reason(tmp_path):
@@ -108,7 +129,7 @@ def test_a_gust_not_recovered_from_or_too_early_is_null_with_its_reason(tmp_path
     assert stays["gust_recovery_time_s"] is None
     assert stays["missing"] == {"gust_recovery_time_s": "not back within 2 x the pre-gust RMS "
                                 "(0.02 m) for 1 s by the end of the window",
-                                "estimation_error": NO_ESTIMATE}
+                                "estimation_error": NO_ESTIMATE, **NO_LANDING}
     early = _metrics(tmp_path, gust_start_s=0.5, position_offset_fn=_bump)
     assert early["gust_peak_deviation_m"] is None and early["gust_recovery_time_s"] is None
     why = early["missing"]["gust_peak_deviation_m"]

@@ -37,6 +37,7 @@ from dobc_sitl_shared.arrays import (
     TRUTH_OMEGA,
     TRUTH_POS_ENU,
     TRUTH_SCENARIO_TIME,
+    TRUTH_VEL_ENU,
 )
 from gcs_tools.logreader import LogError, Table, debug_array
 
@@ -47,6 +48,7 @@ __all__ = [
     "truth_attitude",
     "attitude_reference",
     "truth_position",
+    "truth_vertical",
     "position_reference",
     "true_disturbance",
     "disturbance_estimate",
@@ -144,6 +146,13 @@ def truth_position(tables: dict[str, Table]) -> Signal:
     """True position from the TRUTH array: (x East, y North, z Up), m."""
     t_s, data = _debug(tables, TRUTH_NAME)
     return _sorted(t_s, data[:, TRUTH_POS_ENU])
+
+
+def truth_vertical(tables: dict[str, Table]) -> Signal:
+    """True height and vertical speed from the TRUTH array: (z Up m, vz Up m/s)."""
+    t_s, data = _debug(tables, TRUTH_NAME)
+    return _sorted(t_s, np.column_stack([data[:, TRUTH_POS_ENU][:, 2],
+                                         data[:, TRUTH_VEL_ENU][:, 2]]))
 
 
 def position_reference(tables: dict[str, Table]) -> Signal:

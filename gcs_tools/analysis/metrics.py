@@ -420,8 +420,9 @@ def flight_metrics(
         paper rung), the
         response metrics ``iae_position_m_s, itae_position_m_s2 {x, y, z, norm},
         iae_attitude_deg_s, itae_attitude_deg_s2 {roll, pitch, yaw}, control_effort_rad2_s,
-        peak_tilt_deg, gust_peak_deviation_m, gust_recovery_time_s``
-        (:mod:`gcs_tools.analysis.response`), and
+        peak_tilt_deg, gust_peak_deviation_m, gust_recovery_time_s``, the landing's
+        ``landing_final_descent_s, landing_touchdown_speed_m_s, landing_rebound_m`` (the whole
+        flight, not the window: :func:`gcs_tools.analysis.response.landing`), and
         ``missing`` ({metric: why it is None}) when a metric could not be computed (a
         position component without a reference is None without an entry: nothing was
         asked of it).
@@ -480,6 +481,10 @@ def flight_metrics(
         return response.gust_response(t_pos, deviation, at,
                                       None if window is None else window[1])
 
+    def landed() -> tuple:
+        vertical = fd.truth_vertical(all_tables)
+        return response.landing(vertical.t_s, vertical.values[:, 0], vertical.values[:, 1])
+
     violations = envelope_violations(tables, window)
     missing: dict[str, str] = {}
     att = _optional(attitude, "rms_attitude_error_deg", missing)
@@ -506,6 +511,10 @@ def flight_metrics(
         missing["gust_recovery_time_s"] = missing["gust_peak_deviation_m"]
     elif gusty[2]:
         missing["gust_recovery_time_s"] = gusty[2]
+    land = _optional(landed, "landing_final_descent_s", missing)
+    if land is None:
+        missing["landing_touchdown_speed_m_s"] = missing["landing_final_descent_s"]
+        missing["landing_rebound_m"] = missing["landing_final_descent_s"]
     if pos is None:
         missing["max_position_error_m"] = missing["rms_position_error_m"]
     if hf is None:
@@ -539,6 +548,9 @@ def flight_metrics(
         "peak_tilt_deg": peak_tilt,
         "gust_peak_deviation_m": None if gusty is None else gusty[0],
         "gust_recovery_time_s": None if gusty is None else gusty[1],
+        "landing_final_descent_s": None if land is None else land[0],
+        "landing_touchdown_speed_m_s": None if land is None else land[1],
+        "landing_rebound_m": None if land is None else land[2],
     }
     if missing:      # only then (a flight without a gust always has the gust metrics' reason)
         metrics["missing"] = missing

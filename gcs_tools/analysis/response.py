@@ -1,5 +1,6 @@
-"""Response metrics of a flight under disturbance: IAE and ITAE, control effort, peak tilt, and a
-gust's peak deviation and recovery time (``docs/metrics.md``, "Response to disturbances").
+"""Response metrics of a flight under disturbance: IAE and ITAE, control effort, peak tilt, a
+gust's peak deviation and recovery time, and the landing's last descent (``docs/metrics.md``,
+"Response to disturbances").
 
 Each function works on arrays (times in s, counted from the analysis window's start, and values
 sampled there), so each can be checked by hand; :func:`gcs_tools.analysis.metrics.flight_metrics`
@@ -24,7 +25,7 @@ import numpy as np
 from gcs_tools.analysis import flight_data as fd
 
 __all__ = ["integral_abs", "control_effort", "peak_tilt_deg", "gust_response", "first_gust_s",
-           "GUST_DEFAULTS"]
+           "landing", "GUST_DEFAULTS", "LANDING_HEIGHT_M"]
 
 #: Choices behind the gust metrics (docs/metrics.md says why each value).
 GUST_DEFAULTS = {
@@ -33,6 +34,11 @@ GUST_DEFAULTS = {
     "factor": 2.0,  # recovered: back within this many pre-gust RMS
     "hold_s": 1.0,  # and staying there this long
 }
+
+
+LANDING_HEIGHT_M = 0.15
+"""The landing's last descent is timed from this height (the land detector's, ``docs/design.md``
+"Land detector"): where the ground effect of ``docs/disturbances.md`` acts, and below."""
 
 
 def first_gust_s(wind: dict | None) -> float | None:
@@ -174,3 +180,35 @@ def gust_response(t_s: np.ndarray, deviation: np.ndarray, gust_t_s: float,
         return peak, float(t_after[first[0]] - gust_t_s), ""
     return peak, None, (f"not back within {factor:g} x the pre-gust RMS ({band:.3g} m) for "
                         f"{hold_s:g} s by the end of the window")
+
+
+def landing(t_s: np.ndarray, z_up_m: np.ndarray, vz_up_m_s: np.ndarray,
+            height_m: float = LANDING_HEIGHT_M) -> tuple[float, float, float]:
+    """The landing's last descent from the true height and vertical speed (ENU, the ground at 0).
+
+    The descent starts at the last sample at or above ``height_m`` that a touchdown follows (z
+    at 0: the plant's ground holds it there) and ends at that touchdown. Returns ``(final
+    descent time s, touchdown speed m/s, rebound m)``: the descent's duration, the sink rate
+    ``-vz`` of the last sample before the touchdown, and the greatest height after it (0 for a
+    vehicle that stays down; a bounce or a float lifts it).
+
+    Raises :class:`gcs_tools.analysis.flight_data.MissingSignalError` (its text the reason) for
+    a flight that never came down from ``height_m``.
+
+    >>> t = np.arange(6) * 0.1
+    >>> landing(t, np.array([0.3, 0.15, 0.08, 0.02, 0.0, 0.0]),
+    ...         np.array([-1.0, -1.0, -0.6, -0.4, 0.0, 0.0]))
+    (0.30000000000000004, 0.4, 0.0)
+    """
+    z = np.asarray(z_up_m, dtype=float)
+    ok = np.isfinite(z) & np.isfinite(vz_up_m_s)
+    t_s, z, vz = np.asarray(t_s, float)[ok], z[ok], np.asarray(vz_up_m_s, float)[ok]
+    high = np.flatnonzero(z >= height_m)
+    if not high.size:
+        raise fd.MissingSignalError(f"the vehicle never rose to {height_m:g} m")
+    down = np.flatnonzero((z <= 0.0) & (np.arange(z.size) > high[-1]))
+    if not down.size:
+        raise fd.MissingSignalError(f"no touchdown after the last time at {height_m:g} m")
+    start, touch = high[-1], down[0]
+    return (float(t_s[touch] - t_s[start]), float(-vz[touch - 1]),
+            float(z[touch:].max()))
