@@ -419,6 +419,9 @@ def _print_summary(metrics: dict, stream=sys.stdout) -> None:
           f"{fmt(metrics.get('peak_tilt_deg'), ' deg')}   gust peak "
           f"{fmt(metrics.get('gust_peak_deviation_m'), ' m')}, recovery "
           f"{fmt(metrics.get('gust_recovery_time_s'), ' s')}", file=stream)
+    print(f"  landing  last 0.15 m in {fmt(metrics.get('landing_final_descent_s'), ' s')}, "
+          f"touchdown at {fmt(metrics.get('landing_touchdown_speed_m_s'), ' m/s')}, rebound "
+          f"{fmt(metrics.get('landing_rebound_m'), ' m')}", file=stream)
     by_reason: dict[str, list[str]] = {}
     for metric, why in (metrics.get("missing") or {}).items():
         by_reason.setdefault(why, []).append(metric)
