@@ -82,19 +82,25 @@ def _shape(result: dict, axes: list[str]) -> dict:
 
 
 def run_predict(observers, axes, freqs=None, out_dir=None,
-                controllers=("backstepping",)) -> tuple[dict, str]:
+                controllers=("backstepping",), step_s=None) -> tuple[dict, str]:
     """Predict; write the figures and the tables under ``out_dir`` if given.
 
     ``controllers``: each with each observer (``predict.predict``), rows and lines labelled
-    ``predict.label``'s way.
+    ``predict.label``'s way. ``step_s``: the step responses too (``predict.step_responses``),
+    and their table.
 
     Returns
     -------
     (dict, str)
         The JSON-ready result (shaped as the CLI prints it) and the two Markdown tables.
     """
-    result = pred.predict(observers, axes, freqs, controllers)
+    if step_s is not None and not 0.0 < step_s <= 600.0:
+        raise ValueError(f"--steps takes a length in seconds, more than 0 and at most 600, "
+                         f"got {step_s:g}")
+    result = pred.predict(observers, axes, freqs, controllers, step_s)
     tables = pred.margins_table(result) + "\n\n" + pred.responses_table(result)
+    if step_s is not None:
+        tables += "\n\n" + pred.steps_table(result)
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)

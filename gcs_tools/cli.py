@@ -268,11 +268,15 @@ def _analyze_parser(sub) -> None:
                     help="all (default) or a comma-separated list: none, cdobc, oebdobc, eidbc, "
                          "tddobc, udebc")
     pr.add_argument("--controllers", default="backstepping",
-                    help="backstepping (default), se3, mellinger, a comma-separated list, or "
-                         "all: each with each observer, rows labelled <observer> for "
+                    help="backstepping (default), se3, mellinger, pid, indi, a comma-separated "
+                         "list, or all: each with each observer, rows labelled <observer> for "
                          "backstepping, <controller> or <controller>+<observer> otherwise; "
-                         "mellinger's loop is linearised over its 2 ms period (responses up to "
-                         "250 Hz); pid and indi are refused with the reason (docs/baselines.md)")
+                         "mellinger's and pid's loops are linearised over their attitude "
+                         "updates' 2 ms (responses up to 250 Hz; docs/baselines.md)")
+    pr.add_argument("--steps", type=float, metavar="SECONDS",
+                    help="also the closed loop's responses to a unit attitude-reference step "
+                         "and a unit disturbance-torque step over SECONDS (a table of their "
+                         "peaks and settling; the samples in the JSON as steps)")
     pr.add_argument("--axis", default="roll",
                     help="roll (default), pitch, yaw, a comma-separated list, or all; with more "
                          "than one the JSON is keyed by observer, then axis")
@@ -624,7 +628,8 @@ def _cmd_analyze(args) -> int:
         result, tables = analyze.run_predict(analyze.parse_observers(args.observers),
                                              analyze.parse_axes(args.axis),
                                              analyze.parse_freqs(args.freqs), args.out,
-                                             analyze.parse_controllers(args.controllers))
+                                             analyze.parse_controllers(args.controllers),
+                                             args.steps)
         print(tables)
     else:
         window = None

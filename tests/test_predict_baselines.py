@@ -1,6 +1,6 @@
 """``gcs analyze predict --controllers`` (issue 25): a baseline's closed loop at hover linearised
 from the code that flies, as backstepping's is (``gcs_tools/frequency/linearise.py``), its
-margins in the same table; the controllers whose loops are multi-rate refused with the reason.
+margins in the same table (``pid`` and ``indi``: ``tests/test_predict_pid_indi.py``).
 
 The numbers asserted are those ``gcs analyze predict --controllers se3,mellinger --observers
 none,cdobc`` prints (``docs/baselines.md``, "Closed loops at hover"). Mellinger's loop, updated
@@ -14,7 +14,6 @@ from pathlib import Path
 import pytest
 
 from gcs_tools.frequency import predict as pred
-from gcs_tools.frequency.linearise import HoverLoop
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -75,20 +74,11 @@ def test_mellingers_hover_margins_as_printed(mellinger):
         pred.predict(["none"], ["roll"], freqs_hz=[1.0, 300.0], controllers=["mellinger"])
 
 
-@pytest.mark.parametrize("controller, period", [("pid", 10), ("indi", 10)])
-def test_a_multi_rate_controller_is_refused_with_the_reason(controller, period):
-    with pytest.raises(NotImplementedError, match=f"controller {controller} holds its outputs "
-                       f".*lifted over its {period} ms period"):
-        HoverLoop("none", controller=controller)
-    with pytest.raises(ValueError, match=f"controller {controller} holds its outputs"):
-        pred.predict(["none"], ["roll"], controllers=["se3", controller])
-
-
-def test_the_cli_refuses_in_one_line_before_linearising_anything():
+def test_the_cli_refuses_an_unknown_controller_in_one_line_before_linearising_anything():
     run = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "analyze", "predict",
-                          "--controllers", "se3,pid", "--observers", "none"],
+                          "--controllers", "se3,lqr", "--observers", "none"],
                          capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert run.returncode == 1 and run.stdout == ""
-    assert run.stderr.startswith("gcs: controller pid holds its outputs between its loops' "
-                                 "updates (attitude and rate at 500 Hz"), run.stderr
+    assert run.stderr.startswith("gcs: unknown controller 'lqr'; one of backstepping, se3, "
+                                 "mellinger, pid, indi or all"), run.stderr
     assert run.stderr.count("\n") == 1

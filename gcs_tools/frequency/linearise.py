@@ -51,6 +51,7 @@ commands in the allocation's coordinates (``v_*``, the inverse of those directio
 from __future__ import annotations
 
 import math
+from typing import Callable, NamedTuple
 
 import numpy as np
 
@@ -58,6 +59,7 @@ from autopilot.core_types import MeasuredState, Setpoint
 from autopilot.flight_controller import FlightController
 from autopilot.observers.base import NoObserver
 from autopilot.observers.linear import LinearObserver
+from autopilot.control.pid import newton_to_pwm
 from autopilot.observers.udebc import Udebc
 from dobc_sitl_shared.config import load_controller, load_vehicle
 from simulator.plant import Plant
@@ -67,18 +69,10 @@ from .lti import DiscreteSystem
 __all__ = ["HoverLoop", "ControllerState", "PLANT_STATES", "KEPT_STATES", "INPUTS", "OUTPUTS",
            "AXES", "ANGLE_OF", "hover_speed", "LINEARISED", "NOT_LINEARISED"]
 
-LINEARISED = ("backstepping", "se3", "mellinger")
+LINEARISED = ("backstepping", "se3", "mellinger", "pid", "indi")
 """The controllers :class:`HoverLoop` linearises (``CTRL_TYPE`` names)."""
-_MULTI_RATE = ("holds its outputs between its loops' updates ({rates}), so the 1 ms closed loop "
-               "is periodic, not time-invariant; not linearised until the loop is lifted over "
-               "its {period} ms period (docs/baselines.md, Not done)")
-NOT_LINEARISED = {
-    "pid": _MULTI_RATE.format(rates="attitude and rate at 500 Hz, position and velocity at "
-                              "100 Hz", period=10),
-    "indi": _MULTI_RATE.format(rates="its outer position and velocity loops at 100 Hz, its "
-                               "attitude at 500 Hz", period=10),
-}
-"""Why each other controller is refused."""
+NOT_LINEARISED: dict[str, str] = {}
+"""Why a controller is refused (none is, now; kept for the callers that name the reason)."""
 
 PLANT_STATES = ("x", "y", "z", "vx", "vy", "vz", "phi", "theta", "psi", "p", "q", "r",
                 "omega1", "omega2", "omega3", "omega4")
@@ -112,30 +106,128 @@ def hover_speed(vehicle) -> float:
     return math.sqrt(vehicle.m * vehicle.g / (4.0 * vehicle.k_f))
 
 
-def _law_items(law) -> list[tuple[str, int]]:
-    """A baseline's states that act in attitude mode, as ``(attribute, index)``: Mellinger's
-    altitude integral (``i_pos[2]``, ki_z), its yaw-attitude integral (``i_att[2]``, ki_m_z; the
-    roll and pitch ones have ki_m_xy = 0) and its last roll and pitch rate errors (``_prev_ew``,
-    the kd_omega_rp derivative). Its horizontal position integrals integrate x and y, which
-    attitude mode does not use: left out, as x and y are."""
+class _Item(NamedTuple):
+    """One number a law hands from one step to the next: its name, how to read and set it."""
+    name: str
+    get: Callable[[], float]
+    set: Callable[[float], None]
+
+
+class _Lift(NamedTuple):
+    """How a law's closed loop is stepped and what of the law is state (:func:`_lift`)."""
+    period: int                 # 1 ms steps per step of the linearised loop
+    tick: int | None            # the law's ``_tick`` at the start of each (None: no tick)
+    items: tuple                # the law's states that act (:class:`_Item`)
+    dropped: tuple = ()         # plant states left out besides x, y, v_x, v_y
+    hold: Callable[[], None] | None = None    # puts the 100 Hz loops' held output at hover
+    torque: bool = False        # the law reads the rotor model's applied torque (INDI)
+
+
+def _indexed(law, attr: str, index: int) -> _Item:
+    def get():
+        return getattr(law, attr)[index]
+
+    def put(v):
+        values = list(getattr(law, attr) or (0.0, 0.0, 0.0))
+        values[index] = v
+        setattr(law, attr, values)
+    return _Item(f"{law.name}_{attr}{index}", get, put)
+
+
+def _field(name: str, obj, attr: str) -> _Item:
+    return _Item(name, lambda: getattr(obj, attr), lambda v: setattr(obj, attr, v))
+
+
+def _filter_state(name: str, f, k: int) -> _Item:
+    def put(v):
+        x = list(f.state)
+        x[k] = v
+        f.hold(*x)
+    return _Item(name, lambda: f.state[k], put)
+
+
+def _attitude_tick(law) -> int:
+    """The first tick of the firmware PID at which its attitude and rate loops update and its
+    100 Hz loops do not."""
+    every, outer = law._att_every, law._pos_every
+    tick = next((t for t in range(every, outer * every + 1, every) if t % outer), None)
+    if tick is None:
+        raise NotImplementedError(f"controller {law.name}: its attitude loop updates only with "
+                                  "its position loop; nothing here lifts that")
+    return tick
+
+
+def _lift(law, vehicle) -> _Lift:
+    """A baseline's lift and states in attitude mode (``docs/baselines.md``, "Closed loops at
+    hover").
+
+    - ``se3``: every law at 1 ms, no state of its own.
+    - ``mellinger``: its 2 ms period from its update; its altitude integral (``i_pos[2]``,
+      ki_z), its yaw-attitude integral (``i_att[2]``, ki_m_z; the roll and pitch ones have
+      ki_m_xy = 0) and its last roll and pitch rate errors (``_prev_ew``, the kd_omega_rp
+      derivative). Its horizontal position integrals integrate x and y, which attitude mode does
+      not use: left out, as x and y are.
+    - ``pid``: its attitude and rate loops' 2 ms (500 Hz) period, from a tick where the 100 Hz
+      position and velocity loops do not run: their thrust is held at hover (the "PWM" whose
+      thrust is m g / 4 a motor, which the velocity integral holds in flight), z and v_z leave the
+      state (:meth:`HoverLoop._check_dropped` checks that nothing else reads them). The states
+      are the attitude and rate PIDs' integrals (ki != 0: all six) and last measurements (kd !=
+      0: the yaw angle's, the roll and pitch rates'); their set points and outputs are
+      recomputed at the update and held over the other millisecond.
+    - ``indi``: its attitude at 1 ms, the outer loops' thrust held at m g as for ``pid``; the
+      states are its six filters' two states each and the rotor model's applied torque, which
+      it feeds back (``torque``).
+
+    The 100 Hz loops of ``pid`` and ``indi`` make their whole loop periodic over 10 ms; at hover
+    they act on the thrust alone, which to first order moves no torque and no angle, so the
+    attitude axes are time-invariant at the attitude loop's period and linearised there (the
+    loop broken at the plant input as it flies, its command held 2 ms or 1 ms, not 10 ms).
+    """
     if law is None or law.name == "se3":
-        return []
+        return _Lift(1, None, ())
     if law.name == "mellinger":
-        return [("i_pos", 2), ("i_att", 2), ("_prev_ew", 0), ("_prev_ew", 1)]
-    raise NotImplementedError(f"controller {law.name} {NOT_LINEARISED[law.name]}")
+        items = (_indexed(law, "i_pos", 2), _indexed(law, "i_att", 2),
+                 _indexed(law, "_prev_ew", 0), _indexed(law, "_prev_ew", 1))
+        return _Lift(law._every, 0, items)
+    weight = vehicle.m * vehicle.g
+    if law.name == "pid":
+        items = []
+        for loops, kind in ((law._att, "att"), (law._rate, "rate")):
+            for loop, axis in zip(loops, ("roll", "pitch", "yaw")):
+                if loop.ki:
+                    items.append(_field(f"pid_{kind}_{axis}_integ", loop, "integ"))
+                if loop.kd:
+                    items.append(_field(f"pid_{kind}_{axis}_prev", loop, "prev"))
+        hover_pwm = newton_to_pwm(weight / 4.0, law.thrust_map)
+
+        def hold():
+            law.thrust_pwm = hover_pwm
+        return _Lift(law._att_every, _attitude_tick(law), tuple(items), ("z", "vz"), hold)
+    if law.name == "indi":
+        items = [_filter_state(f"indi_{kind}_{axis}_x{k}", f, k)
+                 for kind, filters in (("rate", law.rate_filters), ("torque", law.torque_filters))
+                 for axis, f in zip(AXES, filters) for k in (0, 1)]
+
+        def hold():
+            law._thrust = weight
+        return _Lift(1, 1, tuple(items), ("z", "vz"), hold, torque=True)
+    raise NotImplementedError(f"controller {law.name} is not one gcs analyze predict linearises")
 
 
 class ControllerState:
     """Read and write the state one ``FlightController.step`` hands to the next, as a vector.
 
-    Layout: the internal rotor model's four speeds (rad/s), then the observer's state per axis
-    (phi, theta, psi): the ``x`` of each discretised system of a linear observer, or the integral
-    of e_s of UDEBC, or nothing for ``none``.
+    Layout: the internal rotor model's four speeds (rad/s); for a law that reads it (INDI) the
+    rotor model's applied torque over the last step (N m, three); then the observer's state per
+    axis (phi, theta, psi): the ``x`` of each discretised system of a linear observer, or the
+    integral of e_s of UDEBC, or nothing for ``none``; then the law's states (:func:`_lift`).
 
     Parameters
     ----------
     fc : FlightController
         A controller that has stepped at least once (so it is flying, not fresh).
+    lift : _Lift, optional
+        Default :func:`_lift` of ``fc``'s law.
 
     Raises
     ------
@@ -143,10 +235,14 @@ class ControllerState:
         For an observer class this adapter does not know.
     """
 
-    def __init__(self, fc: FlightController):
+    def __init__(self, fc: FlightController, lift: _Lift | None = None):
         self.fc = fc
+        self.lift = lift = lift or _lift(fc._law, fc.airframe)
         obs = fc._observer
         names = [f"model_omega{i}" for i in range(1, 5)]
+        if lift.torque:
+            names += [f"model_torque_{axis}" for axis in AXES]
+        self._base = len(names)
         if isinstance(obs, LinearObserver):
             self.kind = "linear"
             self._sizes = [len(system.x) for system in obs._systems]
@@ -161,8 +257,8 @@ class ControllerState:
             raise NotImplementedError(
                 f"gcs_tools.frequency.linearise.ControllerState does not know where the "
                 f"{type(obs).__name__} observer keeps its state")
-        self.items = _law_items(fc._law)
-        names += [f"{fc._law.name}_{attr}{index}" for attr, index in self.items]
+        self.items = lift.items
+        names += [item.name for item in self.items]
         self.names = tuple(names)
 
     def read(self) -> np.ndarray:
@@ -179,6 +275,8 @@ class ControllerState:
         else:
             omega, torque, _ = rotors.part(fc._omega)
         values = list(omega)
+        if self.lift.torque:
+            values.extend(torque)
         obs = fc._observer
         if self.kind == "linear":
             part = obs.part(torque)
@@ -186,8 +284,7 @@ class ControllerState:
                 values.extend(x)
         elif self.kind == "udebc":
             values.extend(obs._integral)
-        law = fc._law
-        values.extend(getattr(law, attr)[index] for attr, index in self.items)
+        values.extend(item.get() for item in self.items)
         return np.array(values, float)
 
     def load(self, c) -> None:
@@ -202,7 +299,8 @@ class ControllerState:
         fc._psi_prev = fc._psi_unwrapped = 0.0     # so the unwrapped yaw is the measured one
         rotors = fc._rotors
         rotors.omega = c[:4]
-        torque = (0.0, 0.0, 0.0)
+        k = self._base
+        torque = tuple(c[4:k]) if self.lift.torque else (0.0, 0.0, 0.0)
         rotors.torque = torque
         rotors.drop()              # nothing kept from before (autopilot/ahead.py)
         for cf in fc._filters:
@@ -210,7 +308,6 @@ class ControllerState:
         obs = fc._observer
         obs.drop()
         if self.kind == "linear":
-            k = 4
             states = []
             for system, n in zip(obs._systems, self._sizes):
                 system.x = tuple(c[k:k + n])
@@ -222,15 +319,15 @@ class ControllerState:
             obs._ahead_part, obs._ahead_key = tuple(states), torque
             obs._prev = ((0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         elif self.kind == "udebc":
-            obs._integral = c[4:7]
-        law = fc._law
+            obs._integral = c[k:k + 3]
         if self.items:
-            k = len(c) - len(self.items)
-            for (attr, index), v in zip(self.items, c[k:]):
-                values = list(getattr(law, attr) or (0.0, 0.0, 0.0))
-                values[index] = v
-                setattr(law, attr, values)
-            law._tick = 0              # each (lifted) step starts at the law's update
+            for item, v in zip(self.items, c[len(c) - len(self.items):]):
+                item.set(v)
+        lift = self.lift
+        if lift.tick is not None:
+            fc._law._tick = lift.tick      # each (lifted) step starts at the law's update
+        if lift.hold is not None:
+            lift.hold()
 
 
 class HoverLoop:
@@ -299,14 +396,17 @@ class HoverLoop:
         # One step at the equilibrium: the controller is then flying (not fresh).
         self.fc.step(self._measure(self._s0, np.zeros(6)), self._sp0)
         self.fc.finish_step()
-        self.state = ControllerState(self.fc)
-        law = self.fc._law
-        self.period = getattr(law, "_every", 1) if law is not None else 1
-        self._kept = [PLANT_STATES.index(s) for s in KEPT_STATES]
+        lift = _lift(self.fc._law, vehicle)
+        self.state = ControllerState(self.fc, lift)
+        self.period = lift.period
+        self.dropped = _DROPPED + lift.dropped
+        self.kept_states = tuple(s for s in PLANT_STATES if s not in self.dropped)
+        self.outputs = self.kept_states + OUTPUTS[len(KEPT_STATES):]
+        self._kept = [PLANT_STATES.index(s) for s in self.kept_states]
         self.x0 = np.concatenate([self._s0[self._kept], self.state.read()])
         self.directions = self._allocation_directions()
         self._inverse = np.linalg.inv(self.directions)
-        self.state_names = KEPT_STATES + self.state.names
+        self.state_names = self.kept_states + self.state.names
         if self.state.items:
             self.x0 = self._equilibrium(self.x0)
 
@@ -328,8 +428,9 @@ class HoverLoop:
         return np.column_stack(cols)
 
     def full_state(self, x) -> np.ndarray:
-        """The plant's 16 states of a closed-loop state vector (x, y, v_x, v_y at zero)."""
-        s = np.zeros(16)
+        """The plant's 16 states of a closed-loop state vector (the dropped ones at hover: x,
+        y, v_x, v_y at zero, z at the altitude)."""
+        s = self._s0.copy()
         s[self._kept] = x[:len(self._kept)]
         return s
 
@@ -409,7 +510,7 @@ class HoverLoop:
 
     def _steps(self) -> np.ndarray:
         peak = self.excursion()
-        floors = [_PLANT_FLOOR.get(name, _OMEGA_FLOOR) for name in KEPT_STATES]
+        floors = [_PLANT_FLOOR.get(name, _OMEGA_FLOOR) for name in self.kept_states]
         floors += [_OMEGA_FLOOR] * 4 + [0.0] * (len(self.state.names) - 4)
         steps = np.maximum(1e-4 * peak, floors)
         # A controller state that no excursion moves still needs a step: a tiny absolute one.
@@ -440,7 +541,7 @@ class HoverLoop:
         assert np.all(np.abs(x1 - x0) <= 1e-9 * scale), "the hover point is not an equilibrium"
         hx, hw = self._steps(), self.input_steps()
         a = np.empty((nx, nx))
-        c = np.empty((len(OUTPUTS), nx))
+        c = np.empty((len(self.outputs), nx))
         for j in range(nx):
             e = np.zeros(nx)
             e[j] = hx[j]
@@ -449,7 +550,7 @@ class HoverLoop:
             a[:, j] = (xp - xm) / (2 * hx[j])
             c[:, j] = (yp - ym) / (2 * hx[j])
         b = np.empty((nx, nw))
-        d = np.empty((len(OUTPUTS), nw))
+        d = np.empty((len(self.outputs), nw))
         for j in range(nw):
             e = np.zeros(nw)
             e[j] = hw[j]
@@ -458,13 +559,13 @@ class HoverLoop:
             b[:, j] = (xp - xm) / (2 * hw[j])
             d[:, j] = (yp - ym) / (2 * hw[j])
         self._check_dropped(x0)
-        return DiscreteSystem(a, b, c, d, self.dt * self.period, INPUTS, OUTPUTS)
+        return DiscreteSystem(a, b, c, d, self.dt * self.period, INPUTS, self.outputs)
 
     def _check_dropped(self, x0) -> None:
         nk = len(self._kept)
         s0, c0 = self.full_state(x0), x0[nk:]
         base, _ = self._full_step_dropped(s0, c0)
-        for name in _DROPPED:
+        for name in self.dropped:
             s = s0.copy()
             s[PLANT_STATES.index(name)] += 1e-3
             moved, _ = self._full_step_dropped(s, c0)

@@ -111,6 +111,24 @@ class DiscreteSystem:
             raise ValueError("not a SISO system; take a channel() first")
         return self.freqresp(freqs_hz)[:, 0, 0]
 
+    def step_response(self, samples: int) -> np.ndarray:
+        """Response of a SISO system to a unit step applied from sample 0 (held), from the state
+        at rest: ``y[k]`` for ``k = 0 .. samples - 1`` (``y[0] = D``), at ``k dt`` s.
+
+        >>> DiscreteSystem(np.array([[0.5]]), np.array([[1.0]]), np.array([[1.0]]),
+        ...                np.array([[0.0]]), 1.0).step_response(3).tolist()
+        [0.0, 1.0, 1.5]
+        """
+        if self.b.shape[1] != 1 or self.c.shape[0] != 1:
+            raise ValueError("not a SISO system; take a channel() first")
+        x = np.zeros(self.a.shape[0])
+        b, c, d = self.b[:, 0], self.c[0], float(self.d[0, 0])
+        y = np.empty(samples)
+        for k in range(samples):
+            y[k] = c @ x + d
+            x = self.a @ x + b
+        return y
+
     def dcgain(self) -> np.ndarray:
         """``C (I - A)^{-1} B + D``, the steady-state gain (needs no eigenvalue at 1)."""
         return self.freqresp([0.0])[0].real

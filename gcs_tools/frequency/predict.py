@@ -56,7 +56,8 @@ from .linearise import ANGLE_OF, LINEARISED, NOT_LINEARISED, HoverLoop
 from .lti import DiscreteSystem, log_grid, loop_from_injection, margins, peak, to_db, to_deg
 
 __all__ = ["AXIS_NAMES", "TRANSFERS", "TRANSFER_UNITS", "SINE_HZ", "closed_loop", "default_grid",
-           "predict", "label", "check_controllers", "margins_table", "responses_table", "json_ready", "transfer_system"]
+           "predict", "label", "check_controllers", "margins_table", "responses_table", "json_ready", "transfer_system",
+           "STEPS", "step_responses", "steps_table"]
 
 AXIS_NAMES = ("roll", "pitch", "yaw")
 TRANSFERS = ("d_to_angle", "d_to_dhat", "noise_to_rotor", "rate_noise_to_rotor", "d_to_rotor",
@@ -174,8 +175,50 @@ def _peak(siso: DiscreteSystem) -> tuple[float, float]:
     return f, float(to_db(top))
 
 
-def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -> dict:
+STEPS = ("r_to_angle", "d_to_angle")
+"""The step responses :func:`step_responses` gives: a unit attitude-reference step (rad/rad)
+and a unit disturbance-torque step (rad per N m), each held from t = 0."""
+
+
+def step_responses(system: DiscreteSystem, axis: str, seconds: float) -> dict:
+    """The closed loop's responses to steps, by iterating its linear state space.
+
+    Parameters
+    ----------
+    system : DiscreteSystem
+        A closed loop of :func:`closed_loop`.
+    axis : {"roll", "pitch", "yaw"}
+    seconds : float
+        Length, s; the samples are the system's (1 ms, or a lifted loop's period).
+
+    Returns
+    -------
+    dict
+        ``t_s`` and one list per name of :data:`STEPS` (the angle, rad, per unit step, at the
+        start of each sample), with ``<name>_summary``: ``peak``, ``peak_s``, ``final`` (the
+        last sample) and ``settling_s`` (after which it stays within 2 % of its peak of the
+        final value and the final value, for a response that settles to a non-zero value).
+    """
+    n = int(round(seconds / system.dt)) + 1
+    out = {"t_s": (np.arange(n) * system.dt).tolist()}
+    for name in STEPS:
+        y = transfer_system(system, name, axis).step_response(n)
+        k = int(np.argmax(np.abs(y)))
+        final = float(y[-1])
+        band = 0.02 * max(abs(final), 1e-300)
+        outside = np.nonzero(np.abs(y - final) > band)[0]
+        settling = float((outside[-1] + 1) * system.dt) if len(outside) else 0.0
+        out[name] = y.tolist()
+        out[f"{name}_summary"] = {"peak": float(y[k]), "peak_s": k * system.dt, "final": final,
+                                  "settling_s": settling}
+    return out
+
+
+def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray,
+          step_s: float | None = None) -> dict:
     out = {}
+    if step_s is not None:
+        out["steps"] = step_responses(system, axis, step_s)
     nyq = _nyquist(system)
     for name in TRANSFERS:
         if name == "loop":
@@ -217,7 +260,7 @@ def _axis(system: DiscreteSystem, observer: str, axis: str, freqs: np.ndarray) -
 
 
 def predict(observers=OBSERVERS, axes=AXIS_NAMES, freqs_hz=None,
-            controllers=("backstepping",)) -> dict:
+            controllers=("backstepping",), step_s: float | None = None) -> dict:
     """Predicted responses, margins and bandwidths: ``{observer: {axis: {...}}}``.
 
     Parameters
@@ -231,6 +274,9 @@ def predict(observers=OBSERVERS, axes=AXIS_NAMES, freqs_hz=None,
     controllers : sequence of str
         ``CTRL_TYPE`` names from ``linearise.LINEARISED``, each with every observer; the keys
         are then :func:`label`'s (the observer's name alone for backstepping).
+    step_s : float, optional
+        Also give each axis's step responses over this many seconds (``steps``:
+        :func:`step_responses`).
 
     Returns
     -------
@@ -255,7 +301,8 @@ def predict(observers=OBSERVERS, axes=AXIS_NAMES, freqs_hz=None,
                                  f" frequencies must lie in [0, {nyq:g}] Hz")
             else:
                 mine = freqs
-            result[label(ctrl, obs)] = {axis: _axis(system, obs, axis, mine) for axis in axes}
+            result[label(ctrl, obs)] = {axis: _axis(system, obs, axis, mine, step_s)
+                                        for axis in axes}
     return result
 
 
@@ -301,6 +348,23 @@ def margins_table(result: dict) -> str:
                 f"{_fmt(m['disk'], 3)} | {_fmt(m['disk_gain_db'], 2)} / "
                 f"{_fmt(m['disk_phase_deg'], 1)} | {_fmt(m['ms'], 2)} | {_fmt(m['ms_hz'], 1)} | "
                 f"{_fmt(m['delay_margin_s'] * 2.0 * NYQUIST_HZ, 1)} |")
+    return "\n".join(rows)
+
+
+STEPS_HEADER = ("| observer | axis | r→angle peak (at s) | r→angle final | r→angle 2 % settling [s] "
+                "| d→angle peak [rad/(N m)] (at s) | d→angle final [rad/(N m)] |\n"
+                "|---|---|---|---|---|---|---|")
+
+
+def steps_table(result: dict) -> str:
+    """The step responses' summaries of :func:`predict`'s result (``step_s`` given)."""
+    rows = [STEPS_HEADER]
+    for obs, axes in result.items():
+        for axis, data in axes.items():
+            r, d = data["steps"]["r_to_angle_summary"], data["steps"]["d_to_angle_summary"]
+            rows.append(f"| {obs} | {axis} | {r['peak']:.4f} ({r['peak_s']:.3f}) | "
+                        f"{r['final']:.4f} | {r['settling_s']:.3f} | {d['peak']:.4g} "
+                        f"({d['peak_s']:.3f}) | {d['final']:.4g} |")
     return "\n".join(rows)
 
 
