@@ -125,6 +125,38 @@ factors:
     assert all(t.scenario_yaml["sensing"] == t.factors["sensing"] for t in tasks)
 
 
+def test_sensor_factors_set_the_scenarios_sensor_overrides_on_the_imu_rung_only(tmp_path):
+    spec = load_spec(_spec(tmp_path, """
+scenarios: [short]
+observers: [none]
+seeds: 1
+factors:
+  sensing: [imu]
+  sensors.gyro.noise_density_deg_s_rthz: [0.005, 0.04]
+  sensors.mocap.latency_s: [0.0, 0.04]
+"""))
+    tasks = expand(spec)
+    assert len(tasks) == 4 and len({t.task_id for t in tasks}) == 4
+    by_point = {(t.factors["sensors.gyro.noise_density_deg_s_rthz"],
+                 t.factors["sensors.mocap.latency_s"]): t.scenario_yaml["sensors"] for t in tasks}
+    assert by_point[(0.04, 0.0)] == {"gyro": {"noise_density_deg_s_rthz": 0.04},
+                                     "mocap": {"latency_s": 0.0}}
+    # What the simulator makes of it: the scenario's overrides on the vehicle file's sensors.
+    from dobc_sitl_shared.config import check_sensor_overrides, load_sensors
+    sensors = load_sensors(overrides=check_sensor_overrides(by_point[(0.005, 0.04)], "t"))
+    assert sensors.mocap.latency_s == 0.04
+    assert sensors.gyro.noise_density == pytest.approx(math.radians(0.005))
+    # On the paper rung the factor would change nothing: refused, naming what to add.
+    with pytest.raises(ConfigError) as err:
+        load_spec(_spec(tmp_path, "scenarios: [short]\nobservers: [none]\nseeds: 1\nfactors:\n"
+                        "  sensors.mocap.latency_s: [0.0, 0.02]\n", "p.yaml"))
+    assert err.value.key == "factors.sensors.mocap.latency_s"
+    assert "flies the paper rung" in str(err.value) and "sensing: [imu]" in str(err.value)
+    with pytest.raises(ConfigError, match="must be 0 or more"):
+        load_spec(_spec(tmp_path, "scenarios: [short]\nobservers: [none]\nseeds: 1\nfactors:\n"
+                        "  sensing: [imu]\n  sensors.mocap.latency_s: [-0.01]\n", "n.yaml"))
+
+
 def test_latin_hypercube_is_seeded_and_stratified(tmp_path):
     text = """
 scenarios: [short]
@@ -423,7 +455,10 @@ metrics: [rms_position_error_m.norm]
 
 @pytest.mark.parametrize("name, flights", [("smoke", 8), ("paper-claims", 360),
                                            ("model-error-mass", 900), ("model-error-inertia", 600),
-                                           ("model-error-kf", 600), ("delay", 900)])
+                                           ("model-error-kf", 600), ("delay", 900),
+                                           ("sensing-gyro-noise", 720),
+                                           ("sensing-mocap-latency", 720),
+                                           ("ground-effect-landing", 360)])
 def test_shipped_specs_load_and_expand(name, flights):
     spec = load_spec(Path(__file__).parent.parent / "configs" / "campaigns" / f"{name}.yaml")
     assert len(expand(spec)) == flights

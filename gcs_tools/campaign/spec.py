@@ -66,6 +66,9 @@ FACTOR_KINDS = {
     "payload.drop.mass_kg": "non-negative",
     "payload.com_offset.x_m": "number",
     "payload.com_offset.y_m": "number",
+    "sensors.gyro.noise_density_deg_s_rthz": "non-negative",
+    "sensors.accel.noise_density_ug_rthz": "non-negative",
+    "sensors.mocap.latency_s": "non-negative",
     "sensing": SENSING_RUNGS,
     "estimator": ESTIMATORS,
     "controller": CONTROLLERS,
@@ -83,6 +86,14 @@ WIND_MEAN_FACTORS = ("wind.east_m_s", "wind.north_m_s", "wind.up_m_s")
 """The factors setting a component of the scenario's ``wind.mean_enu_m_s`` (E, N, U; the others
 stay as the scenario has them, 0 without one). ``wind.turbulence.w20_m_s`` sets the turbulence's
 wind at 20 ft. A wind factor needs scenarios with ``aerodynamics`` (``docs/disturbances.md``)."""
+
+
+SENSOR_FACTORS = ("sensors.gyro.noise_density_deg_s_rthz", "sensors.accel.noise_density_ug_rthz",
+                  "sensors.mocap.latency_s")
+"""The factors setting a key of the scenario's ``sensors`` overrides (``sensors.PART.KEY``, in
+the vehicle file's units: the gyro's and the accelerometer's noise densities, deg/s/sqrt(Hz) and
+ug/sqrt(Hz), the motion capture's latency, s; issue 22's finding 2). They act on the imu rung
+only: a scenario (or ``sensing`` factor) on the paper rung refuses the SPEC on load."""
 
 
 ITEM_FACTORS = {
@@ -338,6 +349,7 @@ def load_spec(path: str | Path) -> CampaignSpec:
     _check_wind_factors(factors, scenarios, path)
     _check_item_factors(factors, scenarios, path)
     _check_estimator_factor(factors, scenarios, path)
+    _check_sensor_factors(factors, scenarios, path)
     samples = require(data, "samples", path, int, default=0)
     if design == "lhs":
         if samples < 1:
@@ -454,6 +466,11 @@ def _apply(data: dict, factors: dict) -> tuple[dict, dict]:
             data.setdefault("wind", {}).setdefault("turbulence", {})["w20_m_s"] = value
         elif name in ITEM_FACTORS:
             _set_item(data, *ITEM_FACTORS[name], value)
+        elif name in SENSOR_FACTORS:
+            _, part, key = name.split(".")
+            sensors = data.setdefault("sensors", {})
+            if isinstance(sensors, dict) and isinstance(sensors.setdefault(part, {}), dict):
+                sensors[part][key] = value      # else the scenario's own mistake: its check names it
         else:
             data[name] = value
     return data, params
@@ -532,6 +549,23 @@ def _check_estimator_factor(factors: tuple, scenarios: list, path) -> None:
                     check_estimator(estimator, sensing, name)
                 except ConfigError as exc:
                     raise _err(path, "factors.estimator", str(exc)) from None
+
+
+def _check_sensor_factors(factors: tuple, scenarios: list, path) -> None:
+    """A ``sensors.*`` factor changes the imu rung's sensors: every scenario must fly that rung
+    (its ``sensing``, or the ``sensing`` factor's values), else the factor would change
+    nothing and the SPEC is refused before anything flies."""
+    sensor = next((f for f in factors if f.name in SENSOR_FACTORS), None)
+    if sensor is None:
+        return
+    by_name = {f.name: f.values for f in factors}
+    for scenario in scenarios:
+        name, contents = _scenario_file(scenario)
+        rungs = by_name.get("sensing") or [contents.get("sensing", "paper")]
+        if "paper" in rungs:
+            raise _err(path, f"factors.{sensor.name}", f"scenario {name} flies the paper rung, "
+                       f"where the imu rung's sensors do not exist: add the factor sensing: [imu] "
+                       f"or give the scenario sensing: imu")
 
 
 def _points(spec: CampaignSpec) -> list[dict]:

@@ -1,0 +1,16 @@
+# Finding 2 of issue 22, the position source's part: each observer's sensitivity to the motion
+# capture's latency, 0 to 40 ms (10 ms by default, configs/vehicle/crazyflie2.yaml), on the
+# spiral, on the imu rung with the EKF (which delays its update to the measurement's time).
+# 4 latencies x 6 observers x 30 seeds = 720 flights; docs/sensing.md says how many were flown.
+name: sensing-mocap-latency
+description: "The spiral on the imu rung with the EKF, motion capture latency 0 to 40 ms, every observer"
+scenarios: [trajectory]
+observers: all
+seeds: 30
+factors:
+  sensing: [imu]
+  estimator: [ekf]
+  sensors.mocap.latency_s: [0.0, 0.01, 0.02, 0.04]
+keep_logs: failed
+metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm, actuator_hf_rms,
+          estimation_error.position_rms_m, estimation_error.attitude_rms_deg]
