@@ -169,6 +169,7 @@ class Daemon:
         self.steps = 0
         self.bad_hil = 0
         self.mocap_usec = -1        # the newest ODOMETRY's time_usec (imu rung)
+        self.relay_after = []       # motion capture frames to relay once the step is answered
         self.foreign_hil = 0
         self.held = None            # (datagram, fields, wall time): a state the lockstep holds
         self.hil_lost_since = None  # wall time the simulator went silent (None: it is not)
@@ -262,7 +263,9 @@ class Daemon:
                         sample = mocap_sample(odometry, source.epoch_us)
                         for estimator in source.fed:
                             estimator.position(*sample)
-                        self._relay(data)       # the raw motion capture, for logs
+                        # The raw motion capture, for logs, once the step is answered: a send
+                        # to a ground station wakes it, and it would compete with the lockstep.
+                        self.relay_after.append(data)
                         if self.recorder is not None:
                             self.recorder.record("hil", "in", data, self.now_sim_us)
                         return True
@@ -324,6 +327,10 @@ class Daemon:
         answer = hil.encode(t_us, omega, commander.armed)
         self.hil_sock.sendto(answer, self.sim_addr)
         # Everything below runs while the simulator integrates the next step.
+        if commander.source.imu_rung:
+            for estimator in commander.source.fed:
+                estimator.finish_step()
+            self._relay_after()
         commander.finish_step()
         if t_us % SENSOR_RELAY_US == 0 and commander.source.imu_rung:
             self._relay(data)           # the raw IMU, thinned to 100 Hz, for logs
@@ -408,6 +415,11 @@ class Daemon:
         if self.recorder is not None:
             self.recorder.record("hil", "in", data, self.now_sim_us)
 
+    def _relay_after(self) -> None:
+        for data in self.relay_after:
+            self._relay(data)
+        self.relay_after.clear()
+
     def _relay(self, data: bytes) -> None:
         """A simulator's frame to every ground station, never used here: a stream of its own
         per message id (TRUTH 50 Hz, SIM_STATE 10 Hz; on the imu rung the motion capture's
@@ -478,6 +490,8 @@ class Daemon:
             if self._serve_gcs(clock()):
                 continue            # a held state was stepped: spin for the next one
             if not got_state:
+                if self.relay_after:
+                    self._relay_after()     # no step followed them (a stopped simulator)
                 self.commander.wall_now = clock()
                 self.router.poll(self.now_sim_us, clock())
                 self._watch_hil(clock())

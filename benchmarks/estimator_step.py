@@ -9,8 +9,11 @@ gyro bias) and mocap at 100 Hz with 10 ms of latency, after one calibration at r
 repeat starts from a copy of the calibrated estimator, so it replays the same sequence.
 
 Reported per estimator, each the best of ``--repeat`` over 250-step chunks
-(``controller_step.best_time``): the whole step (``imu`` + ``position`` when due + ``state``),
-and the share of each call, from runs with ``imu`` only and with ``imu`` + ``position``.
+(``controller_step.best_time``): the whole step (``imu`` + ``position`` when due + ``state``,
+then ``finish_step`` as the daemon calls it once its answer has gone), and the share of each
+call, from runs with ``imu`` only and with ``imu`` + ``position``; and of the whole step, the part
+before the answer (the lockstep's critical path) and ``finish_step``'s after it, per step and on
+the tenth steps (those with a prediction and a mocap update), from perf_counter around each call.
 
 Run: ``python benchmarks/estimator_step.py [--steps N] [--repeat N]``.
 """
@@ -21,11 +24,12 @@ import copy
 import math
 import random
 import sys
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from controller_step import best_time, record  # noqa: E402
+from controller_step import CHUNK, best_time, record  # noqa: E402
 
 from autopilot.estimation import REGISTRY, create  # noqa: E402
 from autopilot.estimation import config as est_config  # noqa: E402
@@ -57,6 +61,38 @@ def sensor_steps(vehicle, flight, rest_steps: int = 1100, seed: int = 0):
                      frames.enu_to_ned(*(c + rng.gauss(0.0, 0.01) for c in p)))
         rows.append((k * 0.001, frames.flu_to_frd(*gyro), frames.flu_to_frd(*accel), mocap))
     return rows[:rest_steps], rows[rest_steps:]
+
+
+def answer_split(est, steps, repeat: int, fresh) -> tuple[float, float, float, float]:
+    """Best per-chunk times (us per step) of the part of the whole step before the answer and
+    of ``finish_step`` after it, over all steps and over the tenth steps alone."""
+    clock = time.perf_counter
+    chunks = [steps[i:i + CHUNK] for i in range(0, len(steps), CHUNK)]
+    best = [[math.inf] * 4 for _ in chunks]
+    for _ in range(repeat):
+        fresh()
+        e = est[0]
+        imu, position, state, finish = e.imu, e.position, e.state, e.finish_step
+        for i, chunk in enumerate(chunks):
+            sums = [0.0] * 4
+            for t, gyro, accel, mocap in chunk:
+                t0 = clock()
+                if mocap:
+                    position(*mocap)
+                imu(t, gyro, accel)
+                state(t)
+                t1 = clock()
+                finish()
+                t2 = clock()
+                sums[0] += t1 - t0
+                sums[1] += t2 - t1
+                if mocap:
+                    sums[2] += t1 - t0
+                    sums[3] += t2 - t1
+            best[i] = [min(b, x) for b, x in zip(best[i], sums)]
+    n, tenth = len(steps), sum(1 for row in steps if row[3])
+    before, after, before10, after10 = (sum(b[j] for b in best) * 1e6 for j in range(4))
+    return before / n, after / n, before10 / tenth, after10 / tenth
 
 
 def main() -> None:
@@ -93,12 +129,13 @@ def main() -> None:
 
         def whole_step(chunk, holder=holder):
             est = holder[0]
-            imu, position, state = est.imu, est.position, est.state
+            imu, position, state, finish = est.imu, est.position, est.state, est.finish_step
             for t, gyro, accel, mocap in chunk:
                 imu(t, gyro, accel)
                 if mocap:
                     position(*mocap)
                 state(t)
+                finish()
 
         a = best_time(imu_only, steps, args.repeat, fresh)
         b = best_time(imu_position, steps, args.repeat, fresh)
@@ -106,6 +143,9 @@ def main() -> None:
         print(f"{name:13s} step {c:5.1f} us = imu {a:4.1f} + position {b - a:4.1f} (per step; "
               f"{(b - a) * 10:5.1f} per call) + state {c - b:4.1f}  "
               f"(best of {args.repeat} x {len(steps)} steps)")
+        before, after, before10, after10 = answer_split(holder, steps, args.repeat, fresh)
+        print(f"{'':13s} before the answer {before:5.1f} us a step ({before10:5.1f} on a tenth "
+              f"step), after it {after:4.1f} ({after10:5.1f})")
 
 
 if __name__ == "__main__":

@@ -25,6 +25,8 @@ from estimation_flight import (
 from scipy import stats
 
 from autopilot.estimation import config as est_config
+from autopilot.estimation import create
+from dobc_sitl_shared.config import load_vehicle
 
 
 @pytest.fixture(scope="module")
@@ -191,3 +193,31 @@ def test_the_accelerometers_turn_on_bias_is_taken_out_at_rest(truth):
     assert tilt_seen < 0.2
     assert seen.estimator.accel_bias_m_s2 == pytest.approx(bias, abs=0.05)
     assert rms(truth.pos[f] - blind.pos[f]) < 0.01 and rms(truth.pos[f] - seen.pos[f]) < 0.01
+
+
+def test_the_covariance_left_for_after_the_answer_gives_the_same_filter_to_the_bit(truth, stream):
+    """The daemon calls ``finish_step`` once its answer has gone, and the covariance work of the
+    step's prediction and updates runs there (ekf.py, "When the covariance is computed"); a
+    caller that never calls it gets that work done before the next update. Both are the same
+    operations in the same order: every output and the final covariance are equal, not close,
+    over 20 s of the spiral with the mocap attitude (two updates a sample)."""
+    config, g = est_config.load(), load_vehicle().g
+    eager, lazy = create("ekf", config, g), create("ekf", config, g)
+    arrivals, measured = stream.mocap_t_arrival, stream.mocap_t_measured
+    j = updates = 0
+    for k in range(int(round((REST_S + 20.0) / DT))):
+        t = k * DT
+        while j < len(arrivals) and arrivals[j] <= t + 1e-9:
+            for est in (eager, lazy):
+                est.position(measured[j], stream.mocap_pos_ned[j], stream.mocap_q_ned_frd[j])
+            updates += 1
+            j += 1
+        for est in (eager, lazy):
+            est.imu(t, stream.gyro_frd[k], stream.accel_frd[k])
+        assert tuple(eager.state(t)) == tuple(lazy.state(t)), k
+        assert len(eager._pending) <= 2    # an update's and a prediction's at most
+        eager.finish_step()
+    assert updates > 2000
+    assert np.array_equal(eager.covariance, lazy.covariance)
+    assert eager.monitors["attitude"].count == lazy.monitors["attitude"].count > 2000
+    assert eager.monitors["position"].window_sum == lazy.monitors["position"].window_sum

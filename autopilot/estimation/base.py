@@ -106,6 +106,10 @@ class Estimator:
         """A barometric altitude (m, up) at ``t_s``. Returns whether it was used."""
         return False
 
+    def finish_step(self) -> None:
+        """The step's answer has gone: work the step could leave until now (the EKF's
+        covariance), done before the next inputs. Nothing here."""
+
     # ------------------------------------------------------------------ outputs
     def state(self, t_s: float) -> MeasuredState:
         """The estimate for the controllers at ``t_s`` (ENU / FLU, SI)."""

@@ -76,6 +76,14 @@ is ``delta' = J (delta_true - delta)`` to first order, ``J = I - [delta/2]x`` (t
 Jacobian of SO(3)), so ``P_att <- J P_att J'`` with the cross terms turned the same way.
 
 Between predictions the output is extrapolated to the step's time, as in ``complementary.py``.
+
+When the covariance is computed: the estimate a step flies on needs the means (``p``, ``v``,
+``q``, ``b``) and, for an update, the covariance *before* it; the covariance *after* a prediction
+or an update is first needed by the next update. So :meth:`Ekf._predict` and
+:meth:`Ekf._correct` leave their covariance propagation (``P <- A P A' + Q``, ``P <- P - K S K'``
+with the reset) pending, in order, and it runs in :meth:`Ekf.finish_step` (the daemon calls it
+once its answer has gone), or at the latest before anything reads ``P``. The same operations on
+the same numbers, in the same order: only when they run changes.
 """
 from __future__ import annotations
 
@@ -95,6 +103,7 @@ from .rotations import quat_error, quat_exp, rotate_by, rotate_small, rotation_m
 __all__ = ["Ekf"]
 
 _EPS_S = 1e-9
+_MAX_PENDING = 8        # covariance steps left pending at most (finish_step)
 _isfinite = math.isfinite
 
 
@@ -151,7 +160,16 @@ class Ekf(ImuEstimator):
     @property
     def covariance(self) -> np.ndarray:
         """The 12x12 covariance (p, v, delta, accelerometer bias), a copy."""
+        self.finish_step()
         return self._P.copy()
+
+    def finish_step(self) -> None:
+        """The covariance propagation the step left pending (module docstring), in order."""
+        pending = self._pending
+        if pending:
+            self._pending = []
+            for work, args in pending:
+                work(*args)
 
     @property
     def accel_bias_estimate_m_s2(self) -> tuple:
@@ -174,6 +192,7 @@ class Ekf(ImuEstimator):
         self._b = (0.0, 0.0, 0.0)
         self._q = quat
         self._P = self._p0.copy()
+        self._pending = []      # covariance work left for finish_step: (method, arguments)
         self._R = rotation_matrix(quat)
         self._v_world = (0.0, 0.0, 0.0)
         self._t_pred = t_s
@@ -214,6 +233,27 @@ class Ekf(ImuEstimator):
                    py + r10 * bx + r11 * by + r12 * bz,
                    pz + r20 * bx + r21 * by + r22 * bz)
         self._v = (vx + ax * dt, vy + ay * dt, vz + az * dt)
+        if len(self._pending) >= _MAX_PENDING:
+            self.finish_step()      # a caller that never calls it (a benchmark's loop)
+        self._pending.append((self._propagate, (dt, n, self._R, (vx, vy, vz), (wx, wy, wz),
+                                                 (gx, gy, gz), rh)))
+        self._q = rotate_by(self._q, wx * dt, wy * dt, wz * dt)
+        self._t_pred = t_s
+        self._sums, self._n = (0.0,) * 6, 0
+        self._refresh()
+        p, v = self._p, self._v
+        if not (_isfinite(p[0]) and _isfinite(p[1]) and _isfinite(p[2]) and _isfinite(v[0])
+                and _isfinite(v[1]) and _isfinite(v[2])):
+            self._flag(f"{self.name}: state not finite")
+        self._history.push(t_s, self._p, self._q, self._v_world, (wx, wy, wz))
+
+    def _propagate(self, dt: float, n: int, r, v, w, g_b, rh) -> None:
+        """The prediction's ``P <- A P A' + Q`` (module docstring), from the rotation, body
+        velocity, mean rate and body gravity before the prediction."""
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+        vx, vy, vz = v
+        wx, wy, wz = w
+        gx, gy, gz = g_b
         # A, row by row (see the module docstring); the attitude block is exp(-[w dt]x).
         d00, d01, d02, d10, d11, d12, d20, d21, d22 = rotation_matrix(
             quat_exp(-wx * dt, -wy * dt, -wz * dt))
@@ -242,15 +282,6 @@ class Ekf(ImuEstimator):
         P[self._diag] += n * self._q_sample
         P[self._bias_diag] += self._q_bias * dt
         self._P = P
-        self._q = rotate_by(self._q, wx * dt, wy * dt, wz * dt)
-        self._t_pred = t_s
-        self._sums, self._n = (0.0,) * 6, 0
-        self._refresh()
-        p, v = self._p, self._v
-        if not (_isfinite(p[0]) and _isfinite(p[1]) and _isfinite(p[2]) and _isfinite(v[0])
-                and _isfinite(v[1]) and _isfinite(v[2])):
-            self._flag(f"{self.name}: state not finite")
-        self._history.push(t_s, self._p, self._q, self._v_world, (wx, wy, wz))
 
     def _refresh(self) -> None:
         """Rotation matrix and world velocity of the current q and v."""
@@ -283,6 +314,7 @@ class Ekf(ImuEstimator):
 
     def _correct(self, i0: int, innovation: tuple, r: float, kind: str) -> None:
         """Update with a measurement of states ``i0 .. i0 + len(innovation)``, then reset."""
+        self.finish_step()
         k = len(innovation)
         P = self._P
         rows = P[i0:i0 + k, :]
@@ -291,7 +323,6 @@ class Ekf(ImuEstimator):
         nis = sum(a * b for a, b in zip(innovation, s_inv_y))
         gain = P[:, i0:i0 + k] @ np.array(s_inv)
         dx = (gain @ np.array(innovation)).tolist()
-        P = P - gain @ rows
         v_world_before = self._v_world
         px, py, pz = self._p
         vx, vy, vz = self._v
@@ -301,12 +332,7 @@ class Ekf(ImuEstimator):
         self._b = (bx + dx[9], by + dx[10], bz + dx[11])
         ex, ey, ez = dx[6], dx[7], dx[8]
         self._q = rotate_by(self._q, ex, ey, ez)
-        # Reset (Mueller et al. 2016): P_att <- J P_att J', J = I - [delta/2]x.
-        j = np.array(((1.0, 0.5 * ez, -0.5 * ey), (-0.5 * ez, 1.0, 0.5 * ex),
-                      (0.5 * ey, -0.5 * ex, 1.0)))
-        P[6:9, :] = j @ P[6:9, :]
-        P[:, 6:9] = P[:, 6:9] @ j.T
-        self._P = P
+        self._pending.append((self._update_covariance, (gain, rows, ex, ey, ez)))
         self._refresh()
         vw = self._v_world
         self._history.shift(dx[0:3], (vw[0] - v_world_before[0], vw[1] - v_world_before[1],
@@ -314,6 +340,17 @@ class Ekf(ImuEstimator):
         reason = self.monitors[kind].add(nis)
         if reason:
             self._flag(f"{self.name}: {reason}")
+
+    def _update_covariance(self, gain, rows, ex: float, ey: float, ez: float) -> None:
+        """The update's ``P <- P - K S K'`` (as ``P - K H P``; ``rows`` is ``H P``, of the ``P``
+        the gain was computed from, which nothing has changed since) and the reset's."""
+        P = self._P - gain @ rows
+        # Reset (Mueller et al. 2016): P_att <- J P_att J', J = I - [delta/2]x.
+        j = np.array(((1.0, 0.5 * ez, -0.5 * ey), (-0.5 * ez, 1.0, 0.5 * ex),
+                      (0.5 * ey, -0.5 * ex, 1.0)))
+        P[6:9, :] = j @ P[6:9, :]
+        P[:, 6:9] = P[:, 6:9] @ j.T
+        self._P = P
 
     # ------------------------------------------------------------------ output
     def _output(self, t_s: float) -> MeasuredState:
