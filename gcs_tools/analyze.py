@@ -20,7 +20,8 @@ from .frequency import predict as pred
 from .frequency.plots import plot_transfer
 
 __all__ = ["parse_observers", "parse_controllers", "parse_axes", "parse_freqs", "run_predict",
-           "run_predict_position", "through_estimator", "run_identify", "agreement_table"]
+           "run_predict_position", "run_predict_imu", "through_estimator", "run_identify",
+           "agreement_table"]
 
 
 def parse_observers(text: str) -> list[str]:
@@ -112,6 +113,20 @@ def run_predict(observers, axes, freqs=None, out_dir=None,
                               None, out / "predicted")
         (out / "margins.md").write_text(tables + "\n")
     return pred.json_ready(_shape(result, axes)), tables
+
+
+def run_predict_imu(observers, estimator: str = "ekf", out_dir=None) -> tuple[dict, str]:
+    """The imu rung's rotor high-frequency RMS at hover per observer, predicted from the sensors'
+    noise (``gcs_tools/frequency/imu_noise.py``); the table also to ``out_dir/imu_rotor_hf.md``
+    if given. Returns the JSON-ready ``{observer: {total, inputs, unsettled}}`` and the table."""
+    from .frequency import imu_noise
+    result = {obs: imu_noise.predict_rotor_hf(obs, estimator) for obs in observers}
+    table = imu_noise.rotor_hf_table(result)
+    if out_dir is not None:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "imu_rotor_hf.md").write_text(table + "\n")
+    return pred.json_ready(result), table
 
 
 def run_predict_position(observers, out_dir=None) -> tuple[dict, str]:

@@ -237,7 +237,18 @@ command filter and the attitude loop inside), broken where the thrust's horizont
 the double integrator of eq. (1), for each attitude observer with the force observer off and on
 (FOBS_ENABLE, issue 23): gain, phase and disk margins, M_s, the crossover, the delay margin and
 the steady position offset per unit acceleration disturbance (docs/design.md, "The force
-observer")."""
+observer").
+
+With --sensing imu: the imu rung's rotor noise at hover instead, per observer with
+backstepping: the rotor commands' high-frequency RMS (rad/s) that gcs fly's actuator_hf_rms
+measures (100 Hz log, zero-phase 5 Hz high-pass, four rotors), predicted from the sensors' noise
+figures (configs/vehicle/crazyflie2.yaml: gyro white noise and quantisation, accelerometer
+noise, motion capture position and attitude noise). The loop is the real plant, the simulator's
+sensor models and their on-chip filters, the autopilot's estimator (--estimator; its 80 Hz gyro
+low-pass) and flight controller, linearised at hover by perturbing one noise sample at each
+phase of the estimator's 10 ms period. Prints the total and each input's share; "unstable" when
+the linearised loop does not settle (its hover is then a limit cycle). About 15 s an observer
+(docs/sensing.md, "Frequency terms")."""
 
 _IDENTIFY_DESCRIPTION = """\
 Estimate the frequency responses from chirp flights and compare them with the prediction:
@@ -290,6 +301,14 @@ def _analyze_parser(sub) -> None:
                     help="the position loop's margins with and without the force observer "
                          "(axes x, y; --axis and --freqs do not apply) instead of the attitude "
                          "loop's; with --out the table goes to DIR/position_margins.md")
+    pr.add_argument("--sensing", choices=("paper", "imu"), default="paper",
+                    help="paper (default): the transfers and margins above; imu: the rotor "
+                         "high-frequency RMS at hover predicted from the imu rung's sensor noise "
+                         "(backstepping; --axis, --freqs, --controllers and --position do not "
+                         "apply; with --out the table goes to DIR/imu_rotor_hf.md; JSON: "
+                         "{OBSERVER: {total, inputs: {INPUT: rad/s}, unsettled}})")
+    pr.add_argument("--estimator", choices=("ekf", "complementary"), default="ekf",
+                    help="with --sensing imu: the autopilot's estimator (EST_TYPE; default ekf)")
     pr.add_argument("--json", action="store_true",
                     help="print one JSON object as the last line: {OBSERVER: {TRANSFER: "
                          "{freq_hz, mag_db, phase_deg}, margins: {...}, bandwidths: {...}}} "
@@ -613,7 +632,18 @@ def _cmd_campaign(args) -> int:
 
 def _cmd_analyze(args) -> int:
     from . import analyze
-    if args.action == "predict" and args.position:
+    if args.action == "predict" and args.sensing == "imu":
+        if (args.position or args.freqs is not None or args.axis != "roll"
+                or args.controllers != "backstepping"):
+            raise CliError("--sensing imu predicts backstepping's rotor noise summed over the "
+                           "three axes, as actuator_hf_rms measures it; --position, --freqs, "
+                           "--axis and --controllers do not apply to it")
+        result, tables = analyze.run_predict_imu(analyze.parse_observers(args.observers),
+                                                 args.estimator, args.out)
+        print(tables)
+    elif args.action == "predict" and args.estimator != "ekf":
+        raise CliError("--estimator applies to --sensing imu only")
+    elif args.action == "predict" and args.position:
         if args.freqs is not None or args.axis != "roll":
             raise CliError("--position gives the x and y axes of the position loop's margins; "
                            "--axis and --freqs do not apply to it")

@@ -1,0 +1,76 @@
+"""The imu rung's rotor-noise prediction (``gcs_tools/frequency/imu_noise.py``) against flights.
+
+Two observers fly a short hover on the imu rung with the EKF (``configs/scenarios/hover-imu.yaml``
+with a 6 s hold, seed 0; the product's own path, ``fly_once``), and the rotor commands'
+high-frequency RMS over the hold agrees with the prediction from the sensors' noise within 10 %.
+CDOBC's comes from the gyro; OEBDOBC's, eight times larger, from the motion capture's attitude
+noise, which the prediction must carry to agree. UDEBC's linearised loop does not settle on this
+rung, and the prediction says so rather than give a number.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import yaml
+from scipy import signal as sps
+
+from dobc_sitl_shared.config import configs_dir
+from gcs_tools.analysis.flight_data import MESSAGES
+from gcs_tools.frequency import imu_noise
+from gcs_tools.logreader import read_log
+from gcs_tools.run_flight import fly_once
+
+HOLD_S = 6.0
+
+
+def _short_hover(tmp_path):
+    scenario = yaml.safe_load((configs_dir() / "scenarios" / "hover-imu.yaml").read_text())
+    scenario["reference"]["waypoints"][0]["hold_s"] = HOLD_S
+    scenario["duration_s"] = HOLD_S + 10.0
+    path = tmp_path / "hover-imu-short.yaml"
+    path.write_text(yaml.safe_dump(scenario))
+    return path
+
+
+def test_predicted_rotor_noise_matches_hover_flights(tmp_path):
+    scenario = _short_hover(tmp_path)
+    flown, predicted = {}, {}
+    for observer in ("cdobc", "oebdobc"):
+        log = tmp_path / f"{observer}.mcap"
+        metrics = fly_once(str(scenario), observer, 0, "max", str(log), quiet=True)
+        assert metrics["completed"], metrics.get("reason")
+        tables = read_log(str(log), names=MESSAGES).merged_tables()
+        flown[observer], window = imu_noise.flown_rotor_hf(tables)
+        assert window[1] - window[0] > HOLD_S - 2.0
+        predicted[observer] = imu_noise.predict_rotor_hf(observer)
+    print(imu_noise.rotor_hf_table(predicted, flown))
+    for observer, rms in flown.items():
+        assert predicted[observer]["total"] == pytest.approx(rms, rel=0.10), observer
+    cdobc, oebdobc = predicted["cdobc"]["inputs"], predicted["oebdobc"]["inputs"]
+    assert cdobc["gyro"] > 2.0 * cdobc["mocap_attitude"]          # CDOBC: the gyro's
+    assert oebdobc["mocap_attitude"] > 5.0 * oebdobc["gyro"]      # OEBDOBC: the mocap attitude's
+    assert flown["oebdobc"] > 5.0 * flown["cdobc"]
+
+
+def test_udebc_loop_does_not_settle_on_the_imu_rung():
+    result = imu_noise.predict_rotor_hf("udebc")
+    assert result["total"] is None
+    assert "has not decayed" in result["unsettled"]
+
+
+def test_variance_sum_is_what_the_metric_measures_of_white_noise():
+    """A loop that passes each noise sample straight to the next logged command: the predicted
+    RMS is that of white noise sampled at 100 Hz through the metric's zero-phase high-pass."""
+    period, log_every, steps, sigma = 10, 10, 400, 0.7
+    h = np.zeros((3, period, steps, 4))
+    for r in range(period):
+        h[0, r, -(-r // log_every) * log_every] = 1.0      # one axis, every phase
+    predicted = imu_noise.rotor_hf_rms(h, sigma, log_every)
+    # Ten samples of variance sigma^2 reach each logged command: white of variance 10 sigma^2.
+    rng = np.random.default_rng(1)
+    noise = rng.standard_normal(400_000) * sigma * math.sqrt(period)
+    sos = sps.butter(4, 5.0, btype="highpass", fs=100.0, output="sos")
+    measured = float(np.sqrt(np.mean(sps.sosfiltfilt(sos, noise) ** 2)))
+    assert predicted == pytest.approx(measured, rel=0.01)
