@@ -413,6 +413,10 @@ class Commander:
             leg = task.leg
             self.task = Takeoff(meas.pos_m, leg.end[2], leg.t0, leg.speed, meas.euler_rad[2],
                                 task.acceptance)
+        elif self.runner is not None and self.runner.task is None \
+                and self.landed_state == ON_GROUND:
+            # A mission started at arming (chosen while disarmed): its first leg starts here too.
+            self.runner.ref = (meas.pos_m[0], meas.pos_m[1], 0.0)
 
     def disarm(self, force: bool):
         if not self.armed:

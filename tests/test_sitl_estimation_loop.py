@@ -7,7 +7,8 @@ until the gyro bias is calibrated (at least 1 s of samples at rest), and ``EST_T
 while armed; a take-off, hover and landing on the EKF; a wrong HIL_STATE_QUATERNION
 (``--corrupt-truth-state``) leaves the flight's TRUTH unchanged to the bit; two runs of one seed
 armed at different simulation times give the same TRUTH after arming (the sensors and the
-estimator restart for the flight); the step's batch sent one message a datagram, as a PX4
+estimator restart for the flight), and so do two runs of a mission chosen while disarmed;
+the step's batch sent one message a datagram, as a PX4
 simulator would, flies the same as in one datagram; NaN and out-of-range IMU samples are
 refused and counted while the hover holds level; a restarted simulator makes the estimator
 calibrate again.
@@ -21,10 +22,13 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
-from sitl import PREARM, STARTUP_WALL_S, Client, LinkError, Sitl, truth_rows
+from sitl import (AUTO, MISSION, PREARM, STARTUP_WALL_S, Client, LinkError, Sitl, short_mission,
+                  truth_rows)
 
 from dobc_sitl_shared.arrays import TRUTH_EULER, TRUTH_POS_ENU
+from dobc_sitl_shared.config import load_scenario
 from dobc_sitl_shared.protocol import rate_param
+from gcs_tools.mission_files import item_to_message
 
 SEED = 5
 ALT_M = 1.0
@@ -164,6 +168,36 @@ def test_a_flight_on_the_imu_rung_does_not_depend_on_when_it_was_armed(tmp_path,
         rows, armed_s = _hover(client, arm_delay_s=1.5)
     assert armed_s - reference[1] > 0.5, (reference[1], armed_s)
     _same(reference[0], rows)
+
+
+def _mission_hover(client, arm_delay_s: float):
+    """EKF, calibrated; a mission (take-off to 1.5 m, way-points) uploaded and AUTO.MISSION
+    chosen while disarmed, as `gcs fly` flies a way-point scenario, armed ``arm_delay_s`` of
+    simulation time later; TRUTH until ``HOVER_S`` of scenario time."""
+    _set_estimator_and_wait_calibrated(client, 2, 5.0)
+    client.link.mission_upload([item_to_message(i)
+                                for i in short_mission(load_scenario("short"))])
+    client.link.set_mode(AUTO, MISSION)
+    since = client.sim_s
+    client.wait(lambda: client.sim_s >= since + arm_delay_s, "time passing", arm_delay_s + 1.0)
+    client.link.arm()
+    armed_s = client.sim_s
+    truth = client.messages["TRUTH"]
+    client.wait(lambda: truth and truth[-1].data[20] >= HOVER_S, f"scenario time {HOVER_S} s",
+                HOVER_S + 2.0)
+    return truth_rows(truth), armed_s
+
+
+def test_a_mission_on_the_imu_rung_does_not_depend_on_when_it_was_armed(tmp_path):
+    """The mission's first leg starts from the flight's first estimate (the estimator restarted
+    at arming), not from the noisy estimate of the moment the mission was chosen: before that
+    fix, two `gcs fly` runs of one way-point scenario on the imu rung differed from 0.12 s on."""
+    runs = []
+    for delay_s in (0.0, 1.5):
+        with _imu_sitl(tmp_path / f"d{delay_s}") as (_, client):
+            runs.append(_mission_hover(client, delay_s))
+    assert runs[1][1] - runs[0][1] > 0.5, (runs[0][1], runs[1][1])
+    assert _same(runs[0][0], runs[1][0]) > 0
 
 
 def test_nan_and_out_of_range_imu_samples_are_refused_and_counted(tmp_path):
