@@ -40,12 +40,12 @@ def config():
 
 
 # ----------------------------------------------------------------------------- against the code
-def _free_run(controller, inputs, period, vehicle, config):
+def _free_run(controller, inputs, period, vehicle, config, observer="none"):
     """The real closed loop at hover in attitude mode, every loop at its own rate: the angles at
     the start of each ``period`` (1 ms steps), ``inputs`` (rows of :data:`INPUTS`) held over each.
     Trimmed as at hover: the vertical velocity PID's integral holds the thrust the firmware's
     thrust base misses."""
-    fc = FlightController(vehicle, config, observer="none", controller=controller)
+    fc = FlightController(vehicle, config, observer=observer, controller=controller)
     plant = Plant(vehicle, 1e-3)
     h = math.sqrt(vehicle.m * vehicle.g / (4 * vehicle.k_f))
     plant.reset(pos_enu=(0.0, 0.0, 1.0), omega=(h,) * 4)
@@ -75,22 +75,24 @@ def _free_run(controller, inputs, period, vehicle, config):
     return np.array(angles)
 
 
-@pytest.mark.parametrize("controller", ["pid", "indi"])
-def test_the_linear_model_tracks_the_loop_with_every_loop_at_its_rate(controller, vehicle,
-                                                                     config):
-    """A roll torque of 1e-6 N m, then a pitch and a yaw reference step of 1e-4 rad: the real
-    loop, its 100 Hz loops running, less the same loop undisturbed, is the linear model's
-    response within 0.2 % of each angle's peak (measured 4.6e-4 for the PID's roll, the others
-    below 2e-4): the 100 Hz loops, left out of the model, move no angle to first order."""
-    loop = HoverLoop("none", controller=controller)
+@pytest.mark.parametrize("controller, observer", [("pid", "none"), ("indi", "none"),
+                                                  ("pid", "cdobc")])
+def test_the_linear_model_tracks_the_loop_with_every_loop_at_its_rate(controller, observer,
+                                                                     vehicle, config):
+    """A roll torque of 1e-6 N m, then a pitch and a yaw reference step of 1e-4 rad, 0.8 s: the
+    real loop, its 100 Hz loops running, less the same loop undisturbed, is the linear model's
+    response within 0.2 % of each angle's peak (measured 4.6e-4 for the PID's roll, 8.6e-4
+    with CDOBC, the others below 2e-4): the 100 Hz loops, left out of the model, move no angle
+    to first order."""
+    loop = HoverLoop(observer, controller=controller)
     system = loop.linearise()
     n = int(round(0.8 / system.dt))
     w = np.zeros((n, len(INPUTS)))
     w[:, INPUTS.index("d_phi")] = 1e-6
     w[n // 4:, INPUTS.index("r_theta")] = 1e-4
     w[n // 2:, INPUTS.index("r_psi")] = -1e-4
-    moved = (_free_run(controller, w, loop.period, vehicle, config)
-             - _free_run(controller, np.zeros_like(w), loop.period, vehicle, config))
+    moved = (_free_run(controller, w, loop.period, vehicle, config, observer)
+             - _free_run(controller, np.zeros_like(w), loop.period, vehicle, config, observer))
     rows = [system.outputs.index(a) for a in ("phi", "theta", "psi")]
     x, linear = np.zeros(system.a.shape[0]), []
     for wk in w:
@@ -98,7 +100,7 @@ def test_the_linear_model_tracks_the_loop_with_every_loop_at_its_rate(controller
         x = system.a @ x + system.b @ wk
     peak = np.abs(moved).max(axis=0)
     error = np.abs(moved - np.array(linear)).max(axis=0) / peak
-    print(f"{controller}: peaks {peak} rad, errors {error} of them")
+    print(f"{controller}+{observer}: peaks {peak} rad, errors {error} of them")
     assert np.all(peak > 1e-5)
     assert np.all(error < 2e-3)
 
@@ -268,7 +270,7 @@ def test_the_roll_steps_by_hand_agree_with_the_prediction(controller, by_hand, v
     """A unit roll-reference step and a unit roll-torque step, 2 s: the closed form (above) and
     ``gcs analyze predict --steps 2`` agree within 1 % of each response's peak at every sample
     (measured: 5e-7 of it for the PID, 9e-5 for INDI, whose closed form is a 7th-degree
-    polynomial with a root 3e-3 from z = 1: rounding of its coefficients)."""
+    polynomial with roots within 6e-3 of z = 1: rounding of its coefficients)."""
     (phi_r, phi_d), h = by_hand(vehicle, config)
     steps = predicted[controller]["roll"]["steps"]
     assert steps["t_s"][1] == pytest.approx(h)

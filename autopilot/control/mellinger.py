@@ -33,7 +33,7 @@ from dobc_sitl_shared.config import ConfigError
 
 from .interface import Controller, gain
 from .pid import pwm_to_newton
-from .rotation import body_axes, dot
+from .rotation import attitude_error, body_axes
 
 __all__ = ["Mellinger"]
 
@@ -149,8 +149,8 @@ class Mellinger(Controller):
         else:
             raise ValueError(f"unknown setpoint mode {sp.mode!r}")
         # e_R = vee(R_d^T R - R^T R_d): (R_d^T R)_ij = d_i . c_j; the pitch component negated.
-        e_r = (dot(zd, c2) - dot(yd, c3), -(dot(xd, c3) - dot(zd, c1)),
-               dot(yd, c1) - dot(xd, c2))
+        e_x, e_y, e_z = attitude_error(xd, yd, zd, c1, c2, c3)
+        e_r = (e_x, -e_y, e_z)
         e_w = (-p, q, -r)                 # w_d - w, legacy pitch: -(0) - (-q)
         prev, self._prev_ew = self._prev_ew, e_w
         d_roll = d_pitch = 0.0

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from math import cos, sin
 
-__all__ = ["body_axes", "dot"]
+__all__ = ["body_axes", "attitude_error"]
 
 
 def body_axes(phi: float, theta: float, psi: float) -> tuple[tuple, tuple, tuple]:
@@ -27,6 +27,21 @@ def body_axes(phi: float, theta: float, psi: float) -> tuple[tuple, tuple, tuple
             (cpsi * sth * cphi + spsi * sphi, spsi * sth * cphi - cpsi * sphi, cth * cphi))
 
 
-def dot(a, b) -> float:
-    """The dot product of two 3-vectors."""
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+def attitude_error(d1, d2, d3, c1, c2, c3) -> tuple[float, float, float]:
+    """``vee(R_d^T R - R^T R_d)`` from the columns ``d1, d2, d3`` of R_d and ``c1, c2, c3`` of R
+    (``(R_d^T R)_ij = d_i . c_j``): Lee et al.'s ``2 e_R``, the firmware Mellinger's ``e_R``
+    before its legacy pitch sign. One call instead of six dot products (``docs/performance.md``,
+    the baselines' step): the same products summed in the same order.
+
+    Examples
+    --------
+    >>> axes = body_axes(0.1, -0.2, 0.3)
+    >>> attitude_error(*axes, *axes)
+    (0.0, 0.0, 0.0)
+    """
+    return ((d3[0] * c2[0] + d3[1] * c2[1] + d3[2] * c2[2])
+            - (d2[0] * c3[0] + d2[1] * c3[1] + d2[2] * c3[2]),
+            (d1[0] * c3[0] + d1[1] * c3[1] + d1[2] * c3[2])
+            - (d3[0] * c1[0] + d3[1] * c1[1] + d3[2] * c1[2]),
+            (d2[0] * c1[0] + d2[1] * c1[1] + d2[2] * c1[2])
+            - (d1[0] * c2[0] + d1[1] * c2[1] + d1[2] * c2[2]))

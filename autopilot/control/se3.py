@@ -28,7 +28,7 @@ from __future__ import annotations
 from math import asin, atan2, cos, sin, sqrt
 
 from .interface import Controller, gain
-from .rotation import body_axes, dot
+from .rotation import attitude_error, body_axes
 
 __all__ = ["Se3"]
 
@@ -84,10 +84,9 @@ class Se3(Controller):
             u1 = fz / cos_tilt if 0.0 < fz < v.u1_max * cos_tilt else min(fz, v.u1_max)
         else:
             raise ValueError(f"unknown setpoint mode {sp.mode!r}")
-        # A = R_d^T R: A[i][j] = b_i . c_j; e_R = vee(A - A^T) / 2.
-        e_r = (0.5 * (dot(b3, c2) - dot(b2, c3)),
-               0.5 * (dot(b1, c3) - dot(b3, c1)),
-               0.5 * (dot(b2, c1) - dot(b1, c2)))
+        # e_R = vee(R_d^T R - R^T R_d) / 2
+        e_x, e_y, e_z = attitude_error(b1, b2, b3, c1, c2, c3)
+        e_r = (0.5 * e_x, 0.5 * e_y, 0.5 * e_z)
         kr, kw = self._kr, self._kw
         ix, iy, iz = v.ix, v.iy, v.iz
         ew = (p - w_d[0], q - w_d[1], r - w_d[2])

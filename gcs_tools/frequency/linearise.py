@@ -107,10 +107,15 @@ def hover_speed(vehicle) -> float:
 
 
 class _Item(NamedTuple):
-    """One number a law hands from one step to the next: its name, how to read and set it."""
+    """One number a law hands from one step to the next: its name, how to read and set it, and
+    whether it acts on the torques only (then, under UDEBC, whose law replaces the controller's
+    torques, it moves no output to first order: it is left out of the state and put back at
+    its hover value, zero, before each step, so that it cannot move the thrust at second order
+    through the mixer's thrust map from one step to the next)."""
     name: str
     get: Callable[[], float]
     set: Callable[[float], None]
+    torque: bool = True
 
 
 class _Lift(NamedTuple):
@@ -123,7 +128,7 @@ class _Lift(NamedTuple):
     torque: bool = False        # the law reads the rotor model's applied torque (INDI)
 
 
-def _indexed(law, attr: str, index: int) -> _Item:
+def _indexed(law, attr: str, index: int, torque: bool = True) -> _Item:
     def get():
         return getattr(law, attr)[index]
 
@@ -131,11 +136,11 @@ def _indexed(law, attr: str, index: int) -> _Item:
         values = list(getattr(law, attr) or (0.0, 0.0, 0.0))
         values[index] = v
         setattr(law, attr, values)
-    return _Item(f"{law.name}_{attr}{index}", get, put)
+    return _Item(f"{law.name}_{attr}{index}", get, put, torque)
 
 
-def _field(name: str, obj, attr: str) -> _Item:
-    return _Item(name, lambda: getattr(obj, attr), lambda v: setattr(obj, attr, v))
+def _field(name: str, obj, attr: str, torque: bool = True) -> _Item:
+    return _Item(name, lambda: getattr(obj, attr), lambda v: setattr(obj, attr, v), torque)
 
 
 def _filter_state(name: str, f, k: int) -> _Item:
@@ -186,18 +191,20 @@ def _lift(law, vehicle) -> _Lift:
     if law is None or law.name == "se3":
         return _Lift(1, None, ())
     if law.name == "mellinger":
-        items = (_indexed(law, "i_pos", 2), _indexed(law, "i_att", 2),
+        items = (_indexed(law, "i_pos", 2, torque=False), _indexed(law, "i_att", 2),
                  _indexed(law, "_prev_ew", 0), _indexed(law, "_prev_ew", 1))
         return _Lift(law._every, 0, items)
     weight = vehicle.m * vehicle.g
     if law.name == "pid":
         items = []
+        # The attitude PIDs' states act on the rate set point, which the PID reports as the
+        # tracked attitude's rate (the observers' e_dot), the rate PIDs' on the torques alone.
         for loops, kind in ((law._att, "att"), (law._rate, "rate")):
             for loop, axis in zip(loops, ("roll", "pitch", "yaw")):
                 if loop.ki:
-                    items.append(_field(f"pid_{kind}_{axis}_integ", loop, "integ"))
+                    items.append(_field(f"pid_{kind}_{axis}_integ", loop, "integ", kind == "rate"))
                 if loop.kd:
-                    items.append(_field(f"pid_{kind}_{axis}_prev", loop, "prev"))
+                    items.append(_field(f"pid_{kind}_{axis}_prev", loop, "prev", kind == "rate"))
         hover_pwm = newton_to_pwm(weight / 4.0, law.thrust_map)
 
         def hold():
@@ -257,7 +264,9 @@ class ControllerState:
             raise NotImplementedError(
                 f"gcs_tools.frequency.linearise.ControllerState does not know where the "
                 f"{type(obs).__name__} observer keeps its state")
-        self.items = lift.items
+        inert = self.kind == "udebc"
+        self.items = tuple(item for item in lift.items if not (item.torque and inert))
+        self._inert = tuple(item for item in lift.items if item.torque and inert)
         names += [item.name for item in self.items]
         self.names = tuple(names)
 
@@ -323,6 +332,8 @@ class ControllerState:
         if self.items:
             for item, v in zip(self.items, c[len(c) - len(self.items):]):
                 item.set(v)
+        for item in self._inert:
+            item.set(0.0)
         lift = self.lift
         if lift.tick is not None:
             fc._law._tick = lift.tick      # each (lifted) step starts at the law's update
@@ -407,7 +418,7 @@ class HoverLoop:
         self.directions = self._allocation_directions()
         self._inverse = np.linalg.inv(self.directions)
         self.state_names = self.kept_states + self.state.names
-        if self.state.items:
+        if self.state.items or lift.hold is not None:
             self.x0 = self._equilibrium(self.x0)
 
     # ------------------------------------------------------------------ one step
