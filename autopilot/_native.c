@@ -3,7 +3,8 @@
  * operation in the same order, so the MeasuredState and the snapshot are the same to the bit
  * (tests/test_autopilot_native.py checks it on random states about several homes); and on the
  * imu rung the estimate's snapshot (services/hil.py:estimate_snapshot, with ned_to_geodetic;
- * tests/test_sensing_native.py). The MAVLink 2
+ * tests/test_sensing_native.py), and the EKF's output (estimation/ekf.py:Ekf._output, with
+ * rotations.rotate_small; tests/test_sensing_native.py). The MAVLink 2
  * framing it once held is dobc_sitl_shared/_framing.c.
  *
  * Why it exists: the decoding is on the lockstep's critical path once a millisecond, before the
@@ -38,7 +39,9 @@
     "dobc_sitl_shared/frames.py euler_to_quat 70fa1500b0543155\n" \
     "dobc_sitl_shared/frames.py flu_to_frd e3ab726d2973e0fa\n" \
     "dobc_sitl_shared/frames.py enu_to_ned ad4a18642de7efc7\n" \
-    "dobc_sitl_shared/frames.py ned_to_geodetic ec4ae70708c9f20c\n"
+    "dobc_sitl_shared/frames.py ned_to_geodetic ec4ae70708c9f20c\n" \
+    "autopilot/estimation/ekf.py Ekf._output 18f7d3d1f89a18f5\n" \
+    "autopilot/estimation/rotations.py rotate_small 48f8af391ec31e07\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -64,6 +67,57 @@ static PyObject *floats(int n, const double *v)
         PyTuple_SET_ITEM(t, i, f);
     }
     return t;
+}
+
+/* frames.quat_to_euler: ZYX Euler angles of a unit quaternion, into out[3]. */
+static void quat_to_euler(double qw, double qx, double qy, double qz, double gimbal_lock_sin,
+                          double two_pi, double pi, double *out)
+{
+    const double sp_raw = 2.0 * (qw * qy - qz * qx);
+    const double sp_min = sp_raw < 1.0 ? sp_raw : 1.0;     /* min(1.0, v) */
+    const double sin_pitch = sp_min > -1.0 ? sp_min : -1.0; /* max(-1.0, v) */
+    out[1] = asin(sin_pitch);
+    if (fabs(sin_pitch) > gimbal_lock_sin) {
+        out[0] = 0.0;
+        out[2] = py_mod(2.0 * py_atan2(qz, qw) + pi, two_pi) - pi;
+    }
+    else {
+        out[0] = py_atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy));
+        out[2] = py_atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
+    }
+}
+
+/* A MeasuredState of t and four 3-tuples (new references taken over; NULLs allowed, then the
+ * result is NULL): tuple.__new__(cls, items), as the NamedTuple's own __new__ makes it. */
+static PyObject *measured_state(PyObject *cls, double t, PyObject *pos, PyObject *vel,
+                                PyObject *euler, PyObject *rates)
+{
+    PyObject *items = PyTuple_New(5);
+    if (items == NULL) {
+        Py_XDECREF(pos);
+        Py_XDECREF(vel);
+        Py_XDECREF(euler);
+        Py_XDECREF(rates);
+        return NULL;
+    }
+    PyTuple_SET_ITEM(items, 0, PyFloat_FromDouble(t));
+    PyTuple_SET_ITEM(items, 1, pos);
+    PyTuple_SET_ITEM(items, 2, vel);
+    PyTuple_SET_ITEM(items, 3, euler);
+    PyTuple_SET_ITEM(items, 4, rates);
+    for (int i = 0; i < 5; i++) {
+        if (PyTuple_GET_ITEM(items, i) == NULL) {
+            Py_DECREF(items);
+            return NULL;
+        }
+    }
+    PyObject *new_args = PyTuple_Pack(1, items);
+    Py_DECREF(items);
+    if (new_args == NULL)
+        return NULL;
+    PyObject *state = PyTuple_Type.tp_new((PyTypeObject *)cls, new_args, NULL);
+    Py_DECREF(new_args);
+    return state;
 }
 
 /* decode_state(fields, terms, MeasuredState) -> (MeasuredState, snapshot), as hil.decode_state. */
@@ -95,19 +149,9 @@ static PyObject *decode_state(PyObject *module, PyObject *const *args, Py_ssize_
     const double gimbal_lock_sin = tm[14];
 
     /* frames.quat_to_euler (NED / FRD) */
-    double roll, pitch, yaw;
-    const double sp_raw = 2.0 * (qw * qy - qz * qx);
-    const double sp_min = sp_raw < 1.0 ? sp_raw : 1.0;     /* min(1.0, v) */
-    const double sin_pitch = sp_min > -1.0 ? sp_min : -1.0; /* max(-1.0, v) */
-    pitch = asin(sin_pitch);
-    if (fabs(sin_pitch) > gimbal_lock_sin) {
-        roll = 0.0;
-        yaw = py_mod(2.0 * py_atan2(qz, qw) + pi, two_pi) - pi;
-    }
-    else {
-        roll = py_atan2(2.0 * (qw * qx + qy * qz), 1.0 - 2.0 * (qx * qx + qy * qy));
-        yaw = py_atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
-    }
+    double ned[3];
+    quat_to_euler(qw, qx, qy, qz, gimbal_lock_sin, two_pi, pi, ned);
+    const double roll = ned[0], pitch = ned[1], yaw = ned[2];
     /* frames.geodetic_to_ned of lat * 1e-7, lon * 1e-7, alt_mm * 1e-3 */
     const double lat = f[8] * 1e-7 * deg_to_rad, lon = f[9] * 1e-7 * deg_to_rad;
     const double alt_m = f[10] * 1e-3;
@@ -127,27 +171,8 @@ static PyObject *decode_state(PyObject *module, PyObject *const *args, Py_ssize_
     const double pos[3] = {east, north, -down}, vel[3] = {ve, vn, -vd};
     const double euler[3] = {roll, -pitch, py_mod(half_pi - yaw + pi, two_pi) - pi};
     const double rates[3] = {f[5], -f[6], -f[7]};
-    /* tuple.__new__(cls, items), as the NamedTuple's own __new__ makes it */
-    PyObject *items = PyTuple_New(5);
-    if (items == NULL)
-        return NULL;
-    PyTuple_SET_ITEM(items, 0, PyFloat_FromDouble(f[0] * 1e-6));
-    PyTuple_SET_ITEM(items, 1, floats(3, pos));
-    PyTuple_SET_ITEM(items, 2, floats(3, vel));
-    PyTuple_SET_ITEM(items, 3, floats(3, euler));
-    PyTuple_SET_ITEM(items, 4, floats(3, rates));
-    for (int i = 0; i < 5; i++) {
-        if (PyTuple_GET_ITEM(items, i) == NULL) {
-            Py_DECREF(items);
-            return NULL;
-        }
-    }
-    PyObject *new_args = PyTuple_Pack(1, items);
-    Py_DECREF(items);
-    if (new_args == NULL)
-        return NULL;
-    PyObject *state = PyTuple_Type.tp_new((PyTypeObject *)args[2], new_args, NULL);
-    Py_DECREF(new_args);
+    PyObject *state = measured_state(args[2], f[0] * 1e-6, floats(3, pos), floats(3, vel),
+                                     floats(3, euler), floats(3, rates));
     if (state == NULL)
         return NULL;
     /* snapshot: (time_usec, q (4), rates FRD (3), lat, lon, alt (wire ints), vn, ve, vd, n, e, d) */
@@ -304,6 +329,63 @@ static PyObject *estimate_snapshot(PyObject *module, PyObject *const *args, Py_s
     return snapshot;
 }
 
+/* -- the EKF's output (autopilot/estimation/ekf.py:Ekf._output) ------------------------------
+ * The estimate the step flies on, every imu-rung step before the controller runs: the attitude
+ * turned on by the gyro samples since the last prediction (rotations.rotate_small), the position
+ * extrapolated with the world velocity, the attitude as Euler angles (frames.quat_to_euler). */
+
+#define NE 3    /* native.euler_terms(): the gimbal-lock sine of quat_to_euler, 2 pi, pi */
+
+/* ekf_output(t_s, tau, q, n, sums, p, v_world, rates, terms, MeasuredState) -> MeasuredState */
+static PyObject *ekf_output(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 10 || !PyLong_Check(args[3]) || !PyTuple_Check(args[6])
+        || !PyType_Check(args[9]) || !PyType_IsSubtype((PyTypeObject *)args[9], &PyTuple_Type)) {
+        PyErr_SetString(PyExc_TypeError, "ekf_output(t_s, tau, q, n: int, sums, p, "
+                        "v_world: tuple, rates, terms, MeasuredState)");
+        return NULL;
+    }
+    double q[4], p[3], vw[3], tm[NE];
+    const double t_s = PyFloat_AsDouble(args[0]), tau = PyFloat_AsDouble(args[1]);
+    if ((t_s == -1.0 || tau == -1.0) && PyErr_Occurred())
+        return NULL;
+    const long n = PyLong_AsLong(args[3]);
+    if (n == -1 && PyErr_Occurred())
+        return NULL;
+    if (read_doubles(args[2], q, 4, "q") < 0 || read_doubles(args[5], p, 3, "p") < 0
+        || read_doubles(args[6], vw, 3, "v_world") < 0 || read_doubles(args[8], tm, NE, "terms") < 0)
+        return NULL;
+    if (n) {
+        double s[6];    /* the gyro's three, then the accelerometer's */
+        if (read_doubles(args[4], s, 6, "sums") < 0)
+            return NULL;
+        /* rotations.rotate_small(q, s[0] * k, s[1] * k, s[2] * k), k = tau / n */
+        const double k = tau / (double)n;
+        const double hx = 0.5 * (s[0] * k), hy = 0.5 * (s[1] * k), hz = 0.5 * (s[2] * k);
+        const double qw = q[0], qx = q[1], qy = q[2], qz = q[3];
+        const double w = qw - qx * hx - qy * hy - qz * hz;
+        const double x = qx + qw * hx + qy * hz - qz * hy;
+        const double y = qy + qw * hy - qx * hz + qz * hx;
+        const double z = qz + qw * hz + qx * hy - qy * hx;
+        const double norm = sqrt(w * w + x * x + y * y + z * z);
+        if (norm == 0.0) {
+            PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+            return NULL;
+        }
+        const double inv = 1.0 / norm;
+        q[0] = w * inv;
+        q[1] = x * inv;
+        q[2] = y * inv;
+        q[3] = z * inv;
+    }
+    const double pos[3] = {p[0] + vw[0] * tau, p[1] + vw[1] * tau, p[2] + vw[2] * tau};
+    double euler[3];
+    quat_to_euler(q[0], q[1], q[2], q[3], tm[0], tm[1], tm[2], euler);
+    Py_INCREF(args[6]);
+    Py_INCREF(args[7]);
+    return measured_state(args[9], t_s, floats(3, pos), args[6], floats(3, euler), args[7]);
+}
+
 static PyMethodDef methods[] = {
     {"decode_state", (PyCFunction)(void (*)(void))decode_state, METH_FASTCALL,
      "decode_state(fields, terms, MeasuredState) -> (MeasuredState, snapshot): hil.decode_state\n"
@@ -311,6 +393,9 @@ static PyMethodDef methods[] = {
     {"estimate_snapshot", (PyCFunction)(void (*)(void))estimate_snapshot, METH_FASTCALL,
      "estimate_snapshot(t_us, state, geo) -> tuple: hil.estimate_snapshot of a MeasuredState;\n"
      "geo is native.ned_to_geodetic_terms(*home)."},
+    {"ekf_output", (PyCFunction)(void (*)(void))ekf_output, METH_FASTCALL,
+     "ekf_output(t_s, tau, q, n, sums, p, v_world, rates, terms, MeasuredState) -> MeasuredState:\n"
+     "Ekf._output of the filter's state; terms is native.euler_terms()."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -34,6 +34,7 @@ from dobc_sitl_shared.hil_codec import is_one_frame, pack_message, parse_datagra
 from dobc_sitl_shared.lockstep_wait import LONG_GAP_S, WaitPolicy
 from dobc_sitl_shared.protocol import rate_param
 
+from .core_types import MeasuredState
 from .link_budget import LinkBudget
 from .parameters import ParamSpec
 from .services.hil import ODOMETRY, SENSOR, HilLink, mocap_sample, sensor_sample
@@ -356,7 +357,8 @@ class Daemon:
             estimator.imu(t_s, gyro, accel)
             if baro_alt is not None:
                 estimator.baro(t_s, baro_alt)
-        meas = source.estimator.state(t_s)._replace(t=t_us * 1e-6)   # the estimator's clock: its own
+        # The estimator's clock is its own: the step flies at the simulation's time.
+        meas = MeasuredState(t_us * 1e-6, *source.estimator.state(t_s)[1:])
         if flight_start:
             commander.on_flight_start(meas)
         return meas, self.hil.snapshot(t_us, meas, commander.home)

@@ -1,5 +1,5 @@
-"""The optional C twin of the autopilot's HIL state decoding and the imu rung's estimate snapshot
-(``TWIN``), and what it is given.
+"""The optional C twin of the autopilot's HIL state decoding, the imu rung's estimate snapshot and
+the EKF's output (``TWIN``), and what it is given.
 
 ``autopilot/_native.c`` transcribes ``services/hil.py``'s ``decode_state`` (with the conversions of
 ``dobc_sitl_shared/frames.py`` it calls) operation for operation, so the controller sees the same numbers to
@@ -14,10 +14,11 @@ import math
 from dobc_sitl_shared import frames
 from dobc_sitl_shared.twins import PURE_PYTHON_ENV, Twin, load
 
-__all__ = ["PURE_PYTHON_ENV", "TWIN", "geodetic_to_ned_terms", "module", "ned_to_geodetic_terms"]
+__all__ = ["PURE_PYTHON_ENV", "TWIN", "euler_terms", "geodetic_to_ned_terms", "module",
+           "ned_to_geodetic_terms"]
 
 module = load("autopilot._native")
-TWIN = Twin(module, "HIL state decoding", "autopilot/_native.c")
+TWIN = Twin(module, "HIL state decoding, estimate snapshot and EKF output", "autopilot/_native.c")
 
 
 def geodetic_to_ned_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
@@ -45,3 +46,9 @@ def geodetic_to_ned_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: 
 ned_to_geodetic_terms = frames.ned_to_geodetic_terms
 """The ``geo`` of the twin's ``estimate_snapshot``
 (:func:`dobc_sitl_shared.frames.ned_to_geodetic_terms`, the simulator twin's too)."""
+
+
+def euler_terms() -> tuple:
+    """The ``terms`` of the twin's ``ekf_output``: the floats ``frames.quat_to_euler`` uses
+    (its gimbal-lock sine, 2 pi, pi)."""
+    return (frames._GIMBAL_LOCK_SIN, frames._TWO_PI, math.pi)

@@ -241,3 +241,100 @@ def test_the_snapshot_twin_s_references_cover_what_the_python_runs():
     assert ("dobc_sitl_shared/frames.py", "ned_to_geodetic") in ran
     helpers = {("dobc_sitl_shared/frames.py", "_tangent_origin")}   # cached; in the terms
     assert not ran - covered("autopilot/_native.c") - helpers
+
+
+# -- the autopilot's side: the EKF's output (autopilot/_native.c ekf_output) --------------------
+
+def _ekf_pair():
+    from autopilot.estimation import config as est_config
+    from autopilot.estimation.ekf import Ekf
+
+    config, g = est_config.load(), load_vehicle().g
+    ref, fast = Ekf(config, g, compiled=False), Ekf(config, g, compiled=True)
+    assert fast._output == fast._output_c and ref._output != ref._output_c
+    return ref, fast
+
+
+def _ekf_state_of(est, rng):
+    """A random filter state: any attitude (unit or a little off), near and far positions,
+    0 to 12 gyro samples since the last prediction, some at gimbal lock."""
+    q = [rng.gauss(0.0, 1.0) for _ in range(4)]
+    n = math.sqrt(sum(c * c for c in q))
+    q = [c / n * rng.choice((1.0, 1.0, 1.0 + 1e-9)) for c in q]
+    if rng.random() < 0.05:
+        q = [math.sqrt(0.5), 0.0, rng.choice((1.0, -1.0)) * math.sqrt(0.5), 0.0]   # pitch +-90
+    span = rng.choice((0.01, 10.0, 3000.0))
+    est._q = tuple(q)
+    est._p = tuple(rng.uniform(-span, span) for _ in range(3))
+    est._v_world = tuple(rng.uniform(-10, 10) for _ in range(3))
+    est._rates = tuple(rng.uniform(-30, 30) for _ in range(3))
+    est._n = rng.randrange(13)
+    est._sums = tuple(rng.uniform(-30, 30) * est._n for _ in range(6))
+    est._t_pred = rng.uniform(0.0, 100.0)
+    return est._t_pred + rng.uniform(0.0, 0.012)
+
+
+def _same_state(a, b):
+    assert type(a) is type(b)
+    assert bits([a.t, *a.pos_m, *a.vel_m_s, *a.euler_rad, *a.rates_rad_s]) == bits(
+        [b.t, *b.pos_m, *b.vel_m_s, *b.euler_rad, *b.rates_rad_s])
+
+
+def test_the_ekf_output_is_the_reference_s_to_the_bit_on_random_states():
+    """Ekf._output and its C twin on 20 000 random filter states: every float of the
+    MeasuredState the step flies on, to the bit."""
+    ref, fast = _ekf_pair()
+    rng = random.Random(22)
+    for _ in range(20_000):
+        t_s = _ekf_state_of(ref, random.Random(seed := rng.getrandbits(32)))
+        _ekf_state_of(fast, random.Random(seed))
+        _same_state(ref._output(t_s), fast._output(t_s))
+
+
+def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
+    """The two filters fed the same 20 s of the spiral (IMU every 1 ms, mocap position and
+    attitude at 100 Hz, 12 ms late): every step's state equal to the bit, so the filters
+    never part."""
+    import sys
+
+    sys.path.insert(0, os.path.dirname(__file__))
+    from estimation_flight import DT, sensors, spiral_truth
+
+    truth = spiral_truth(22.0)
+    stream = sensors(truth, seed=3)
+    ref, fast = _ekf_pair()
+    arrivals, measured = stream.mocap_t_arrival, stream.mocap_t_measured
+    j = 0
+    for k in range(len(truth.t)):
+        t = k * DT
+        while j < len(arrivals) and arrivals[j] <= t + 1e-9:
+            for est in (ref, fast):
+                est.position(measured[j], stream.mocap_pos_ned[j], stream.mocap_q_ned_frd[j])
+            j += 1
+        for est in (ref, fast):
+            est.imu(t, stream.gyro_frd[k], stream.accel_frd[k])
+        _same_state(ref.state(t), fast.state(t))
+        for est in (ref, fast):
+            est.finish_step()
+    assert ref._started and j > 2000
+
+
+def test_the_ekf_output_refuses_what_the_reference_refuses():
+    """A zero quaternion with samples to turn it by divides by zero in both."""
+    ref, fast = _ekf_pair()
+    for est in (ref, fast):
+        _ekf_state_of(est, random.Random(5))
+        est._q, est._n = (0.0, 0.0, 0.0, 0.0), 3
+        with pytest.raises(ZeroDivisionError):
+            est._output(est._t_pred + 0.001)
+
+
+def test_the_ekf_output_twin_s_references_cover_what_the_python_runs():
+    from test_twin_digest import covered, executed
+
+    ref, _ = _ekf_pair()
+    t_s = _ekf_state_of(ref, random.Random(1))
+    ref._n = 2
+    ran = executed(lambda: ref._output(t_s))
+    assert ("autopilot/estimation/rotations.py", "rotate_small") in ran
+    assert not ran - covered("autopilot/_native.c")

@@ -93,6 +93,7 @@ import numpy as np
 
 from dobc_sitl_shared import frames
 
+from .. import native
 from ..core_types import MeasuredState
 from .base import ImuEstimator
 from .config import value
@@ -121,12 +122,22 @@ def _inverse(s: list, r: float) -> list:
 
 
 class Ekf(ImuEstimator):
-    """Error-state EKF on position, body velocity and attitude error (module docstring)."""
+    """Error-state EKF on position, body velocity and attitude error (module docstring).
+
+    ``compiled``: compute the output with the C twin of :meth:`_output`
+    (``autopilot/_native.c`` ``ekf_output``, the same numbers to the bit; the autopilot's twin,
+    ``autopilot/native.py``); None: when it is built, up to date and DOBC_PURE_PYTHON does not
+    say otherwise.
+    """
 
     name = "ekf"
 
-    def __init__(self, config: dict, g: float):
+    def __init__(self, config: dict, g: float, compiled: bool | None = None):
         super().__init__(config, g)
+        self.compiled = native.TWIN.choose(compiled)
+        if self.compiled:
+            self._output = self._output_c
+            self._native_output, self._euler_terms = native.module.ekf_output, native.euler_terms()
         self.period_s = 1.0 / value(config, "ekf.predict_hz")
         xy, z = value(config, "ekf.proc_acc_xy"), value(config, "ekf.proc_acc_z")
         att = value(config, "ekf.proc_att_rad_s")
@@ -365,3 +376,8 @@ class Ekf(ImuEstimator):
         vw = self._v_world
         return MeasuredState(t_s, (px + vw[0] * tau, py + vw[1] * tau, pz + vw[2] * tau), vw,
                              frames.quat_to_euler(*q), self._rates)
+
+    def _output_c(self, t_s: float) -> MeasuredState:
+        """:meth:`_output` by the C twin."""
+        return self._native_output(t_s, t_s - self._t_pred, self._q, self._n, self._sums, self._p,
+                                   self._v_world, self._rates, self._euler_terms, MeasuredState)
