@@ -112,6 +112,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--controller", choices=CONTROLLERS,
                    help="controller (CTRL_TYPE, set before arming): " + ", ".join(CONTROLLERS)
                         + "; default: the autopilot's (backstepping when spawned)")
+    p.add_argument("--controller-config", metavar="PATH",
+                   help="for --spawn: the autopilot's controller gains, a folder of YAML files "
+                        "like configs/controllers (a copy with one file edited: the firmware "
+                        "PID's limits raised, say; docs/baselines.md)")
     p.add_argument("--seed", type=int, default=0, help="noise seed for --spawn (default 0)")
     p.add_argument("--force-observer", action="store_true",
                    help="fly with the translational force observer on (FOBS_ENABLE 1, set "
@@ -483,6 +487,10 @@ def _cmd_fly(args) -> int:
         fd, log_path = tempfile.mkstemp(suffix=".mcap", prefix="gcs-fly-")
         os.close(fd)
     from .run_flight import fly_once
+    if args.controller_config is not None and not args.spawn:
+        raise SystemExit("gcs fly: --controller-config sets the gains of a spawned autopilot: "
+                         "add --spawn (a running autopilot was started with its own, "
+                         "'autopilot --controller-config PATH')")
     observer = args.observer or ("cdobc" if args.controller in (None, "backstepping") else "none")
     params = {}
     if args.estimator is not None:
@@ -497,7 +505,7 @@ def _cmd_fly(args) -> int:
                        quiet=args.quiet, timeout=args.timeout,
                        signing_key=_signing_key(args), signing_key_file=args.signing_key,
                        retries=args.retries, live=_live_server(args),
-                       params=params or None)
+                       params=params or None, controller_config=args.controller_config)
     _print_summary(metrics, sys.stderr if args.json else sys.stdout)
     if args.log is None:
         os.remove(log_path)

@@ -278,7 +278,8 @@ def fly_scenario(link: GcsLink, scenario, quiet: bool = False, wall_timeout: flo
     """
     result = FlightResult()
     wall0 = time.monotonic()
-    link.wait_heartbeat(ready_timeout)
+    if link.heartbeat is None:          # (run_flight waits for a spawned one's first itself)
+        link.wait_heartbeat(ready_timeout)
     result.observer, result.uid = identify(link, expect_uid)
     for name, value in ({"EST_TYPE": ESTIMATORS.index(scenario.estimator)} | (params or {})).items():
         link.param_set(name, value)

@@ -6,6 +6,7 @@ What ``gcs fly`` runs, and every flight of ``gcs compare``; ``cli.py`` only pars
 from __future__ import annotations
 
 import sys
+import time
 
 from dobc_sitl_shared.config import load_scenario
 from dobc_sitl_shared.recorder import Recorder
@@ -13,7 +14,7 @@ from dobc_sitl_shared.recorder import Recorder
 from .analysis.metrics import flight_metrics
 from .analysis.response import first_gust_s
 from .fly import fly_scenario
-from .link import GcsLink, autopilot_link_of, connect_url
+from .link import GcsLink, LinkError, autopilot_link_of, connect_url
 from .logreader import read_log
 from .spawn import Sitl
 
@@ -82,12 +83,27 @@ def _with_controller(metrics: dict, controller: str) -> dict:
     return dict(items[:at] + [("controller", controller)] + items[at:])
 
 
+def _first_heartbeat(link, sitl, timeout_s: float) -> None:
+    """Wait for the spawned autopilot's first heartbeat, a second at a time, checking between
+    that neither process has exited (a bad option or file: its error at once, not a timeout)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            link.wait_heartbeat(min(1.0, max(0.1, deadline - time.monotonic())))
+            return
+        except LinkError:
+            sitl.check()
+            if time.monotonic() >= deadline:
+                raise
+
+
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
              spawn: bool = True, connect: str | None = None, instance: int | None = None,
              quiet: bool = False, timeout: float = 10.0, params: dict | None = None,
              sim_args=(), autopilot_log: str | None = None, on_tables=None,
              signing_key: bytes | None = None, signing_key_file: str | None = None,
-             retries: int | None = None, live=None) -> dict:
+             retries: int | None = None, live=None,
+             controller_config: str | None = None) -> dict:
     """Fly one scenario (spawning a SITL if asked) and return its metrics object.
 
     The metrics' ``observer`` and ``controller`` are the ones the autopilot reports it flies
@@ -96,9 +112,10 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     the flight is refused.
 
     ``params``: autopilot parameters set over MAVLink before arming (``fly_scenario``).
-    ``sim_args`` (more ``simulator`` options) and ``autopilot_log`` (``autopilot --log``) apply
-    to a spawned SITL only. ``on_tables``: called with the log's tables (the ground station's
-    link), so a caller that needs more from the log than the metrics need not read it again.
+    ``sim_args`` (more ``simulator`` options), ``autopilot_log`` (``autopilot --log``) and
+    ``controller_config`` (``autopilot --controller-config``) apply to a spawned SITL only.
+    ``on_tables``: called with the log's tables (the ground station's link), so a caller that
+    needs more from the log than the metrics need not read it again.
 
     The log also holds the flight in 3D and the figures' signals (``gcs_tools/scene3d.py``).
     ``live``: a :class:`gcs_tools.live.LiveServer` (started by the caller, so that a port in use
@@ -106,7 +123,8 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     """
     scenario = load_scenario(scenario_name)
     sitl = Sitl(scenario.path, observer, seed, speed, autopilot_log=autopilot_log,
-                extra_sim_args=sim_args, signing_key_file=signing_key_file) if spawn else None
+                extra_sim_args=sim_args, signing_key_file=signing_key_file,
+                controller_config=controller_config) if spawn else None
     try:
         meta = {"scenario": scenario.name, "observer": observer, "seed": str(seed),
                 "speed": speed}
@@ -126,9 +144,17 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
                                autopilot_link=autopilot_link_of(url, instance or 0),
                                signing_key=signing_key, retries=retries)
             try:
-                result = fly_scenario(link, scenario, quiet=quiet, ready_timeout=max(timeout, 30.0),
-                                      expect_uid=None if sitl is None else sitl.token,
-                                      params=params)
+                if sitl is not None:
+                    _first_heartbeat(link, sitl, max(timeout, 30.0))
+                try:
+                    result = fly_scenario(link, scenario, quiet=quiet,
+                                          ready_timeout=max(timeout, 30.0),
+                                          expect_uid=None if sitl is None else sitl.token,
+                                          params=params)
+                except LinkError:
+                    if sitl is not None:
+                        sitl.check()      # a spawned process that exited: say that, and why
+                    raise
                 recorder.add_metadata("autopilot", {"observer": result.observer,
                                                     "controller": result.controller,
                                                     "uid": result.uid})

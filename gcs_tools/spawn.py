@@ -20,6 +20,7 @@ import secrets
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 from dobc_sitl_shared import udp
@@ -71,9 +72,10 @@ class Sitl:
 
     def __init__(self, scenario: str, observer: str, seed: int, speed: str,
                  autopilot_log: str | None = None, extra_sim_args=(), logdir: str | None = None,
-                 signing_key_file: str | None = None):
+                 signing_key_file: str | None = None, controller_config: str | None = None):
         self.token = secrets.randbits(64)
         self._outputs = []
+        self._output_of = {}
         self.sim = self.autopilot = None
         hil = udp.bind(0, "the spawned simulator's HIL port")
         links = [udp.bind(0, f"the spawned autopilot's {name} link") for name in ("qgc", "api")]
@@ -93,6 +95,8 @@ class Sitl:
             ap_cmd += ["--log", autopilot_log]
         if signing_key_file:
             ap_cmd += ["--signing-key", os.path.abspath(signing_key_file)]
+        if controller_config:
+            ap_cmd += ["--controller-config", os.path.abspath(controller_config)]
         try:
             self.sim = self._start(sim_cmd, logdir, "simulator", (hil,))
             self.autopilot = self._start(ap_cmd, logdir, "autopilot", links)
@@ -105,21 +109,32 @@ class Sitl:
                 sock.close()
 
     def _start(self, cmd, logdir, name, socks):
-        if logdir:
-            out = open(os.path.join(logdir, f"{name}.txt"), "w")
-            self._outputs.append(out)
-        else:
-            out = subprocess.DEVNULL
+        # Without a logdir the output still goes to a file (unnamed, gone at stop): a process
+        # that exits says why in the error of :meth:`check`.
+        out = (open(os.path.join(logdir, f"{name}.txt"), "w+") if logdir
+               else tempfile.TemporaryFile("w+"))
+        self._outputs.append(out)
+        self._output_of[name] = out
         return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                 pass_fds=[s.fileno() for s in socks],
                                 preexec_fn=_die_with_parent if sys.platform == "linux" else None)
 
     def check(self) -> None:
-        """Raise if a process died."""
+        """Raise if a process died, with the last lines it wrote (its error, usually)."""
         for name, proc in (("simulator", self.sim), ("autopilot", self.autopilot)):
-            code = proc.poll()
+            code = proc.poll() if proc is not None else None
             if code is not None:
-                raise RuntimeError(f"the spawned {name} exited with code {code}")
+                tail = self._tail(name)
+                raise RuntimeError(f"the spawned {name} exited with code {code}"
+                                   + (f":\n{tail}" if tail else ""))
+
+    def _tail(self, name: str, lines: int = 5) -> str:
+        out = self._output_of.get(name)
+        if out is None or out.closed:
+            return ""
+        out.flush()
+        out.seek(0)
+        return "\n".join(out.read().strip().splitlines()[-lines:])
 
     def stop(self, timeout: float = 10.0) -> None:
         """SIGTERM both, wait, SIGKILL what is left."""

@@ -111,3 +111,16 @@ def test_fly_spawn_json_completes_and_logs(tmp_path):
     assert all(v < 3.0 for v in metrics["rms_attitude_error_deg"].values())
     assert metrics["actuator_hf_rms"] > 0.0
     assert log.stat().st_size > 100_000
+
+
+def test_a_spawned_autopilot_that_exits_says_why(tmp_path):
+    """A controller configuration the autopilot cannot read: its own error, at once, not a
+    heartbeat timeout; and the option without --spawn is refused naming what to add."""
+    missing = tmp_path / "no-such-controllers"
+    result = gcs("fly", "short", "--spawn", "--controller-config", str(missing), timeout=120)
+    assert result.returncode == 1
+    assert "the spawned autopilot exited with code 2" in result.stderr, result.stderr
+    assert f"{missing}: cannot read" in result.stderr
+    assert "no autopilot heartbeat" not in result.stderr
+    result = gcs("fly", "short", "--controller-config", str(missing), timeout=60)
+    assert result.returncode != 0 and "add --spawn" in result.stderr
