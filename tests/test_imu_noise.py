@@ -5,7 +5,8 @@ with a 6 s hold, seed 0; the product's own path, ``fly_once``), and the rotor co
 high-frequency RMS over the hold agrees with the prediction from the sensors' noise within 10 %.
 CDOBC's comes from the gyro; OEBDOBC's, eight times larger, from the motion capture's attitude
 noise, which the prediction must carry to agree. UDEBC's linearised loop does not settle on this
-rung, and the prediction says so rather than give a number.
+rung (without noise, a kick sends it into a limit cycle), and the prediction says so rather than
+give a number.
 """
 from __future__ import annotations
 
@@ -54,10 +55,22 @@ def test_predicted_rotor_noise_matches_hover_flights(tmp_path):
     assert flown["oebdobc"] > 5.0 * flown["cdobc"]
 
 
+def _hf_after_a_kick(observer: str) -> float:
+    """The noiseless loop kicked by one 1e-6 rad/s gyro sample: the rotor HF over its 2nd to
+    4th second (the metric's 100 Hz samples and high-pass)."""
+    loop = imu_noise.ImuHoverLoop(observer)
+    commands = loop.run(4000, ("gyro", 0, (1e-6, 0.0, 0.0)))[2000::loop.log_every]
+    sos = sps.butter(4, 5.0, btype="highpass", fs=100.0, output="sos")
+    return float(np.sqrt(np.mean(sps.sosfiltfilt(sos, commands, axis=0) ** 2)))
+
+
 def test_udebc_loop_does_not_settle_on_the_imu_rung():
     result = imu_noise.predict_rotor_hf("udebc")
     assert result["total"] is None
     assert "has not decayed" in result["unsettled"]
+    # Without noise UDEBC leaves hover for a limit cycle (79 rad/s); CDOBC's kick dies out.
+    assert _hf_after_a_kick("udebc") > 20.0
+    assert _hf_after_a_kick("cdobc") < 1e-3
 
 
 def test_variance_sum_is_what_the_metric_measures_of_white_noise():

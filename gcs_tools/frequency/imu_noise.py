@@ -39,8 +39,8 @@ The noise inputs (:data:`NOISE_INPUTS`), each white and independent of the other
   1 ms sample for the one-sided density ``N`` (``simulator/sensor_noise.py``, as the
   simulator draws it);
 - the gyro's quantisation after it, as uniform noise of one LSB (``LSB / sqrt(12)``): the
-  filtered noise (1.8 mrad/s RMS) spans almost two LSBs (1.07 mrad/s), enough to treat the
-  rounding error as white and independent of the signal; its share is a few per cent;
+  filtered noise (1.8 mrad/s RMS) spans 1.7 LSBs (1.07 mrad/s), enough to treat the rounding
+  error as white and independent of the signal; its share is under 1 % of the variance;
 - the accelerometer's white noise before its on-chip filter (its quantisation, 1.4 mm/s^2
   against 66 mm/s^2 of noise per sample, is left out);
 - the motion capture's position and attitude noise, one sample per measurement.
@@ -107,8 +107,8 @@ _LOG_INTERVAL_US = DEFAULT_INTERVALS_US[mavlink.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_S
 _QUIET_ADC_BITS = 52     # an LSB of 1e-14 rad/s: rounding far below the perturbations
 _STEP_OF_SIGMA = 1e-2    # the perturbation, in standard deviations of its input
 # A response that dies out leaves its last quarter little of its energy (below 1 % here: the
-# slowest, the accelerometer's through the altitude loop); one that grows or settles into a
-# limit cycle leaves it a quarter or more.
+# slowest, the motion capture's altitude through the altitude loop); one that grows or settles
+# into a limit cycle leaves it a quarter or more.
 _TAIL_ENERGY = 0.1
 
 
@@ -255,6 +255,7 @@ class ImuHoverLoop:
                     mocap_noise = (kind, vec)
             self._sense(self.k, plant.state, mocap_noise)
             u = fc.step(est.state(self.k * self.dt), sp)
+            est.finish_step()            # after the answer, as the daemon does
             fc.finish_step()
             plant.step(u, zero)
             out[j] = u
