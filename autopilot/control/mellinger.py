@@ -100,9 +100,12 @@ class Mellinger(Controller):
         roll, pitch, yaw = self.commands
         r, p = roll / 2.0, pitch / 2.0
         top, tmap = self._pwm_max, self.thrust_map
-        f1, f2, f3, f4 = (pwm_to_newton(0.0 if m < 0.0 else top if m > top else m, tmap)
-                          for m in (t - r + p + yaw, t - r - p - yaw, t + r - p + yaw,
-                                    t + r + p - yaw))
+        m1, m2, m3, m4 = t - r + p + yaw, t - r - p - yaw, t + r - p + yaw, t + r + p - yaw
+        # Written out, not a generator: it is a tenth of an update (docs/performance.md).
+        f1 = pwm_to_newton(0.0 if m1 < 0.0 else top if m1 > top else m1, tmap)
+        f2 = pwm_to_newton(0.0 if m2 < 0.0 else top if m2 > top else m2, tmap)
+        f3 = pwm_to_newton(0.0 if m3 < 0.0 else top if m3 > top else m3, tmap)
+        f4 = pwm_to_newton(0.0 if m4 < 0.0 else top if m4 > top else m4, tmap)
         arm = self._arm
         torques = (arm * (-f1 - f2 + f3 + f4), arm * (-f1 + f2 + f3 - f4),
                    self.airframe.kappa * (-f1 + f2 - f3 + f4))
@@ -119,9 +122,15 @@ class Mellinger(Controller):
         kp, kd, ki, i_range = self._kp, self._kd, self._ki, self._i_range
         m = v.m
         ex, ey, ez = pos_d[0] - pos[0], pos_d[1] - pos[1], pos_d[2] - pos[2]
-        ix = min(max(i_pos[0] + ex * dt, -i_range[0]), i_range[0])
-        iy = min(max(i_pos[1] + ey * dt, -i_range[1]), i_range[1])
-        iz = min(max(i_pos[2] + ez * dt, -i_range[2]), i_range[2])
+        # Clamps as conditional expressions, min(max(x, -lim), lim) to the bit (NaN included)
+        # without two calls each (docs/performance.md).
+        ix, iy, iz = i_pos[0] + ex * dt, i_pos[1] + ey * dt, i_pos[2] + ez * dt
+        lim = i_range[0]
+        ix = -lim if ix < -lim else lim if ix > lim else ix
+        lim = i_range[1]
+        iy = -lim if iy < -lim else lim if iy > lim else iy
+        lim = i_range[2]
+        iz = -lim if iz < -lim else lim if iz > lim else iz
         self.i_pos = [ix, iy, iz]
         F = (m * acc_d[0] + kp[0] * ex + kd[0] * (vel_d[0] - vel[0]) + ki[0] * ix,
              m * acc_d[1] + kp[1] * ey + kd[1] * (vel_d[1] - vel[1]) + ki[1] * iy,
@@ -157,9 +166,14 @@ class Mellinger(Controller):
         if prev is not None:
             d_roll, d_pitch = (e_w[0] - prev[0]) / dt, (e_w[1] - prev[1]) / dt
         i_att, lims = self.i_att, self._i_range_m
-        ia = (min(max(i_att[0] - e_r[0] * dt, -lims[0]), lims[0]),
-              min(max(i_att[1] - e_r[1] * dt, -lims[1]), lims[1]),
-              min(max(i_att[2] - e_r[2] * dt, -lims[2]), lims[2]))
+        a0, a1, a2 = i_att[0] - e_r[0] * dt, i_att[1] - e_r[1] * dt, i_att[2] - e_r[2] * dt
+        lim = lims[0]
+        a0 = -lim if a0 < -lim else lim if a0 > lim else a0
+        lim = lims[1]
+        a1 = -lim if a1 < -lim else lim if a1 > lim else a1
+        lim = lims[2]
+        a2 = -lim if a2 < -lim else lim if a2 > lim else a2
+        ia = (a0, a1, a2)
         self.i_att = list(ia)
         kR, kw, ki_m, kdo = self._kR, self._kw, self._ki_m, self._kd_omega
         m_x = -kR[0] * e_r[0] + kw[0] * e_w[0] + ki_m[0] * ia[0] + kdo * d_roll
@@ -168,8 +182,10 @@ class Mellinger(Controller):
         lim = self._limit
         self.thrust_pwm = self._mass_thrust * thrust
         if self.thrust_pwm > 0.0:
-            self.commands = (min(max(m_x, -lim), lim), min(max(m_y, -lim), lim),
-                             min(max(-m_z, -lim), lim))
+            m_z = -m_z
+            self.commands = (-lim if m_x < -lim else lim if m_x > lim else m_x,
+                             -lim if m_y < -lim else lim if m_y > lim else m_y,
+                             -lim if m_z < -lim else lim if m_z > lim else m_z)
         else:
             self.commands = (0.0, 0.0, 0.0)
             self.i_pos = [0.0, 0.0, 0.0]

@@ -58,17 +58,22 @@ class Se3(Controller):
             fy = m * (-kx[1] * (pos[1] - pos_d[1]) - kv[1] * (vel[1] - vel_d[1]) + acc_d[1])
             u1 = fx * c3[0] + fy * c3[1] + fz * c3[2]                         # Lee eq. (15)
             norm = sqrt(fx * fx + fy * fy + fz * fz)
-            b3 = (fx / norm, fy / norm, fz / norm)
+            # Components in locals and the clamp as conditionals: the same floats as tuples and
+            # max(-1, min(1, .)) (NaN included), cheaper (docs/performance.md).
+            b3x, b3y, b3z = fx / norm, fy / norm, fz / norm
             yaw = sp.yaw_rad
             cy, sy = cos(yaw), sin(yaw)
             # b2 = b3 x b1c / |.|, b1c = (cos yaw, sin yaw, 0)
-            b2 = (-b3[2] * sy, b3[2] * cy, b3[0] * sy - b3[1] * cy)
-            n2 = sqrt(b2[0] * b2[0] + b2[1] * b2[1] + b2[2] * b2[2])
-            b2 = (b2[0] / n2, b2[1] / n2, b2[2] / n2)
-            b1 = (b2[1] * b3[2] - b2[2] * b3[1], b2[2] * b3[0] - b2[0] * b3[2],
-                  b2[0] * b3[1] - b2[1] * b3[0])
+            b2x, b2y, b2z = -b3z * sy, b3z * cy, b3x * sy - b3y * cy
+            n2 = sqrt(b2x * b2x + b2y * b2y + b2z * b2z)
+            b2x, b2y, b2z = b2x / n2, b2y / n2, b2z / n2
+            b1 = (b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x)
+            b2, b3 = (b2x, b2y, b2z), (b3x, b3y, b3z)
             w_d = (0.0, 0.0, sp.yaw_rate_rad_s)
-            target = (atan2(b2[2], b3[2]), asin(max(-1.0, min(1.0, -b1[2]))), atan2(b1[1], b1[0]))
+            sin_pitch = -b1[2]
+            sin_pitch = sin_pitch if sin_pitch < 1.0 else 1.0
+            sin_pitch = sin_pitch if sin_pitch > -1.0 else -1.0
+            target = (atan2(b2z, b3z), asin(sin_pitch), atan2(b1[1], b1[0]))
             rd = (0.0, 0.0, sp.yaw_rate_rad_s)
         elif sp.mode == "attitude":
             pd, td, yd = target = sp.euler_rad
