@@ -18,7 +18,8 @@ model side by side and checks they agree.
 State. The closed loop's state is the plant's (minus x, y, v_x, v_y: in attitude mode nothing
 depends on them, which :meth:`HoverLoop.linearise` checks) and the controller's: what one
 ``step`` hands to the next. The controller keeps that in attributes of its own, which
-:class:`ControllerState` reads and writes: the internal rotor model's four speeds, and the
+:class:`ControllerState` reads and writes: the internal rotor model's four speeds (and, for
+INDI, which feeds it back, its applied torque over the last step), the
 observer's state (the discretised systems' ``x`` of a linear observer, the integrals of e_s of
 UDEBC, nothing for ``none``). Everything else is recomputed each step (the command filters are
 held on the attitude reference in attitude mode, the bumpless fade is zero outside a switch).
@@ -34,11 +35,16 @@ runs its whole law at 500 Hz and holds its output for the 2 ms between updates, 
 loop is periodic; it is linearised over its period instead (lifted: :attr:`HoverLoop.period`
 1 ms steps with the inputs held, the law updating at the first, the outputs those of the first
 step), a time-invariant system sampled every 2 ms (Nyquist 250 Hz). Its state adds the law's
-integrals and last rate errors that act (:func:`_law_items`), and its hover point is found by
+integrals and last rate errors that act (:func:`_lift`), and its hover point is found by
 Newton's method on that map (the altitude integral holds the thrust its model misses). The
-firmware's ``pid`` and ``indi`` (attitude and rate loops at 500 Hz, outer loops at 100 Hz, so a
-2 ms lift is still periodic and a 10 ms one samples the 500 Hz loop at 100 Hz) are refused
-(:data:`NOT_LINEARISED` says why; ``docs/baselines.md``).
+firmware's ``pid`` and ``indi`` are multi-rate (attitude at 500 Hz or 1 kHz, position and
+velocity at 100 Hz, so the whole loop is periodic over 10 ms). At hover the 100 Hz loops move
+only the thrust, which to first order moves no angle, so their attitude axes are time-invariant
+at the attitude loop's own period and are linearised there (2 ms, 1 ms), the 100 Hz loops' thrust
+held at hover and z, v_z left out of the state; a 10 ms lift would break the loop at the plant
+input with the test input held 10 ms, which no torque of theirs is (``docs/baselines.md``,
+"Closed loops at hover"; ``tests/test_predict_pid_indi.py`` checks the model against the loop
+with its 100 Hz loops running).
 
 Inputs (:data:`INPUTS`): the disturbance torques and vertical force (the simulator's, held over
 the step), the attitude reference (as an offboard attitude setpoint carries it: angles, no rate
@@ -371,7 +377,10 @@ class HoverLoop:
     controller : str
     period : int
         1 ms steps per step of the linearised loop: 1, or a law's update period (2 for
-        Mellinger); the system's ``dt`` is ``period * dt``.
+        Mellinger and the PID's attitude loop); the system's ``dt`` is ``period * dt``.
+    kept_states, outputs : tuple of str
+        The plant states in the closed loop's state (:data:`KEPT_STATES`, less z and v_z for
+        ``pid`` and ``indi``) and the outputs' names (:data:`OUTPUTS` likewise).
     directions : ndarray, shape (4, 4)
         Columns: change of the four rotor commands per unit thrust (N) and per unit roll, pitch
         and yaw torque (N m) at hover, from the allocation itself (central differences of
