@@ -280,3 +280,27 @@ def test_the_roll_steps_by_hand_agree_with_the_prediction(controller, by_hand, v
         worst = np.abs(mine - theirs).max() / np.abs(mine).max()
         print(f"{controller} {name}: peak {np.abs(mine).max():.6g}, differs by {worst:.2e} of it")
         assert worst < 0.01
+
+
+def test_the_cli_prints_the_margins_and_the_steps():
+    """``gcs analyze predict --controllers pid,indi --observers none --steps 2`` prints the
+    rows asserted above and the step responses' table; a length that is not positive is refused
+    in one line."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    root = Path(__file__).resolve().parent.parent
+    run = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "analyze", "predict",
+                          "--controllers", "pid,indi", "--observers", "none", "--steps", "2"],
+                         capture_output=True, text=True, timeout=120, cwd=root)
+    assert run.returncode == 0, run.stderr
+    assert ("| pid | roll | 26.1 | -36.2 | 40.9 | 10.99 | 0.736 | 6.71 / 40.4 | 1.47 | 12.4 | "
+            "10.3 |") in run.stdout
+    assert "| pid | roll | 1.0585 (0.898) | 1.0368 |" in run.stdout
+    assert "| indi | roll | 1.0544 (0.714) | 1.0033 |" in run.stdout
+    bad = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "analyze", "predict",
+                          "--controllers", "pid", "--observers", "none", "--steps", "0"],
+                         capture_output=True, text=True, timeout=120, cwd=root)
+    assert bad.returncode == 1 and bad.stderr.startswith("gcs: --steps takes a length in "
+                                                         "seconds"), bad.stderr
+    assert bad.stderr.count("\n") == 1
