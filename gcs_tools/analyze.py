@@ -115,13 +115,20 @@ def run_predict(observers, axes, freqs=None, out_dir=None,
     return pred.json_ready(_shape(result, axes)), tables
 
 
-def run_predict_imu(observers, estimator: str = "ekf", out_dir=None) -> tuple[dict, str]:
+def run_predict_imu(observers, estimator: str = "ekf", out_dir=None,
+                    logs=()) -> tuple[dict, str]:
     """The imu rung's rotor high-frequency RMS at hover per observer, predicted from the sensors'
-    noise (``gcs_tools/frequency/imu_noise.py``); the table also to ``out_dir/imu_rotor_hf.md``
-    if given. Returns the JSON-ready ``{observer: {total, inputs, unsettled}}`` and the table."""
+    noise (``gcs_tools/frequency/imu_noise.py``), beside what the hover flights ``logs`` (one per
+    observer, flown with ``estimator``) measured; the table also to ``out_dir/imu_rotor_hf.md``
+    if given. Returns the JSON-ready ``{observer: {total, inputs, unsettled[, flown,
+    flown_window_s]}}`` and the table."""
     from .frequency import imu_noise
-    result = {obs: imu_noise.predict_rotor_hf(obs, estimator) for obs in observers}
-    table = imu_noise.rotor_hf_table(result)
+    flown = imu_noise.flown_from_logs(logs)
+    result = {obs: dict(imu_noise.predict_rotor_hf(obs, estimator)) for obs in observers}
+    for obs, (rms, window) in flown.items():
+        if obs in result:
+            result[obs].update(flown=rms, flown_window_s=list(window))
+    table = imu_noise.rotor_hf_table(result, {o: f for o, (f, _) in flown.items()} or None)
     if out_dir is not None:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)

@@ -310,9 +310,15 @@ def _analyze_parser(sub) -> None:
                          "high-frequency RMS at hover predicted from the imu rung's sensor noise "
                          "(backstepping; --axis, --freqs, --controllers and --position do not "
                          "apply; with --out the table goes to DIR/imu_rotor_hf.md; JSON: "
-                         "{OBSERVER: {total, inputs: {INPUT: rad/s}, unsettled}})")
+                         "{OBSERVER: {total, inputs: {INPUT: rad/s}, unsettled[, flown, "
+                         "flown_window_s]}})")
     pr.add_argument("--estimator", choices=("ekf", "complementary"), default="ekf",
                     help="with --sensing imu: the autopilot's estimator (EST_TYPE; default ekf)")
+    pr.add_argument("--flown", nargs="+", default=(), metavar="LOG.mcap",
+                    help="with --sensing imu: gcs fly logs of hovers (configs/scenarios/"
+                         "hover-imu.yaml, one per observer, flown with --estimator's estimator); "
+                         "the table adds each one's actuator_hf_rms over its hold (from 1 s "
+                         "after the position reference stops moving) and predicted / flown")
     pr.add_argument("--json", action="store_true",
                     help="print one JSON object as the last line: {OBSERVER: {TRANSFER: "
                          "{freq_hz, mag_db, phase_deg}, margins: {...}, bandwidths: {...}}} "
@@ -647,10 +653,10 @@ def _cmd_analyze(args) -> int:
                            "three axes, as actuator_hf_rms measures it; --position, --freqs, "
                            "--axis and --controllers do not apply to it")
         result, tables = analyze.run_predict_imu(analyze.parse_observers(args.observers),
-                                                 args.estimator, args.out)
+                                                 args.estimator, args.out, args.flown)
         print(tables)
-    elif args.action == "predict" and args.estimator != "ekf":
-        raise CliError("--estimator applies to --sensing imu only")
+    elif args.action == "predict" and (args.estimator != "ekf" or args.flown):
+        raise CliError("--estimator and --flown apply to --sensing imu only")
     elif args.action == "predict" and args.position:
         if args.freqs is not None or args.axis != "roll":
             raise CliError("--position gives the x and y axes of the position loop's margins; "

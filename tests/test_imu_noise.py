@@ -18,9 +18,7 @@ import yaml
 from scipy import signal as sps
 
 from dobc_sitl_shared.config import configs_dir
-from gcs_tools.analysis.flight_data import MESSAGES
 from gcs_tools.frequency import imu_noise
-from gcs_tools.logreader import read_log
 from gcs_tools.run_flight import fly_once
 
 HOLD_S = 6.0
@@ -37,15 +35,17 @@ def _short_hover(tmp_path):
 
 def test_predicted_rotor_noise_matches_hover_flights(tmp_path):
     scenario = _short_hover(tmp_path)
-    flown, predicted = {}, {}
+    logs = []
     for observer in ("cdobc", "oebdobc"):
-        log = tmp_path / f"{observer}.mcap"
-        metrics = fly_once(str(scenario), observer, 0, "max", str(log), quiet=True)
+        logs.append(tmp_path / f"{observer}.mcap")
+        metrics = fly_once(str(scenario), observer, 0, "max", str(logs[-1]), quiet=True)
         assert metrics["completed"], metrics.get("reason")
-        tables = read_log(str(log), names=MESSAGES).merged_tables()
-        flown[observer], window = imu_noise.flown_rotor_hf(tables)
-        assert window[1] - window[0] > HOLD_S - 2.0
-        predicted[observer] = imu_noise.predict_rotor_hf(observer)
+    measured = imu_noise.flown_from_logs(logs)
+    assert sorted(measured) == ["cdobc", "oebdobc"]
+    flown = {observer: rms for observer, (rms, _) in measured.items()}
+    for _, (t0, t1) in measured.values():
+        assert t1 - t0 > HOLD_S - 2.0                  # the hold less its settling second
+    predicted = {observer: imu_noise.predict_rotor_hf(observer) for observer in flown}
     print(imu_noise.rotor_hf_table(predicted, flown))
     for observer, rms in flown.items():
         assert predicted[observer]["total"] == pytest.approx(rms, rel=0.10), observer

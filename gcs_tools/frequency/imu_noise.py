@@ -96,7 +96,7 @@ from simulator.sensor_frames import ImuRung
 from simulator.sensor_noise import white_std
 
 __all__ = ["NOISE_INPUTS", "UnsettledLoop", "ImuHoverLoop", "impulse_responses", "rotor_hf_rms",
-           "predict_rotor_hf", "hover_window", "flown_rotor_hf", "rotor_hf_table"]
+           "predict_rotor_hf", "hover_window", "flown_rotor_hf", "flown_from_logs", "rotor_hf_table"]
 
 NOISE_INPUTS = ("gyro", "gyro_quantisation", "accel", "mocap_position", "mocap_attitude")
 """Where each noise enters (module docstring): gyro and accelerometer white noise before the
@@ -107,7 +107,7 @@ _LOG_INTERVAL_US = DEFAULT_INTERVALS_US[mavlink.MAVLINK_MSG_ID_ACTUATOR_OUTPUT_S
 _QUIET_ADC_BITS = 52     # an LSB of 1e-14 rad/s: rounding far below the perturbations
 _STEP_OF_SIGMA = 1e-2    # the perturbation, in standard deviations of its input
 # A response that dies out leaves its last quarter little of its energy (below 1 % here: the
-# slowest, the motion capture's altitude through the altitude loop); one that grows or settles
+# slowest, the motion capture's position through the position loop); one that grows or settles
 # into a limit cycle leaves it a quarter or more.
 _TAIL_ENERGY = 0.1
 
@@ -399,6 +399,32 @@ def flown_rotor_hf(tables, settle_s: float = 1.0) -> tuple[float, tuple[float, f
     """``actuator_hf_rms`` over a flight's :func:`hover_window`: (rad/s, the window)."""
     window = hover_window(tables, settle_s)
     return actuator_hf_rms(tables, window)[0], window
+
+
+def flown_from_logs(paths) -> dict:
+    """:func:`flown_rotor_hf` of ``gcs fly --log`` files, keyed by the observer each log's
+    autopilot reports: ``{observer: (rad/s, window)}``.
+
+    Raises
+    ------
+    ValueError
+        A log of another controller than backstepping, or two logs of one observer.
+    """
+    from gcs_tools.analysis.flight_data import MESSAGES
+    from gcs_tools.logreader import read_log
+    out = {}
+    for path in paths:
+        log = read_log(str(path), names=MESSAGES)
+        autopilot = log.metadata.get("autopilot", {})
+        observer = autopilot.get("observer", log.metadata.get("flight", {}).get("observer"))
+        controller = autopilot.get("controller", "backstepping")
+        if controller != "backstepping":
+            raise ValueError(f"{path}: flown with {controller}; the imu rung's prediction is "
+                             "backstepping's")
+        if observer in out:
+            raise ValueError(f"{path}: a second log of {observer}")
+        out[observer] = flown_rotor_hf(log.merged_tables())
+    return out
 
 
 def rotor_hf_table(predicted: dict, flown: dict | None = None) -> str:
