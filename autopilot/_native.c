@@ -41,7 +41,11 @@
     "dobc_sitl_shared/frames.py enu_to_ned ad4a18642de7efc7\n" \
     "dobc_sitl_shared/frames.py ned_to_geodetic ec4ae70708c9f20c\n" \
     "autopilot/estimation/ekf.py Ekf._output 18f7d3d1f89a18f5\n" \
-    "autopilot/estimation/rotations.py rotate_small 48f8af391ec31e07\n"
+    "autopilot/estimation/rotations.py rotate_small 48f8af391ec31e07\n" \
+    "autopilot/estimation/base.py ImuEstimator.imu bf12c957e2b6d9bc\n" \
+    "autopilot/estimation/gyro_bias.py GyroBiasCalibration.add 3307bdebe76691a4\n" \
+    "autopilot/estimation/lpf2p.py LowPass2p.apply 8e40f75cc68a4935\n" \
+    "autopilot/estimation/ekf.py Ekf._sample 7ea57ab7779b12e3\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -386,6 +390,197 @@ static PyObject *ekf_output(PyObject *module, PyObject *const *args, Py_ssize_t 
     return measured_state(args[9], t_s, floats(3, pos), args[6], floats(3, euler), args[7]);
 }
 
+/* -- the EKF's IMU front end (estimation/base.py:ImuEstimator.imu, ekf.py:Ekf._sample) --------
+ * Every imu-rung step, before the controller runs: the sample's checks, FRD -> FLU, the gyro bias
+ * calibration's running sums (gyro_bias.py:GyroBiasCalibration.add), the two 2-pole low-passes
+ * (lpf2p.py:LowPass2p.apply), the bias and scale, and the filter's sums of the samples since its
+ * last prediction. Only the running filter's plain step is here: whatever else a sample can
+ * lead to (a refusal, the start or the flight's restart, a calibration window closing, a
+ * low-pass's first sample) is left to the Python, before anything is changed, and the
+ * prediction to Ekf._predict after, as _sample calls it. The state stays in the Python objects'
+ * attributes, read and written here as the Python reads and writes them. */
+
+enum {
+    A_T_NOW, A_T_IMU, A_GYRO_RANGE, A_ACCEL_RANGE, A_FLIGHT_START, A_STARTED, A_CALIBRATION,
+    A_GYRO_LP, A_ACCEL_LP, A_ACCEL_BIAS, A_ACCEL_SCALE, A_RAW_GYRO, A_RATES, A_ACCEL, A_SUMS, A_N,
+    A_T_PRED, A_PERIOD, A_T_FIRST, A_WINDOW, A_T_LAST, A_BIAS, A_COEFFICIENTS, A_S, N_ATTRS
+};
+static const char *attr_names[N_ATTRS] = {
+    "_t_now", "_t_imu", "_gyro_range", "_accel_range", "_flight_start", "_started",
+    "_calibration", "_gyro_lp", "_accel_lp", "accel_bias_m_s2", "accel_scale",
+    "raw_gyro_in_filter", "_rates", "_accel", "_sums", "_n", "_t_pred", "period_s", "_t_first",
+    "window_samples", "_t_last", "bias_rad_s", "coefficients", "_s"
+};
+static PyObject *attr[N_ATTRS];     /* interned at import */
+
+static int get_double(PyObject *obj, int a, double *out)
+{
+    PyObject *v = PyObject_GetAttr(obj, attr[a]);
+    if (v == NULL)
+        return -1;
+    *out = PyFloat_AsDouble(v);
+    Py_DECREF(v);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+/* 1 / 0 for a true / false attribute, -1 on error */
+static int get_truth(PyObject *obj, int a)
+{
+    PyObject *v = PyObject_GetAttr(obj, attr[a]);
+    if (v == NULL)
+        return -1;
+    int r = PyObject_IsTrue(v);
+    Py_DECREF(v);
+    return r;
+}
+
+/* n floats of a sequence attribute: 0; 1 if it is None instead (nothing read); -1 on error */
+static int get_doubles(PyObject *obj, int a, double *out, Py_ssize_t n)
+{
+    PyObject *v = PyObject_GetAttr(obj, attr[a]);
+    if (v == NULL)
+        return -1;
+    int r = v == Py_None ? 1 : read_doubles(v, out, n, attr_names[a]);
+    Py_DECREF(v);
+    return r;
+}
+
+/* obj.<a> = v, taking over the new reference v (NULL: an error already set) */
+static int set_object(PyObject *obj, int a, PyObject *v)
+{
+    if (v == NULL)
+        return -1;
+    int r = PyObject_SetAttr(obj, attr[a], v);
+    Py_DECREF(v);
+    return r;
+}
+
+/* LowPass2p.apply of (x, y, z) on the state s[6] with the coefficients c[5], into out[3] and s */
+static void lowpass(const double *c, double *s, double x, double y, double z, double *out)
+{
+    const double b0 = c[0], b1 = c[1], b2 = c[2], a1 = c[3], a2 = c[4];
+    const double ox = b0 * x + s[0], oy = b0 * y + s[2], oz = b0 * z + s[4];
+    const double next[6] = {b1 * x - a1 * ox + s[1], b2 * x - a2 * ox,
+                            b1 * y - a1 * oy + s[3], b2 * y - a2 * oy,
+                            b1 * z - a1 * oz + s[5], b2 * z - a2 * oz};
+    memcpy(s, next, sizeof next);
+    out[0] = ox;
+    out[1] = oy;
+    out[2] = oz;
+}
+
+/* ekf_imu(est, t_s, gyro_frd, accel_frd) -> None (the Python's to do: nothing was changed),
+ * False (done) or True (done but for the prediction, est._predict(t_s), which _sample would
+ * call now). */
+static PyObject *ekf_imu(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 4) {
+        PyErr_SetString(PyExc_TypeError, "ekf_imu(est, t_s, gyro_frd, accel_frd)");
+        return NULL;
+    }
+    PyObject *est = args[0];
+    double g[3], f[3];
+    const double t_s = PyFloat_AsDouble(args[1]);
+    if (t_s == -1.0 && PyErr_Occurred())
+        return NULL;
+    if (read_doubles(args[2], g, 3, "gyro_frd") < 0 || read_doubles(args[3], f, 3, "accel_frd") < 0)
+        return NULL;
+    double t_now, t_imu, lim_g, lim_a;
+    if (get_double(est, A_T_NOW, &t_now) < 0 || get_double(est, A_T_IMU, &t_imu) < 0
+        || get_double(est, A_GYRO_RANGE, &lim_g) < 0 || get_double(est, A_ACCEL_RANGE, &lim_a) < 0)
+        return NULL;
+    /* ImuEstimator.imu's refusals and starts: the Python's */
+    for (int i = 0; i < 3; i++) {
+        if (!isfinite(g[i]) || !isfinite(f[i]) || g[i] > lim_g || g[i] < -lim_g
+            || f[i] > lim_a || f[i] < -lim_a)
+            Py_RETURN_NONE;
+    }
+    if (!isfinite(t_s) || t_s <= t_imu)
+        Py_RETURN_NONE;
+    const int flight_start = get_truth(est, A_FLIGHT_START), started = get_truth(est, A_STARTED);
+    if (flight_start < 0 || started < 0)
+        return NULL;
+    if (flight_start || !started)
+        Py_RETURN_NONE;
+    PyObject *cal = PyObject_GetAttr(est, attr[A_CALIBRATION]);
+    PyObject *glp = cal ? PyObject_GetAttr(est, attr[A_GYRO_LP]) : NULL;
+    PyObject *alp = glp ? PyObject_GetAttr(est, attr[A_ACCEL_LP]) : NULL;
+    PyObject *result = NULL, *t = NULL;
+    double cal_n, window, cal_sums[9], gc[5], gs[6], ac[5], as[6];
+    double bias_a[3], k, bias_g[3], sums[6], n, t_pred, period;
+    if (alp == NULL)
+        goto done;
+    /* GyroBiasCalibration.add's first sample and a window's end: the Python's */
+    PyObject *t_first = PyObject_GetAttr(cal, attr[A_T_FIRST]);
+    if (t_first == NULL)
+        goto done;
+    const int first = t_first == Py_None;
+    Py_DECREF(t_first);
+    if (first)
+        goto python;
+    if (get_double(cal, A_N, &cal_n) < 0 || get_double(cal, A_WINDOW, &window) < 0)
+        goto done;
+    if (!(cal_n + 1.0 < window))
+        goto python;
+    /* LowPass2p.apply's first sample: the Python's */
+    const int g_none = get_doubles(glp, A_S, gs, 6), a_none = get_doubles(alp, A_S, as, 6);
+    if (g_none < 0 || a_none < 0)
+        goto done;
+    if (g_none || a_none)
+        goto python;
+    const int raw = get_truth(est, A_RAW_GYRO);
+    if (raw < 0 || get_doubles(cal, A_SUMS, cal_sums, 9) != 0
+        || get_doubles(glp, A_COEFFICIENTS, gc, 5) != 0
+        || get_doubles(alp, A_COEFFICIENTS, ac, 5) != 0
+        || get_doubles(est, A_ACCEL_BIAS, bias_a, 3) != 0
+        || get_double(est, A_ACCEL_SCALE, &k) < 0 || get_doubles(cal, A_BIAS, bias_g, 3) != 0
+        || get_doubles(est, A_SUMS, sums, 6) != 0 || get_double(est, A_N, &n) < 0
+        || get_double(est, A_T_PRED, &t_pred) < 0 || get_double(est, A_PERIOD, &period) < 0)
+        goto done;
+
+    /* the running filter's step */
+    const double gx = g[0], gy = -g[1], gz = -g[2];     /* frames.frd_to_flu */
+    const double ax = f[0], ay = -f[1], az = -f[2];
+    const double cs[9] = {cal_sums[0] + gx, cal_sums[1] + gy, cal_sums[2] + gz,
+                          cal_sums[3] + gx * gx, cal_sums[4] + gy * gy, cal_sums[5] + gz * gz,
+                          cal_sums[6] + ax, cal_sums[7] + ay, cal_sums[8] + az};
+    double fg[3], fa[3];
+    lowpass(gc, gs, gx, gy, gz, fg);
+    lowpass(ac, as, ax, ay, az, fa);
+    const double accel[3] = {(fa[0] - bias_a[0]) * k, (fa[1] - bias_a[1]) * k,
+                             (fa[2] - bias_a[2]) * k};
+    const double rates[3] = {fg[0] - bias_g[0], fg[1] - bias_g[1], fg[2] - bias_g[2]};
+    const double raw_rates[3] = {gx - bias_g[0], gy - bias_g[1], gz - bias_g[2]};
+    const double *w = raw ? raw_rates : rates;
+    /* Ekf._sample */
+    const double ns[6] = {sums[0] + w[0], sums[1] + w[1], sums[2] + w[2],
+                          sums[3] + accel[0], sums[4] + accel[1], sums[5] + accel[2]};
+    const int predict = t_s - t_pred >= period - 1e-9;     /* ekf._EPS_S */
+    t = PyFloat_FromDouble(t_s);
+    if (t == NULL
+        || (t_s > t_now && PyObject_SetAttr(est, attr[A_T_NOW], t) < 0)
+        || PyObject_SetAttr(est, attr[A_T_IMU], t) < 0
+        || set_object(cal, A_SUMS, floats(9, cs)) < 0
+        || set_object(cal, A_N, PyLong_FromDouble(cal_n + 1.0)) < 0
+        || PyObject_SetAttr(cal, attr[A_T_LAST], t) < 0
+        || set_object(glp, A_S, floats(6, gs)) < 0 || set_object(alp, A_S, floats(6, as)) < 0
+        || set_object(est, A_RATES, floats(3, rates)) < 0
+        || set_object(est, A_ACCEL, floats(3, accel)) < 0
+        || set_object(est, A_SUMS, floats(6, ns)) < 0
+        || set_object(est, A_N, PyLong_FromDouble(n + 1.0)) < 0)
+        goto done;
+    result = Py_NewRef(predict ? Py_True : Py_False);
+    goto done;
+python:
+    result = Py_NewRef(Py_None);
+done:
+    Py_XDECREF(t);
+    Py_XDECREF(cal);
+    Py_XDECREF(glp);
+    Py_XDECREF(alp);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"decode_state", (PyCFunction)(void (*)(void))decode_state, METH_FASTCALL,
      "decode_state(fields, terms, MeasuredState) -> (MeasuredState, snapshot): hil.decode_state\n"
@@ -396,6 +591,9 @@ static PyMethodDef methods[] = {
     {"ekf_output", (PyCFunction)(void (*)(void))ekf_output, METH_FASTCALL,
      "ekf_output(t_s, tau, q, n, sums, p, v_world, rates, terms, MeasuredState) -> MeasuredState:\n"
      "Ekf._output of the filter's state; terms is native.euler_terms()."},
+    {"ekf_imu", (PyCFunction)(void (*)(void))ekf_imu, METH_FASTCALL,
+     "ekf_imu(est, t_s, gyro_frd, accel_frd) -> None | bool: ImuEstimator.imu's plain step of a\n"
+     "running Ekf (None: nothing done, the Python's; True: Ekf._predict(t_s) is due)."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -409,6 +607,13 @@ PyMODINIT_FUNC PyInit__native(void)
     PyObject *math = PyImport_ImportModule("math");
     if (math == NULL)
         return NULL;
+    for (int i = 0; i < N_ATTRS; i++) {
+        attr[i] = PyUnicode_InternFromString(attr_names[i]);
+        if (attr[i] == NULL) {
+            Py_DECREF(math);
+            return NULL;
+        }
+    }
     py_hypot = PyObject_GetAttrString(math, "hypot");
     Py_DECREF(math);
     if (py_hypot == NULL)

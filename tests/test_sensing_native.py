@@ -252,7 +252,20 @@ def _ekf_pair():
     config, g = est_config.load(), load_vehicle().g
     ref, fast = Ekf(config, g, compiled=False), Ekf(config, g, compiled=True)
     assert fast._output == fast._output_c and ref._output != ref._output_c
+    assert fast.imu == fast._imu_c and ref.imu != ref._imu_c
     return ref, fast
+
+
+def _same_front_end(a, b):
+    """Everything the IMU step changes: clocks, the calibration's sums, the low-passes, the rate
+    and specific force, the filter's sums and mean."""
+    cal_a, cal_b = a._calibration, b._calibration
+    assert bits([a._t_now, a._t_imu, *a._rates, *a._accel, *a._sums, *a._p, *a._v, *a._q]) == bits(
+        [b._t_now, b._t_imu, *b._rates, *b._accel, *b._sums, *b._p, *b._v, *b._q])
+    assert (a._n, cal_a._n, a._started) == (b._n, cal_b._n, b._started)
+    assert bits(cal_a._sums) == bits(cal_b._sums) and cal_a._t_last == cal_b._t_last
+    for lp in ("_gyro_lp", "_accel_lp"):
+        assert bits(getattr(a, lp)._s or ()) == bits(getattr(b, lp)._s or ())
 
 
 def _ekf_state_of(est, rng):
@@ -311,12 +324,13 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
             for est in (ref, fast):
                 est.position(measured[j], stream.mocap_pos_ned[j], stream.mocap_q_ned_frd[j])
             j += 1
-        for est in (ref, fast):
-            est.imu(t, stream.gyro_frd[k], stream.accel_frd[k])
+        used = [est.imu(t, stream.gyro_frd[k], stream.accel_frd[k]) for est in (ref, fast)]
+        assert used[0] == used[1]
+        _same_front_end(ref, fast)
         _same_state(ref.state(t), fast.state(t))
         for est in (ref, fast):
             est.finish_step()
-    assert ref._started and j > 2000
+    assert ref._started and j > 2000 and ref._calibration.residual_rad_s is not None
 
 
 def test_the_ekf_output_refuses_what_the_reference_refuses():
@@ -338,3 +352,55 @@ def test_the_ekf_output_twin_s_references_cover_what_the_python_runs():
     ran = executed(lambda: ref._output(t_s))
     assert ("autopilot/estimation/rotations.py", "rotate_small") in ran
     assert not ran - covered("autopilot/_native.c")
+
+
+def test_the_ekf_imu_step_is_the_reference_s_to_the_bit_on_random_samples():
+    """The front end's C step on 30 000 random samples after a calibration at rest: rates and
+    forces up to and past the full scales, NaN and infinite fields, times that stand still or
+    go back, and restarts for a flight, each sample's use, refusals and all state equal."""
+    ref, fast = _ekf_pair()
+    rng = random.Random(7)
+    lim_g, lim_a = ref._gyro_range, ref._accel_range
+    for k in range(1500):   # at rest: the calibration freezes, the filter starts
+        for est in (ref, fast):
+            est.imu(k * 0.001, (0.01, -0.02, 0.005), (0.0, 0.0, -9.81))
+            est.position(k * 0.001, (0.0, 0.0, -1.0))
+    assert ref._started and fast._started
+    t = 1.5
+    for _ in range(30_000):
+        t += rng.choice((0.001, 0.001, 0.001, 0.0, -0.002, 0.0013))
+        gyro = [rng.uniform(-1.1, 1.1) * lim_g * rng.choice((0.01, 1.0)) for _ in range(3)]
+        accel = [rng.uniform(-1.1, 1.1) * lim_a * rng.choice((0.05, 1.0)) for _ in range(3)]
+        if rng.random() < 0.01:
+            (gyro if rng.random() < 0.5 else accel)[rng.randrange(3)] = rng.choice(
+                (math.nan, math.inf, -math.inf))
+        t_s = math.nan if rng.random() < 0.002 else t
+        if rng.random() < 0.001:
+            for est in (ref, fast):
+                est.restart_flight()
+        used = [est.imu(t_s, tuple(gyro), tuple(accel)) for est in (ref, fast)]
+        assert used[0] == used[1]
+        _same_front_end(ref, fast)
+        assert ref.rejected == fast.rejected
+        _same_state(ref.state(t), fast.state(t))
+    assert sum(ref.rejected.values()) > 1000
+
+
+def test_the_ekf_imu_twin_s_references_cover_what_the_python_runs():
+    from test_twin_digest import covered, executed
+
+    ref, _ = _ekf_pair()
+    for k in range(1500):
+        ref.imu(k * 0.001, (0.01, -0.02, 0.005), (0.0, 0.0, -9.81))
+    ref._t_pred = 1.4995 - ref.period_s     # the next sample is due a prediction
+    ran = executed(lambda: ref.imu(1.5, (0.01, -0.02, 0.005), (0.0, 0.0, -9.81)))
+    assert ("autopilot/estimation/lpf2p.py", "LowPass2p.apply") in ran
+    helpers = {("autopilot/estimation/ekf.py", "Ekf._predict"),       # Python on both paths
+               ("autopilot/estimation/rotations.py", "rotation_matrix"),
+               ("autopilot/estimation/rotations.py", "rotate_by"),
+               ("autopilot/estimation/rotations.py", "quat_exp"),
+               ("autopilot/estimation/rotations.py", "quat_mul"),
+               ("autopilot/estimation/ekf.py", "Ekf._refresh"),
+               ("autopilot/estimation/ekf.py", "Ekf.finish_step"),
+               ("autopilot/estimation/history.py", "History.push")}
+    assert not ran - covered("autopilot/_native.c") - helpers

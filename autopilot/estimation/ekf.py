@@ -124,8 +124,9 @@ def _inverse(s: list, r: float) -> list:
 class Ekf(ImuEstimator):
     """Error-state EKF on position, body velocity and attitude error (module docstring).
 
-    ``compiled``: compute the output with the C twin of :meth:`_output`
-    (``autopilot/_native.c`` ``ekf_output``, the same numbers to the bit; the autopilot's twin,
+    ``compiled``: compute the output and the running filter's IMU step with the C twins of
+    :meth:`_output` and of :meth:`imu` with :meth:`_sample` (``autopilot/_native.c``
+    ``ekf_output`` and ``ekf_imu``, the same numbers to the bit; the autopilot's twin,
     ``autopilot/native.py``); None: when it is built, up to date and DOBC_PURE_PYTHON does not
     say otherwise.
     """
@@ -136,8 +137,9 @@ class Ekf(ImuEstimator):
         super().__init__(config, g)
         self.compiled = native.TWIN.choose(compiled)
         if self.compiled:
-            self._output = self._output_c
+            self._output, self.imu = self._output_c, self._imu_c
             self._native_output, self._euler_terms = native.module.ekf_output, native.euler_terms()
+            self._native_imu = native.module.ekf_imu
         self.period_s = 1.0 / value(config, "ekf.predict_hz")
         xy, z = value(config, "ekf.proc_acc_xy"), value(config, "ekf.proc_acc_z")
         att = value(config, "ekf.proc_att_rad_s")
@@ -376,6 +378,15 @@ class Ekf(ImuEstimator):
         vw = self._v_world
         return MeasuredState(t_s, (px + vw[0] * tau, py + vw[1] * tau, pz + vw[2] * tau), vw,
                              frames.quat_to_euler(*q), self._rates)
+
+    def _imu_c(self, t_s: float, gyro_frd, accel_frd) -> bool:
+        """:meth:`imu`, its running filter's step by the C twin (the rest in Python)."""
+        due = self._native_imu(self, t_s, gyro_frd, accel_frd)
+        if due is None:
+            return ImuEstimator.imu(self, t_s, gyro_frd, accel_frd)
+        if due:
+            self._predict(t_s)
+        return True
 
     def _output_c(self, t_s: float) -> MeasuredState:
         """:meth:`_output` by the C twin."""
