@@ -19,9 +19,9 @@ State. The closed loop's state is the plant's (minus x, y, v_x, v_y: in attitude
 depends on them, which :meth:`HoverLoop.linearise` checks) and the controller's: what one
 ``step`` hands to the next. The controller keeps that in attributes of its own, which
 :class:`ControllerState` reads and writes: the internal rotor model's four speeds (and, for
-INDI, which feeds it back, its applied torque over the last step), the
-observer's state (the discretised systems' ``x`` of a linear observer, the integrals of e_s of
-UDEBC, nothing for ``none``). Everything else is recomputed each step (the command filters are
+INDI, which feeds it back, its applied torque over the last step), the observer's state (the
+discretised systems' ``x`` of a linear observer, the integrals of e_s of UDEBC, nothing for
+``none``) and a baseline's own (:func:`_lift`). Everything else is recomputed each step (the command filters are
 held on the attitude reference in attitude mode, the bumpless fade is zero outside a switch).
 The yaw unwrapping is set so the unwrapped yaw equals the measured one. An observer of another
 kind raises ``NotImplementedError`` until :class:`ControllerState` learns where it keeps its
