@@ -45,6 +45,11 @@ def test_landing_by_hand_on_arrays():
     vz2 = np.concatenate([vz, np.where(z2[60:] > 0.0, -0.25, 0.0)])
     t2 = np.concatenate([t, 1.2 + t[:50]])
     assert response.landing(t2, z2, vz2) == (pytest.approx(0.6, abs=1e-9), 0.25, 0.0)  # 0.15 / 0.25
+    # The step after a contact may leave the vehicle a fraction of a micrometre up, rising
+    # at 6e-5 m/s (the rotors near hover): that sample is the touchdown, not the one after it.
+    z3, vz3 = z.copy(), vz.copy()
+    z3[30], vz3[30] = 8e-8, 5.8e-5            # t = 0.60 s
+    assert response.landing(t, z3, vz3)[:2] == (pytest.approx(0.3, abs=1e-12), 0.5)
     with pytest.raises(Exception, match="no touchdown after the last time at 0.15 m"):
         response.landing(t, z + 1.0, vz)
     with pytest.raises(Exception, match="never rose to 0.15 m"):

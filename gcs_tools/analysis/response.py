@@ -25,7 +25,7 @@ import numpy as np
 from gcs_tools.analysis import flight_data as fd
 
 __all__ = ["integral_abs", "control_effort", "peak_tilt_deg", "gust_response", "first_gust_s",
-           "landing", "GUST_DEFAULTS", "LANDING_HEIGHT_M"]
+           "landing", "GUST_DEFAULTS", "LANDING_HEIGHT_M", "CONTACT_M"]
 
 #: Choices behind the gust metrics (docs/metrics.md says why each value).
 GUST_DEFAULTS = {
@@ -39,6 +39,10 @@ GUST_DEFAULTS = {
 LANDING_HEIGHT_M = 0.15
 """The landing's last descent is timed from this height (the land detector's, ``docs/design.md``
 "Land detector"): where the ground effect of ``docs/disturbances.md`` acts, and below."""
+CONTACT_M = 1e-3
+"""A truth sample this close to the ground is on it: the plant holds a vehicle that meets the
+ground at z = 0, and the step after the contact may lift it by a fraction of a micrometre (seen:
+8e-8 m at +6e-5 m/s, rotors still near hover), which is not a flight."""
 
 
 def first_gust_s(wind: dict | None) -> float | None:
@@ -187,10 +191,11 @@ def landing(t_s: np.ndarray, z_up_m: np.ndarray, vz_up_m_s: np.ndarray,
     """The landing's last descent from the true height and vertical speed (ENU, the ground at 0).
 
     The descent starts at the last sample at or above ``height_m`` that a touchdown follows (z
-    at 0: the plant's ground holds it there) and ends at that touchdown. Returns ``(final
+    within :data:`CONTACT_M` of 0: the plant's ground holds it there) and ends at that touchdown. Returns ``(final
     descent time s, touchdown speed m/s, rebound m)``: the descent's duration, the sink rate
-    ``-vz`` of the last sample before the touchdown, and the greatest height after it (0 for a
-    vehicle that stays down; a bounce or a float lifts it).
+    ``-vz`` of the last sample before the touchdown, and the greatest height of the samples
+    after it (0, or the contact's fraction of a micrometre, for a vehicle that stays down; a
+    bounce or a float lifts it).
 
     Raises :class:`gcs_tools.analysis.flight_data.MissingSignalError` (its text the reason) for
     a flight that never came down from ``height_m``.
@@ -198,7 +203,7 @@ def landing(t_s: np.ndarray, z_up_m: np.ndarray, vz_up_m_s: np.ndarray,
     >>> t = np.arange(6) * 0.1
     >>> landing(t, np.array([0.3, 0.15, 0.08, 0.02, 0.0, 0.0]),
     ...         np.array([-1.0, -1.0, -0.6, -0.4, 0.0, 0.0]))
-    (0.30000000000000004, 0.4, 0.0)
+    (0.3, 0.4, 0.0)
     """
     z = np.asarray(z_up_m, dtype=float)
     ok = np.isfinite(z) & np.isfinite(vz_up_m_s)
@@ -206,9 +211,14 @@ def landing(t_s: np.ndarray, z_up_m: np.ndarray, vz_up_m_s: np.ndarray,
     high = np.flatnonzero(z >= height_m)
     if not high.size:
         raise fd.MissingSignalError(f"the vehicle never rose to {height_m:g} m")
-    down = np.flatnonzero((z <= 0.0) & (np.arange(z.size) > high[-1]))
+    down = np.flatnonzero((z <= CONTACT_M) & (np.arange(z.size) > high[-1]))
     if not down.size:
         raise fd.MissingSignalError(f"no touchdown after the last time at {height_m:g} m")
     start, touch = high[-1], down[0]
-    return (float(t_s[touch] - t_s[start]), float(-vz[touch - 1]),
-            float(z[touch:].max()))
+    after = z[touch + 1:]
+    # The duration in whole nanoseconds first (log times are whole nanoseconds), so the same
+    # flight armed at another simulation time gives it to the bit (docs/design.md, "Metrics do
+    # not depend on the arming instant either").
+    duration_s = (round(t_s[touch] * 1e9) - round(t_s[start] * 1e9)) / 1e9
+    return (duration_s, float(-vz[touch - 1]),
+            float(after.max()) if after.size else 0.0)
