@@ -458,7 +458,9 @@ metrics: [rms_position_error_m.norm]
                                            ("model-error-kf", 600), ("delay", 900),
                                            ("sensing-gyro-noise", 720),
                                            ("sensing-mocap-latency", 720),
-                                           ("ground-effect-landing", 360)])
+                                           ("ground-effect-landing", 360),
+                                           ("baselines-paper", 1620),
+                                           ("baselines-paper-indi", 90)])
 def test_shipped_specs_load_and_expand(name, flights):
     spec = load_spec(Path(__file__).parent.parent / "configs" / "campaigns" / f"{name}.yaml")
     assert len(expand(spec)) == flights

@@ -1,0 +1,15 @@
+# Finding 1 of issue 25: the paper's three scenarios with the baselines a Crazyflie user would
+# pick instead (docs/baselines.md), each alone (observer none) and with each of the paper's
+# observers subtracted from its torque command; backstepping's own cells are paper-claims.yaml's.
+# INDI takes no observer: baselines-paper-indi.yaml flies it alone.
+# 3 scenarios x 3 controllers x 6 observers x 30 seeds = 1620 flights; docs/baselines.md says
+# how many seeds were flown.
+name: baselines-paper
+description: "The paper's scenarios flown by the firmware PID, Mellinger and SE(3), alone and with each observer"
+scenarios: [attitude, waypoint, trajectory]
+controllers: [pid, mellinger, se3]
+observers: all
+seeds: 30
+keep_logs: failed
+metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm, max_position_error_m,
+          actuator_hf_rms, peak_tilt_deg, disturbance_estimate_rms_error.roll]
