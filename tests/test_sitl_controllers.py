@@ -75,3 +75,25 @@ def test_each_baseline_hovers_flies_a_mission_and_lands(tmp_path):
             gcs.wait(lambda: gcs.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND,
                      "EXTENDED_SYS_STATE on the ground", 5.0)
         sitl.check_alive()
+
+
+def test_se3_and_mellinger_fly_the_paper_spiral_through_the_sitl():
+    """The paper's spiral (eqs 27 to 29, 9.4 m/s, its disturbances and Table 1's noise), flown
+    by ``gcs fly trajectory --spawn --controller NAME`` as a user would: SE(3) and Mellinger use
+    the stream's velocity and acceleration feed-forward and follow it (0.047 and 0.035 m RMS,
+    seed 0). The firmware PID and INDI on its outer loops cannot (1.1 m/s, 20 deg: 15.8 m RMS,
+    outside the envelope), as docs/baselines.md says; they are not flown here."""
+    import json
+    import subprocess
+    import sys
+    for controller, rms_m in (("se3", 0.047), ("mellinger", 0.035)):
+        result = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "fly", "trajectory",
+                                 "--spawn", "--controller", controller, "--json", "--quiet"],
+                                capture_output=True, text=True, timeout=900)
+        assert result.returncode == 0, result.stderr[-2000:]
+        metrics = json.loads(result.stdout.strip().splitlines()[-1])
+        assert metrics["controller"] == controller and metrics["observer"] == "none"
+        assert metrics["completed"] is True, metrics.get("reason")
+        # The documented figure to 3 digits: a scripted flight is the same at any speed or load.
+        assert round(metrics["rms_position_error_m"]["norm"], 3) == rms_m, metrics
+        assert metrics["peak_tilt_deg"] < 60.0
