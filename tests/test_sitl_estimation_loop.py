@@ -22,8 +22,7 @@ from contextlib import contextmanager
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
-from sitl import (AUTO, MISSION, PREARM, STARTUP_WALL_S, Client, LinkError, Sitl, short_mission,
-                  truth_rows)
+from sitl import AUTO, MISSION, PREARM, STARTUP_WALL_S, Client, LinkError, Sitl, short_mission, truth_rows
 
 from dobc_sitl_shared.arrays import TRUTH_EULER, TRUTH_POS_ENU
 from dobc_sitl_shared.config import load_scenario
@@ -75,11 +74,15 @@ def _refusal(client, action) -> str:
     return str(info.value)
 
 
-def _hover(client, arm_delay_s: float = 0.0):
-    """EKF, calibrated; take-off chosen while disarmed, armed ``arm_delay_s`` of simulation time
-    later; TRUTH until ``HOVER_S`` of scenario time. Returns (truth rows, arming time s)."""
+def _hover(client, arm_delay_s: float = 0.0, choose=None):
+    """EKF, calibrated; a take-off (or what ``choose(client)`` selects) chosen while disarmed,
+    armed ``arm_delay_s`` of simulation time later; TRUTH until ``HOVER_S`` of scenario time.
+    Returns (truth rows, arming time s)."""
     _set_estimator_and_wait_calibrated(client, 2, 5.0)
-    client.takeoff(ALT_M)
+    if choose is None:
+        client.takeoff(ALT_M)
+    else:
+        choose(client)
     since = client.sim_s
     client.wait(lambda: client.sim_s >= since + arm_delay_s, "time passing", arm_delay_s + 1.0)
     client.link.arm()
@@ -170,22 +173,12 @@ def test_a_flight_on_the_imu_rung_does_not_depend_on_when_it_was_armed(tmp_path,
     _same(reference[0], rows)
 
 
-def _mission_hover(client, arm_delay_s: float):
-    """EKF, calibrated; a mission (take-off to 1.5 m, way-points) uploaded and AUTO.MISSION
-    chosen while disarmed, as `gcs fly` flies a way-point scenario, armed ``arm_delay_s`` of
-    simulation time later; TRUTH until ``HOVER_S`` of scenario time."""
-    _set_estimator_and_wait_calibrated(client, 2, 5.0)
+def _choose_mission(client):
+    """A mission (take-off to 1.5 m, way-points) uploaded and AUTO.MISSION selected while
+    disarmed, as `gcs fly` flies a way-point scenario."""
     client.link.mission_upload([item_to_message(i)
                                 for i in short_mission(load_scenario("short"))])
     client.link.set_mode(AUTO, MISSION)
-    since = client.sim_s
-    client.wait(lambda: client.sim_s >= since + arm_delay_s, "time passing", arm_delay_s + 1.0)
-    client.link.arm()
-    armed_s = client.sim_s
-    truth = client.messages["TRUTH"]
-    client.wait(lambda: truth and truth[-1].data[20] >= HOVER_S, f"scenario time {HOVER_S} s",
-                HOVER_S + 2.0)
-    return truth_rows(truth), armed_s
 
 
 def test_a_mission_on_the_imu_rung_does_not_depend_on_when_it_was_armed(tmp_path):
@@ -195,7 +188,7 @@ def test_a_mission_on_the_imu_rung_does_not_depend_on_when_it_was_armed(tmp_path
     runs = []
     for delay_s in (0.0, 1.5):
         with _imu_sitl(tmp_path / f"d{delay_s}") as (_, client):
-            runs.append(_mission_hover(client, delay_s))
+            runs.append(_hover(client, delay_s, _choose_mission))
     assert runs[1][1] - runs[0][1] > 0.5, (runs[0][1], runs[1][1])
     assert _same(runs[0][0], runs[1][0]) > 0
 
