@@ -10,10 +10,17 @@
   tests"). No database either: nothing is written into the working tree, and a failure is
   reproduced from the example it prints.
 
+Also the two fixtures most test modules share: ``vehicle`` (Table A1's parameters,
+``configs/vehicle/crazyflie2.yaml``) and ``config`` (the controllers' gains, ``configs/controllers``),
+each loaded once per module.
+
 Hypothesis's pytest plugin loads the profile named by ``--hypothesis-profile`` after this file
 has registered it, so the option overrides the default loaded here.
 """
+import pytest
 from hypothesis import HealthCheck, settings
+
+from dobc_sitl_shared.config import load_controller, load_vehicle
 
 settings.register_profile("suite", max_examples=100, derandomize=True, database=None,
                           deadline=None, print_blob=True)
@@ -21,3 +28,13 @@ settings.register_profile("search", max_examples=5000, derandomize=False, databa
                           deadline=None, print_blob=True,
                           suppress_health_check=[HealthCheck.too_slow])
 settings.load_profile("suite")
+
+
+@pytest.fixture(scope="module")
+def vehicle():
+    return load_vehicle()
+
+
+@pytest.fixture(scope="module")
+def config():
+    return load_controller()

@@ -37,11 +37,6 @@ DRAG_ONLY = check_aerodynamics({"rotor_drag": True}, "test")
 
 
 @pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
-
-
-@pytest.fixture(scope="module")
 def coefficients(vehicle):
     """The shipped vehicle with every aerodynamic coefficient non-zero (the file's flapping and
     body drag are 0), values of the order RotorPy's Hummingbird uses, scaled down."""

@@ -22,7 +22,6 @@ from autopilot.control.rotor_model import RotorModel
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint
 from autopilot.observers.base import AttitudeSignals
 from autopilot.observers.registry import REGISTRY
-from dobc_sitl_shared.config import load_controller, load_vehicle
 from simulator.plant import Plant
 from simulator.rotors import hover_speed
 
@@ -37,16 +36,6 @@ PARAM = {"cdobc": ("CDOB_KP", 0.25), "oebdobc": ("OEB_PHI_KP", 0.25), "eidbc": (
 def _bits(values) -> bytes:
     values = list(values)
     return struct.pack(f"{len(values)}d", *values)
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
-
-
-@pytest.fixture(scope="module")
-def config():
-    return load_controller()
 
 
 def _signal_sequence(steps: int, seed: int):

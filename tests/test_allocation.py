@@ -9,14 +9,8 @@ from plant_wrench import wrench as mix
 
 from autopilot.control.allocation import Allocator
 from autopilot.control.rotor_model import RotorModel
-from dobc_sitl_shared.config import load_vehicle
 from simulator.plant import Plant
 from simulator.rotors import hover_speed
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
 
 
 @pytest.fixture(scope="module")

@@ -11,14 +11,9 @@ from autopilot.control import backstepping
 from autopilot.control.backstepping import Backstepping, steady_state_error
 from autopilot.core_types import Setpoint
 from autopilot.parameters import ParameterTable
-from dobc_sitl_shared.config import load_controller, load_vehicle
+from dobc_sitl_shared.config import load_controller
 
 DT = 0.001
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
 
 
 @pytest.fixture(scope="module")

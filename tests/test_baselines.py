@@ -14,20 +14,9 @@ from harness import fly
 
 from autopilot.control import pid as pid_module
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint
-from dobc_sitl_shared.config import load_controller, load_vehicle
 from simulator.plant import Plant
 
 HOVER = Setpoint(mode="position", pos_m=(0.0, 0.0, 1.0), yaw_rad=0.0)
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
-
-
-@pytest.fixture(scope="module")
-def config():
-    return load_controller()
 
 
 def _pid(vehicle, config):

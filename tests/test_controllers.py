@@ -12,19 +12,9 @@ from autopilot import cli as ap_cli
 from autopilot.control import registry
 from autopilot.flight_controller import FlightController
 from autopilot.parameters import ParamError
-from dobc_sitl_shared.config import ConfigError, load_controller, load_vehicle
+from dobc_sitl_shared.config import ConfigError
 from dobc_sitl_shared.controllers import CONTROLLERS, controller_name
 from gcs_tools.campaign.spec import expand, load_spec
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
-
-
-@pytest.fixture(scope="module")
-def config():
-    return load_controller()
 
 
 def test_the_registry_follows_the_protocol_names():

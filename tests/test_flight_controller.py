@@ -11,23 +11,12 @@ from autopilot.control.allocation import Allocator
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint
 from autopilot.observers.registry import REGISTRY
 from autopilot.parameters import ParamError
-from dobc_sitl_shared.config import load_controller, load_vehicle
 from simulator.plant import Plant
 from simulator.rotors import hover_speed
 
 DIST = (2e-4, -1e-4, 5e-5, 0.0)
 NAMES = list(REGISTRY)
 PAIRS = [(a, b) for a in NAMES for b in NAMES if a != b]
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
-
-
-@pytest.fixture(scope="module")
-def config():
-    return load_controller()
 
 
 def _controller(vehicle, config, observer):

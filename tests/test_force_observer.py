@@ -14,17 +14,12 @@ from autopilot.core_types import MeasuredState
 from autopilot.flight_controller import FlightController
 from autopilot.observers.force_observer import ForceObserver, horizontal_thrust
 from autopilot.parameters import ParamError
-from dobc_sitl_shared.config import check_aerodynamics, check_wind, load_controller, load_vehicle
+from dobc_sitl_shared.config import check_aerodynamics, check_wind, load_controller
 from dobc_sitl_shared.controllers import CONTROLLERS
 from simulator.wind import DisturbanceAndWind, Wind
 
 DRAG_ONLY = check_aerodynamics({"rotor_drag": True}, "test")
 WIND_M_S = 3.0
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
 
 
 def controller(vehicle, enable: int, observer: str = "cdobc") -> FlightController:

@@ -15,16 +15,11 @@ from autopilot.observers.base import AttitudeSignals
 from autopilot.observers.linear import LinearObserver
 from autopilot.observers.registry import REGISTRY
 from autopilot.parameters import ParamError
-from dobc_sitl_shared.config import load_controller, load_vehicle
+from dobc_sitl_shared.config import load_controller
 
 DT = 0.001
 LINEAR = [name for name, cls in REGISTRY.items() if issubclass(cls, LinearObserver)]
 HOLD = Setpoint(mode="attitude", pos_m=(0.0, 0.0, 1.0))
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
 
 
 @pytest.fixture(scope="module")

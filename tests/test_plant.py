@@ -5,14 +5,8 @@ import pytest
 from plant_inputs import hopping_inputs
 from plant_wrench import wrench as mix
 
-from dobc_sitl_shared.config import load_vehicle
 from simulator.plant import Plant
 from simulator.rotors import hover_speed
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
 
 
 def test_hover_holds_still_for_10_s(vehicle):

@@ -23,20 +23,9 @@ from scipy.signal import lfilter
 
 from autopilot.control.pid import DEG_PER_RAD, newton_to_pwm
 from autopilot.flight_controller import FlightController, MeasuredState, Setpoint
-from dobc_sitl_shared.config import load_controller, load_vehicle
 from gcs_tools.frequency import predict as pred
 from gcs_tools.frequency.linearise import INPUTS, HoverLoop
 from simulator.plant import Plant
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
-
-
-@pytest.fixture(scope="module")
-def config():
-    return load_controller()
 
 
 # ----------------------------------------------------------------------------- against the code

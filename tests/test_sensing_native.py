@@ -51,11 +51,6 @@ def same_sensors(ref, fast):
         assert bits(sum(a._states, [])) == bits(sum(b._states, []))
 
 
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
-
-
 def test_random_states_give_the_reference_batch_to_the_bit(vehicle):
     """3000 chained steps from random states far outside hover (large angles and rates, the
     ground, rotor speeds up to the maximum, disturbances of every sign), with accelerations

@@ -13,7 +13,6 @@ import pytest
 from plant_inputs import hopping_inputs
 
 from dobc_sitl_shared import frames
-from dobc_sitl_shared.config import load_vehicle
 from simulator import native
 from simulator.plant import Plant
 from simulator.rotors import hover_speed
@@ -25,11 +24,6 @@ if native.module is None:
     pytest.fail("simulator/_native.c is not built: `pip install -e .` with a C compiler at hand "
                 "builds it (or set DOBC_PURE_PYTHON=1 to run the Python plant knowingly)",
                 pytrace=False)
-
-
-@pytest.fixture(scope="module")
-def vehicle():
-    return load_vehicle()
 
 
 def same_bits(a, b) -> bool:
