@@ -74,9 +74,12 @@ def _refusal(client, action) -> str:
     return str(info.value)
 
 
-def _hover(client, arm_delay_s: float = 0.0, choose=None):
+def _hover(client, arm_delay_s: float = 0.0, choose=None, not_before_s: float | None = None):
     """EKF, calibrated; a take-off (or what ``choose(client)`` selects) chosen while disarmed,
-    armed ``arm_delay_s`` of simulation time later; TRUTH until ``HOVER_S`` of scenario time.
+    armed ``arm_delay_s`` of simulation time later, and not before the simulation time
+    ``not_before_s`` (another run's arming plus a delay: how much simulation time the commands
+    before the arming take is their wall time times the speed, a second or more apart between
+    two runs at 100x real time); TRUTH until ``HOVER_S`` of scenario time.
     Returns (truth rows, arming time s)."""
     _set_estimator_and_wait_calibrated(client, 2, 5.0)
     if choose is None:
@@ -84,7 +87,8 @@ def _hover(client, arm_delay_s: float = 0.0, choose=None):
     else:
         choose(client)
     since = client.sim_s
-    client.wait(lambda: client.sim_s >= since + arm_delay_s, "time passing", arm_delay_s + 1.0)
+    arm_s = since + arm_delay_s if not_before_s is None else max(since + arm_delay_s, not_before_s)
+    client.wait(lambda: client.sim_s >= arm_s, "time passing", arm_s - since + 1.0)
     client.link.arm()
     armed_s = client.sim_s
     truth = client.messages["TRUTH"]
@@ -168,7 +172,7 @@ def test_one_message_a_datagram_as_from_a_px4_simulator_flies_the_same(tmp_path,
 
 def test_a_flight_on_the_imu_rung_does_not_depend_on_when_it_was_armed(tmp_path, reference):
     with _imu_sitl(tmp_path) as (_, client):
-        rows, armed_s = _hover(client, arm_delay_s=1.5)
+        rows, armed_s = _hover(client, arm_delay_s=1.5, not_before_s=reference[1] + 1.5)
     assert armed_s - reference[1] > 0.5, (reference[1], armed_s)
     _same(reference[0], rows)
 
@@ -188,7 +192,8 @@ def test_a_mission_on_the_imu_rung_does_not_depend_on_when_it_was_armed(tmp_path
     runs = []
     for delay_s in (0.0, 1.5):
         with _imu_sitl(tmp_path / f"d{delay_s}") as (_, client):
-            runs.append(_hover(client, delay_s, _choose_mission))
+            runs.append(_hover(client, delay_s, _choose_mission,
+                               runs[0][1] + delay_s if runs else None))
     assert runs[1][1] - runs[0][1] > 0.5, (runs[0][1], runs[1][1])
     assert _same(runs[0][0], runs[1][0]) > 0
 
