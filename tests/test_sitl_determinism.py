@@ -16,14 +16,21 @@ FLIGHT_S = 17.0          # take-off, hold, and the waypoint scenario's first dis
 TRUTH_HZ = 50
 
 
-def _flight(tmp_path, speed: str, seed: int, arm_delay_s: float, until_s: float):
-    """NAV_TAKEOFF while disarmed, wait ``arm_delay_s`` of simulation time, arm; record until
-    the scenario time ``until_s``. Returns (truth rows, simulation time of arming, s)."""
+def _flight(tmp_path, speed: str, seed: int, arm_delay_s: float, until_s: float,
+            not_before_s: float = 0.0):
+    """NAV_TAKEOFF while disarmed, wait ``arm_delay_s`` of simulation time and until the
+    simulation time ``not_before_s`` at least, arm; record until the scenario time ``until_s``.
+    Returns (truth rows, simulation time of arming, s).
+
+    ``not_before_s``: another run's arming plus a delay, so that the two arm that far apart: the
+    simulation time up to the take-off command is the start-up's and the commands' wall time
+    times the speed, seconds apart between runs at 50-100x real time."""
     with spawned(tmp_path / f"{speed}-{seed}", scenario="waypoint", speed=speed, seed=seed) \
             as (sitl, gcs):
         gcs.takeoff(ALT_M)
         commanded_s = gcs.sim_s
-        gcs.wait(lambda: gcs.sim_s >= commanded_s + arm_delay_s, "time passing", arm_delay_s + 1)
+        arm_s = max(commanded_s + arm_delay_s, not_before_s)
+        gcs.wait(lambda: gcs.sim_s >= arm_s, "time passing", arm_s - commanded_s + 1)
         gcs.link.arm()
         armed_at_s = gcs.sim_s
         truth = gcs.messages["TRUTH"]
@@ -45,7 +52,7 @@ def _aligned(a: dict, b: dict):
 
 def test_same_seed_same_history_at_max_speed_and_paced(tmp_path, fast_run):
     fast, fast_armed_s = fast_run
-    slow, slow_armed_s = _flight(tmp_path, "5", SEED, 2.0, FLIGHT_S)
+    slow, slow_armed_s = _flight(tmp_path, "5", SEED, 2.0, FLIGHT_S, fast_armed_s + 2.0)
     # The runs were armed at different simulation times, so the test means something.
     assert abs(slow_armed_s - fast_armed_s) > 0.1, (fast_armed_s, slow_armed_s)
     steps, a, b = _aligned(fast, slow)
