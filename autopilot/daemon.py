@@ -17,7 +17,9 @@ The step's trigger is HIL_STATE_QUATERNION on the paper rung and HIL_SENSOR on t
 the step flies on, and HIL_STATE_QUATERNION is ground truth, read only by ``EST_TYPE`` 0.
 
 The hot path is short on purpose: decode, step, answer. Telemetry, the ground-station services
-and logging run after the answer has gone, while the simulator integrates the next step.
+and logging run after the answer has gone, while the simulator integrates the next step; on the
+imu rung so do the estimators' deferred work (``Estimator.finish_step``: the EKF's covariance)
+and the motion capture's relay to the ground stations.
 """
 from __future__ import annotations
 
