@@ -303,13 +303,13 @@ def _analyze_parser(sub) -> None:
                          "line per observer) and the tables DIR/margins.md")
     pr.add_argument("--position", action="store_true",
                     help="the position loop's margins with and without the force observer "
-                         "(axes x, y; --axis and --freqs do not apply) instead of the attitude "
-                         "loop's; with --out the table goes to DIR/position_margins.md")
+                         "(axes x, y; --axis, --freqs and --steps do not apply) instead of the "
+                         "attitude loop's; with --out the table goes to DIR/position_margins.md")
     pr.add_argument("--sensing", choices=("paper", "imu"), default="paper",
                     help="paper (default): the transfers and margins above; imu: the rotor "
                          "high-frequency RMS at hover predicted from the imu rung's sensor noise "
-                         "(backstepping; --axis, --freqs, --controllers and --position do not "
-                         "apply; with --out the table goes to DIR/imu_rotor_hf.md; JSON: "
+                         "(backstepping; --axis, --freqs, --controllers, --position and --steps "
+                         "do not apply; with --out the table goes to DIR/imu_rotor_hf.md; JSON: "
                          "{OBSERVER: {total, inputs: {INPUT: rad/s}, unsettled[, flown, "
                          "flown_window_s]}})")
     pr.add_argument("--estimator", choices=("ekf", "complementary"), default="ekf",
@@ -488,15 +488,11 @@ def _cmd_keygen(args) -> int:
 
 
 def _cmd_fly(args) -> int:
-    log_path = args.log
-    if log_path is None:
-        fd, log_path = tempfile.mkstemp(suffix=".mcap", prefix="gcs-fly-")
-        os.close(fd)
-    from .run_flight import fly_once
     if args.controller_config is not None and not args.spawn:
-        raise SystemExit("gcs fly: --controller-config sets the gains of a spawned autopilot: "
-                         "add --spawn (a running autopilot was started with its own, "
-                         "'autopilot --controller-config PATH')")
+        raise CliError("--controller-config sets the gains of a spawned autopilot: add --spawn "
+                       "(a running autopilot was started with its own, 'autopilot "
+                       "--controller-config PATH')")
+    from .run_flight import fly_once
     observer = args.observer or ("cdobc" if args.controller in (None, "backstepping") else "none")
     params = {}
     if args.estimator is not None:
@@ -505,16 +501,23 @@ def _cmd_fly(args) -> int:
         params[CTRL_TYPE] = CONTROLLERS.index(args.controller)
     if args.force_observer:
         params["FOBS_ENABLE"] = 1
-    metrics = fly_once(args.scenario, observer, args.seed, args.speed, log_path,
-                       spawn=args.spawn, connect=args.connect,
-                       instance=None if args.spawn else args.instance,
-                       quiet=args.quiet, timeout=args.timeout,
-                       signing_key=_signing_key(args), signing_key_file=args.signing_key,
-                       retries=args.retries, live=_live_server(args),
-                       params=params or None, controller_config=args.controller_config)
+    log_path = args.log
+    if log_path is None:
+        fd, log_path = tempfile.mkstemp(suffix=".mcap", prefix="gcs-fly-")
+        os.close(fd)
+    try:
+        metrics = fly_once(args.scenario, observer, args.seed, args.speed, log_path,
+                           spawn=args.spawn, connect=args.connect,
+                           instance=None if args.spawn else args.instance,
+                           quiet=args.quiet, timeout=args.timeout,
+                           signing_key=_signing_key(args), signing_key_file=args.signing_key,
+                           retries=args.retries, live=_live_server(args),
+                           params=params or None, controller_config=args.controller_config)
+    finally:
+        if args.log is None:      # never named, so never kept: a flight that raised included
+            os.remove(log_path)
     _print_summary(metrics, sys.stderr if args.json else sys.stdout)
     if args.log is None:
-        os.remove(log_path)
         metrics["log"] = None
     else:
         print(f"log: {log_path}", file=sys.stderr if args.json else sys.stdout)
@@ -648,19 +651,19 @@ def _cmd_analyze(args) -> int:
     from . import analyze
     if args.action == "predict" and args.sensing == "imu":
         if (args.position or args.freqs is not None or args.axis != "roll"
-                or args.controllers != "backstepping"):
+                or args.controllers != "backstepping" or args.steps is not None):
             raise CliError("--sensing imu predicts backstepping's rotor noise summed over the "
                            "three axes, as actuator_hf_rms measures it; --position, --freqs, "
-                           "--axis and --controllers do not apply to it")
+                           "--axis, --controllers and --steps do not apply to it")
         result, tables = analyze.run_predict_imu(analyze.parse_observers(args.observers),
                                                  args.estimator, args.out, args.flown)
         print(tables)
     elif args.action == "predict" and (args.estimator != "ekf" or args.flown):
         raise CliError("--estimator and --flown apply to --sensing imu only")
     elif args.action == "predict" and args.position:
-        if args.freqs is not None or args.axis != "roll":
+        if args.freqs is not None or args.axis != "roll" or args.steps is not None:
             raise CliError("--position gives the x and y axes of the position loop's margins; "
-                           "--axis and --freqs do not apply to it")
+                           "--axis and --freqs do not apply to it, nor does --steps")
         if args.controllers != "backstepping":
             raise CliError("--position gives the margins of the paper's position loop "
                            "(backstepping's, with and without the force observer); --controllers "

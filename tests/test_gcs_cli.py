@@ -124,3 +124,31 @@ def test_a_spawned_autopilot_that_exits_says_why(tmp_path):
     assert "no autopilot heartbeat" not in result.stderr
     result = gcs("fly", "short", "--controller-config", str(missing), timeout=60)
     assert result.returncode != 0 and "add --spawn" in result.stderr
+
+
+def test_a_refused_or_failed_fly_leaves_no_temporary_log(tmp_path, monkeypatch, capsys):
+    """Without --log the flight's log is a temporary file that is never named: a refusal
+    (--controller-config without --spawn) or a flight that raises removes it too."""
+    import tempfile
+
+    from gcs_tools import cli, run_flight
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))
+    assert cli.main(["fly", "short", "--controller-config", str(tmp_path / "c")]) == 1
+    assert "add --spawn" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+    def fails(*args, **kwargs):
+        raise RuntimeError("the spawned autopilot exited with code 2")
+    monkeypatch.setattr(run_flight, "fly_once", fails)
+    assert cli.main(["fly", "short", "--spawn"]) == 1
+    assert "exited with code 2" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("extra", [["--sensing", "imu"], ["--position"]])
+def test_predict_refuses_steps_where_they_do_not_apply(extra, capsys):
+    """--steps gives the attitude loop's step responses: with --sensing imu or --position it
+    would be ignored without a word, so it is refused."""
+    from gcs_tools import cli
+    assert cli.main(["analyze", "predict", *extra, "--observers", "none", "--steps", "2"]) == 1
+    assert "--steps" in capsys.readouterr().err
