@@ -94,7 +94,13 @@ def _first_heartbeat(link, sitl, timeout_s: float) -> None:
         except LinkError:
             sitl.check()
             if time.monotonic() >= deadline:
-                raise
+                # The whole wait, not the last slice's 'within 0 s'.
+                signing = getattr(link, "signing", None)
+                rejected = signing.reject_count if signing is not None else 0
+                raise LinkError(f"no heartbeat from the spawned autopilot on {link.url} within "
+                                f"{timeout_s:g} s, though it and the simulator are running"
+                                + (f" ({rejected} messages rejected for their signature)"
+                                   if rejected else "")) from None
 
 
 def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path: str,
