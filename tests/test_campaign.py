@@ -464,3 +464,24 @@ metrics: [rms_position_error_m.norm]
 def test_shipped_specs_load_and_expand(name, flights):
     spec = load_spec(Path(__file__).parent.parent / "configs" / "campaigns" / f"{name}.yaml")
     assert len(expand(spec)) == flights
+
+
+def test_tasks_are_flown_seed_by_seed(tmp_path, monkeypatch):
+    """run_campaign hands the cluster every cell's seed 0 before any seed 1: an interrupted
+    campaign leaves the cells with the same seeds, and a rerun flies the rest in that order."""
+    from gcs_tools.campaign import engine
+    spec = _spec(tmp_path, "scenarios: [short]\nobservers: [none, cdobc]\nseeds: 3\nfactors:\n"
+                           "  disturbance_scale: [1.0, 1.2]\n")
+    flown = []
+
+    class Handed(Exception):
+        pass
+
+    def fly(todo, *args):
+        flown.extend(todo)
+        raise Handed
+    monkeypatch.setattr(engine, "_fly", fly)
+    with pytest.raises(Handed):
+        run_campaign(spec, tmp_path / "out", quiet=True, report=False)
+    assert len(flown) == 12 and [t.seed for t in flown] == sorted(t.seed for t in flown)
+    assert [t.seed for t in expand(load_spec(spec))] != [t.seed for t in flown]   # not as expanded
