@@ -460,7 +460,9 @@ metrics: [rms_position_error_m.norm]
                                            ("sensing-mocap-latency", 720),
                                            ("ground-effect-landing", 360),
                                            ("baselines-paper", 1620),
-                                           ("baselines-paper-indi", 90)])
+                                           ("baselines-paper-indi", 90),
+                                           ("wind-force-observer-spiral", 1080),
+                                           ("gust", 360)])
 def test_shipped_specs_load_and_expand(name, flights):
     spec = load_spec(Path(__file__).parent.parent / "configs" / "campaigns" / f"{name}.yaml")
     assert len(expand(spec)) == flights
