@@ -87,3 +87,16 @@ def test_variance_sum_is_what_the_metric_measures_of_white_noise():
     sos = sps.butter(4, 5.0, btype="highpass", fs=100.0, output="sos")
     measured = float(np.sqrt(np.mean(sps.sosfiltfilt(sos, noise) ** 2)))
     assert predicted == pytest.approx(measured, rel=0.01)
+
+
+def test_the_high_pass_weight_is_taken_at_the_fft_bins():
+    """The sum weighs each FFT bin k (k fs / nfft) with the zero-phase filter's |H|^4 at that
+    same frequency: for one logged impulse, exactly the filter's energy on the FFT's grid."""
+    nfft, log_every = 8192, 10
+    h = np.zeros((3, 1, 400, 4))
+    h[0, 0, 0] = 1.0
+    predicted = imu_noise.rotor_hf_rms(h, 1.0, log_every, nfft=nfft)
+    sos = sps.butter(4, 5.0, btype="highpass", fs=100.0, output="sos")
+    _, resp = sps.sosfreqz(sos, worN=nfft, whole=True)      # the bins 2 pi k / nfft exactly
+    assert predicted == pytest.approx(math.sqrt(np.sum(np.abs(resp) ** 4) / nfft * log_every),
+                                      rel=1e-9)

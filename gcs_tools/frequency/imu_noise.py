@@ -338,7 +338,8 @@ def rotor_hf_rms(h: np.ndarray, sigma: float, log_every: int,
     period = h.shape[1]
     fs = 1.0 / (dt * log_every)
     sos = sps.butter(order, cutoff_hz, btype="highpass", fs=fs, output="sos")
-    _, resp = sps.sosfreqz(sos, worN=nfft // 2 + 1, fs=fs)
+    # At the rfft's bins (an integer worN would space them fs / 2 / (nfft / 2 + 1) apart)
+    _, resp = sps.sosfreqz(sos, worN=np.fft.rfftfreq(nfft, 1.0 / fs), fs=fs)
     weight = np.abs(resp) ** 4                      # forwards and backwards: |H|^2, squared
     total = 0.0
     for r in range(period):
