@@ -28,6 +28,7 @@ from gcs_tools.fly import fly_scenario
 from gcs_tools.link import GcsLink, LinkError, connect_url
 
 RESULTS = ROOT / "docs" / "results" / "metrics.json"
+PAUSED_SPEED = 20          # x real time, at most, for the paused ground station's flight
 # What differs from run to run and is not a property of the flight (absolute times among them:
 # the arming instant depends on when the ground station connected).
 NOT_THE_FLIGHT = {"wall_time_s", "flight_wall_time_s", "log", "sim_time_s", "window_s"}
@@ -157,8 +158,11 @@ def _documented(scenario: str, observer: str) -> dict:
 
 @pytest.mark.parametrize("observer", ["udebc", "cdobc"])
 def test_a_paused_ground_station_flies_the_documented_trajectory(observer):
-    proc = subprocess.Popen(_fly_cmd("trajectory", observer), stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=ROOT)
+    # At most 20x real time: the pauses below are in wall time, and the 140 s flight must last
+    # long enough for them to fall inside it (at 49x it would be over in 3 s, before the second).
+    # Lockstep makes the speed no part of the flight.
+    proc = subprocess.Popen(_fly_cmd("trajectory", observer) + ["--speed", str(PAUSED_SPEED)],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
     try:
         time.sleep(3.0)            # spawned, armed and streaming by now
         for pause_s in (0.3, 1.5, 0.3, 1.5, 0.3):
