@@ -529,14 +529,24 @@ static PyObject *ekf_imu(PyObject *module, PyObject *const *args, Py_ssize_t nar
     if (g_none || a_none)
         goto python;
     const int raw = get_truth(est, A_RAW_GYRO);
-    if (raw < 0 || get_doubles(cal, A_SUMS, cal_sums, 9) != 0
-        || get_doubles(glp, A_COEFFICIENTS, gc, 5) != 0
-        || get_doubles(alp, A_COEFFICIENTS, ac, 5) != 0
-        || get_doubles(est, A_ACCEL_BIAS, bias_a, 3) != 0
-        || get_double(est, A_ACCEL_SCALE, &k) < 0 || get_doubles(cal, A_BIAS, bias_g, 3) != 0
-        || get_doubles(est, A_SUMS, sums, 6) != 0 || get_double(est, A_N, &n) < 0
+    if (raw < 0)
+        goto done;
+    /* get_doubles: -1 an error (set), 1 the attribute is None (the Python handles that case) */
+    int none = 0;
+#define READ_DOUBLES(o, a, out, n) do { const int r_ = get_doubles(o, a, out, n); \
+        if (r_ < 0) goto done; none |= r_; } while (0)
+    READ_DOUBLES(cal, A_SUMS, cal_sums, 9);
+    READ_DOUBLES(glp, A_COEFFICIENTS, gc, 5);
+    READ_DOUBLES(alp, A_COEFFICIENTS, ac, 5);
+    READ_DOUBLES(est, A_ACCEL_BIAS, bias_a, 3);
+    READ_DOUBLES(cal, A_BIAS, bias_g, 3);
+    READ_DOUBLES(est, A_SUMS, sums, 6);
+#undef READ_DOUBLES
+    if (get_double(est, A_ACCEL_SCALE, &k) < 0 || get_double(est, A_N, &n) < 0
         || get_double(est, A_T_PRED, &t_pred) < 0 || get_double(est, A_PERIOD, &period) < 0)
         goto done;
+    if (none)
+        goto python;
 
     /* the running filter's step */
     const double gx = g[0], gy = -g[1], gz = -g[2];     /* frames.frd_to_flu */

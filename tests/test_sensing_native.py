@@ -399,3 +399,22 @@ def test_the_ekf_imu_twin_s_references_cover_what_the_python_runs():
                ("autopilot/estimation/ekf.py", "Ekf.finish_step"),
                ("autopilot/estimation/history.py", "History.push")}
     assert not ran - covered("autopilot/_native.c") - helpers
+
+
+def test_an_attribute_the_twin_reads_that_is_none_is_the_python_s_case_not_an_error():
+    """The C front end hands a sample whose state holds None (here the accelerometer bias, which
+    the code never sets to None: a subclass or a future change might) to the Python step, which
+    then fails as the reference fails; before, the twin returned NULL without an exception and
+    Python raised SystemError."""
+    ref, fast = _ekf_pair()
+    for k in range(1500):
+        for est in (ref, fast):
+            est.imu(k * 0.001, (0.01, -0.02, 0.005), (0.0, 0.0, -9.81))
+    assert ref._started and fast._started
+    errors = []
+    for est in (ref, fast):
+        est.accel_bias_m_s2 = None
+        with pytest.raises(TypeError) as info:
+            est.imu(1.5, (0.01, -0.02, 0.005), (0.0, 0.0, -9.81))
+        errors.append(str(info.value))
+    assert errors[0] == errors[1]
