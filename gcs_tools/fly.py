@@ -189,8 +189,35 @@ def _set_rates(link, log_rate_hz: float | None = None) -> None:
             link.set_message_interval(msgid, round(1e6 / log_rate_hz))
 
 
+class _Disarmed(Exception):
+    """The vehicle disarmed while a scripted stream was flying it (a failsafe landed it): the
+    flight's result, with the autopilot's reason."""
+
+
+def _failsafe_text(link) -> str:
+    """The newest "Failsafe: ..." STATUSTEXT, its 50-character chunks joined, or ''."""
+    texts = link.texts
+    starts = [i for i, t in enumerate(texts) if t.startswith("Failsafe:")]
+    if not starts:
+        return ""
+    parts = [texts[starts[-1]]]
+    for t in texts[starts[-1] + 1:]:
+        if len(parts[-1]) < 50:
+            break
+        parts.append(t)
+    return "".join(parts)
+
+
+def _check_armed(link, armed_wall: float | None) -> None:
+    """Raise :class:`_Disarmed` if a heartbeat since ``armed_wall`` says disarmed."""
+    if armed_wall is not None and link.disarmed_since(armed_wall):
+        why = _failsafe_text(link)
+        raise _Disarmed("the vehicle disarmed during the scripted flight"
+                        + (f" ({why})" if why else ""))
+
+
 def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_timeout,
-                  then_more: bool = False):
+                  then_more: bool = False, armed_wall: float | None = None):
     """Stream ``send(t)`` for the grid t = start + n period_s up to ``end``, ahead of time.
 
     Each setpoint is sent up to ``LOOKAHEAD_S`` of simulation time before the time it is meant
@@ -205,6 +232,10 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
     out ahead of time too. Otherwise the grid includes ``end``, and this returns once the
     autopilot has answered the state at ``end`` and waits, held by the lockstep, for what comes
     next (a landing then starts in the step after ``end``, however late it is commanded).
+
+    ``armed_wall``: the wall time the vehicle was armed at; a heartbeat since then saying
+    disarmed (a failsafe landed it, and the lockstep ended with the flight) raises
+    :class:`_Disarmed` instead of streaming on.
     """
     n = 0
     last = None
@@ -213,6 +244,7 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
     stop = end - 1e-9 if then_more else end + 1e-9      # the grid's last point: before, or at end
     while True:
         link.pump(timeout=0.005)
+        _check_armed(link, armed_wall)
         t = link.sim_time_s()
         now = time.monotonic()
         while True:
@@ -223,7 +255,7 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
             last, last_wall, n = g, now, n + 1
         if g >= stop:     # g: the first grid time not sent; the stream has gone out
             if not then_more:
-                _wait_clock(link, end, max(30.0, deadline - now))
+                _wait_clock(link, end, max(30.0, deadline - now), armed_wall)
             return
         if now - last_wall > 0.1:
             # Keep-alive: the newest setpoint again (the autopilot replaces a queued one of the
@@ -458,14 +490,17 @@ def _armed_instant(link, not_before: float, wait_s: float = 30.0) -> float:
     return link.sim_time_s()
 
 
-def _wait_clock(link, t_s: float, wall_timeout: float = 30.0) -> None:
-    """Wait until the autopilot's clock (TIMESYNC) reads ``t_s``, where the lockstep holds it."""
+def _wait_clock(link, t_s: float, wall_timeout: float = 30.0,
+                armed_wall: float | None = None) -> None:
+    """Wait until the autopilot's clock (TIMESYNC) reads ``t_s``, where the lockstep holds it
+    (``armed_wall``: as :func:`_stream_until`)."""
     want_us = round(t_s * 1e6)
     deadline = time.monotonic() + wall_timeout
     while True:
         now_us = link.timesync()
         if now_us == want_us:
             return
+        _check_armed(link, armed_wall)
         if now_us > want_us:
             raise LinkError(f"the autopilot ran past t = {t_s:.3f} s (at {now_us * 1e-6:.3f} s): "
                             "the offboard lockstep did not hold it")
@@ -511,6 +546,7 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
     t0 = [None]
     send = _position_sender(link, t0, spiral)
     armed_at = _start_scripted(link, send)
+    armed_wall = time.monotonic()
     t0[0] = result.t0_sim_s = _on_ms_grid(armed_at + REFERENCE_LEAD_S)
     result.t0_wall_s = time.monotonic()
     duration = scenario.duration_s
@@ -521,9 +557,13 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
             if 80.0 <= tau < 140.0 else 0.0      # eqs (27), (28)
         return f"spiral r={radius:4.1f} m"
 
-    _stream_until(link, _grid_after(armed_at, t0[0], period), t0[0] + duration, send, period,
-                  _Shifted(progress, t0), label, wall_timeout)
-    result.reason = _land_and_wait(link, _Shifted(progress, t0), duration, wall_timeout)
+    try:
+        _stream_until(link, _grid_after(armed_at, t0[0], period), t0[0] + duration, send,
+                      period, _Shifted(progress, t0), label, wall_timeout, armed_wall=armed_wall)
+    except _Disarmed as exc:
+        result.reason = str(exc)
+    else:
+        result.reason = _land_and_wait(link, _Shifted(progress, t0), duration, wall_timeout)
     result.completed = not result.reason
     _lockstep_report(link, result)
 
@@ -558,15 +598,21 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
                                      math.nan)
 
     armed_at = _start_scripted(link, climb)
+    armed_wall = time.monotonic()
     t0[0] = result.t0_sim_s = _on_ms_grid(armed_at + REFERENCE_LEAD_S)
     result.t0_wall_s = time.monotonic()
     shifted = _Shifted(progress, t0)
-    _stream_until(link, _grid_after(armed_at, t0[0], 0.02), t0[0] + climb_s, climb, 0.02,
-                  shifted, lambda t: "climb", wall_timeout, then_more=True)
     # 50 Hz unless the scenario asks for more (an identification sweeps beyond 25 Hz).
     period = 1.0 / float(ref.get("setpoint_rate_hz", 50.0))
-    _stream_until(link, t0[0] + climb_s, t0[0] + scenario.duration_s, attitude, period, shifted,
-                  lambda t: "attitude", wall_timeout)
-    result.reason = _land_and_wait(link, shifted, scenario.duration_s, wall_timeout)
+    try:
+        _stream_until(link, _grid_after(armed_at, t0[0], 0.02), t0[0] + climb_s, climb, 0.02,
+                      shifted, lambda t: "climb", wall_timeout, then_more=True,
+                      armed_wall=armed_wall)
+        _stream_until(link, t0[0] + climb_s, t0[0] + scenario.duration_s, attitude, period,
+                      shifted, lambda t: "attitude", wall_timeout, armed_wall=armed_wall)
+    except _Disarmed as exc:
+        result.reason = str(exc)
+    else:
+        result.reason = _land_and_wait(link, shifted, scenario.duration_s, wall_timeout)
     result.completed = not result.reason
     _lockstep_report(link, result)

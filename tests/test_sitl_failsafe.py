@@ -376,3 +376,24 @@ def test_offboard_stream_lost_under_the_lockstep(tmp_path):
     finally:
         gcs.close()
         sitl.stop()
+
+
+# -- a failsafe landing during a scripted flight --------------------------------------------------
+def test_a_failsafe_that_lands_a_scripted_flight_ends_it_with_the_reason(tmp_path):
+    """`gcs fly`'s attitude scenario (scenario 1a: the climb, then attitude set points, which
+    hold no position) with a 0.8 m geofence: the attitude references carry the vehicle out of
+    it, the fence lands it (GF_ACTION 5) and it disarms, which ends the offboard lockstep with
+    the flight. The ground station stops its stream there and reports the flight not completed
+    with the autopilot's reason; before, it streamed on, waited for the lockstep to hold the
+    simulation at the stream's end, and raised "the autopilot ran past t = ..." (seen in a
+    campaign: an EKF divergence failsafe, the flight counted as failed, not as flown)."""
+    from gcs_tools.run_flight import fly_once
+    metrics = fly_once("attitude", "cdobc", 0, "max", str(tmp_path / "f.mcap"), quiet=True,
+                       params={"GF_MAX_HOR_DIST": 0.8, "GF_ACTION": 5})
+    assert metrics["completed"] is False
+    assert metrics["reason"].startswith("the vehicle disarmed during the scripted flight "
+                                        "(Failsafe: geofence breached"), metrics["reason"]
+    assert metrics["reason"].endswith("(GF_MAX_HOR_DIST 0.8 m): land)"), metrics["reason"]
+    # Scored as what it was, up to the landing: well short of the scenario's 80 s.
+    assert 5.0 < metrics["sim_time_s"] < 60.0, metrics["sim_time_s"]
+    assert metrics["rms_attitude_error_deg"]["roll"] is not None
