@@ -9,7 +9,8 @@
 # the flight's analysis window, which holds the landing (a larger deviation than the gust's,
 # about 0.29 m at touchdown): python docs/disturbances/gust_response.py DIR measures them again
 # from the kept logs over the gust's 20 s (docs/disturbances.md, "A 2 m/s gust on a held
-# way-point"). About 10 MB a log.
+# way-point"). About 3.4 MB a log. docs/disturbances.md publishes a run with --seeds 5 (60
+# flights, about 12 s of wall time each on one worker).
 name: gust
 description: "A 2 m/s 1-cosine gust on a held way-point: every observer with and without the force observer"
 scenarios: [waypoint-gust]

@@ -6,7 +6,8 @@
 # mean wind's North component is set to 0, so the factor is the whole mean wind; its least is
 # 0.25 m/s, not 0, because the frozen turbulence field passes the vehicle at the mean wind's
 # speed. 3 winds x 2 x 6 observers x 30 seeds = 1080 flights; the seed draws the noise and the
-# turbulence. docs/disturbances.md publishes a run with --seeds 1 (36 flights).
+# turbulence. docs/disturbances.md publishes a run with --seeds 2 (72 flights, about 13 min a seed
+# on one worker).
 name: wind-force-observer-spiral
 description: "Mean wind 0.25 to 3 m/s on the spiral in wind, every observer with and without the force observer"
 scenarios: [trajectory-wind]
