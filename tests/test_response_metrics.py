@@ -140,3 +140,24 @@ def test_a_gust_not_recovered_from_or_too_early_is_null_with_its_reason(tmp_path
     why = early["missing"]["gust_peak_deviation_m"]
     assert why.startswith("the gust starts 0.48 s after the first sample") and "1 s" in why
     assert early["missing"]["gust_recovery_time_s"] == why
+
+
+def test_a_gust_is_measured_while_its_way_point_is_held_not_over_the_next_leg():
+    """A 0.1 m bump after a gust at 3 s on a held way-point, then the next leg at 8 s whose
+    0.5 m of tracking error is no gust's: the peak and recovery are the bump's. On a moving
+    reference (no hold) the response is measured to the end, as before."""
+    t = np.arange(0.0, 12.0, 0.02)
+    reference = np.zeros((len(t), 3))
+    reference[t >= 8.0, 0] = 5.0                     # the next leg
+    bump = np.where((t >= 3.0) & (t <= 5.0), 0.1 * np.sin(np.pi * (t - 3.0) / 2.0) ** 2, 0.0)
+    deviation = 0.01 + bump + np.where(t >= 8.0, 0.5, 0.0)
+    end = response.gust_end_s(t, reference, 3.0, float(t[-1]))
+    assert end == pytest.approx(7.98, abs=1e-9)      # the last sample before the leg
+    peak, recovery_s, why = response.gust_response(t, deviation, 3.0, end)
+    assert peak == pytest.approx(0.11, abs=1e-6) and why == ""
+    # back within 2 x 0.01 m once 0.1 sin^2 <= 0.01: u = 2 - 2 asin(sqrt(0.1)) / pi = 1.795 s
+    assert recovery_s == pytest.approx(1.80, abs=0.021)
+    # Over the whole record (what the metric did before) the peak is the next leg's.
+    assert response.gust_response(t, deviation, 3.0, float(t[-1]))[0] == pytest.approx(0.51)
+    moving = np.outer(t, [0.3, 0.0, 0.0])
+    assert response.gust_end_s(t, moving, 3.0, float(t[-1])) == float(t[-1])

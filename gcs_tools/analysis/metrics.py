@@ -478,8 +478,10 @@ def flight_metrics(
         if not asked.any():
             raise fd.MissingSignalError("no position reference in the window")
         deviation = np.linalg.norm(e_pos[:, asked], axis=1)
+        end = float(t_pos[-1]) if window is None else window[1]
+        reference = fd.interpolate(fd.position_reference(tables), t_pos)
         return response.gust_response(t_pos, deviation, at,
-                                      None if window is None else window[1])
+                                      response.gust_end_s(t_pos, reference, at, end))
 
     def landed() -> tuple:
         vertical = fd.truth_vertical(all_tables)

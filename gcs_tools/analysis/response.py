@@ -25,7 +25,7 @@ import numpy as np
 from gcs_tools.analysis import flight_data as fd
 
 __all__ = ["integral_abs", "control_effort", "peak_tilt_deg", "gust_response", "first_gust_s",
-           "landing", "GUST_DEFAULTS", "LANDING_HEIGHT_M", "CONTACT_M"]
+           "gust_end_s", "landing", "GUST_DEFAULTS", "LANDING_HEIGHT_M", "CONTACT_M"]
 
 #: Choices behind the gust metrics (docs/metrics.md says why each value).
 GUST_DEFAULTS = {
@@ -124,7 +124,8 @@ def gust_response(t_s: np.ndarray, deviation: np.ndarray, gust_t_s: float,
     """A gust's peak deviation and recovery time.
 
     The pre-gust RMS is that of ``deviation`` over ``[gust - pre_s, gust)`` (from the window's
-    start if that is later). The peak is the largest deviation from the gust's start to the end.
+    start if that is later). The peak is the largest deviation from the gust's start to
+    ``end_s`` (:func:`gust_end_s`: while the reference holds still).
     Recovered is being back within ``factor`` pre-gust RMS and staying there for ``hold_s``: the
     recovery time is from the gust's start to the first sample, at or after the peak, that
     begins such a stretch; 0 when the deviation never left the band.
@@ -138,7 +139,8 @@ def gust_response(t_s: np.ndarray, deviation: np.ndarray, gust_t_s: float,
     gust_t_s : float
         The gust's start on the same clock as ``t_s``.
     end_s : float, optional
-        The end of the record (default the last sample): a stretch must end by it.
+        The end of what is measured (default the last sample): the peak is taken up to it and a
+        recovery's stretch must end by it.
 
     Returns
     -------
@@ -164,7 +166,7 @@ def gust_response(t_s: np.ndarray, deviation: np.ndarray, gust_t_s: float,
             f"the gust starts {have:.3g} s after the first sample of the window that has a "
             f"reference: the pre-gust RMS needs {min_pre_s:g} s before it"
         )
-    after = t_s >= gust_t_s
+    after = (t_s >= gust_t_s) & (t_s <= end_s + 1e-9)
     if not after.any():
         raise fd.MissingSignalError(f"no sample after the gust's start ({gust_t_s:g} s)")
     band = factor * float(np.sqrt(np.mean(deviation[before] ** 2)))
@@ -186,13 +188,52 @@ def gust_response(t_s: np.ndarray, deviation: np.ndarray, gust_t_s: float,
                         f"{hold_s:g} s by the end of the window")
 
 
+REFERENCE_MOVED_M = 0.01
+"""The reference has moved (a new leg, the landing) once it is this far from where it was at
+the gust's start: the gust's response is measured up to there (:func:`gust_end_s`)."""
+
+
+def gust_end_s(t_s: np.ndarray, reference: np.ndarray, gust_t_s: float, end_s: float,
+               moved_m: float = REFERENCE_MOVED_M, still_s: float = 1.0) -> float:
+    """Where a gust's response ends: the last sample before the position reference leaves,
+    by more than ``moved_m``, where it was at the gust's start (the vehicle holds a way-point
+    and the next leg, or the landing, would count as the gust's); ``end_s`` if it never leaves
+    it, or if the reference was not still over the ``still_s`` before the gust (a moving
+    reference, the spiral's: the gust is measured to the end). Components without a reference
+    (NaN) are left out.
+
+    >>> t = np.arange(0.0, 10.0, 0.5)
+    >>> ref = np.zeros((20, 3)); ref[14:, 0] = 5.0           # the next leg at 7 s
+    >>> gust_end_s(t, ref, 2.0, 9.5), gust_end_s(t, np.zeros((20, 3)), 2.0, 9.5)
+    (6.5, 9.5)
+    >>> gust_end_s(t, np.outer(t, [0.2, 0.0, 0.0]), 2.0, 9.5)     # moving: to the end
+    9.5
+    """
+    start = int(np.searchsorted(t_s, gust_t_s))
+    if start >= len(t_s):
+        return end_s
+
+    def away_from(i0: int, rows: np.ndarray) -> np.ndarray:
+        with np.errstate(invalid="ignore"):
+            d = np.abs(rows - reference[i0])
+        return np.where(np.isfinite(d), d, 0.0).max(axis=1) > moved_m
+
+    before = int(np.searchsorted(t_s, gust_t_s - still_s))
+    if away_from(start, reference[before:start + 1]).any():
+        return end_s          # moving into the gust: measured to the end
+    moved = np.flatnonzero(away_from(start, reference[start:]))
+    if not moved.size:
+        return end_s
+    return min(end_s, float(t_s[start + moved[0] - 1]))
+
+
 def landing(t_s: np.ndarray, z_up_m: np.ndarray, vz_up_m_s: np.ndarray,
             height_m: float = LANDING_HEIGHT_M) -> tuple[float, float, float]:
     """The landing's last descent from the true height and vertical speed (ENU, the ground at 0).
 
     The descent starts at the last sample at or above ``height_m`` that a touchdown follows (z
-    within :data:`CONTACT_M` of 0: the plant's ground holds it there) and ends at that touchdown. Returns ``(final
-    descent time s, touchdown speed m/s, rebound m)``: the descent's duration, the sink rate
+    within :data:`CONTACT_M` of 0: the plant's ground holds it there) and ends at that
+    touchdown. Returns ``(final descent time s, touchdown speed m/s, rebound m)``: the descent's duration, the sink rate
     ``-vz`` of the last sample before the touchdown, and the greatest height of the samples
     after it (0, or the contact's fraction of a micrometre, for a vehicle that stays down; a
     bounce or a float lifts it).
