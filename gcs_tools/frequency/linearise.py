@@ -61,11 +61,11 @@ from typing import Callable, NamedTuple
 
 import numpy as np
 
+from autopilot.control.pid import newton_to_pwm
 from autopilot.core_types import MeasuredState, Setpoint
 from autopilot.flight_controller import FlightController
 from autopilot.observers.base import NoObserver
 from autopilot.observers.linear import LinearObserver
-from autopilot.control.pid import newton_to_pwm
 from autopilot.observers.udebc import Udebc
 from dobc_sitl_shared.config import load_controller, load_vehicle
 from simulator.plant import Plant
