@@ -156,7 +156,10 @@ def _documented(scenario: str, observer: str) -> dict:
     raise AssertionError(f"{scenario}/{observer} is not in {RESULTS}")
 
 
-@pytest.mark.parametrize("observer", ["udebc", "cdobc"])
+# UDEBC's spiral: the flight whose numbers a ground station's timing once moved (0.3496 or 0.5308
+# deg, docs/design.md). CDOBC's way-point flight is held to its documented metrics by
+# test_sitl_aerodynamics; one observer here keeps the suite under its 15 minutes (each is 23 s).
+@pytest.mark.parametrize("observer", ["udebc"])
 def test_a_paused_ground_station_flies_the_documented_trajectory(observer):
     # At most 20x real time: the pauses below are in wall time, and the 140 s flight must last
     # long enough for them to fall inside it (at 49x it would be over in 3 s, before the second).
