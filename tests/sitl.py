@@ -437,9 +437,9 @@ class Client:
         paced in wall time and a change is sent at once: the limit is ``wall_s``, by default
         :func:`wall_budget` of a heartbeat period."""
         def found():
-            return next((t for t, m in self.modes if t >= since_s and m == mode), None)
-        return self.wait(lambda: found() is not None and (found(),), what, None,
-                         wall_budget(1.0) if wall_s is None else wall_s)[0]
+            t = next((t for t, m in self.modes if t >= since_s and m == mode), None)
+            return None if t is None else (t,)      # truthy even for a change at t = 0
+        return self.wait(found, what, None, wall_budget(1.0) if wall_s is None else wall_s)[0]
 
     def wait_ready(self, wall_s: float = STARTUP_WALL_S) -> None:
         """Heartbeat seen and the pre-arm checks passing (SYS_STATUS), i.e. HIL data flows; then
