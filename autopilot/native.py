@@ -21,27 +21,9 @@ module = load("autopilot._native")
 TWIN = Twin(module, "HIL state decoding, estimate snapshot and EKF output", "autopilot/_native.c")
 
 
-def geodetic_to_ned_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
-    """The ``terms`` of the twin's ``decode_state``: every float ``frames.geodetic_to_ned``,
-    ``frames.quat_to_euler`` and the attitude maps use for a home.
-
-    Parameters
-    ----------
-    home_lat_deg, home_lon_deg : float
-        Latitude and longitude of the origin, degrees.
-    home_alt_m : float
-        Altitude of the origin, m.
-
-    Returns
-    -------
-    tuple of 15 floats
-        The home's ECEF origin and rotation terms (7), a, e^2, 1 - e^2, ``radians(1.0)``, pi / 2,
-        2 pi, pi and the gimbal-lock sine of ``quat_to_euler``.
-    """
-    f = frames
-    return (*f._tangent_origin(home_lat_deg, home_lon_deg, home_alt_m), f.WGS84_A_M, f._E2,
-            f._ONE_M_E2, math.radians(1.0), f._HALF_PI, f._TWO_PI, math.pi, f._GIMBAL_LOCK_SIN)
-
+geodetic_to_ned_terms = frames.geodetic_to_ned_terms
+"""The ``terms`` of the twin's ``decode_state``
+(:func:`dobc_sitl_shared.frames.geodetic_to_ned_terms`)."""
 
 ned_to_geodetic_terms = frames.ned_to_geodetic_terms
 """The ``geo`` of the twin's ``estimate_snapshot``

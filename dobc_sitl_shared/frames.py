@@ -51,6 +51,7 @@ __all__ = [
     "world_to_body",
     "geodetic_to_ned",
     "ned_to_geodetic",
+    "geodetic_to_ned_terms",
     "ned_to_geodetic_terms",
     "WGS84_A_M",
     "WGS84_F",
@@ -451,6 +452,27 @@ def ned_to_geodetic(north: float, east: float, down: float,
     lat = atan2(z + _EP2 * zv, p)
     lon = atan2(y, x)
     return (degrees(lat), degrees(lon), alt)
+
+
+def geodetic_to_ned_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
+    """Every float :func:`geodetic_to_ned`, :func:`quat_to_euler` and the attitude maps use for
+    a home: the ``terms`` of the autopilot twin's ``decode_state``, which transcribes them.
+
+    Parameters
+    ----------
+    home_lat_deg, home_lon_deg : float
+        Latitude and longitude of the origin, degrees.
+    home_alt_m : float
+        Altitude of the origin, m.
+
+    Returns
+    -------
+    tuple of 15 floats
+        The home's ECEF origin and rotation terms (7), a, e^2, 1 - e^2, ``radians(1.0)``, pi / 2,
+        2 pi, pi and the gimbal-lock sine of ``quat_to_euler``.
+    """
+    return (*_tangent_origin(home_lat_deg, home_lon_deg, home_alt_m), WGS84_A_M, _E2, _ONE_M_E2,
+            radians(1.0), _HALF_PI, _TWO_PI, math.pi, _GIMBAL_LOCK_SIN)
 
 
 def ned_to_geodetic_terms(home_lat_deg: float, home_lon_deg: float, home_alt_m: float) -> tuple:
