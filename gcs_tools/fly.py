@@ -195,17 +195,8 @@ class _Disarmed(Exception):
 
 
 def _failsafe_text(link) -> str:
-    """The newest "Failsafe: ..." STATUSTEXT, its 50-character chunks joined, or ''."""
-    texts = link.texts
-    starts = [i for i, t in enumerate(texts) if t.startswith("Failsafe:")]
-    if not starts:
-        return ""
-    parts = [texts[starts[-1]]]
-    for t in texts[starts[-1] + 1:]:
-        if len(parts[-1]) < 50:
-            break
-        parts.append(t)
-    return "".join(parts)
+    """The newest "Failsafe: ..." STATUSTEXT (whole: the link joins a long text's chunks), or ''."""
+    return next((t for t in reversed(link.texts) if t.startswith("Failsafe:")), "")
 
 
 def _check_armed(link, armed_wall: float | None) -> None:

@@ -38,6 +38,7 @@ ITEM_TIMEOUT_S = 0.25 * 4
 PROTOCOL_TIMEOUT_S = 1.5
 RETRIES = 5
 BATCH_S = 0.005
+STATUSTEXT_LEN = 50   # characters in one STATUSTEXT; a chunk this long is followed by another
 
 
 # What _track reads beyond the simulation time: these always become message objects.
@@ -194,7 +195,8 @@ class GcsLink:
         self.heartbeat = None
         self.heartbeat_wall = 0.0
         self.sim_time_us = 0
-        self.texts: list[str] = []
+        self.texts: list[str] = []   # whole texts: a chunked STATUSTEXT's chunks joined
+        self._open_chunks: dict[int, tuple[int, int]] = {}   # id -> (its index in texts, next chunk_seq)
         self.reached: list[int] = []
         self.mission_current = None
         self.armed_at_sim_s = None   # simulation time of the first arming, from a SITL's truth
@@ -329,12 +331,29 @@ class GcsLink:
         if stamp is not None and stamp > self.sim_time_us:
             self.sim_time_us = stamp
         if kind == "STATUSTEXT":
-            self.texts.append(msg.text)
+            self._add_text(msg)
         elif kind == "MISSION_ITEM_REACHED":
             if not self.reached or self.reached[-1] != msg.seq:
                 self.reached.append(msg.seq)
         elif kind == "MISSION_CURRENT":
             self.mission_current = msg
+
+    def _add_text(self, msg) -> None:
+        """Keep a STATUSTEXT's text; the chunks of a long one (MAVLink 2 ``id`` non-zero,
+        ``chunk_seq`` 0, 1, ...) are joined into one entry of ``texts``, which is complete at the
+        chunk shorter than 50 characters (the one that held the NUL). A chunk out of order, or of
+        an id not open, starts an entry of its own: nothing received is dropped."""
+        text_id = getattr(msg, "id", 0)          # MAVLink 1's STATUSTEXT has no id
+        seq = getattr(msg, "chunk_seq", 0)
+        open_ = self._open_chunks.pop(text_id, None) if text_id else None
+        if open_ is not None and open_[1] == seq:
+            index = open_[0]
+            self.texts[index] += msg.text
+        else:
+            index = len(self.texts)
+            self.texts.append(msg.text)
+        if text_id and len(msg.text) == STATUSTEXT_LEN:
+            self._open_chunks[text_id] = (index, seq + 1)
 
     def sim_time_s(self) -> float:
         """The autopilot's simulation time as last seen in its telemetry, s."""

@@ -128,3 +128,31 @@ def test_a_burst_a_fast_sitl_sends_while_the_station_is_away_is_not_lost():
         got = _receive_all(link, n, wall_s=10.0)
     link.close()
     assert [m.time_boot_ms for m in got] == list(range(n))
+
+
+def test_a_long_statustext_arrives_whole_from_its_chunks():
+    """The autopilot's STATUSTEXT splitter's chunks, over UDP with a short text between them: the
+    link keeps each long text whole, and ``gcs fly`` names the newest failsafe from it."""
+    from autopilot.services.statustext import StatusText
+    from gcs_tools.fly import _failsafe_text
+
+    failsafe = "Failsafe: " + "estimator diverged (NIS 270 over 50 updates) " * 3   # 3 chunks
+    exact = "x" * 100                                   # a multiple of 50: an empty last chunk
+    sent = []
+    say = StatusText(sent.append)
+    say(mavlink.MAV_SEVERITY_CRITICAL, "Failsafe: an older one")
+    say(mavlink.MAV_SEVERITY_CRITICAL, failsafe)
+    say(mavlink.MAV_SEVERITY_INFO, exact)
+    assert [m.chunk_seq for m in sent] == [0, 0, 1, 2, 0, 1, 2]
+    sent.insert(3, mavlink.MAVLink_statustext_message(6, b"Armed", 0, 0))   # between two chunks
+    port = _free_port()
+    link = GcsLink(f"udpin:127.0.0.1:{port}")
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as tx:
+        for msg in sent:
+            tx.sendto(msg.pack(mav), ("127.0.0.1", port))
+    got = _receive_all(link, len(sent))
+    link.close()
+    assert len(got) == len(sent)
+    assert len(failsafe) == 145 and link.texts == ["Failsafe: an older one", failsafe, "Armed", exact]
+    assert _failsafe_text(link) == link.texts[1]
