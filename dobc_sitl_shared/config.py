@@ -45,6 +45,9 @@ __all__ = [
     "BarometerParams",
     "MagnetometerParams",
     "MocapParams",
+    "FlowParams",
+    "TofParams",
+    "POSITION_SOURCES",
     "SensorParams",
     "check_sensor_overrides",
     "load_sensors",
@@ -808,8 +811,19 @@ _SENSOR_KEYS = {
                      "earth_field_ned_gauss": _VECTOR},
     "mocap": {"rate_hz": "positive", "position_std_m": "non-negative",
               "attitude_std_rad": "non-negative", "latency_s": "non-negative"},
+    "flow": {"rate_hz": "positive", "pixels": "positive", "field_of_view_deg": "positive",
+             "noise_px": "non-negative", "min_range_m": "positive", "latency_s": "non-negative"},
+    "tof": {"rate_hz": "positive", "min_range_m": "positive", "max_range_m": "positive",
+            "std_a_m": "non-negative", "point_a_m": _ANY, "std_b_m": "non-negative",
+            "point_b_m": _ANY, "latency_s": "non-negative"},
 }
 _SENSOR_SCALES = ("noise_scale", "bias_scale")     # a scenario's knobs, not the vehicle's
+
+POSITION_SOURCES = ("mocap", "flow")
+"""The imu rung's position source (a scenario's ``sensors: {position_source: ...}``,
+``simulator --position-source``): ``mocap``, the motion capture's ODOMETRY (the default);
+``flow``, the Flow deck's HIL_OPTICAL_FLOW and DISTANCE_SENSOR instead (``docs/sensing.md``,
+"The Flow deck")."""
 
 
 @dataclass(frozen=True)
@@ -876,14 +890,65 @@ class MocapParams:
 
 
 @dataclass(frozen=True)
+class FlowParams:
+    """The Flow deck's optical flow sensor (PMW3901): ``rate_hz``; ``pixels`` across its
+    ``field_of_view_deg``; ``noise_px`` (white, per sample and axis, in the firmware's pixels);
+    ``min_range_m`` (no valid flow nearer the ground); ``latency_s``.
+
+    ``rad_per_px`` is the angle of one of the firmware's pixels, 2 sin(fov / 2) / pixels (its
+    ``thetapix / Npix``), so ``noise_px * rad_per_px`` is the noise on each integrated flow, rad.
+    """
+
+    rate_hz: float
+    pixels: float
+    field_of_view_deg: float
+    noise_px: float
+    min_range_m: float
+    latency_s: float
+
+    @property
+    def rad_per_px(self) -> float:
+        return 2.0 * math.sin(math.radians(self.field_of_view_deg) / 2.0) / self.pixels
+
+
+@dataclass(frozen=True)
+class TofParams:
+    """The Flow deck's time-of-flight ranger (VL53L1x): ``rate_hz``; ``min_range_m`` and
+    ``max_range_m``; the firmware's noise model, a standard deviation ``std_a_m`` at
+    ``point_a_m`` growing exponentially to ``std_b_m`` at ``point_b_m`` (:meth:`std_m`);
+    ``latency_s``."""
+
+    rate_hz: float
+    min_range_m: float
+    max_range_m: float
+    std_a_m: float
+    point_a_m: float
+    std_b_m: float
+    point_b_m: float
+    latency_s: float
+
+    def std_m(self, range_m: float) -> float:
+        """The range's standard deviation at ``range_m``: std_a (1 + exp(k (range - point_a))),
+        k = ln(std_b / std_a) / (point_b - point_a) (the firmware's zranger2 model)."""
+        if self.std_a_m == 0.0:
+            return 0.0          # noise_scale 0
+        k = math.log(self.std_b_m / self.std_a_m) / (self.point_b_m - self.point_a_m)
+        return self.std_a_m * (1.0 + math.exp(k * (range_m - self.point_a_m)))
+
+
+@dataclass(frozen=True)
 class SensorParams:
-    """The imu rung's sensors, from :func:`load_sensors`."""
+    """The imu rung's sensors, from :func:`load_sensors`; ``position_source`` one of
+    :data:`POSITION_SOURCES`."""
 
     gyro: InertialSensorParams
     accel: InertialSensorParams
     barometer: BarometerParams
     magnetometer: MagnetometerParams
     mocap: MocapParams
+    flow: FlowParams
+    tof: TofParams
+    position_source: str = "mocap"
 
 
 def _sensor_value(mapping: dict, key: str, kind: str, path, prefix: str):
@@ -910,16 +975,23 @@ def check_sensor_overrides(section: Any, path: str | Path, key: str = "sensors",
     """Validate a ``sensors`` mapping (a scenario's overrides, or the vehicle's full section).
 
     Returns the same nesting with checked values (vectors as tuples). ``complete`` requires
-    every key (the vehicle file); a scenario gives any subset, and the scales
+    every key (the vehicle file); a scenario gives any subset, the scales
     ``noise_scale`` (every white noise's standard deviation multiplied) and ``bias_scale``
-    (turn-on biases and random walks multiplied), which the vehicle file may not.
+    (turn-on biases and random walks multiplied), and ``position_source`` (one of
+    :data:`POSITION_SOURCES`), which the vehicle file may not.
     """
     if not isinstance(section, dict):
         raise ConfigError(path, key, f"must be a mapping of {', '.join(_SENSOR_KEYS)} to their "
                           f"keys, got {section!r}")
-    known = set(_SENSOR_KEYS) | (set() if complete else set(_SENSOR_SCALES))
+    known = set(_SENSOR_KEYS) | (set() if complete else set(_SENSOR_SCALES) | {"position_source"})
     _reject_unknown(section, known, path, key)
     out: dict = {}
+    if "position_source" in section:
+        source = section["position_source"]
+        if source not in POSITION_SOURCES:
+            raise ConfigError(path, f"{key}.position_source",
+                              f"must be one of {', '.join(POSITION_SOURCES)}, got {source!r}")
+        out["position_source"] = source
     for scale in _SENSOR_SCALES:
         if scale in section:
             out[scale] = _sensor_value(section, scale, "non-negative", path, key)
@@ -962,12 +1034,17 @@ def load_sensors(vehicle_path: str | Path | None = None, overrides: dict | None 
     merged = check_sensor_overrides(data["sensors"], path, complete=True)
     overrides = overrides or {}
     for sensor, values in overrides.items():
-        if sensor not in _SENSOR_SCALES:
+        if sensor in _SENSOR_KEYS:
             merged[sensor] = {**merged[sensor], **values}
     noise = overrides.get("noise_scale", 1.0)
     bias = overrides.get("bias_scale", 1.0)
     g, a = merged["gyro"], merged["accel"]
     b, m, c = merged["barometer"], merged["magnetometer"], merged["mocap"]
+    tof = merged["tof"]
+    if not tof["min_range_m"] < tof["max_range_m"]:
+        raise ConfigError(path, "sensors.tof.min_range_m", "must be below max_range_m")
+    if tof["point_a_m"] == tof["point_b_m"]:
+        raise ConfigError(path, "sensors.tof.point_b_m", "must differ from point_a_m")
     return SensorParams(
         gyro=InertialSensorParams(
             noise_density=math.radians(g["noise_density_deg_s_rthz"]) * noise,
@@ -990,4 +1067,8 @@ def load_sensors(vehicle_path: str | Path | None = None, overrides: dict | None 
         mocap=MocapParams(rate_hz=c["rate_hz"], position_std_m=c["position_std_m"] * noise,
                           attitude_std_rad=c["attitude_std_rad"] * noise,
                           latency_s=c["latency_s"]),
+        flow=FlowParams(**{**merged["flow"], "noise_px": merged["flow"]["noise_px"] * noise}),
+        tof=TofParams(**{**tof, "std_a_m": tof["std_a_m"] * noise,
+                         "std_b_m": tof["std_b_m"] * noise}),
+        position_source=overrides.get("position_source", "mocap"),
     )

@@ -88,3 +88,27 @@ sensors:
     # a choice, not a measurement (one sample period); scenario sensors.mocap.latency_s or
     # simulator --mocap-latency-ms
     latency_s: 0.010
+  # The Flow deck v2, the imu rung's other position source (scenario sensors.position_source: flow
+  # or simulator --position-source flow; docs/sensing.md, "The Flow deck"). "firmware" here is
+  # the Crazyflie firmware's flow deck drivers (flowdeck_v1v2.c, zranger2.c) and its Kalman
+  # filter's flow and ToF updates (mm_flow.c, mm_tof.c), read for their numbers only.
+  flow:                                  # PMW3901 optical flow sensor, looking down along body z (FRD)
+    rate_hz: 100.0                       # the issue's figure; the firmware's flow task runs every 10 ms
+    pixels: 35.0                         # firmware Npix (the PMW3901's 35 x 35 pixel array)
+    field_of_view_deg: 42.0              # firmware: thetapix = 2 sin(42 deg / 2), "42 degrees is the angle of aperture"
+    # white, per sample and axis: the firmware's flowStdFixed 2.0 times its FLOW_RESOLUTION 0.1
+    # (its motion counts are 10 per pixel), the standard deviation its Kalman filter assumes
+    noise_px: 0.2
+    min_range_m: 0.08                    # PMW3901 datasheet: working range 80 mm to infinity
+    latency_s: 0.0                       # a choice: none modelled by default
+  tof:                                   # VL53L1x time-of-flight ranger, along body z (FRD) down
+    rate_hz: 40.0                        # the issue's figure
+    min_range_m: 0.04                    # VL53L1X datasheet: ranging from 4 cm
+    max_range_m: 4.0                     # VL53L1X datasheet: up to 4 m in long distance mode
+    # the firmware's zranger2 noise model: std_a at point_a growing exponentially to std_b at
+    # point_b (expStdA, expPointA, expStdB, expPointB)
+    std_a_m: 0.0025
+    point_a_m: 2.5
+    std_b_m: 0.2
+    point_b_m: 4.0
+    latency_s: 0.0                       # a choice: none modelled by default
