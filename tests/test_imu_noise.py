@@ -24,11 +24,14 @@ from gcs_tools.run_flight import fly_once
 HOLD_S = 6.0
 
 
-def _short_hover(tmp_path):
+def _short_hover(tmp_path, hold_s=HOLD_S, sensing="imu"):
     scenario = yaml.safe_load((configs_dir() / "scenarios" / "hover-imu.yaml").read_text())
-    scenario["reference"]["waypoints"][0]["hold_s"] = HOLD_S
-    scenario["duration_s"] = HOLD_S + 10.0
-    path = tmp_path / "hover-imu-short.yaml"
+    scenario["reference"]["waypoints"][0]["hold_s"] = hold_s
+    scenario["duration_s"] = hold_s + 10.0
+    scenario["sensing"] = sensing
+    if sensing == "paper":
+        scenario["estimator"] = "paper"
+    path = tmp_path / f"hover-{sensing}-short.yaml"
     path.write_text(yaml.safe_dump(scenario))
     return path
 
@@ -53,6 +56,18 @@ def test_predicted_rotor_noise_matches_hover_flights(tmp_path):
     assert cdobc["gyro"] > 2.0 * cdobc["mocap_attitude"]          # CDOBC: the gyro's
     assert oebdobc["mocap_attitude"] > 5.0 * oebdobc["gyro"]      # OEBDOBC: the mocap attitude's
     assert flown["oebdobc"] > 5.0 * flown["cdobc"]
+
+
+def test_a_paper_rung_log_is_refused_with_the_reason(tmp_path):
+    """The prediction is of the imu rung: a hover flown on the paper rung has no estimate in its
+    log, and is refused naming the file and the scenario to fly instead of compared."""
+    log = tmp_path / "paper.mcap"
+    metrics = fly_once(str(_short_hover(tmp_path, hold_s=1.0, sensing="paper")), "cdobc", 0, "max",
+                       str(log), quiet=True)
+    assert metrics["completed"], metrics.get("reason")
+    with pytest.raises(ValueError, match=r"paper\.mcap: no estimate in the log .* fly "
+                                         r"configs/scenarios/hover-imu\.yaml"):
+        imu_noise.flown_from_logs([log])
 
 
 def _hf_after_a_kick(observer: str) -> float:

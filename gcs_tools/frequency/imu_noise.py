@@ -409,9 +409,11 @@ def flown_from_logs(paths) -> dict:
     Raises
     ------
     ValueError
-        A log of another controller than backstepping, or two logs of one observer.
+        A log of another controller than backstepping, a log flown on the paper rung (no
+        estimate in it: the prediction is of the imu rung), or two logs of one observer.
     """
-    from gcs_tools.analysis.flight_data import MESSAGES
+    from gcs_tools.analysis.estimation import NO_ESTIMATE, estimate
+    from gcs_tools.analysis.flight_data import MESSAGES, MissingSignalError
     from gcs_tools.logreader import read_log
     out = {}
     for path in paths:
@@ -424,7 +426,13 @@ def flown_from_logs(paths) -> dict:
                              "backstepping's")
         if observer in out:
             raise ValueError(f"{path}: a second log of {observer}")
-        out[observer] = flown_rotor_hf(log.merged_tables())
+        tables = log.merged_tables()
+        try:
+            estimate(tables)
+        except MissingSignalError:
+            raise ValueError(f"{path}: {NO_ESTIMATE}; the prediction is of the imu rung: fly "
+                             "configs/scenarios/hover-imu.yaml (sensing: imu)") from None
+        out[observer] = flown_rotor_hf(tables)
     return out
 
 
