@@ -21,6 +21,7 @@ from dobc_sitl_shared import hil_codec, udp
 from dobc_sitl_shared.config import (
     AERO_TERMS,
     MODEL_ERROR_KEYS,
+    POSITION_SOURCES,
     SENSING_RUNGS,
     ConfigError,
     apply_model_error,
@@ -150,6 +151,11 @@ def build_parser() -> argparse.ArgumentParser:
     sensing.add_argument("--mocap-latency-ms", type=_non_negative(float), metavar="MS",
                          help="imu rung: the motion capture's latency (scenario key "
                               "sensors.mocap.latency_s; default configs/vehicle/crazyflie2.yaml's)")
+    sensing.add_argument("--position-source", choices=POSITION_SOURCES,
+                         help="imu rung: the position source, motion capture (ODOMETRY) or the "
+                              "Flow deck (HIL_OPTICAL_FLOW and DISTANCE_SENSOR, no absolute "
+                              "horizontal position; scenario key sensors.position_source; "
+                              "default mocap)")
     sensing.add_argument("--corrupt-truth-state", action="store_true",
                          help="imu rung, testing aid: once armed, HIL_STATE_QUATERNION (ground "
                               "truth there) is metres off; TRUTH stays exact")
@@ -249,6 +255,8 @@ def main(argv=None) -> int:
             if args.mocap_latency_ms is not None:
                 sensors = replace(sensors, mocap=replace(sensors.mocap,
                                                          latency_s=args.mocap_latency_ms / 1000.0))
+            if args.position_source is not None:
+                sensors = replace(sensors, position_source=args.position_source)
             # The plant's own derivative: the accelerometer feels whatever forces it integrates.
             sensing = ImuRung(plant._f, vehicle.g, sensors, args.seed, plant.dt, home[2], SYSID,
                               COMPID, batched=not args.message_per_datagram)

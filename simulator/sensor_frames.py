@@ -5,7 +5,10 @@ On this rung the simulator speaks PX4's sensor-level simulator interface (``docs
 datagram (one wake-up of the autopilot a step, as on the paper rung, instead of three), in this
 order:
 
-1. ODOMETRY, on the steps where a motion-capture sample arrives (``simulator/mocap.py``),
+1. ODOMETRY, on the steps where a motion-capture sample arrives (``simulator/mocap.py``), or
+   with the Flow deck as the position source (``sensors.position_source: flow``) instead
+   HIL_OPTICAL_FLOW and DISTANCE_SENSOR on the steps where theirs arrive
+   (``simulator/flow_deck.py``),
 2. HIL_STATE_QUATERNION, the exact state: ground truth only, as in PX4 SITL,
 3. HIL_SENSOR last, the lockstep trigger: accelerometer and gyroscope every step
    (``simulator/imu.py``), magnetometer and barometer when they have a new sample.
@@ -39,6 +42,7 @@ from . import native
 from .aerodynamics import AeroDerivative
 from .barometer import Barometer
 from .dynamics import Derivative
+from .flow_deck import FlowDeck, body_motion
 from .imu import InertialSensor
 from .magnetometer import Magnetometer
 from .mocap import Mocap
@@ -98,7 +102,14 @@ class ImuRung:
         self.accel = InertialSensor(sensors.accel, stream(seed, "accel"), dt)
         self.barometer = Barometer(sensors.barometer, stream(seed, "barometer"), dt, home_alt_m)
         self.magnetometer = Magnetometer(sensors.magnetometer, stream(seed, "magnetometer"), dt)
-        self.mocap = Mocap(sensors.mocap, stream(seed, "mocap"), dt)
+        self.position_source = sensors.position_source
+        if self.position_source == "flow":
+            self.mocap = None
+            self.flow_deck = FlowDeck(sensors.flow, sensors.tof, stream(seed, "flow"),
+                                      stream(seed, "tof"), dt, sysid, compid)
+        else:
+            self.mocap = Mocap(sensors.mocap, stream(seed, "mocap"), dt)
+            self.flow_deck = None
         self.mocap_rate_hz = sensors.mocap.rate_hz
         self._derivative, self._g = derivative, g
         self._dt = dt
@@ -136,9 +147,11 @@ class ImuRung:
     def describe(self) -> str:
         """What the rung sends and the biases this seed drew (the start-up line's words)."""
         mocap = self.mocap
+        source = (self.flow_deck.describe() if mocap is None else
+                  f"ODOMETRY (motion capture) {self.mocap_rate_hz:g} Hz with "
+                  f"{mocap.latency_steps} steps latency")
         return (f"sensing imu: HIL_SENSOR every step (magnetometer every {self.magnetometer.every}, "
-                f"barometer every {self.barometer.every}), ODOMETRY (motion capture) "
-                f"{self.mocap_rate_hz:g} Hz with {mocap.latency_steps} steps latency; "
+                f"barometer every {self.barometer.every}), {source}; "
                 f"turn-on bias FRD gyro {_triple(self.gyro.turn_on_bias)} rad/s, "
                 f"accel {_triple(self.accel.turn_on_bias)} m/s^2")
 
@@ -151,8 +164,13 @@ class ImuRung:
         there too). The samples after ``k0`` are then the same whenever the vehicle was armed
         (``docs/design.md``, "State estimation in the loop")."""
         seed = self._seed
-        for name in ("gyro", "accel", "barometer", "magnetometer", "mocap"):
+        for name in ("gyro", "accel", "barometer", "magnetometer"):
             getattr(self, name).restart(stream(seed, name, flight=True))
+        if self.mocap is not None:
+            self.mocap.restart(stream(seed, "mocap", flight=True))
+        else:
+            self.flow_deck.restart(stream(seed, "flow", flight=True),
+                                   stream(seed, "tof", flight=True))
         self._k0 = k0
 
     def _felt(self, impulse, q, f_frd, rates_flu) -> tuple:
@@ -228,6 +246,11 @@ class ImuRung:
         sensor = self._hil_sensor.encode(*self._ids, time_usec, ax, ay, az, gx, gy, gz,
                                          mx, my, mz, baro.pressure_hpa, 0.0, baro.pressure_alt_m,
                                          baro.temperature_c, updated, 0)
+        if self.flow_deck is not None:
+            deck = self.flow_deck.frames(k, self._k0, *body_motion(s, q), s[2])
+            if self.batched:
+                return b"".join(deck) + state_frame + sensor
+            return (*deck, state_frame, sensor)
         sample = self.mocap.step(k_sensors, frames.enu_to_ned(s[0], s[1], s[2]),
                                  (roll, pitch, yaw))
         if sample is None:

@@ -29,7 +29,7 @@ import numpy as np
 __all__ = ["STREAM_KEYS", "stream", "white_std", "walk_std", "steps_per_sample", "Normals"]
 
 STREAM_KEYS = {"gyro": 2201, "accel": 2202, "barometer": 2203, "magnetometer": 2204,
-               "mocap": 2205}
+               "mocap": 2205, "flow": 2206, "tof": 2207}
 """Each sensor's key in ``SeedSequence([seed, key])`` (22: the issue that brought them)."""
 
 
