@@ -293,3 +293,36 @@ def test_the_cli_prints_the_margins_and_the_steps():
     assert bad.returncode == 1 and bad.stderr.startswith("gcs: --steps takes a length in "
                                                          "seconds"), bad.stderr
     assert bad.stderr.count("\n") == 1
+
+
+# ----------------------------------------------------------------------------- pid + udebc
+def test_pid_with_udebc_is_stable_at_hover(vehicle, config):
+    """The PID reports its attitude set point's own rate as the tracked attitude's (the
+    reference's, as se3 does), so UDEBC's e_dot (eq. 19) is ``r_d_dot - y_dot`` and UDEBC on the
+    PID is UDEBC on its set point: the same spectral radius as se3 + udebc over the same 2 ms
+    (0.996064, UDEBC's own 22.5 Hz mode). When it reported its attitude PID's rate set point
+    (``kp e + ki int e - kd dy/dt``) the loop was unstable: 1.01358 per 2 ms (yaw at 25.9 Hz,
+    the yaw PID's D; roll and pitch 1.00205 at 22.5 Hz, the attitude P), and the real loop's
+    roll grew from a 1e-5 N m kick to a 1.4e-3 rad limit cycle (``docs/baselines.md``)."""
+    pid = HoverLoop("udebc", controller="pid").linearise()
+    se3 = HoverLoop("udebc", controller="se3").linearise()
+    rho = np.abs(np.linalg.eigvals(pid.a)).max()
+    assert rho == pytest.approx(0.996064, abs=2e-6)
+    assert rho == pytest.approx(np.abs(np.linalg.eigvals(se3.a)).max() ** 2, rel=1e-6)
+    # The real loop, every loop at its rate: a 50 ms kick of 1e-5 N m on each axis dies out.
+    w = np.zeros((2000, len(INPUTS)))
+    w[:50, 0:3] = 1e-5
+    angles = np.abs(_free_run("pid", w, 1, vehicle, config, "udebc"))
+    first, last = angles[:500].max(axis=0), angles[-500:].max(axis=0)
+    print(f"pid+udebc: peaks {first} rad, over the last 0.5 s {last} rad")
+    assert np.all(first > 1e-6) and np.all(last < 0.1 * first)
+    # What UDEBC is given: e_dot = r_d_dot - y_dot with the reference's own rate.
+    fc = FlightController(vehicle, config, observer="udebc", controller="pid")
+    h = math.sqrt(vehicle.m * vehicle.g / (4 * vehicle.k_f))
+    fc.reset((h,) * 4)
+    sp = Setpoint(mode="attitude", pos_m=(0.0, 0.0, 1.0), euler_rad=(0.01, -0.02, 0.03),
+                  euler_rate_rad_s=(0.1, -0.2, 0.3))
+    for k in range(3):
+        fc.step(MeasuredState(k * 1e-3, (0.0, 0.0, 1.0), (0.0,) * 3, (0.0,) * 3, (0.0,) * 3), sp)
+        fc.finish_step()
+        assert fc._sig.e_dot == pytest.approx((0.1, -0.2, 0.3), abs=1e-15)

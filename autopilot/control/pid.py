@@ -15,6 +15,11 @@ The cascade, in the firmware's units (``docs/baselines.md`` has the conversions 
 - rate, 500 Hz: body-rate errors (the gyro's, deg/s, pitch negated) to the int16 roll, pitch and
   yaw commands ("PWM", +-32767); the yaw command's sign is then flipped.
 
+For the observers (``control/interface.py``) it reports its attitude set point as the tracked
+attitude and that set point's own rate, the reference's (``euler_rate_rad_s`` in attitude mode;
+in position mode zero for roll and pitch, whose set points are held between the 100 Hz updates,
+and ``yaw_rate_rad_s`` for yaw), with zero acceleration, as ``se3`` does.
+
 Each PID (pid.c): ``out = kp e + ki I - kd (y_k - y_{k-1}) / dt``, ``I`` the rectangle
 integral of ``e`` clamped to the loop's limit, the derivative on the measurement (no kick). On
 arming and on a set-point mode change every PID restarts from the measured state.
@@ -250,8 +255,10 @@ class Pid(Controller):
                    self.airframe.kappa * (-f1 + f2 - f3 + f4))
         roll_sp, pitch_sp, yaw_sp = self.attitude_sp
         target = (roll_sp / DEG_PER_RAD, -pitch_sp / DEG_PER_RAD, yaw_sp / DEG_PER_RAD)
-        rate_sp = self.rate_sp
-        rd = (rate_sp[0] / DEG_PER_RAD, -rate_sp[1] / DEG_PER_RAD, rate_sp[2] / DEG_PER_RAD)
+        # The tracked attitude's own rate (as se3 reports it), not the attitude loop's rate set
+        # point: UDEBC's e_dot (eq. 19) would carry the attitude PID in it and go unstable
+        # (docs/baselines.md, "Why pid + udebc was unstable at hover").
+        rd = tuple(sp.euler_rate_rad_s) if sp.mode == "attitude" else (0.0, 0.0, sp.yaw_rate_rad_s)
         self._out = (f1 + f2 + f3 + f4, torques, target, rd, (0.0, 0.0, 0.0))
         return self._out
 

@@ -203,14 +203,15 @@ def _lift(law, vehicle) -> _Lift:
     weight = vehicle.m * vehicle.g
     if law.name == "pid":
         items = []
-        # The attitude PIDs' states act on the rate set point, which the PID reports as the
-        # tracked attitude's rate (the observers' e_dot), the rate PIDs' on the torques alone.
+        # Every PID state acts on the torques alone: the attitude PIDs' through the rate set
+        # point, which only the rate PIDs read (the PID reports the reference's own rate as the
+        # tracked attitude's, not its rate set point: docs/baselines.md).
         for loops, kind in ((law._att, "att"), (law._rate, "rate")):
             for loop, axis in zip(loops, ("roll", "pitch", "yaw")):
                 if loop.ki:
-                    items.append(_field(f"pid_{kind}_{axis}_integ", loop, "integ", kind == "rate"))
+                    items.append(_field(f"pid_{kind}_{axis}_integ", loop, "integ"))
                 if loop.kd:
-                    items.append(_field(f"pid_{kind}_{axis}_prev", loop, "prev", kind == "rate"))
+                    items.append(_field(f"pid_{kind}_{axis}_prev", loop, "prev"))
         hover_pwm = newton_to_pwm(weight / 4.0, law.thrust_map)
 
         def hold():
