@@ -417,7 +417,7 @@ def flown_from_logs(paths) -> dict:
     from gcs_tools.logreader import read_log
     out = {}
     for path in paths:
-        log = read_log(str(path), names=MESSAGES)
+        log = read_log(str(path), names=(*MESSAGES, "ODOMETRY"))   # ODOMETRY: the rung
         autopilot = log.metadata.get("autopilot", {})
         observer = autopilot.get("observer", log.metadata.get("flight", {}).get("observer"))
         controller = autopilot.get("controller", "backstepping")
