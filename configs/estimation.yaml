@@ -36,6 +36,18 @@ ekf:
   use_baro: false            # CF: the barometer update is compiled out by default (KALMAN_USE_BARO_UPDATE)
   # design: the accelerometer bias's random walk, the simulated MPU-9250's figure (configs/vehicle/crazyflie2.yaml)
   accel_bias_walk_m_s3_rthz: 6.0e-3
+  # The Flow deck's updates (sensors.position_source flow; docs/sensing.md, "The Flow deck"):
+  # CF: flowStdFixed 2.0 x FLOW_RESOLUTION 0.1 px per 10 ms sample, at thetapix / Npix =
+  # 2 sin(21 deg) / 35 = 0.020478 rad per px
+  flow_std_rad: 4.0956e-3
+  flow_min_height_m: 0.1     # CF: the flow update's height saturated below 0.1 m
+  # CF (zranger2): the VL53L1x's std 0.0025 m at 2.5 m growing exponentially to 0.2 m at 4 m
+  tof_std_a_m: 0.0025
+  tof_point_a_m: 2.5
+  tof_std_b_m: 0.2
+  tof_point_b_m: 4.0
+  tof_resolution_m: 0.01     # design: DISTANCE_SENSOR's whole centimetres, (0.01 m)^2 / 12 added to the variance
+  min_cos_tilt: 0.1          # CF: the ToF update only while R22 > 0.1 (tilt below 84 deg); the flow's too (design)
   gyro_before_lowpass: true  # design: predict on the gyro before the 80 Hz low-pass (CF: after it)
   initial_std:               # CF: stdDevInitial*
     position_xy_m: 100.0
