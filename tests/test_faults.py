@@ -216,6 +216,42 @@ def test_campaign_factors_set_the_first_item_of_their_kind_or_add_one(tmp_path):
         assert err.value.key == f"factors.{key}" and what in str(err.value)
 
 
-@pytest.mark.parametrize("name", ["faults-rotor-loss", "faults-com-offset"])
-def test_the_shipped_fault_campaigns_load_and_expand(name):
-    assert len(expand(load_spec(configs_dir() / "campaigns" / f"{name}.yaml"))) == 720
+def test_a_start_factor_times_the_item_in_flight_and_refuses_one_that_changes_nothing(tmp_path):
+    def spec(factors):
+        path = tmp_path / "spec.yaml"
+        path.write_text(yaml.safe_dump({"name": "t", "scenarios": ["short"], "observers": ["cdobc"],
+                                        "seeds": 1, "factors": factors}))
+        return path
+    # Listed before the factor that adds the item, applied after it.
+    tasks = expand(load_spec(spec({"faults.rotor_loss.start_s": [4.0, 6.5],
+                                   "faults.rotor_loss.loss": [0.2],
+                                   "payload.pick_up.mass_kg": [0, 0.003],
+                                   "payload.pick_up.start_s": [3.0]})))
+    flown = {(t.factors["faults.rotor_loss.start_s"], t.factors["payload.pick_up.mass_kg"]):
+             (t.scenario_yaml["faults"], t.scenario_yaml["payload"]) for t in tasks}
+    assert len(tasks) == 4 and flown[(6.5, 0.003)] == (
+        [{"kind": "rotor_loss", "rotor": 1, "loss": 0.2, "start_s": 6.5}],
+        [{"kind": "pick_up", "mass_kg": 0.003, "start_s": 3.0}])
+    assert flown[(4.0, 0)][1] == []                 # a mass of 0: nothing carried, nothing timed
+    for factors, what in (({"faults.rotor_loss.start_s": [4.0]},
+                           "scenario short has no faults item of kind rotor_loss: give it one, or "
+                           "add the factor faults.rotor_loss.loss"),
+                          ({"payload.com_offset.start_s": [4.0], "payload.com_offset.x_m": [0.002],
+                            "faults.rotor_loss.start_s": [4.0, 12.0],
+                            "faults.rotor_loss.loss": [0.1]},
+                           "12.0 s is not before scenario short's duration_s (12 s)")):
+        with pytest.raises(ConfigError) as err:
+            load_spec(spec(factors))
+        assert err.value.key == "factors.faults.rotor_loss.start_s" and what in str(err.value)
+
+
+@pytest.mark.parametrize("name, flights", [("faults-rotor-loss", 720), ("faults-com-offset", 720),
+                                           ("faults-rotor-loss-in-flight", 900),
+                                           ("faults-com-offset-in-flight", 900)])
+def test_the_shipped_fault_campaigns_load_and_expand(name, flights):
+    tasks = expand(load_spec(configs_dir() / "campaigns" / f"{name}.yaml"))
+    assert len(tasks) == flights
+    starts = {item["start_s"] for t in tasks
+              for item in t.scenario_yaml.get("faults", []) + t.scenario_yaml.get("payload", [])
+              if "start_s" in item}
+    assert starts == ({4.0} if name.endswith("in-flight") else set())

@@ -66,6 +66,9 @@ FACTOR_KINDS = {
     "payload.drop.mass_kg": "non-negative",
     "payload.com_offset.x_m": "number",
     "payload.com_offset.y_m": "number",
+    **{f"{section}.{kind}.start_s": "non-negative" for section, kind in (
+        ("faults", "rotor_loss"), ("faults", "slow_rotor"), ("faults", "battery_sag"),
+        ("payload", "pick_up"), ("payload", "drop"), ("payload", "com_offset"))},
     "sensors.gyro.noise_density_deg_s_rthz": "non-negative",
     "sensors.accel.noise_density_ug_rthz": "non-negative",
     "sensors.mocap.latency_s": "non-negative",
@@ -105,13 +108,18 @@ ITEM_FACTORS = {
     "payload.drop.mass_kg": ("payload", "drop", "mass_kg", {}),
     "payload.com_offset.x_m": ("payload", "com_offset", 0, {"offset_m": [0.0, 0.0]}),
     "payload.com_offset.y_m": ("payload", "com_offset", 1, {"offset_m": [0.0, 0.0]}),
+    **{name: (*name.split(".")[:2], "start_s", None)
+       for name in FACTOR_KINDS if name.endswith(".start_s")},
 }
 """The factors setting a key of the first item of a kind in the scenario's ``faults`` or
 ``payload`` (``LIST.KIND.KEY``; ``com_offset``'s ``x_m``, ``y_m`` are ``offset_m``'s two
 components): ``(list, kind, key, the other keys of an item the factor adds when the scenario has
 none)``. An added rotor fault is rotor 1's from arming; a mass of 0 removes the payload item
-(nothing carried). Each scenario with the factors' first values is checked on load
-(``docs/disturbances.md``, "Faults and payloads")."""
+(nothing carried). ``LIST.KIND.start_s`` (scenario time, s from arming: a fault arriving in
+flight) adds no item (``None``): it times the one the scenario has or another factor of its kind
+adds, is applied after the others, and is refused on load when there is none, or when it is not
+before the scenario's ``duration_s``. Each scenario with the factors' first values is checked on
+load (``docs/disturbances.md``, "Faults and payloads")."""
 
 
 def project_version() -> str:
@@ -444,7 +452,8 @@ def _apply(data: dict, factors: dict) -> tuple[dict, dict]:
     """The scenario contents with the simulator factors set, and the autopilot parameters."""
     data = copy.deepcopy(data)
     params = {}
-    for name, value in factors.items():
+    # An item's start_s after the factor that adds the item (stable: the others keep their order).
+    for name, value in sorted(factors.items(), key=lambda kv: kv[0].endswith(".start_s")):
         if name.startswith("param."):
             params[name[6:]] = value
         elif name == "controller":
@@ -482,6 +491,8 @@ def _set_item(data: dict, section: str, kind: str, key, defaults: dict, value) -
     if not isinstance(items, list):
         return          # the scenario's own mistake: its check names it
     item = next((i for i in items if isinstance(i, dict) and i.get("kind") == kind), None)
+    if item is None and defaults is None:
+        return          # a start_s with no item to time: a mass of 0 removed it (else refused)
     if item is None:
         item = {"kind": kind, **copy.deepcopy(defaults)}
         items.append(item)
@@ -503,6 +514,8 @@ def _check_item_factors(factors: tuple, scenarios: list, path) -> None:
     first = {f.name: f.values[0] if f.values is not None else f.low for f in items}
     for scenario in scenarios if items else ():
         name, contents = _scenario_file(scenario)
+        for factor in (f for f in items if f.name.endswith(".start_s")):
+            _check_start_factor(factor, items, name, contents, path)
         for factor in items:
             for value in factor.values if factor.values is not None else (factor.low,
                                                                              factor.high):
@@ -513,6 +526,28 @@ def _check_item_factors(factors: tuple, scenarios: list, path) -> None:
                 except ConfigError as exc:
                     raise _err(path, f"factors.{factor.name}", f"scenario {name} with "
                                f"{value!r}: {exc}") from None
+
+
+def _check_start_factor(factor: Factor, items: list, name: str, contents: dict, path) -> None:
+    """A ``LIST.KIND.start_s`` factor times an item that is there (the scenario's, or one another
+    factor of its kind adds) and that starts within the flight: else it would change nothing."""
+    section, kind, _ = factor.name.split(".")
+    listed = contents.get(section)
+    has = isinstance(listed, list) and any(isinstance(i, dict) and i.get("kind") == kind
+                                           for i in listed)
+    adders = [f.name for f in items if f.name.startswith(f"{section}.{kind}.")
+              and f.name != factor.name]
+    if not has and not adders:
+        others = [n for n in ITEM_FACTORS if n.startswith(f"{section}.{kind}.")
+                  and n != factor.name]
+        raise _err(path, f"factors.{factor.name}", f"times the scenario's first {kind}, but "
+                   f"scenario {name} has no {section} item of kind {kind}: give it one, or add "
+                   f"the factor {' or '.join(others)}")
+    duration = contents.get("duration_s")
+    latest = max(factor.values) if factor.values is not None else factor.high
+    if isinstance(duration, (int, float)) and latest >= duration:
+        raise _err(path, f"factors.{factor.name}", f"{latest!r} s is not before scenario {name}'s "
+                   f"duration_s ({duration:g} s): the {kind} would never act")
 
 
 def _check_wind_factors(factors: tuple, scenarios: list, path) -> None:
