@@ -1,0 +1,27 @@
+# Finding 2 of issue 25 (loop delay), the firmware PID's and INDI's part: delay.yaml's 0 to 10
+# extra steps on the paper's way-point scenario (2a), the one they can fly (baselines-delay.yaml
+# flies Mellinger and SE(3) on the spiral). Predicted delay margins at hover: the PID 10.3 ms
+# (roll; 36.9 ms yaw), INDI 13.8 ms (docs/baselines.md), so 10 steps is at the PID's.
+# Which baseline flies which scenario: the firmware PID and INDI (on the PID's outer loops) fly
+# the navigator's 2 m/s way-point legs within their limits (1.1 m/s, 20 deg); Mellinger and SE(3)
+# do not: the velocity step at a leg's start tips them past the 60 deg envelope with no
+# disturbance at all (finding 1's way-point rows; SE(3) on short.yaml, seed 0: 62.8 deg, measured
+# 2026-12-25), so they fly the spiral's SPEC beside this one. Observers: none only. INDI takes no
+# observer, and on the firmware PID the four linear observers changed its tracking in finding 1 by
+# 2 % at most (0.612 m, 1.65 deg on the way-points with and without one): its integrals in every
+# loop reject what an observer would. (A PID + CDOBC cell would need a SPEC of its own: a SPEC
+# with INDI is refused any observer but none.)
+# Backstepping on the way-points with a delay is not in docs/robustness.md (its campaigns fly the
+# spiral). 5 delays x 2 controllers = 10 cells, x 30 seeds = 300 flights (about 4 min a seed at
+# the machine's 3 flights a minute); the seed draws only the noise.
+name: baselines-delay-waypoint
+description: "Loop delay 0 to 10 steps on the way-point scenario, the firmware PID and INDI"
+scenarios: [waypoint]
+controllers: [pid, indi]
+observers: [none]
+seeds: 30
+factors:
+  loop_delay_steps: [0, 1, 2, 3, 10]
+keep_logs: failed
+metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m, actuator_hf_rms,
+          max_tilt_deg]

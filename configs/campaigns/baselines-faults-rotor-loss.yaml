@@ -1,0 +1,27 @@
+# Finding 3 of issue 25 (rotor loss): faults-rotor-loss.yaml (docs/disturbances.md, "Faults and
+# payloads") flown by the baselines that can fly its short way-point flight
+# (configs/scenarios/short.yaml): rotor 1 losing 10 to 40 % of its thrust from arming. The
+# firmware PID's rate integrals (ki 500, limit 33.3 deg s) and INDI's torque feedback reject a
+# constant torque without an observer; the PID's output limit is +-32767 "PWM".
+# Which baseline flies which scenario: the firmware PID and INDI (on the PID's outer loops) fly
+# the navigator's 2 m/s way-point legs within their limits (1.1 m/s, 20 deg); Mellinger and SE(3)
+# do not: the velocity step at a leg's start tips them past the 60 deg envelope with no
+# disturbance at all (finding 1's way-point rows; SE(3) on short.yaml, seed 0: 62.8 deg, measured
+# 2026-12-25), so they are not flown here (this scenario has no spiral counterpart).
+# Observers: none only. INDI takes no observer, and on the firmware PID the four linear observers
+# changed its tracking in finding 1 by 2 % at most (0.612 m, 1.65 deg on the way-points with and
+# without one): its integrals in every loop reject what an observer would. (A PID + CDOBC cell
+# would need a SPEC of its own: a SPEC with INDI is refused any observer but none.)
+# Backstepping's cells are faults-rotor-loss.yaml's. 4 losses x 2 controllers = 8 cells, x 30
+# seeds = 240 flights (about 3 min a seed at the machine's 3 flights a minute).
+name: baselines-faults-rotor-loss
+description: "Rotor 1 losing 10 to 40 % of its thrust from arming, the firmware PID and INDI, the short way-point flight"
+scenarios: [short]
+controllers: [pid, indi]
+observers: [none]
+seeds: 30
+factors:
+  faults.rotor_loss.loss: [0.1, 0.2, 0.3, 0.4]
+keep_logs: failed
+metrics: [rms_position_error_m.norm, max_position_error_m, peak_tilt_deg, control_effort_rad2_s,
+          iae_attitude_deg_s.roll]

@@ -1,0 +1,28 @@
+# Finding 2 of issue 25 (roll inertia): model-error-inertia.yaml (docs/robustness.md, section 2)
+# flown by the baselines that can fly its spiral, on the same four roll inertias (x0.5 to x2): a
+# matched-torque error, which the observers cover on backstepping; SE(3) and Mellinger scale no
+# gain by a learnt inertia either.
+# Which baseline flies which scenario: Mellinger and SE(3) fly the spiral (eqs 27 to 29) with its
+# feed-forward; the firmware PID and INDI (the PID's outer loops) cannot, within the firmware's
+# published limits (1.1 m/s, 20 deg) they lag it by 15.8 m and leave the envelope whatever the
+# model (docs/baselines.md, "The spiral through the SITL"): they fly the same factor on the
+# way-point scenario instead (the -waypoint SPEC beside this one). Observers: none (a baseline as
+# its own design flies it) and CDOBC for the four linear observers, whose tracking on a baseline
+# agreed within 1.5 % in finding 1 (docs/baselines.md); UDEBC is left out: it replaces the
+# controller's attitude law (eq. 19), so its loop is the same on every controller (se3 + udebc and
+# pid + udebc have the same spectral radius at hover as backstepping + udebc's 22.5 Hz mode), and
+# its robustness is the one the backstepping campaign flew.
+# Backstepping's cells are model-error-inertia.yaml's; the nominal inertia is finding 1's spiral.
+# 4 inertias x 2 controllers x 2 observers = 16 cells, x 30 seeds = 480 flights (about 6 min a
+# seed at the machine's 3 flights a minute); the seed draws only the noise.
+name: baselines-model-error-inertia
+description: "Roll inertia error (x0.5 to x2) on the trajectory scenario, Mellinger and SE(3) alone and with CDOBC"
+scenarios: [trajectory]
+controllers: [mellinger, se3]
+observers: [none, cdobc]
+seeds: 30
+factors:
+  model_error.ix: [0.5, 0.75, 1.5, 2.0]
+keep_logs: failed
+metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m, actuator_hf_rms,
+          max_tilt_deg]
