@@ -39,7 +39,17 @@ from dobc_sitl_shared.protocol import rate_param
 from .core_types import MeasuredState
 from .link_budget import LinkBudget
 from .parameters import ParamSpec
-from .services.hil import ODOMETRY, SENSOR, HilLink, mocap_sample, sensor_sample
+from .services.hil import (
+    DISTANCE,
+    ODOMETRY,
+    OPTICAL_FLOW,
+    SENSOR,
+    HilLink,
+    distance_sample,
+    flow_sample,
+    mocap_sample,
+    sensor_sample,
+)
 
 __all__ = ["Daemon", "GcsLink", "rate_specs"]
 
@@ -172,6 +182,8 @@ class Daemon:
         self.steps = 0
         self.bad_hil = 0
         self.mocap_usec = -1        # the newest ODOMETRY's time_usec (imu rung)
+        self.flow_usec = -1         # the newest HIL_OPTICAL_FLOW's time_usec (imu rung)
+        self.distance_ms = -1       # the newest downward DISTANCE_SENSOR's time_boot_ms
         self.relay_after = []       # motion capture frames to relay once the step is answered
         self.foreign_hil = 0
         self.held = None            # (datagram, fields, wall time): a state the lockstep holds
@@ -272,6 +284,8 @@ class Daemon:
                         if self.recorder is not None:
                             self.recorder.record("hil", "in", data, self.now_sim_us)
                         return True
+                    if self._on_flow_deck(data, source):
+                        return True
                 self._on_hil_other(data)
                 return False
             source.imu_rung = True
@@ -288,7 +302,7 @@ class Daemon:
             commander.reset()
             source.restart()
             source.imu_rung = sensor
-            self.mocap_usec = hil.last_usec = -1
+            self.mocap_usec = self.flow_usec = self.distance_ms = hil.last_usec = -1
             commander.home = None
             self.held = None
         if sensor and commander.home is None:
@@ -302,6 +316,32 @@ class Daemon:
             return False
         self.held = None
         self._step(data, fields, wall)
+        return True
+
+    def _on_flow_deck(self, data: bytes, source) -> bool:
+        """The imu rung's Flow deck: a HIL_OPTICAL_FLOW or a downward DISTANCE_SENSOR into the
+        estimator, logged and relayed as ODOMETRY is; False for any other frame."""
+        fields = OPTICAL_FLOW.decode(data)
+        if fields is not None:
+            if fields[0] <= self.flow_usec:
+                return True         # a resent batch's
+            self.flow_usec = fields[0]
+            sample = flow_sample(fields, source.epoch_us)
+            for estimator in source.fed:
+                estimator.flow(*sample)
+        else:
+            fields = DISTANCE.decode(data)
+            if fields is None or fields[6] != mavlink.MAV_SENSOR_ROTATION_PITCH_270:
+                return False
+            if fields[0] <= self.distance_ms:
+                return True
+            self.distance_ms = fields[0]
+            sample = distance_sample(fields, source.epoch_us)
+            for estimator in source.fed:
+                estimator.distance(*sample)
+        self.relay_after.append(data)
+        if self.recorder is not None:
+            self.recorder.record("hil", "in", data, self.now_sim_us)
         return True
 
     def _release_held(self, wall: float) -> bool:

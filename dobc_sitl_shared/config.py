@@ -15,6 +15,7 @@ from typing import Any
 import yaml
 
 from .estimators import ESTIMATORS
+from .range_noise import tof_std_m
 
 __all__ = [
     "ConfigError",
@@ -928,12 +929,9 @@ class TofParams:
     latency_s: float
 
     def std_m(self, range_m: float) -> float:
-        """The range's standard deviation at ``range_m``: std_a (1 + exp(k (range - point_a))),
-        k = ln(std_b / std_a) / (point_b - point_a) (the firmware's zranger2 model)."""
-        if self.std_a_m == 0.0:
-            return 0.0          # noise_scale 0
-        k = math.log(self.std_b_m / self.std_a_m) / (self.point_b_m - self.point_a_m)
-        return self.std_a_m * (1.0 + math.exp(k * (range_m - self.point_a_m)))
+        """The range's standard deviation at ``range_m``, m (``dobc_sitl_shared/range_noise.py``,
+        the firmware's zranger2 model)."""
+        return tof_std_m(range_m, self.std_a_m, self.point_a_m, self.std_b_m, self.point_b_m)
 
 
 @dataclass(frozen=True)

@@ -8,6 +8,8 @@ time, from the messages). Per 1 ms lockstep step the daemon calls
     est.imu(t_s, gyro_frd, accel_frd)          # HIL_SENSOR: body FRD, rad/s and m/s^2
     est.position(t_measured_s, pos_ned_m, q)   # ODOMETRY, when one arrived (100 Hz)
     est.baro(t_s, alt_m)                       # HIL_SENSOR's pressure_alt, when updated (25 Hz)
+    est.flow(t_s, dt_s, fx, fy, quality)       # HIL_OPTICAL_FLOW, the Flow deck (100 Hz)
+    est.distance(t_s, d_m, min_m, max_m)       # DISTANCE_SENSOR downward, the Flow deck (40 Hz)
     state = est.state(t_s)                     # what the controllers get this step
 
 (``paper`` takes ``est.hil_state(measured_state)`` instead, today's HIL_STATE_QUATERNION
@@ -18,7 +20,9 @@ body), like the output.
 Every input is checked before use: a NaN or infinite field, a gyro or accelerometer reading
 beyond the sensor's full scale, an IMU time that does not advance, a position measured after
 the newest IMU time, older than ``mocap.max_age_s`` or before the filter started, an attitude
-that is not a unit quaternion, a barometric altitude outside the sensor's range: each is
+that is not a unit quaternion, a barometric altitude outside the sensor's range, a flow with
+quality 0 or a non-positive integration time, a distance outside the sensor's own valid range
+(or any of them measured outside the times a position may be): each is
 refused and counted in :attr:`Estimator.rejected` by reason, and the estimate carries on from
 what it had (the IMU's filters and the prediction skip the sample, the next prediction spans
 the gap with the samples it has; the output extrapolates). A refused IMU sample still advances
@@ -61,6 +65,7 @@ __all__ = ["Estimator", "ImuEstimator"]
 _V3 = (0.0, 0.0, 0.0)
 _BARO_RANGE_M = (-2000.0, 11000.0)   # LPS25H's 260 to 1260 hPa in the standard atmosphere
 _isfinite = math.isfinite
+_HALF_US = 0.5e-6
 
 
 class Estimator:
@@ -104,6 +109,18 @@ class Estimator:
 
     def baro(self, t_s: float, alt_m: float) -> bool:
         """A barometric altitude (m, up) at ``t_s``. Returns whether it was used."""
+        return False
+
+    def flow(self, t_s: float, dt_s: float, flow_x_rad: float, flow_y_rad: float,
+             quality: int) -> bool:
+        """An optical flow sample (HIL_OPTICAL_FLOW): the flow about the sensor's x and y
+        (body FRD, rad, MAVLink's signs) integrated over the ``dt_s`` seconds up to ``t_s``,
+        and its quality (0: no valid flow). Returns whether it was used."""
+        return False
+
+    def distance(self, t_s: float, distance_m: float, min_m: float, max_m: float) -> bool:
+        """A downward range (DISTANCE_SENSOR, PITCH_270), m, measured at ``t_s``, and the
+        sensor's valid range. Returns whether it was used."""
         return False
 
     def finish_step(self) -> None:
@@ -325,6 +342,44 @@ class ImuEstimator(Estimator):
             return self._reject("barometer beyond its range")
         return self._baro(t_s, alt_m) if self._started else True
 
+    def flow(self, t_s: float, dt_s: float, flow_x_rad: float, flow_y_rad: float,
+             quality: int) -> bool:
+        if not (_isfinite(t_s) and _isfinite(dt_s) and _isfinite(flow_x_rad)
+                and _isfinite(flow_y_rad)):
+            return self._reject("flow not finite")
+        if dt_s <= 0.0:
+            return self._reject("flow integration time not positive")
+        if quality == 0:
+            return self._reject("flow quality 0 (no valid flow)")
+        if not self._fresh(t_s - dt_s, t_s, "flow"):
+            return False
+        return self._flow(t_s, dt_s, flow_x_rad, flow_y_rad)
+
+    def distance(self, t_s: float, distance_m: float, min_m: float, max_m: float) -> bool:
+        if not (_isfinite(t_s) and _isfinite(distance_m)):
+            return self._reject("distance not finite")
+        if not min_m <= distance_m <= max_m:
+            return self._reject("distance outside the sensor's range")
+        if not self._fresh(t_s, t_s, "distance"):
+            return False
+        return self._distance(t_s, distance_m)
+
+    def _fresh(self, t_from_s: float, t_to_s: float, what: str) -> bool:
+        """A measurement of ``t_from_s .. t_to_s`` for a running filter: not after the newest
+        IMU sample, not older than ``mocap.max_age_s``, not from before the filter started
+        (each refused and counted, as a position is); False, uncounted, before it started."""
+        # Half a microsecond of slack: a sample of this step, sent before its HIL_SENSOR, is one
+        # IMU period after the newest, and k * 1e-3 may exceed (k - 1) * 1e-3 + 1e-3 by a bit.
+        if t_to_s > self._t_now + self.dt_imu + _HALF_US:
+            return self._reject(f"{what} measured after the newest imu sample")
+        if not self._started:
+            return False
+        if self._t_now - t_to_s > self.max_age_s:
+            return self._reject(f"{what} too old")
+        if t_from_s < self._t_start:
+            return self._reject(f"{what} measured before the estimator started")
+        return True
+
     # ------------------------------------------------------------------ output
     def state(self, t_s: float) -> MeasuredState:
         if self._started:
@@ -372,6 +427,12 @@ class ImuEstimator(Estimator):
         return ((f[0] - bx) * k, (f[1] - by) * k, (f[2] - bz) * k)
 
     def _baro(self, t_s: float, alt_m: float) -> bool:
+        return False
+
+    def _flow(self, t_s: float, dt_s: float, flow_x_rad: float, flow_y_rad: float) -> bool:
+        return False
+
+    def _distance(self, t_s: float, distance_m: float) -> bool:
         return False
 
     def _restart(self) -> None:

@@ -64,7 +64,29 @@ innovation ``y' S^-1 y`` to the divergence check. Measurements:
   measured attitude, in the body frame, noise 4.5e-3 rad; processed after the position
   (sequential updates of independent measurements give the same result as a joint one);
 * barometer (1), if ``ekf.use_baro`` (off by default, as in the firmware): altitude above the
-  reading at the filter's start, noise 2 m.
+  reading at the filter's start, noise 2 m;
+* the Flow deck's optical flow (2), HIL_OPTICAL_FLOW: the flow about the sensor's x and y (body
+  FRD, MAVLink's signs) integrated over the sample's ``T``, predicted over flat ground at height
+  ``h = p_z`` (the start's height is the ground's) as the pinhole model of Greiff (Lund 2017,
+  ch. 3) that the firmware's flow update follows, in this filter's FLU body:
+
+      flow_x = r_x + T v_y c / h,    flow_y = -r_y + T v_x c / h                       (F2)
+
+  with ``c = R_22`` (cos roll cos pitch), ``v`` the body velocity and ``r`` the body-frame
+  rotation over the sample, the rotation vector between the estimate's attitudes at its start
+  and end (the gyro's integral over exactly that window; the firmware takes the latest gyro
+  sample times ``T``). ``h`` is held at ``ekf.flow_min_height_m`` or more (the firmware's 0.1
+  m), and its Jacobian then dropped. ``H`` has the height (``-T v c / h^2``), the horizontal
+  body velocity (``T c / h``) and, beyond the firmware's, the attitude error through ``c``
+  (``dc/d delta = (-R_21, R_20, 0)``). Noise ``ekf.flow_std_rad`` per axis;
+* the Flow deck's range (1), DISTANCE_SENSOR: ``d = h / c`` (the firmware's ToF update), ``H``
+  ``1 / c`` on the height and ``-h / c^2 dc/d delta`` on the attitude error, noise the
+  firmware's model at the measured range plus the centimetre's ``0.01^2 / 12``; both flow and
+  range only while ``c > ekf.min_cos_tilt``.
+
+  Without motion capture nothing measures the horizontal position (nor the yaw): the flow
+  measures the body velocity, so ``p_x``, ``p_y`` integrate it and drift as a random walk whose
+  variance grows without bound (``docs/sensing.md``, "The Flow deck").
 
 ``p_hat(t_measured)`` and ``q_hat(t_measured)`` come from the estimate's recent history, as a
 measurement arrives a latency after it was taken (``history.py``); the firmware applies a
@@ -92,6 +114,7 @@ import math
 import numpy as np
 
 from dobc_sitl_shared import frames
+from dobc_sitl_shared.range_noise import tof_std_m
 
 from .. import native
 from ..core_types import MeasuredState
@@ -166,7 +189,14 @@ class Ekf(ImuEstimator):
         self.monitors = {"position": NisMonitor(3, window, p, "position"),
                          "attitude": NisMonitor(3, window, p, "mocap attitude"),
                          "baro": NisMonitor(1, window, p, "barometer")}
-        """The divergence check of each kind of measurement, by name."""
+        """The divergence check of each kind of measurement, by name (the Flow deck's, "flow"
+        and "distance", from its first measurement)."""
+        self._r_flow = value(config, "ekf.flow_std_rad") ** 2
+        self._flow_min_h = value(config, "ekf.flow_min_height_m")
+        self._tof_model = tuple(value(config, f"ekf.tof_{key}") for key in
+                                ("std_a_m", "point_a_m", "std_b_m", "point_b_m"))
+        self._r_tof_quantum = value(config, "ekf.tof_resolution_m") ** 2 / 12.0
+        self._min_cos_tilt = value(config, "ekf.min_cos_tilt")
         self._initialise(0.0, (1.0, 0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
     # ------------------------------------------------------------------ filter state
@@ -325,6 +355,69 @@ class Ekf(ImuEstimator):
         self._correct(2, (alt_m - self._baro_ref - self._p[2],), self._r_baro, "baro")
         return True
 
+    def _flow(self, t_s: float, dt_s: float, flow_x_rad: float, flow_y_rad: float) -> bool:
+        """The optical flow update (F2), the innovation from the estimate over the sample's
+        window, the Jacobian at the current state."""
+        end, start = self._history.at(t_s), self._history.at(t_s - dt_s)
+        mid = self._history.at(t_s - 0.5 * dt_s)
+        if end is None or start is None or mid is None:
+            return self._reject("flow older than the estimate's history")
+        r = self._R
+        c = r[8]
+        if c <= self._min_cos_tilt:
+            return self._reject("flow at a tilt beyond the limit")
+        rx, ry, _ = quat_error(start[1], end[1])
+        h = mid[0][2]
+        floored = h < self._flow_min_h
+        if floored:
+            h = self._flow_min_h
+        vx, vy, _ = self._v
+        k = dt_s * c / h
+        jac = np.zeros((2, 12))
+        jac[0, 4] = jac[1, 3] = k
+        if not floored:
+            jac[0, 2], jac[1, 2] = -vy * k / h, -vx * k / h
+        dcx, dcy = -r[7], r[6]          # dc / d delta_x, dc / d delta_y
+        ky, kx = dt_s * vy / h, dt_s * vx / h
+        jac[0, 6], jac[0, 7] = ky * dcx, ky * dcy
+        jac[1, 6], jac[1, 7] = kx * dcx, kx * dcy
+        self._correct_rows(jac, (flow_x_rad - rx - vy * k, flow_y_rad + ry - vx * k),
+                           self._r_flow, "flow", 2, "optical flow")
+        return True
+
+    def _distance(self, t_s: float, distance_m: float) -> bool:
+        """The range update, ``d = h / c``, the height from the estimate at ``t_s``."""
+        past = self._history.at(t_s)
+        if past is None:
+            return self._reject("distance older than the estimate's history")
+        r = self._R
+        c = r[8]
+        if c <= self._min_cos_tilt:
+            return self._reject("distance at a tilt beyond the limit")
+        h = past[0][2]
+        jac = np.zeros((1, 12))
+        jac[0, 2] = 1.0 / c
+        k = -h / (c * c)
+        jac[0, 6], jac[0, 7] = k * -r[7], k * r[6]
+        noise = tof_std_m(distance_m, *self._tof_model) ** 2 + self._r_tof_quantum
+        self._correct_rows(jac, (distance_m - h / c,), noise, "distance", 1, "distance")
+        return True
+
+    def _correct_rows(self, jac: np.ndarray, innovation: tuple, r: float, kind: str, dim: int,
+                      label: str) -> None:
+        """Update with a measurement of Jacobian ``jac`` (k x 12) and noise ``r`` on each of its
+        ``k`` components (``dim``), then reset, as :meth:`_correct` does for a block of states.
+        Its divergence check, ``kind`` (``label`` in its words), starts at the first."""
+        self.finish_step()
+        if kind not in self.monitors:
+            self.monitors[kind] = NisMonitor(dim, self.nis_window, self.false_alarm_p, label)
+        rows = jac @ self._P                              # H P
+        s_inv = np.linalg.inv(rows @ jac.T + r * np.eye(dim))
+        y = np.array(innovation)
+        nis = float(y @ s_inv @ y)
+        gain = rows.T @ s_inv                             # P H' S^-1 (P symmetric)
+        self._apply((gain @ y).tolist(), gain, rows, nis, kind)
+
     def _correct(self, i0: int, innovation: tuple, r: float, kind: str) -> None:
         """Update with a measurement of states ``i0 .. i0 + len(innovation)``, then reset."""
         self.finish_step()
@@ -336,6 +429,11 @@ class Ekf(ImuEstimator):
         nis = sum(a * b for a, b in zip(innovation, s_inv_y))
         gain = P[:, i0:i0 + k] @ np.array(s_inv)
         dx = (gain @ np.array(innovation)).tolist()
+        self._apply(dx, gain, rows, nis, kind)
+
+    def _apply(self, dx: list, gain, rows, nis: float, kind: str) -> None:
+        """The update's state correction ``dx`` (12), the reset, the history's shift and the
+        divergence check; the covariance's ``P - K H P`` (``gain``, ``rows`` = H P) pending."""
         v_world_before = self._v_world
         px, py, pz = self._p
         vx, vy, vz = self._v

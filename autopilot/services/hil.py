@@ -8,8 +8,10 @@ answered from a cache without running the controller again, so a resend never ch
 
 On the imu sensing rung (``docs/protocol.md``, "HIL link, imu rung") HIL_SENSOR is the step's
 trigger instead: :func:`sensor_sample` and :func:`mocap_sample` unpack it and ODOMETRY for the
-estimator (``autopilot/estimation``), and :func:`estimate_snapshot` turns the estimate into the
-snapshot telemetry reads, so every ground station sees what the controllers fly on.
+estimator, :func:`flow_sample` and :func:`distance_sample` the Flow deck's HIL_OPTICAL_FLOW and
+DISTANCE_SENSOR when it is the position source (``autopilot/estimation``), and
+:func:`estimate_snapshot` turns the estimate into the snapshot telemetry reads, so every ground
+station sees what the controllers fly on.
 """
 from __future__ import annotations
 
@@ -24,7 +26,8 @@ from .. import native
 from ..core_types import MeasuredState
 
 __all__ = ["HilLink", "decode_state", "estimate_snapshot", "sensor_sample", "mocap_sample",
-           "SENSOR", "ODOMETRY", "FIELDS_BARO"]
+           "flow_sample", "distance_sample", "SENSOR", "ODOMETRY", "OPTICAL_FLOW", "DISTANCE",
+           "FIELDS_BARO"]
 
 LOCKSTEP_FLAG = 1
 ARMED_MODE = mavlink.MAV_MODE_FLAG_SAFETY_ARMED | mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
@@ -35,6 +38,8 @@ _ANSWER = struct.Struct("<QQ4f48xB")
 assert _ANSWER.size == ACTUATORS.size
 SENSOR = FastFrame(mavlink.MAVLink_hil_sensor_message)
 ODOMETRY = FastFrame(mavlink.MAVLink_odometry_message)
+OPTICAL_FLOW = FastFrame(mavlink.MAVLink_hil_optical_flow_message)
+DISTANCE = FastFrame(mavlink.MAVLink_distance_sensor_message)
 FIELDS_BARO = 512 | 2048 | 4096      # abs_pressure, pressure_alt, temperature (PX4's test)
 
 
@@ -50,6 +55,19 @@ def mocap_sample(fields, epoch_us: int = 0):
     quaternion FRD in NED or None when it carries no attitude)."""
     q = fields[4:8]
     return (fields[0] - epoch_us) * 1e-6, fields[1:4], (None if q[0] != q[0] else q)
+
+
+def flow_sample(fields, epoch_us: int = 0):
+    """HIL_OPTICAL_FLOW fields (wire order) -> (end of the integration, s since ``epoch_us``,
+    integration time s, integrated_x, integrated_y rad, quality)."""
+    return ((fields[0] - epoch_us) * 1e-6, fields[1] * 1e-6, fields[2], fields[3], fields[11])
+
+
+def distance_sample(fields, epoch_us: int = 0):
+    """DISTANCE_SENSOR fields (wire order) -> (time measured, s since ``epoch_us``, distance,
+    min_distance, max_distance m)."""
+    return ((fields[0] * 1000 - epoch_us) * 1e-6, fields[3] * 0.01, fields[1] * 0.01,
+            fields[2] * 0.01)
 
 
 def estimate_snapshot(t_us: int, state: MeasuredState, home) -> tuple:
