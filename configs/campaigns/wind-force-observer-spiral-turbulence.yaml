@@ -1,0 +1,25 @@
+# Finding 1 of issue 23, the turbulence levels on the spiral: wind-force-observer-spiral.yaml (the
+# spiral in wind, configs/scenarios/trajectory-wind.yaml, every attitude observer with the force
+# observer off and on) at MIL-HDBK-1797's light and moderate turbulence, W20 = 15 and 30 knots at
+# 20 ft: wind.turbulence.w20_m_s 7.717 and 15.433 m/s (the key is m/s, simulator/wind.py). At the
+# spiral's 10 m these give sigma_u = sigma_v 1.46 and 2.91 m/s, sigma_w 0.77 and 1.54 m/s
+# (L_u = 67.4 m, L_w = 10 m). The scenario's own W20 = 3 m/s, which wind-force-observer-spiral.yaml
+# flies, is 5.8 knots, below the handbook's light (sigma_u 0.57 m/s). The intensities are set apart
+# from the mean wind (0.25 and 3 m/s from the West, the ends of the other SPEC's range; not 0: the
+# frozen turbulence field passes the vehicle at the mean wind's speed, tau_u = L_u / V = 270 s at
+# 0.25 m/s, 22 s at 3 m/s). 2 levels x 2 winds x 2 x 6 observers = 48 cells, x 30 seeds = 1440
+# flights, 8 h at 3 flights a minute (a seed is 48 flights, 16 min); the seed draws the noise and
+# the turbulence.
+name: wind-force-observer-spiral-turbulence
+description: "Light and moderate turbulence (MIL-HDBK-1797) on the spiral in wind, every observer with and without the force observer"
+scenarios: [trajectory-wind]
+observers: all
+seeds: 30
+factors:
+  wind.turbulence.w20_m_s: [7.717, 15.433]   # 15 and 30 knots: light and moderate
+  wind.east_m_s: [0.25, 3.0]
+  wind.north_m_s: [0.0]
+  force_observer: [false, true]
+keep_logs: failed
+metrics: [rms_position_error_m.norm, max_position_error_m, rms_attitude_error_deg.roll,
+          rms_attitude_error_deg.pitch, actuator_hf_rms]
