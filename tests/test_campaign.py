@@ -19,8 +19,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import yaml
 
 from dobc_sitl_shared.config import ConfigError
+from dobc_sitl_shared.observers import OBSERVERS
 from gcs_tools import cli
 from gcs_tools.campaign import expand, load_spec, run_campaign
 from gcs_tools.campaign.spec import project_version
@@ -453,19 +455,49 @@ metrics: [rms_position_error_m.norm]
     assert figures == ["box-short-rms_position_error_m_norm.png"]
 
 
-@pytest.mark.parametrize("name, flights", [("smoke", 8), ("paper-claims", 360),
-                                           ("model-error-mass", 900), ("model-error-inertia", 600),
-                                           ("model-error-kf", 600), ("delay", 900),
-                                           ("sensing-gyro-noise", 720),
-                                           ("sensing-mocap-latency", 720),
-                                           ("ground-effect-landing", 360),
-                                           ("baselines-paper", 1620),
-                                           ("baselines-paper-indi", 90),
-                                           ("wind-force-observer-spiral", 1080),
-                                           ("gust", 360)])
-def test_shipped_specs_load_and_expand(name, flights):
-    spec = load_spec(Path(__file__).parent.parent / "configs" / "campaigns" / f"{name}.yaml")
-    assert len(expand(spec)) == flights
+_CAMPAIGNS = Path(__file__).parent.parent / "configs" / "campaigns"
+SHIPPED = {
+    "baselines-delay": 600, "baselines-delay-waypoint": 300, "baselines-faults-com-offset": 240,
+    "baselines-faults-rotor-loss": 240, "baselines-gust": 60, "baselines-imu": 120,
+    "baselines-imu-waypoint": 60, "baselines-model-error-inertia": 480,
+    "baselines-model-error-inertia-waypoint": 240, "baselines-model-error-kf": 480,
+    "baselines-model-error-kf-waypoint": 240, "baselines-model-error-mass": 720,
+    "baselines-model-error-mass-waypoint": 360, "baselines-paper": 1620,
+    "baselines-paper-indi": 90, "baselines-wind": 360, "baselines-wind-waypoint": 180,
+    "delay": 900, "faults-com-offset": 720, "faults-com-offset-in-flight": 900,
+    "faults-rotor-loss": 720, "faults-rotor-loss-in-flight": 900, "ground-effect-landing": 360,
+    "gust": 360, "model-error-inertia": 600, "model-error-kf": 600, "model-error-mass": 900,
+    "paper-claims": 360, "sensing-claims": 720, "sensing-delay": 540, "sensing-gyro-noise": 720,
+    "sensing-mocap-latency": 720, "sensing-model-error-mass": 540, "smoke": 8,
+    "wind-force-observer": 1080, "wind-force-observer-spiral": 1080,
+    "wind-force-observer-spiral-turbulence": 1440, "wind-force-observer-turbulence": 1440,
+}
+"""Every SPEC in configs/campaigns/ and the flights it expands to (at its own ``seeds``)."""
+
+
+def test_every_shipped_spec_is_listed():
+    """A SPEC added to configs/campaigns/ (or renamed, or removed) without its line in
+    :data:`SHIPPED` fails here, so none goes untested by the check below."""
+    names = {p.stem for p in _CAMPAIGNS.glob("*.yaml")}
+    assert not names - set(SHIPPED), f"SPECs not in SHIPPED: {sorted(names - set(SHIPPED))}"
+    assert not set(SHIPPED) - names, f"SHIPPED names no SPEC: {sorted(set(SHIPPED) - names)}"
+
+
+@pytest.mark.parametrize("path", sorted(_CAMPAIGNS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_shipped_specs_load_and_expand(path):
+    """Each shipped SPEC loads (every check of ``load_spec``: names, factors, scenario files,
+    controller and observer pairs) and expands to one task a cell and seed: the product of its
+    own lists, counted here from the YAML, and the number :data:`SHIPPED` holds for it."""
+    tasks = expand(load_spec(path))
+    raw = yaml.safe_load(path.read_text())
+    observers = raw.get("observers", "all")
+    cells = (len(raw["scenarios"]) * math.prod(len(v) for v in (raw.get("factors") or {}).values())
+             * len(raw.get("controllers", [None]))
+             * len(OBSERVERS if observers == "all" else observers))
+    seeds = raw["seeds"]
+    assert len(tasks) == cells * (seeds if isinstance(seeds, int) else len(seeds))
+    assert len({t.task_id for t in tasks}) == len(tasks)
+    assert len(tasks) == SHIPPED.get(path.stem), f"add {path.stem} to SHIPPED"
 
 
 def test_tasks_are_flown_seed_by_seed(tmp_path, monkeypatch):
