@@ -5,8 +5,10 @@
 # Structured as waypoint-wind.yaml is, so the two read the same.
 #
 # The wind: 1.5 m/s from the West-South-West (blowing East-North-East), as waypoint-wind's, and
-# light Dryden turbulence at the spiral's 10 m (MIL-HDBK-1797 low altitude, W20 = 3 m/s: sigma_w
-# 0.3 m/s, sigma_u = sigma_v 0.57 m/s, L_u = 67 m). No gust: the spiral never holds still, so a
+# Dryden turbulence at the spiral's 10 m (MIL-HDBK-1797 low altitude, W20 = 3 m/s: sigma_w
+# 0.3 m/s, sigma_u = sigma_v 0.57 m/s, L_u = 67 m; 5.8 knots, below the handbook's light of 15
+# knots, which configs/campaigns/wind-force-observer-spiral-turbulence.yaml flies with the
+# moderate 30). No gust: the spiral never holds still, so a
 # gust's peak deviation and recovery would be the manoeuvre's as much as the gust's
 # (waypoint-gust.yaml measures those on a held way-point).
 #
