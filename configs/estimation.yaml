@@ -56,3 +56,7 @@ ekf:
     roll_pitch_rad: 0.01
     yaw_rad: 0.01
     accel_bias_m_s2: 0.05    # design: left after the calibration at rest (the mocap attitude's 4.5 mrad times g)
+    # design: started with no motion capture at all (the Flow deck), the horizontal bias the
+    # calibration at rest cannot tell from a tilt: the MPU-9250's +-60 mg turn-on tolerance as a
+    # uniform's standard deviation, 60 mg / sqrt(3), shared by the bias and the tilt it mimics
+    accel_bias_no_reference_m_s2: 0.34
