@@ -45,7 +45,9 @@
     "autopilot/estimation/base.py ImuEstimator.imu bf12c957e2b6d9bc\n" \
     "autopilot/estimation/gyro_bias.py GyroBiasCalibration.add 3307bdebe76691a4\n" \
     "autopilot/estimation/lpf2p.py LowPass2p.apply 8e40f75cc68a4935\n" \
-    "autopilot/estimation/ekf.py Ekf._sample 7ea57ab7779b12e3\n"
+    "autopilot/estimation/ekf.py Ekf._sample 7ea57ab7779b12e3\n" \
+    "autopilot/estimation/ekf.py _gain 27187c5f3700b761\n" \
+    "autopilot/estimation/ekf.py _covariance_update d00e44eaf1f4fc19\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -591,6 +593,176 @@ done:
     return result;
 }
 
+/* -- the EKF's measurement update (estimation/ekf.py: Ekf._correct, Ekf._update_covariance) ----
+ * On the imu rung every motion-capture sample (100 Hz) makes two updates before the step's
+ * answer, position then attitude, and the attitude's needs the covariance after the position's.
+ * Their 3x3 innovation covariance inverse (ekf._inverse, by cofactors), the normalised innovation
+ * (CPython's sum(): 0.0 plus each product in turn), the gain P H' S^-1, the correction K y, and
+ * the covariance update P - K H P with the reset's J P J'. The products are numpy's, which hands
+ * them to OpenBLAS (dgemm, dgemv); its kernels for these shapes on x86-64 sum each element as a
+ * chain of fused multiply-adds from +0.0: a gemm's over k in order, the 12 x 3 gemv's over the
+ * columns 1, 0, 2. They are transcribed as such with fma() (correctly rounded, whether the
+ * hardware's or libm's), and native.blas_sums_match() compares them with numpy's on this machine
+ * before the twin's update is used: where a BLAS sums otherwise, the Python runs. */
+
+/* A C-contiguous float64 buffer of rows x cols, writable if asked; -1 with TypeError if not. */
+static int get_matrix(PyObject *obj, Py_buffer *view, Py_ssize_t rows, Py_ssize_t cols,
+                      int writable, const char *name)
+{
+    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT
+                           | (writable ? PyBUF_WRITABLE : 0)) < 0)
+        return -1;
+    const char *f = view->format;
+    if (view->itemsize != 8 || f == NULL || !(strcmp(f, "d") == 0 || strcmp(f, "<d") == 0
+                                              || strcmp(f, "=d") == 0)
+        || view->len != rows * cols * 8) {
+        PyBuffer_Release(view);
+        PyErr_Format(PyExc_TypeError, "%s: a C-contiguous float64 array of %zd x %zd", name,
+                     rows, cols);
+        return -1;
+    }
+    return 0;
+}
+
+/* ekf_gain(P, i0, innovation, r, gain) -> (dx, nis): Ekf._correct's gain for a measurement of
+ * the three states i0 .. i0 + 2 with noise variance r, written into gain (12 x 3); dx the
+ * correction K y (a list of 12 floats), nis y' S^-1 y. */
+static PyObject *ekf_gain(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 5 || !PyLong_Check(args[1])) {
+        PyErr_SetString(PyExc_TypeError, "ekf_gain(P, i0: int, innovation, r, gain)");
+        return NULL;
+    }
+    const long i0 = PyLong_AsLong(args[1]);
+    if (i0 == -1 && PyErr_Occurred())
+        return NULL;
+    if (i0 < 0 || i0 > 9) {
+        PyErr_SetString(PyExc_ValueError, "ekf_gain: i0 must be 0 to 9");
+        return NULL;
+    }
+    double y[3];
+    if (read_doubles(args[2], y, 3, "innovation") < 0)
+        return NULL;
+    const double r = PyFloat_AsDouble(args[3]);
+    if (r == -1.0 && PyErr_Occurred())
+        return NULL;
+    Py_buffer pv, gv;
+    if (get_matrix(args[0], &pv, 12, 12, 0, "P") < 0)
+        return NULL;
+    if (get_matrix(args[4], &gv, 12, 3, 1, "gain") < 0) {
+        PyBuffer_Release(&pv);
+        return NULL;
+    }
+    const double *P = (const double *)pv.buf;
+    double *g = (double *)gv.buf;
+    /* _inverse(rows[:, i0:i0 + 3].tolist(), r) */
+    const double *s0 = P + 12 * i0 + i0, *s1 = s0 + 12, *s2 = s1 + 12;
+    const double b = s0[1], c = s0[2], e = s1[2];
+    const double a = s0[0] + r, d = s1[1] + r, f = s2[2] + r;
+    const double ca = d * f - e * e, cb = c * e - b * f, cc = b * e - c * d;
+    const double cd = a * f - c * c, ce = b * c - a * e, cf = a * d - b * b;
+    const double den = a * ca + b * cb + c * cc;
+    if (den == 0.0) {
+        PyBuffer_Release(&pv);
+        PyBuffer_Release(&gv);
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+        return NULL;
+    }
+    const double k = 1.0 / den;
+    const double si[3][3] = {{ca * k, cb * k, cc * k}, {cb * k, cd * k, ce * k},
+                             {cc * k, ce * k, cf * k}};
+    /* s_inv_y and nis: sum() of the products, from 0 */
+    double siy[3];
+    for (int i = 0; i < 3; i++)
+        siy[i] = ((0.0 + si[i][0] * y[0]) + si[i][1] * y[1]) + si[i][2] * y[2];
+    const double nis = ((0.0 + y[0] * siy[0]) + y[1] * siy[1]) + y[2] * siy[2];
+    /* gain = P[:, i0:i0 + 3] @ s_inv (dgemm), dx = gain @ y (dgemv) */
+    double dx[12];
+    for (int i = 0; i < 12; i++) {
+        const double *pr = P + 12 * i + i0;
+        double *gr = g + 3 * i;
+        for (int j = 0; j < 3; j++)
+            gr[j] = fma(pr[2], si[2][j], fma(pr[1], si[1][j], fma(pr[0], si[0][j], 0.0)));
+        dx[i] = fma(gr[2], y[2], fma(gr[0], y[0], fma(gr[1], y[1], 0.0)));
+    }
+    PyBuffer_Release(&pv);
+    PyBuffer_Release(&gv);
+    PyObject *list = PyList_New(12);
+    if (list == NULL)
+        return NULL;
+    for (int i = 0; i < 12; i++) {
+        PyObject *v = PyFloat_FromDouble(dx[i]);
+        if (v == NULL) {
+            Py_DECREF(list);
+            return NULL;
+        }
+        PyList_SET_ITEM(list, i, v);
+    }
+    return Py_BuildValue("(Nd)", list, nis);
+}
+
+/* ekf_update_covariance(P, gain, rows, ex, ey, ez, out): Ekf._update_covariance into out
+ * (12 x 12): P - gain @ rows (dgemm), then the reset's rows 6..8 <- J rows (dgemm) and
+ * columns 6..8 <- columns J' (dgemm), J = I - [delta / 2]x. */
+static PyObject *ekf_update_covariance(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 7) {
+        PyErr_SetString(PyExc_TypeError, "ekf_update_covariance(P, gain, rows, ex, ey, ez, out)");
+        return NULL;
+    }
+    const double ex = PyFloat_AsDouble(args[3]), ey = PyFloat_AsDouble(args[4]),
+                 ez = PyFloat_AsDouble(args[5]);
+    if ((ex == -1.0 || ey == -1.0 || ez == -1.0) && PyErr_Occurred())
+        return NULL;
+    Py_buffer pv, gv, rv, ov;
+    if (get_matrix(args[0], &pv, 12, 12, 0, "P") < 0)
+        return NULL;
+    if (get_matrix(args[1], &gv, 12, 3, 0, "gain") < 0) {
+        PyBuffer_Release(&pv);
+        return NULL;
+    }
+    if (get_matrix(args[2], &rv, 3, 12, 0, "rows") < 0) {
+        PyBuffer_Release(&pv);
+        PyBuffer_Release(&gv);
+        return NULL;
+    }
+    if (get_matrix(args[6], &ov, 12, 12, 1, "out") < 0) {
+        PyBuffer_Release(&pv);
+        PyBuffer_Release(&gv);
+        PyBuffer_Release(&rv);
+        return NULL;
+    }
+    const double *P = (const double *)pv.buf, *g = (const double *)gv.buf,
+                 *h = (const double *)rv.buf;
+    double o[144];      /* computed apart, so out may be any of the inputs */
+    for (int i = 0; i < 12; i++)
+        for (int c = 0; c < 12; c++) {
+            const double *gr = g + 3 * i;
+            o[12 * i + c] = P[12 * i + c]
+                - fma(gr[2], h[24 + c], fma(gr[1], h[12 + c], fma(gr[0], h[c], 0.0)));
+        }
+    const double j[3][3] = {{1.0, 0.5 * ez, -0.5 * ey}, {-0.5 * ez, 1.0, 0.5 * ex},
+                            {0.5 * ey, -0.5 * ex, 1.0}};
+    double t[36];       /* J @ P[6:9, :] */
+    for (int a = 0; a < 3; a++)
+        for (int c = 0; c < 12; c++)
+            t[12 * a + c] = fma(j[a][2], o[96 + c], fma(j[a][1], o[84 + c],
+                                                        fma(j[a][0], o[72 + c], 0.0)));
+    memcpy(o + 72, t, sizeof t);
+    for (int i = 0; i < 12; i++) {  /* P[:, 6:9] @ J' */
+        double *row = o + 12 * i + 6;
+        const double r0 = row[0], r1 = row[1], r2 = row[2];
+        for (int a = 0; a < 3; a++)
+            row[a] = fma(r2, j[a][2], fma(r1, j[a][1], fma(r0, j[a][0], 0.0)));
+    }
+    memcpy(ov.buf, o, sizeof o);
+    PyBuffer_Release(&pv);
+    PyBuffer_Release(&gv);
+    PyBuffer_Release(&rv);
+    PyBuffer_Release(&ov);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"decode_state", (PyCFunction)(void (*)(void))decode_state, METH_FASTCALL,
      "decode_state(fields, terms, MeasuredState) -> (MeasuredState, snapshot): hil.decode_state\n"
@@ -604,6 +776,11 @@ static PyMethodDef methods[] = {
     {"ekf_imu", (PyCFunction)(void (*)(void))ekf_imu, METH_FASTCALL,
      "ekf_imu(est, t_s, gyro_frd, accel_frd) -> None | bool: ImuEstimator.imu's plain step of a\n"
      "running Ekf (None: nothing done, the Python's; True: Ekf._predict(t_s) is due)."},
+    {"ekf_gain", (PyCFunction)(void (*)(void))ekf_gain, METH_FASTCALL,
+     "ekf_gain(P, i0, innovation, r, gain) -> (dx, nis): Ekf._correct's gain of a 3-state\n"
+     "measurement into gain (12 x 3), its correction and normalised innovation."},
+    {"ekf_update_covariance", (PyCFunction)(void (*)(void))ekf_update_covariance, METH_FASTCALL,
+     "ekf_update_covariance(P, gain, rows, ex, ey, ez, out): Ekf._update_covariance into out."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -326,6 +326,9 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
         for est in (ref, fast):
             est.finish_step()
     assert ref._started and j > 2000 and ref._calibration.residual_rad_s is not None
+    # The measurement updates' covariance too (the twin's ekf_gain and ekf_update_covariance).
+    assert fast._native_gain is not None
+    assert ref.covariance.tobytes() == fast.covariance.tobytes()
 
 
 def test_the_ekf_output_refuses_what_the_reference_refuses():
@@ -418,3 +421,86 @@ def test_an_attribute_the_twin_reads_that_is_none_is_the_python_s_case_not_an_er
             est.imu(1.5, (0.01, -0.02, 0.005), (0.0, 0.0, -9.81))
         errors.append(str(info.value))
     assert errors[0] == errors[1]
+
+
+# -- the EKF's measurement update (autopilot/_native.c ekf_gain, ekf_update_covariance) ----------
+
+def _random_update(rng):
+    """A covariance (random, or diagonal with its signed zeros), a block, an innovation."""
+    import numpy as np
+
+    m = np.array([[rng.gauss(0.0, 1.0) for _ in range(12)] for _ in range(12)])
+    m *= 10.0 ** rng.randint(-7, 2)
+    P = np.diag([rng.random() for _ in range(12)]) if rng.random() < 0.2 else m @ m.T
+    y = tuple(rng.choice((0.0, -0.0, 1.0, rng.gauss(0.0, 1.0))) * rng.choice((1e-3, 1.0))
+              for _ in range(3))
+    return P, rng.choice((0, 3, 6, 9)), y, 10.0 ** rng.randint(-6, 0)
+
+
+def test_the_ekf_update_is_the_reference_s_to_the_bit_on_random_covariances():
+    """ekf_gain and ekf_update_covariance against ekf._gain and ekf._covariance_update (numpy's
+    products) on 3000 random covariances: the gain, the correction, the NIS and the updated
+    covariance, every float to the bit (signed zeros included); and the twin's update is the
+    one a compiled filter uses here."""
+    import numpy as np
+
+    from autopilot import native as ap_native
+    from autopilot.estimation.ekf import _covariance_update, _gain, update_twin_matches
+
+    assert update_twin_matches()
+    _, fast = _ekf_pair()
+    assert fast._native_gain is not None and fast._native_covariance is not None
+    rng = random.Random(23)
+    for _ in range(3000):
+        P, i0, y, r = _random_update(rng)
+        gain, dx, nis = _gain(P, i0, y, r)
+        twin_gain = np.empty((12, 3))
+        twin_dx, twin_nis = ap_native.module.ekf_gain(P, i0, y, r, twin_gain)
+        assert gain.tobytes() == twin_gain.tobytes()
+        assert bits(dx + [nis]) == bits(twin_dx + [twin_nis])
+        rows, (ex, ey, ez) = P[i0:i0 + 3, :], dx[6:9]
+        twin_cov = np.empty((12, 12))
+        ap_native.module.ekf_update_covariance(P, twin_gain, rows, ex, ey, ez, twin_cov)
+        assert _covariance_update(P, gain, rows, ex, ey, ez).tobytes() == twin_cov.tobytes()
+
+
+def test_the_ekf_update_refuses_what_the_reference_refuses():
+    """A singular innovation covariance divides by zero in both; arrays of the wrong shape or
+    type are refused with a TypeError, not read out of bounds."""
+    import numpy as np
+
+    from autopilot import native as ap_native
+    from autopilot.estimation.ekf import _gain
+
+    P = np.zeros((12, 12))
+    with pytest.raises(ZeroDivisionError):
+        _gain(P, 0, (1.0, 0.0, 0.0), 0.0)
+    with pytest.raises(ZeroDivisionError):
+        ap_native.module.ekf_gain(P, 0, (1.0, 0.0, 0.0), 0.0, np.empty((12, 3)))
+    for bad in (np.zeros((11, 12)), np.zeros((12, 12), dtype=np.float32),
+                np.zeros((12, 24))[:, ::2]):     # not contiguous: numpy's ValueError
+        with pytest.raises((TypeError, ValueError)):
+            ap_native.module.ekf_gain(bad, 0, (1.0, 0.0, 0.0), 1e-4, np.empty((12, 3)))
+    with pytest.raises(TypeError):
+        ap_native.module.ekf_update_covariance(np.eye(12), np.empty((12, 2)), np.eye(12)[:3],
+                                               0.0, 0.0, 0.0, np.empty((12, 12)))
+    with pytest.raises(ValueError):
+        ap_native.module.ekf_gain(np.eye(12), 10, (1.0, 0.0, 0.0), 1e-4, np.empty((12, 3)))
+
+
+def test_the_ekf_update_twin_s_references_cover_what_the_python_runs():
+    from test_twin_digest import covered, executed
+
+    from autopilot.estimation.ekf import _covariance_update, _gain
+
+    P, i0, y, r = _random_update(random.Random(2))
+
+    def update():
+        gain, dx, _ = _gain(P, i0, y, r)
+        _covariance_update(P, gain, P[i0:i0 + 3, :], *dx[6:9])
+
+    # A comprehension runs as a code object of its own, but it is in its function's syntax tree
+    # and so in the function's digest.
+    ran = {(path, name) for path, name in executed(update) if "<" not in name}
+    assert ("autopilot/estimation/ekf.py", "_inverse") in ran
+    assert not ran - covered("autopilot/_native.c")

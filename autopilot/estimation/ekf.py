@@ -144,6 +144,63 @@ def _inverse(s: list, r: float) -> list:
     return [[ca * k, cb * k, cc * k], [cb * k, cd * k, ce * k], [cc * k, ce * k, cf * k]]
 
 
+def _gain(P, i0: int, innovation: tuple, r: float) -> tuple:
+    """The gain ``K = P H' S^-1`` (12 x k) of a measurement of states ``i0 .. i0 + k`` with noise
+    ``r`` on each, the correction ``K y`` (a list) and the normalised innovation ``y' S^-1 y``."""
+    k = len(innovation)
+    rows = P[i0:i0 + k, :]
+    s_inv = _inverse(rows[:, i0:i0 + k].tolist(), r)
+    s_inv_y = [sum(a * b for a, b in zip(row, innovation)) for row in s_inv]
+    nis = sum(a * b for a, b in zip(innovation, s_inv_y))
+    gain = P[:, i0:i0 + k] @ np.array(s_inv)
+    return gain, (gain @ np.array(innovation)).tolist(), nis
+
+
+def _covariance_update(P, gain, rows, ex: float, ey: float, ez: float) -> np.ndarray:
+    """``P - K H P`` (``rows`` is ``H P``) and the reset's ``J P_att J'`` (Mueller et al. 2016),
+    ``J = I - [delta/2]x``, ``delta = (ex, ey, ez)``: a new array."""
+    P = P - gain @ rows
+    j = np.array(((1.0, 0.5 * ez, -0.5 * ey), (-0.5 * ez, 1.0, 0.5 * ex),
+                  (0.5 * ey, -0.5 * ex, 1.0)))
+    P[6:9, :] = j @ P[6:9, :]
+    P[:, 6:9] = P[:, 6:9] @ j.T
+    return P
+
+
+_UPDATE_TWIN = []       # [whether the twin's update sums as numpy does here], once known
+
+
+def update_twin_matches() -> bool:
+    """Whether the C twin's ``ekf_gain`` and ``ekf_update_covariance`` give :func:`_gain`'s and
+    :func:`_covariance_update`'s numbers to the bit on this machine: numpy hands their products
+    to its BLAS, whose kernels the C transcribes for the shapes it has (``autopilot/_native.c``,
+    "the EKF's measurement update"); another machine's BLAS may sum otherwise, and then the
+    Python runs. Checked once a process on fixed random covariances (a diagonal one among them,
+    whose zeros carry signs), in a few milliseconds."""
+    if not _UPDATE_TWIN:
+        module = native.module
+        ok = hasattr(module, "ekf_gain") and hasattr(module, "ekf_update_covariance")
+        rng = np.random.default_rng(22)
+        for case in range(48 if ok else 0):
+            m = rng.standard_normal((12, 12)) * 10.0 ** float(rng.integers(-6, 3))
+            P = np.diag(rng.random(12)) if case % 6 == 0 else m @ m.T
+            y = rng.standard_normal(3) * np.where(rng.random(3) < 0.2, 0.0, 1.0)
+            i0, r, y = (0, 3, 6, 9)[case % 4], 10.0 ** float(rng.integers(-6, 1)), tuple(y.tolist())
+            gain, dx, nis = _gain(P, i0, y, r)
+            twin_gain = np.empty((12, 3))
+            twin_dx, twin_nis = module.ekf_gain(P, i0, y, r, twin_gain)
+            rows, (ex, ey, ez) = P[i0:i0 + 3, :], dx[6:9]
+            cov = _covariance_update(P, gain, rows, ex, ey, ez)
+            twin_cov = np.empty((12, 12))
+            module.ekf_update_covariance(P, twin_gain, rows, ex, ey, ez, twin_cov)
+            ok = (gain.tobytes() == twin_gain.tobytes() and cov.tobytes() == twin_cov.tobytes()
+                  and [v.hex() for v in dx + [nis]] == [v.hex() for v in twin_dx + [twin_nis]])
+            if not ok:
+                break
+        _UPDATE_TWIN.append(ok)
+    return _UPDATE_TWIN[0]
+
+
 class Ekf(ImuEstimator):
     """Error-state EKF on position, body velocity and attitude error (module docstring).
 
@@ -155,6 +212,7 @@ class Ekf(ImuEstimator):
     """
 
     name = "ekf"
+    _native_gain = _native_covariance = None    # the twin's update, where it matches (__init__)
 
     def __init__(self, config: dict, g: float, compiled: bool | None = None):
         super().__init__(config, g)
@@ -163,6 +221,9 @@ class Ekf(ImuEstimator):
             self._output, self.imu = self._output_c, self._imu_c
             self._native_output, self._euler_terms = native.module.ekf_output, native.euler_terms()
             self._native_imu = native.module.ekf_imu
+            if update_twin_matches():
+                self._native_gain = native.module.ekf_gain
+                self._native_covariance = native.module.ekf_update_covariance
         self.period_s = 1.0 / value(config, "ekf.predict_hz")
         xy, z = value(config, "ekf.proc_acc_xy"), value(config, "ekf.proc_acc_z")
         att = value(config, "ekf.proc_att_rad_s")
@@ -421,14 +482,13 @@ class Ekf(ImuEstimator):
     def _correct(self, i0: int, innovation: tuple, r: float, kind: str) -> None:
         """Update with a measurement of states ``i0 .. i0 + len(innovation)``, then reset."""
         self.finish_step()
-        k = len(innovation)
         P = self._P
-        rows = P[i0:i0 + k, :]
-        s_inv = _inverse(rows[:, i0:i0 + k].tolist(), r)
-        s_inv_y = [sum(a * b for a, b in zip(row, innovation)) for row in s_inv]
-        nis = sum(a * b for a, b in zip(innovation, s_inv_y))
-        gain = P[:, i0:i0 + k] @ np.array(s_inv)
-        dx = (gain @ np.array(innovation)).tolist()
+        rows = P[i0:i0 + len(innovation), :]
+        if self._native_gain is not None and len(innovation) == 3:
+            gain = np.empty((12, 3))
+            dx, nis = self._native_gain(P, i0, innovation, r, gain)
+        else:
+            gain, dx, nis = _gain(P, i0, innovation, r)
         self._apply(dx, gain, rows, nis, kind)
 
     def _apply(self, dx: list, gain, rows, nis: float, kind: str) -> None:
@@ -455,13 +515,12 @@ class Ekf(ImuEstimator):
     def _update_covariance(self, gain, rows, ex: float, ey: float, ez: float) -> None:
         """The update's ``P <- P - K S K'`` (as ``P - K H P``; ``rows`` is ``H P``, of the ``P``
         the gain was computed from, which nothing has changed since) and the reset's."""
-        P = self._P - gain @ rows
-        # Reset (Mueller et al. 2016): P_att <- J P_att J', J = I - [delta/2]x.
-        j = np.array(((1.0, 0.5 * ez, -0.5 * ey), (-0.5 * ez, 1.0, 0.5 * ex),
-                      (0.5 * ey, -0.5 * ex, 1.0)))
-        P[6:9, :] = j @ P[6:9, :]
-        P[:, 6:9] = P[:, 6:9] @ j.T
-        self._P = P
+        if self._native_covariance is not None and len(rows) == 3 and gain.shape == (12, 3):
+            P = np.empty((12, 12))
+            self._native_covariance(self._P, gain, rows, ex, ey, ez, P)
+            self._P = P
+        else:
+            self._P = _covariance_update(self._P, gain, rows, ex, ey, ez)
 
     # ------------------------------------------------------------------ output
     def _output(self, t_s: float) -> MeasuredState:
