@@ -1,7 +1,8 @@
 # Finding 1 of issue 23, the force observer's part: a mean wind of 0 to 3 m/s from the West on
 # the way-point scenario in wind (configs/scenarios/waypoint-wind.yaml: scenario 2a's way-points,
-# disturbances and Table 1 noise, rotor drag and ground effect on, light Dryden turbulence, a 1.5
-# m/s gust at 75 s and its return at 85 s), every attitude observer with the force observer off
+# disturbances and Table 1 noise, rotor drag and ground effect on, Dryden turbulence of W20 =
+# 3 m/s, below MIL-HDBK-1797's light (the handbook's light and moderate levels:
+# wind-force-observer-turbulence.yaml), a 1.5 m/s gust at 75 s and its return at 85 s), every attitude observer with the force observer off
 # and on (FOBS_ENABLE; docs/design.md, "The force observer"). The mean wind's North component is
 # set to 0, so the factor is the whole mean wind; its least is 0.25 m/s, not 0, because the
 # frozen turbulence field passes the vehicle at the mean wind's speed (0.1 m/s at least; a calm
