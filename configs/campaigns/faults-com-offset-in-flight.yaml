@@ -1,5 +1,5 @@
-# Finding 3 of issue 23, the payload's part with the offset arriving in flight: faults-com-offset.yaml
-# (the centre of mass 2 to 8 mm forward of the rotors' centre on the short way-point flight,
+# Finding 3 of issue 23, the payload's part with the offset arriving in flight:
+# faults-com-offset.yaml (the centre of mass 2 to 8 mm forward of the rotors' centre on the short way-point flight,
 # configs/scenarios/short.yaml) with the offset appearing at 4.0 s instead of at arming: a payload
 # shifting in the hold, a pitch torque step of m g x_c. The flight's time line as in
 # faults-rotor-loss-in-flight.yaml: at 4.0 s the vehicle holds (1, 0, 2) m, 0.5 s before the
