@@ -11,6 +11,11 @@ flight into a row, so that is for failures around it.
 Every row is written to ``DIR/rows/<task_id>.json`` as it arrives, and the table
 (``results.parquet``, ``results.csv``) is rebuilt from those files, so an interrupted campaign
 keeps what it flew and a rerun flies only the tasks without a row.
+
+A SPEC with ``sequential`` (:mod:`.sequential`) flies each cell's first ``min_seeds`` seeds and
+then, each time a cell's flights are all in and do not settle it, its next seed, added to the
+running ``as_completed`` so that no worker waits for a round; a rerun counts the rows already in
+``rows/``.
 """
 from __future__ import annotations
 
@@ -20,6 +25,7 @@ import sys
 import time
 from pathlib import Path
 
+from .sequential import Plan
 from .spec import CampaignSpec, Task, expand, load_spec
 
 __all__ = ["run_campaign", "run_on_cluster", "load_rows", "write_table", "estimate_wall_s", "Progress",
@@ -51,24 +57,36 @@ class Progress:
     stream : file, optional
         Default: standard error.
     quiet : bool
+    plan : sequential.Plan, optional
+        A sequential campaign's plan: the remaining flights are a range, and the line says how
+        many cells settled at which seed count.
     """
 
-    def __init__(self, total: int, stream=None, quiet: bool = False):
+    def __init__(self, total: int, stream=None, quiet: bool = False, plan: Plan | None = None):
         stream = sys.stderr if stream is None else stream
-        self.total, self.stream, self.quiet = total, stream, quiet
+        self.total, self.stream, self.quiet, self.plan = total, stream, quiet, plan
         self.tty = hasattr(stream, "isatty") and stream.isatty()
         self.done = self.failed = self.diverged = 0
         self.t0 = time.monotonic()
 
+    def _left(self) -> tuple[int, str, str]:
+        """Flights left (the most), the total as text, the remaining as text."""
+        if self.plan is None:
+            left = self.total - self.done
+            return left, str(self.total), f"{left} remaining"
+        least, most = (len(b) for b in self.plan.bounds())
+        return most, f"{self.done + least}-{self.done + most}", f"{least} to {most} remaining"
+
     def line(self) -> str:
         """The status text."""
         elapsed = time.monotonic() - self.t0
-        left = self.total - self.done
+        left, total, remaining = self._left()
         eta = "-" if not self.done else f"{elapsed / self.done * left:.0f} s"
-        bar = "#" * int(30 * self.done / max(1, self.total))
-        return (f"campaign [{bar:<30}] {self.done}/{self.total} done, {self.failed} failed, "
-                f"{self.diverged} diverged, {left} remaining, {elapsed:.0f} s elapsed, "
-                f"about {eta} left")
+        bar = "#" * int(30 * self.done / max(1, self.done + left))
+        text = (f"campaign [{bar:<30}] {self.done}/{total} done, {self.failed} failed, "
+                f"{self.diverged} diverged, {remaining}, {elapsed:.0f} s elapsed, "
+                f"about {eta} left" + (" at most" if self.plan is not None else ""))
+        return text if self.plan is None else f"{text}; {self.plan.tally()}"
 
     def update(self, row: dict) -> None:
         """Count one finished row and show the status."""
@@ -79,13 +97,13 @@ class Progress:
             return
         if self.tty:
             self.stream.write("\r" + self.line()[:150].ljust(150))
-            if self.done == self.total:
+            if self.done == self.total if self.plan is None else not self.plan.bounds()[1]:
                 self.stream.write("\n")
         else:
             what = "FAILED: " + str(row.get("reason")) if row.get("failed") else \
                 ("diverged" if row.get("diverged") else
                  "completed" if row.get("completed") else f"not completed: {row.get('reason')}")
-            self.stream.write(f"[{self.done}/{self.total}] {row['scenario']} / {row['observer']} "
+            self.stream.write(f"[{self.done}/{self._left()[1]}] {row['scenario']} / {row['observer']} "
                               f"/ seed {row['seed']}: {what}  ({self.line()})\n")
         self.stream.flush()
 
@@ -175,7 +193,8 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     workers : int, optional
         LocalCluster size; for an address, only the dry run's estimate uses it.
     dry_run : bool
-        Print the task count and a wall-time estimate; fly nothing, return None.
+        Print the task count and a wall-time estimate (a sequential SPEC's: the fewest and the
+        most flights); fly nothing, return None.
     on_row : callable, optional
         Called with each new row as it arrives, on this process (the tests kill a worker there).
     report : bool
@@ -198,6 +217,10 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     # Seed by seed: an interrupted campaign leaves every cell with the same seeds flown, and a
     # rerun (or one with more --seeds) completes them in the same order.
     todo = sorted((t for t in tasks if t.task_id not in done), key=lambda t: t.seed)
+    plan = Plan(tasks, done, spec.sequential) if spec.sequential is not None else None
+    if dry_run and plan is not None:
+        _dry_run_sequential(spec, tasks, plan, out, workers, stream)
+        return None
     if dry_run:
         n = workers or (os.cpu_count() or 1)
         est = estimate_wall_s(todo, n)
@@ -213,9 +236,15 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
                          "(run it without --report-only first)")
     out.mkdir(parents=True, exist_ok=True)
     (out / "spec.json").write_text(json.dumps(_spec_record(spec), indent=1))
+    first = plan.start() if plan is not None and fly else todo
     if todo and not fly:
         print(f"campaign {spec.name}: reporting {len(tasks) - len(todo)} of {len(tasks)} tasks "
               f"({len(todo)} not flown)", file=stream)
+    elif plan is not None and first:
+        _fly(first, out, scheduler, workers, stream, quiet, on_row, plan)
+    elif plan is not None and not quiet:
+        print(f"campaign {spec.name}: every cell settled or at its last seed in {out}; nothing "
+              f"to fly ({plan.tally()})", file=stream)
     elif todo:
         _fly(todo, out, scheduler, workers, stream, quiet, on_row)
     elif not quiet:
@@ -228,6 +257,24 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
         from .report import write_report
         write_report(frame, spec, out)
     return frame
+
+
+def _dry_run_sequential(spec: CampaignSpec, tasks: list, plan: Plan, out: Path, workers,
+                        stream) -> None:
+    """A sequential campaign's dry run: the fewest and the most flights still to fly."""
+    n = workers or (os.cpu_count() or 1)
+    least, most = plan.bounds()
+    done = sum(plan.done(key) for key in plan.cells)
+    flown = sum(len(rows) for rows in plan.rows.values())
+    seeds = max(len(cell) for cell in plan.cells.values())
+    print(f"campaign {spec.name}: sequential, {_count(len(plan.cells), 'cell')} "
+          f"({_count(len(spec.scenarios), 'scenario')} x "
+          f"{_count(len(plan.cells) // max(1, len(spec.scenarios) * len(spec.observers)), 'factor point')}"
+          f" x {_count(len(spec.observers), 'observer')}) of {min(spec.sequential.min_seeds, seeds)} "
+          f"to {_count(seeds, 'seed')}: {len(tasks)} tasks at most, {flown} already in {out} "
+          f"({done} cells done); {len(least)} to {len(most)} flights to fly; about "
+          f"{_duration(estimate_wall_s(least, n))} to {_duration(estimate_wall_s(most, n))} on "
+          f"{_count(n, 'worker')}", file=stream)
 
 
 def run_on_cluster(fn, jobs: list, scheduler: str = "local", workers: int | None = None,
@@ -249,9 +296,11 @@ def run_on_cluster(fn, jobs: list, scheduler: str = "local", workers: int | None
     quiet : bool
     on_result : callable
         ``on_result(index, result_or_exception, client)`` as each task finishes, in the order they
-        finish, on this process; a task that raised on every retry gives its exception.
-    keys : list of str, optional
-        Dask keys of the tasks (default: Dask's own).
+        finish, on this process; a task that raised on every retry gives its exception. It may
+        return a list of new jobs: they are appended to ``jobs`` (their indices follow) and
+        submitted at once, while the others fly.
+    keys : list of str or callable, optional
+        Dask keys of the tasks, or a function of a job giving its key (default: Dask's own).
     """
     from distributed import as_completed
     stream = sys.stderr if stream is None else stream
@@ -267,17 +316,25 @@ def run_on_cluster(fn, jobs: list, scheduler: str = "local", workers: int | None
             n = len(client.scheduler_info()["workers"])
             print(f"{len(jobs)} flights on {n} Dask workers at {client.scheduler.address} "
                   f"(cluster ready in {time.monotonic() - t_start:.1f} s)", file=stream)
-        futures = [client.submit(fn, job, pure=False, retries=TASK_RETRIES,
-                                 **({"key": keys[i]} if keys else {}))
-                   for i, job in enumerate(jobs)]
-        index = {f.key: i for i, f in enumerate(futures)}
-        for future in as_completed(futures):
+        index = {}
+
+        def submit(i):
+            key = (keys(jobs[i]) if callable(keys) else keys[i]) if keys else None
+            future = client.submit(fn, jobs[i], pure=False, retries=TASK_RETRIES,
+                                   **({"key": key} if key else {}))
+            index[future.key] = i
+            return future
+
+        running = as_completed([submit(i) for i in range(len(jobs))])
+        for future in running:
             try:
                 result = future.result()
             except Exception as exc:       # the task itself failed every retry
                 result = exc
-            if on_result is not None:
-                on_result(index[future.key], result, client)
+            more = on_result(index[future.key], result, client) if on_result is not None else None
+            for job in more or ():
+                jobs.append(job)
+                running.add(submit(len(jobs) - 1))
     finally:
         client.close()
         if cluster is not None:
@@ -289,11 +346,13 @@ def _warm_up(fn) -> None:
     import gcs_tools.run_flight  # noqa: F401
 
 
-def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row) -> None:
+def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row, plan: Plan | None = None):
+    """Fly ``todo`` (and, with a sequential ``plan``, each cell's next seed while its flights
+    do not settle it), saving each row as it arrives."""
     from functools import partial
 
     from .task import run_task
-    progress = Progress(len(todo), stream, quiet)
+    progress = Progress(len(todo), stream, quiet, plan)
 
     def collect(i, row, client):
         if isinstance(row, Exception):
@@ -303,12 +362,16 @@ def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row) -> None:
                    "completed": False, "diverged": False, "failed": True,
                    "reason": f"task failed on the cluster: {type(row).__name__}: {row}"}
         _save_row(out, row)
+        more = plan.record(row) if plan is not None else None
         progress.update(row)
         if on_row is not None:
             on_row(row, client)
+        return more
 
     run_on_cluster(partial(run_task, out_dir=str(out.resolve())), todo, scheduler, workers,
-                   stream, quiet, collect, keys=[f"flight-{t.task_id}" for t in todo])
+                   stream, quiet, collect, keys=lambda t: f"flight-{t.task_id}")
+    if plan is not None and not quiet:
+        print(f"campaign sequential: {plan.tally()}", file=stream)
 
 
 def _count(n: int, noun: str) -> str:
@@ -334,5 +397,9 @@ def _spec_record(spec: CampaignSpec) -> dict:
             "factors": {f.name: list(f.values) if f.values is not None else [f.low, f.high]
                         for f in spec.factors},
             "design": spec.design, "samples": spec.samples, "sampling_seed": spec.sampling_seed,
-            "metrics": list(spec.metrics)}
+            "metrics": list(spec.metrics),
+            **({"sequential": {"min_seeds": spec.sequential.min_seeds,
+                               "metrics": list(spec.sequential.metrics),
+                               "rel_half_width": spec.sequential.rel_half_width}}
+               if spec.sequential is not None else {})}
 

@@ -13,6 +13,12 @@ Pairwise, per scenario, condition and metric: each observer against each other, 
 and the p-value, so a ranking says whether it is significant. With fewer than 6 seeds no
 difference can reach p < 0.05 (the smallest exact two-sided p-value with 5 pairs is 0.0625).
 
+Cells may have flown different numbers of seeds (a sequential SPEC stops a cell once its numbers
+are known, ``sequential.py``; an interrupted campaign stops wherever it was): each cell's
+statistics are over its own flights (``flights``, ``n`` in the summary), a comparison pairs the
+seeds both cells flew (``pairs``), and the side-by-side tables give each cell's seed count when
+the cells of a table differ in it.
+
 Figures: box plots of each metric per observer (and condition, when there are few); for a grid
 of one factor, the metric against the factor (mean and confidence interval per observer), for
 two, a heat map per observer; with the divergence boundary marked (the first value, or the
@@ -118,11 +124,12 @@ def side_by_side(summary, metric: str, rows: list[str]) -> str:
 
     A row per value of ``rows`` (columns of the summary: ``scenario`` and factors), a cell per
     observer: the mean over seeds, its 95 % interval in brackets when there are two seeds or
-    more, and ``(k/n diverged)`` when any flight of the cell diverged (else ``(k/n not
-    completed)`` when any did not finish its mission, e.g. did not land); ``-`` where no flight
-    gave a finite value.
+    more, ``(k seeds)`` when the cells of the table flew different numbers of seeds, and ``(k/n
+    diverged)`` when any flight of the cell diverged (else ``(k/n not completed)`` when any did
+    not finish its mission, e.g. did not land); ``-`` where no flight gave a finite value.
     """
     part = summary[summary["metric"] == metric]
+    uneven = part["flights"].nunique() > 1
     observers = list(dict.fromkeys(part["observer"]))
     lines = ["| " + " | ".join([*rows, *observers]) + " |", "|" + "---|" * (len(rows) + len(observers))]
     for key, group in part.groupby(rows, sort=False):
@@ -137,6 +144,8 @@ def side_by_side(summary, metric: str, rows: list[str]) -> str:
             text = _fmt(float(c["mean"]))
             if c["n"] > 1 and math.isfinite(c["ci_low"]):
                 text += f" [{_fmt(float(c['ci_low']))}, {_fmt(float(c['ci_high']))}]"
+            if uneven:
+                text += f" ({int(c['flights'])} seeds)"
             if c["diverged"]:
                 text += f" ({int(c['diverged'])}/{int(c['flights'])} diverged)"
             elif c["completed"] < c["flights"]:
@@ -187,6 +196,27 @@ def missing_values(frame, spec):
     return pd.DataFrame(out, columns=[*keys, "metric", "flights", "reason"])
 
 
+def _seed_counts(summary, spec) -> list[str]:
+    """The report's lines on seeds per cell: the sequential rule, and how many cells flew how
+    many seeds when they differ (none when every cell flew the same)."""
+    lines = []
+    rule = spec.sequential
+    if rule is not None:
+        lines += [f"Sequential (`docs/campaigns.md`, \"Seeds where the seed matters\"): a cell "
+                  f"stopped at {rule.min_seeds} seeds or more once its flights had one outcome "
+                  f"and the {CONFIDENCE:.0%} t interval of {', '.join(rule.metrics)} was within "
+                  f"{rule.rel_half_width:.1%} of the mean, else went on to {len(spec.seeds)}.", ""]
+    if not len(summary):
+        return lines
+    per_cell = summary.drop_duplicates([c for c in summary.columns if c not in (
+        "metric", "n", "mean", "std", "ci_low", "ci_high")])["flights"]
+    if per_cell.nunique() > 1:
+        counts = per_cell.value_counts().sort_index()
+        lines += [f"Cells by seeds flown ({len(per_cell)} cells): " + ", ".join(
+            f"{int(k)} at {int(n)}" for n, k in counts.items()) + ".", ""]
+    return lines
+
+
 def write_report(frame, spec, out_dir) -> Path:
     """Write ``summary.csv``, ``pairwise.csv``, the figures and ``report.md``; returns its path."""
     out = Path(out_dir)
@@ -204,6 +234,7 @@ def write_report(frame, spec, out_dir) -> Path:
             f"{int(frame['completed'].fillna(False).astype(bool).sum())} completed, "
             f"{int(frame['diverged'].fillna(False).astype(bool).sum())} diverged, "
             f"{len(failed)} failed. The table: `results.parquet` / `results.csv`.", "",
+            *_seed_counts(summary, spec),
             "## Per observer and condition", "",
             f"Mean, standard deviation and {CONFIDENCE:.0%} bootstrap confidence interval of the "
             "mean over seeds (percentile method, "
@@ -221,8 +252,8 @@ def write_report(frame, spec, out_dir) -> Path:
                  _markdown(part, ["scenario", *cond, "observer", "flights", "completed",
                                   "diverged", "n", "mean", "std", "ci_low", "ci_high"]), ""]
     text += ["## Pairwise comparisons (Wilcoxon signed-rank, paired by seed)", "",
-             "median a-b < 0: a has the lower value. With fewer than 6 pairs no p-value can be "
-             "below 0.05.", ""]
+             "median a-b < 0: a has the lower value; pairs: the seeds both cells flew. With fewer "
+             "than 6 pairs no p-value can be below 0.05.", ""]
     if len(pairs):
         text += [_markdown(pairs, ["scenario", *cond, "metric", "a", "b", "pairs",
                                    "median_a_minus_b", "p_value", "lower"]), ""]

@@ -38,6 +38,8 @@ from dobc_sitl_shared.controllers import CONTROLLERS, CTRL_TYPE
 from dobc_sitl_shared.estimators import ESTIMATORS
 from dobc_sitl_shared.observers import OBSERVERS
 
+from .sequential import MIN_SEEDS_LOWEST, SequentialRule
+
 __all__ = ["CampaignSpec", "Factor", "Task", "load_spec", "expand", "project_version",
            "FACTOR_KINDS", "KEEP_LOGS", "DEFAULT_METRICS"]
 
@@ -178,6 +180,7 @@ class CampaignSpec:
     speed: str = "max"
     metrics: tuple[str, ...] = DEFAULT_METRICS
     params: dict = field(default_factory=dict)
+    sequential: SequentialRule | None = None
 
 
 @dataclass(frozen=True)
@@ -322,7 +325,7 @@ def load_spec(path: str | Path) -> CampaignSpec:
     data = load_yaml(path)
     known = {"name", "description", "scenarios", "observers", "controllers", "seeds", "factors",
              "design",
-             "samples", "sampling_seed", "keep_logs", "speed", "metrics", "params"}
+             "samples", "sampling_seed", "keep_logs", "speed", "metrics", "params", "sequential"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise _err(path, unknown[0], f"unknown key (known: {', '.join(sorted(known))})")
@@ -386,7 +389,41 @@ def load_spec(path: str | Path) -> CampaignSpec:
                         samples=samples,
                         sampling_seed=require(data, "sampling_seed", path, int, default=0),
                         keep_logs=keep, speed=str(speed), metrics=tuple(metrics),
-                        params=dict(params))
+                        params=dict(params), sequential=_sequential(data, path, seeds, metrics))
+
+
+def _sequential(data: dict, path, seeds: tuple, metrics: list) -> SequentialRule | None:
+    """The SPEC's ``sequential`` key (:mod:`.sequential`; ``docs/campaigns.md``, "Seeds where the
+    seed matters"), or None when it has none (every cell flies every seed)."""
+    if "sequential" not in data:
+        return None
+    raw = require(data, "sequential", path, dict)
+    known = ("metrics", "min_seeds", "rel_half_width")
+    unknown = sorted(set(raw) - set(known))
+    if unknown:
+        raise _err(path, f"sequential.{unknown[0]}", f"unknown key (known: {', '.join(known)})")
+    least = require(raw, "min_seeds", path, int, "sequential", default=6)
+    if least < MIN_SEEDS_LOWEST:
+        raise _err(path, "sequential.min_seeds", f"must be {MIN_SEEDS_LOWEST} or more (a t "
+                   f"interval needs two flights; 6 lets a paired Wilcoxon test reach p < 0.05), "
+                   f"got {least}")
+    if least > len(seeds):
+        raise _err(path, "sequential.min_seeds", f"must be at most the SPEC's seeds "
+                   f"({len(seeds)}), got {least}")
+    chosen = raw.get("metrics", list(metrics))
+    if not isinstance(chosen, list) or not chosen or not all(isinstance(m, str) for m in chosen):
+        raise _err(path, "sequential.metrics", "must be a list of metric column names, e.g. "
+                   "rms_attitude_error_deg.roll")
+    if len(set(chosen)) != len(chosen):
+        raise _err(path, "sequential.metrics", "lists a metric twice")
+    if "rel_half_width" not in raw:
+        raise _err(path, "sequential.rel_half_width", "missing key (the largest half-width of "
+                   "each metric's 95 % interval, a fraction of its mean: e.g. 0.02)")
+    width = require(raw, "rel_half_width", path, float, "sequential")
+    if not 0 < width < 1:
+        raise _err(path, "sequential.rel_half_width", f"must be above 0 and below 1 (a fraction "
+                   f"of the mean), got {width!r}")
+    return SequentialRule(least, tuple(chosen), width)
 
 
 def _controllers(data: dict, factors: tuple, path, observers=()) -> tuple:
