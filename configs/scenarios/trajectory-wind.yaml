@@ -8,9 +8,9 @@
 # Dryden turbulence at the spiral's 10 m (MIL-HDBK-1797 low altitude, W20 = 3 m/s: sigma_w
 # 0.3 m/s, sigma_u = sigma_v 0.57 m/s, L_u = 67 m; 5.8 knots, below the handbook's light of 15
 # knots, which configs/campaigns/wind-force-observer-spiral-turbulence.yaml flies with the
-# moderate 30). No gust: the spiral never holds still, so a
-# gust's peak deviation and recovery would be the manoeuvre's as much as the gust's
-# (waypoint-gust.yaml measures those on a held way-point).
+# moderate 30). No gust: the spiral never holds still, so a gust's peak deviation and recovery
+# would be the manoeuvre's as much as the gust's (waypoint-gust.yaml measures those on a held
+# way-point).
 #
 # The drag here is mostly the vehicle's own: the spiral reaches 9.4 m/s (eqs 27-28 at a = 30 m,
 # 2 pi / 20 rad/s), where rotor drag is 4 x 2064 rad/s x 1.02506e-6 x 9.4 = 0.080 N, 29 % of the

@@ -6,8 +6,9 @@
 # The wind: 1.5 m/s from the West-South-West (blowing East-North-East), Dryden turbulence at the
 # flight's 5 m (MIL-HDBK-1797 low altitude, W20 = 3 m/s: sigma_w 0.3 m/s, sigma_u = sigma_v
 # 0.58 m/s; 5.8 knots, below the handbook's light of 15 knots, which
-# configs/campaigns/wind-force-observer-turbulence.yaml flies with the moderate 30), and one 1-cosine gust of 1.5 m/s from the South over 6 m at 75 s (MIL-F-8785C),
-# taken back by a second one at 85 s. At hover, rotor drag makes a 1.5 m/s wind a 0.013 N force
+# configs/campaigns/wind-force-observer-turbulence.yaml flies with the moderate 30), and one
+# 1-cosine gust of 1.5 m/s from the South over 6 m at 75 s (MIL-F-8785C), taken back by a second
+# one at 85 s. At hover, rotor drag makes a 1.5 m/s wind a 0.013 N force
 # (4 x 2064 rad/s x 1.02506e-6 x 1.5): a steady tilt of 2.7 deg and, with no integral action in
 # the position loop, an offset of about 0.15 m downwind.
 name: waypoint-wind
