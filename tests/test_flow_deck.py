@@ -217,8 +217,8 @@ def test_the_ekf_on_flow_and_tof_holds_hover_and_tracks_the_velocity(flight):
     print(f"horizontal velocity RMS error {rms} m/s; height RMS error {height_err:.4f} m; "
           f"true East at the end {truth[-1, 0]:.3f} m (1 m set); final horizontal "
           f"estimate error {est_out[-1, :2] - truth[-1, :2]} m; refused {est.rejected}")
-    assert max(rms.values()) < 0.08             # measured 0.028, 0.048, 0.057 m/s (seed 0)
-    assert height_err < 0.01                     # measured 2.1 mm: the ToF holds the height
+    assert max(rms.values()) < 0.08             # measured 0.027, 0.055, 0.059 m/s (seed 0)
+    assert height_err < 0.01                     # measured 3.0 mm: the ToF holds the height
     assert abs(truth[-1, 0] - 1.0) < 0.3         # the leg's 1 m East, truly flown
     assert np.abs(truth[after, 2] - 1.0).max() < 0.05
     # No absolute x, y: the estimate's horizontal position drifts, and its variance grows.

@@ -210,6 +210,8 @@ class ImuEstimator(Estimator):
         """Scale applied to every accelerometer sample after the bias, found with the gyro's."""
         self._mocap_pos = None
         self._mocap_quat = None
+        self.position_seen = False
+        """A position source (motion capture) has given a usable sample since start-up."""
         self._started = False
         self._ever_started = False
         self._t_start = math.inf
@@ -325,6 +327,7 @@ class ImuEstimator(Estimator):
             return self._reject("position measured after the newest imu sample")
         pos = frames.ned_to_enu(n, e, d)
         self._mocap_pos = pos
+        self.position_seen = True
         if quat is not None:
             self._mocap_quat = quat
         if not self._started:

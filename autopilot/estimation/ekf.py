@@ -78,15 +78,26 @@ innovation ``y' S^-1 y`` to the divergence check. Measurements:
   sample times ``T``). ``h`` is held at ``ekf.flow_min_height_m`` or more (the firmware's 0.1
   m), and its Jacobian then dropped. ``H`` has the height (``-T v c / h^2``), the horizontal
   body velocity (``T c / h``) and, beyond the firmware's, the attitude error through ``c``
-  (``dc/d delta = (-R_21, R_20, 0)``). Noise ``ekf.flow_std_rad`` per axis;
+  (``dc/d delta = (-R_21, R_20, 0)``). ``h`` and ``R`` are the estimate's at the middle of the
+  sample, from the history (as a position is compared, ``history.py``), ``v`` the current one.
+  Noise ``ekf.flow_std_rad`` per axis;
 * the Flow deck's range (1), DISTANCE_SENSOR: ``d = h / c`` (the firmware's ToF update), ``H``
-  ``1 / c`` on the height and ``-h / c^2 dc/d delta`` on the attitude error, noise the
+  ``1 / c`` on the height and ``-h / c^2 dc/d delta`` on the attitude error, ``h`` and ``c`` the
+  estimate's at the time it was measured (with the last prediction's attitude instead, up to
+  10 ms old, a 2 rad/s roll in a 25 deg bank at 2 m put 2 cm into the innovation), noise the
   firmware's model at the measured range plus the centimetre's ``0.01^2 / 12``; both flow and
   range only while ``c > ekf.min_cos_tilt``.
 
-  Without motion capture nothing measures the horizontal position (nor the yaw): the flow
-  measures the body velocity, so ``p_x``, ``p_y`` integrate it and drift as a random walk whose
-  variance grows without bound (``docs/sensing.md``, "The Flow deck").
+Without motion capture nothing measures the horizontal position (nor the yaw): the flow
+measures the body velocity, so ``p_x``, ``p_y`` integrate it and drift as a random walk whose
+variance grows without bound (``docs/sensing.md``, "The Flow deck"). Nor does anything measure
+the tilt at rest: the front end's calibration then takes it from the accelerometer, off by the
+horizontal turn-on bias over g (up to 3.4 deg), and the bias state starts at zero, so the two
+errors start as one, ``delta_x = -e_b,y / g``, ``delta_y = e_b,x / g``; the covariance starts
+with that correlation (``ekf.initial_std.accel_bias_no_reference_m_s2``), which the flight's
+tilted manoeuvres then separate. With the firmware's independent 0.01 rad instead, the range
+innovations of a 25 deg bank were 3 cm where the filter expected 3 mm and the divergence check
+tripped (the short way-point flight on the Flow deck, seeds 1 and 2).
 
 ``p_hat(t_measured)`` and ``q_hat(t_measured)`` come from the estimate's recent history, as a
 measurement arrives a latency after it was taken (``history.py``); the firmware applies a
@@ -243,6 +254,17 @@ class Ekf(ImuEstimator):
         ba = value(config, "ekf.initial_std.accel_bias_m_s2")
         self._q_bias = value(config, "ekf.accel_bias_walk_m_s3_rthz") ** 2
         self._p0 = np.diag(np.array([pxy, pxy, pz, vel, vel, vel, rp, rp, yaw, ba, ba, ba]) ** 2)
+        # Started without any motion capture (the Flow deck), the tilt came from the
+        # accelerometer alone, so it is off by the horizontal bias over g, and the two errors
+        # are one: delta_x = -e_by / g, delta_y = e_bx / g (FLU; the module docstring, "Without
+        # motion capture"). Their shared variance sigma^2 J J' is added.
+        var = value(config, "ekf.initial_std.accel_bias_no_reference_m_s2") ** 2
+        p0 = self._p0.copy()
+        for i_delta, i_bias, sign in ((6, 10, -1.0), (7, 9, 1.0)):
+            p0[i_bias, i_bias] += var
+            p0[i_delta, i_delta] += var / (g * g)
+            p0[i_delta, i_bias] = p0[i_bias, i_delta] = sign * var / g
+        self._p0_no_reference = p0
         self._diag = np.diag_indices(12)
         self._bias_diag = (np.arange(9, 12), np.arange(9, 12))
         self._history = History(self.max_age_s, self.period_s)
@@ -295,7 +317,7 @@ class Ekf(ImuEstimator):
         self._v = (0.0, 0.0, 0.0)
         self._b = (0.0, 0.0, 0.0)
         self._q = quat
-        self._P = self._p0.copy()
+        self._P = (self._p0 if self.position_seen else self._p0_no_reference).copy()
         self._pending = []      # covariance work left for finish_step: (method, arguments)
         self._R = rotation_matrix(quat)
         self._v_world = (0.0, 0.0, 0.0)
@@ -423,7 +445,7 @@ class Ekf(ImuEstimator):
         mid = self._history.at(t_s - 0.5 * dt_s)
         if end is None or start is None or mid is None:
             return self._reject("flow older than the estimate's history")
-        r = self._R
+        r = rotation_matrix(mid[1])     # the tilt of the sample's own time, not the last prediction's
         c = r[8]
         if c <= self._min_cos_tilt:
             return self._reject("flow at a tilt beyond the limit")
@@ -451,7 +473,7 @@ class Ekf(ImuEstimator):
         past = self._history.at(t_s)
         if past is None:
             return self._reject("distance older than the estimate's history")
-        r = self._R
+        r = rotation_matrix(past[1])
         c = r[8]
         if c <= self._min_cos_tilt:
             return self._reject("distance at a tilt beyond the limit")
