@@ -257,3 +257,26 @@ def test_nan_flow_in_flight_leaves_the_flight_flying():
     assert est.rejected["flow not finite"] == 50
     assert est.diverged is None
     assert np.abs(truth[t >= 5.0, 2] - 1.0).max() < 0.05      # through the gap and after
+
+
+def test_the_short_way_point_flight_on_the_flow_deck_completes_in_sitl(tmp_path):
+    """The one SITL flight: configs/scenarios/short-flow.yaml through real simulator and
+    autopilot processes (``gcs fly --spawn``), the daemon's decoding of HIL_OPTICAL_FLOW and
+    DISTANCE_SENSOR included. About 7 s of wall time."""
+    import json
+    import subprocess
+    import sys
+
+    result = subprocess.run([sys.executable, "-m", "gcs_tools.cli", "fly", "short-flow",
+                             "--spawn", "--json", "--quiet", "--seed", "0"],
+                            capture_output=True, text=True, timeout=300, cwd=tmp_path)
+    assert result.returncode == 0, result.stderr[-2000:]
+    metrics = json.loads(result.stdout.strip().splitlines()[-1])
+    est = metrics["estimation_error"]
+    print(f"short-flow seed 0: {metrics['rms_position_error_m']} m, estimation {est}")
+    assert metrics["completed"] is True
+    # No motion capture: the position estimate is off by centimetres to decimetres (with motion
+    # capture 5 mm), the attitude by the bias it learns in the first bank.
+    assert 0.02 < est["position_rms_m"] < 0.4          # measured 0.161 m
+    assert est["attitude_rms_deg"] < 3.0                # measured 1.29 deg
+    assert metrics["rms_position_error_m"]["norm"] < 0.5    # measured 0.304 m (mocap 0.230)
