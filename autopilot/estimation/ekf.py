@@ -97,8 +97,8 @@ errors start as one, ``delta_x = -e_b,y / g``, ``delta_y = e_b,x / g``; the cova
 with that correlation (``ekf.initial_std.accel_bias_no_reference_m_s2``), which the flight's
 tilted manoeuvres then separate. With the firmware's independent 0.01 rad instead the filter
 trusts the tilt it started with and keeps its error: in the short way-point flight flown in one
-process (seed 1, 2.5 deg of roll from a 0.43 m/s^2 bias), 1.7 deg of roll error 7 s after the
-way-point; with the shared variance the bias is learnt in the first bank (0.40 of 0.43 m/s^2)
+process (seed 1, 2.5 deg of roll from a 0.43 m/s^2 bias), 1.7 deg of roll error 7.5 s after
+the way-point; with the shared variance the bias is learnt in the first bank (0.40 of 0.43 m/s^2)
 and the error falls to 0.2 deg.
 
 ``p_hat(t_measured)`` and ``q_hat(t_measured)`` come from the estimate's recent history, as a
