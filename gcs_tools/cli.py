@@ -197,7 +197,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, help="LocalCluster worker processes (default: one per "
                                                "core)")
     p.add_argument("--dry-run", action="store_true",
-                   help="print the task count and a wall-time estimate; fly nothing")
+                   help="print the task count and a wall-time estimate (for a SPEC with "
+                        "sequential: the fewest and the most flights); fly nothing")
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.add_argument("--report-only", action="store_true",
                    help="fly nothing: write the table and report of the flights already in DIR "
