@@ -135,7 +135,7 @@ def cluster(monkeypatch):
     monkeypatch.setattr(task_module, "run_task", _counted)
     FLOWN.clear()
     with LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                      dashboard_address=None) as c:
+                      dashboard_address=":0") as c:
         yield c.scheduler_address, FLOWN
 
 

@@ -5,7 +5,8 @@ SPEC (:mod:`.spec`, documented in ``docs/campaigns.md``) expands into tasks, eac
 through a spawned SITL (:mod:`.task`), run on a ``dask.distributed`` cluster, resumably
 (:mod:`.engine`); the report (:mod:`.report`) gives per observer and condition the mean, standard
 deviation and bootstrap confidence interval over seeds, and Wilcoxon signed-rank comparisons of
-the observers paired by seed.
+the observers paired by seed. A SPEC's ``sequential`` key (:mod:`.sequential`) flies each cell only
+as many seeds as its numbers need.
 """
 from __future__ import annotations
 
