@@ -47,7 +47,7 @@ from .navigation import return_mode
 from .navigation.geofence import REARM_MARGIN, Geofence
 from .navigation.legs import elapsed_s
 from .navigation.mission import MissionItemError, mission_problem, resolve_positions
-from .navigation.mission_runner import MissionRunner
+from .navigation.mission_runner import CRUISE_PARAM, MissionRunner, cruise_spec
 from .navigation.navigator import AttitudeStream, Goto, Hold, Land, PositionStream, Takeoff
 from .navigation.offboard import AttitudeTarget, PositionTarget
 from .navigation.offboard_queue import OffboardQueue
@@ -111,11 +111,12 @@ class Commander:
         if LOCKSTEP_PARAM in params:
             self._lockstep = bool(params.get(LOCKSTEP_PARAM))
         # The failsafe parameters, unless the caller declared them already.
-        params.add([s for s in (*failsafe.failsafe_specs(settings), return_mode.RTL_TYPE_SPEC)
+        params.add([s for s in (*failsafe.failsafe_specs(settings), return_mode.RTL_TYPE_SPEC,
+                                cruise_spec(settings))
                     if s.name not in params])
         for name in (failsafe.OF_LOSS_T, failsafe.OBL_ACT, failsafe.FAIL_ACT_T,
                      failsafe.NAN_HOLD, failsafe.GF_ACTION, failsafe.GF_MAX_HOR,
-                     return_mode.RTL_TYPE):
+                     return_mode.RTL_TYPE, CRUISE_PARAM):
             self._on_param(name, params.get(name))
         params.subscribe(self._on_param)
         self.source = StateSource(params, controller.airframe.g, lambda: self.armed)
@@ -209,6 +210,8 @@ class Commander:
             self._gf_action = failsafe.geofence_action(value)
         elif name == return_mode.RTL_TYPE:
             self._rtl_type = value
+        elif name == CRUISE_PARAM:       # a copy: the caller's settings keep the file's default
+            self.settings = {**self.settings, "cruise_m_s": float(value)}
 
     def holds_step(self, time_usec: int) -> bool:
         """Must the state stamped ``time_usec`` wait for the offboard stream?

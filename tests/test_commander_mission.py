@@ -58,3 +58,30 @@ def test_a_mission_whose_jump_names_no_item_is_refused_and_the_old_one_kept():
                           (7.0, 1.0, 0.0, 0.0), 0.0, 0.0, 0.0, None)
     assert vehicle.set_mission(old + [jump]) == (False, "item 1: DO_JUMP to item 7, of 2 items")
     assert vehicle.mission_items == old
+
+
+def test_mpc_xy_cruise_sets_the_speed_of_the_next_mission_and_is_checked():
+    """MPC_XY_CRUISE (PX4's name) defaults to configs/autopilot.yaml's cruise_m_s; a mission
+    started after a change flies its legs at the new speed; a value out of range is refused and
+    changes nothing."""
+    from autopilot.parameters import ParamError
+    settings, _ = _settings(None)
+    vehicle = Commander(FlightController(load_vehicle(None), load_controller(None),
+                                         observer="none"), settings)
+    params = vehicle.fc.params
+    assert params.get("MPC_XY_CRUISE") == settings["cruise_m_s"] == 2.0
+    items = [_item(0, HOME[0], HOME[1], 5.0, mavlink.MAV_CMD_NAV_TAKEOFF),
+             _item(1, HOME[0] + 1e-4, HOME[1], 5.0)]
+    vehicle.set_home(*HOME)
+    vehicle.meas = MeasuredState(t=1.0)
+    assert vehicle.set_mission(items) == (True, "")
+    assert vehicle.start_mission(0) == (True, "")
+    assert vehicle.runner.cruise == 2.0
+    params.set("MPC_XY_CRUISE", 0.75)
+    assert vehicle.runner.cruise == 2.0                  # the mission under way keeps its speed
+    assert vehicle.start_mission(0) == (True, "")
+    assert vehicle.runner.cruise == 0.75
+    with pytest.raises(ParamError):
+        params.set("MPC_XY_CRUISE", 0.0)
+    assert params.get("MPC_XY_CRUISE") == 0.75 and vehicle.settings["cruise_m_s"] == 0.75
+    assert settings["cruise_m_s"] == 2.0                 # the caller's settings are not touched

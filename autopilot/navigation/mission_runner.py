@@ -40,6 +40,7 @@ import math
 from pymavlink.dialects.v20 import common as mavlink
 
 from ..land_detector import GROUND_IDLE_ALT_M
+from ..parameters import ParamSpec
 from .heading import Heading
 from .legs import elapsed_s
 from .mission import (
@@ -63,13 +64,27 @@ from .mission import (
 )
 from .navigator import Goto, Hold, Land, Takeoff
 
-__all__ = ["MissionRunner", "MAX_INSTANT_ITEMS"]
+__all__ = ["MissionRunner", "MAX_INSTANT_ITEMS", "CRUISE_PARAM", "cruise_spec"]
 
 MAX_INSTANT_ITEMS = 10_000
 """Items without a task (DO_*) one step may run through: a jump loop over nothing but such items
 would otherwise spin without end. Past it the mission stops and the vehicle holds."""
 
 _WAYPOINT_LIKE = frozenset({NAV_WAYPOINT, NAV_LOITER_TIME, NAV_LOITER_UNLIM})
+
+CRUISE_PARAM = "MPC_XY_CRUISE"
+"""PX4's name for the horizontal speed of way-point legs (``configs/autopilot.yaml``
+``navigation.cruise_m_s`` is its default)."""
+
+
+def cruise_spec(settings: dict) -> ParamSpec:
+    """``MPC_XY_CRUISE``: the legs' horizontal speed, m/s; a mission (or a goto) started after a
+    change flies at it, a mission under way keeps its own (DO_CHANGE_SPEED changes that)."""
+    return ParamSpec(CRUISE_PARAM, float(settings["cruise_m_s"]), 0.1, 10.0, "float",
+                     "horizontal speed of way-point legs, m/s, until a DO_CHANGE_SPEED (applies "
+                     "to the next mission or goto started)", "PX4")
+
+
 _FAST_FORWARD_FLOWN = _WAYPOINT_LIKE | {NAV_TAKEOFF, NAV_LAND}
 """What a mission landing flies: the items with a position (PX4's ``item_contains_position``)."""
 
