@@ -30,7 +30,7 @@ from pymavlink.dialects.v20 import common as mavlink
 
 from dobc_sitl_shared import frames
 from dobc_sitl_shared.arrays import TRUTH_ARRAY_ID, TRUTH_LENGTH, TRUTH_NAME, truth_array
-from dobc_sitl_shared.hil_codec import ACTUATORS, STATE, clamp_unit, pack_message, parse_datagram
+from dobc_sitl_shared.hil_codec import ACTUATORS, STATE, clamp_unit, pack_message, parse_datagram, split_frames
 from dobc_sitl_shared.lockstep_wait import LONG_GAP_S, WaitPolicy
 
 from . import native
@@ -134,6 +134,8 @@ class HilBridge:
         self.running = True
         self.wait_policy = WaitPolicy()
         self._last_spin = (0.0, 0.0)    # the last wait's spin: (lost to other tasks, spun) s
+        self._answered = False      # the peer has answered a state since we adopted it
+        self._truthless = False     # this step's imu batch carries no HIL_STATE_QUATERNION
 
     # -- helpers -------------------------------------------------------------------------------
     def _say(self, text: str) -> None:
@@ -187,10 +189,32 @@ class HilBridge:
         impulse = plant.contact_impulse
         if impulse is not None:
             plant.contact_impulse = None     # felt once, at the step after the touchdown
+        # The exact state on the truth's grid, and on every step until the peer has answered
+        # one (its first places home): nothing else of the autopilot's reads it on this rung.
+        self._truthless = self._answered and (self.k - (self.armed_k or 0)) % self.truth_every
         return self.sensing.frames(self.k, time_usec, plant.state, dist,
-                                   self._state_frame(time_usec, _CORRUPT_NOISE
-                                                     if self.corrupt_truth and ts >= 0.0
-                                                     else _NO_NOISE), impulse)
+                                   b"" if self._truthless else self._truth_state(time_usec),
+                                   impulse)
+
+    def _truth_state(self, time_usec: int) -> bytes:
+        """The imu rung's HIL_STATE_QUATERNION: the exact state (or, as a testing aid, a wrong
+        one once armed)."""
+        return self._state_frame(time_usec, _CORRUPT_NOISE
+                                 if self.corrupt_truth and self.scenario_time() >= 0.0
+                                 else _NO_NOISE)
+
+    def _resend_frame(self, frame, time_usec: int):
+        """What the watchdog resends: the step's datagram as it was, but on the imu rung with
+        the truth put in (before HIL_SENSOR, the last frame) when it had none and the peer has
+        not answered since it was adopted: a restarted autopilot places home from it."""
+        if not self._truthless or self._answered:
+            return frame
+        self._truthless = False
+        state = self._truth_state(time_usec)
+        if frame.__class__ is tuple:
+            return frame[:-1] + (state, frame[-1])
+        sensor = split_frames(frame)[-1]
+        return frame[:-len(sensor)] + state + sensor
 
     def _truth_on_grid(self, time_usec: int, dist) -> None:
         """TRUTH every ``truth_every`` steps and SIM_STATE every SIM_STATE_EVERY, counted from
@@ -250,6 +274,7 @@ class HilBridge:
             self._adopt(addr)
         if fields[0] != want_usec and self.lockstep:
             return False       # the answer to an earlier (resent) state
+        self._answered = True
         omega_max = self.plant.airframe.omega_max
         self.omega_cmd = [clamp_unit(fields[2]) * omega_max, clamp_unit(fields[3]) * omega_max,
                           clamp_unit(fields[4]) * omega_max, clamp_unit(fields[5]) * omega_max]
@@ -272,6 +297,7 @@ class HilBridge:
     def _adopt(self, addr) -> None:
         if addr != self.peer:
             self.peer = addr
+            self._answered = False
             self.stats.peers += 1
             self._say(f"autopilot at {addr[0]}:{addr[1]}")
 
@@ -313,6 +339,7 @@ class HilBridge:
                             or self.stats.resends % 1000 == 0:
                         self._say(f"no answer within {WATCHDOG_S * 1000:.0f} ms, resending "
                                   f"({self.stats.resends} resends so far)")
+                    frame = self._resend_frame(frame, time_usec)
                     self._send(frame)
                     deadline = now + WATCHDOG_S
                     continue

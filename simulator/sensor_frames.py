@@ -9,7 +9,9 @@ order:
    with the Flow deck as the position source (``sensors.position_source: flow``) instead
    HIL_OPTICAL_FLOW and DISTANCE_SENSOR on the steps where theirs arrive
    (``simulator/flow_deck.py``),
-2. HIL_STATE_QUATERNION, the exact state: ground truth only, as in PX4 SITL,
+2. HIL_STATE_QUATERNION, the exact state: ground truth only, as in PX4 SITL, on the steps
+   of the truth's grid (50 Hz) and on every step until the autopilot has answered
+   (``simulator/bridge.py``),
 3. HIL_SENSOR last, the lockstep trigger: accelerometer and gyroscope every step
    (``simulator/imu.py``), magnetometer and barometer when they have a new sample.
 
@@ -218,7 +220,8 @@ class ImuRung:
             The plant's inputs besides the rotor command acting now (the disturbances
             ``(d_phi, d_theta, d_psi, d_z)``), as ``Plant.step`` takes them.
         state_frame : bytes
-            HIL_STATE_QUATERNION of the exact state (the bridge encodes it as on the paper rung).
+            HIL_STATE_QUATERNION of the exact state (the bridge encodes it as on the paper rung),
+            or ``b""`` on a step whose batch carries none (``HilBridge``: the truth's grid).
         impulse : tuple of 5 floats, optional
             ``Plant.contact_impulse`` of the step that led here: what the ground removed (that
             step's samples are computed in Python).
@@ -250,18 +253,24 @@ class ImuRung:
             deck = self.flow_deck.frames(k, self._k0, *body_motion(s, q), s[2])
             if self.batched:
                 return b"".join(deck) + state_frame + sensor
-            return (*deck, state_frame, sensor)
+            return _datagrams(*deck, state_frame, sensor)
         sample = self.mocap.step(k_sensors, frames.enu_to_ned(s[0], s[1], s[2]),
                                  (roll, pitch, yaw))
         if sample is None:
-            return state_frame + sensor if self.batched else (state_frame, sensor)
+            return state_frame + sensor if self.batched else _datagrams(state_frame, sensor)
         measured_k, north, east, down, mq = sample
         odometry = self._odometry.encode(*self._ids, (measured_k + self._k0) * self._dt_us,
                                          north, east, down,
                                          *mq, *self._odometry_tail)
         if self.batched:
             return odometry + state_frame + sensor
-        return (odometry, state_frame, sensor)
+        return _datagrams(odometry, state_frame, sensor)
+
+
+def _datagrams(*frames_: bytes) -> tuple:
+    """The batch one message a datagram: its frames in order, an empty one (no state this step)
+    left out."""
+    return tuple(f for f in frames_ if f)
 
 
 def _triple(v) -> str:

@@ -179,7 +179,9 @@ def test_each_step_is_odometry_then_the_state_then_hil_sensor_last(flight):
             order.setdefault(k, []).append(msg.get_type())
             datagrams.setdefault(k, []).append(data)
     for k, types in order.items():
-        batch = BATCH if k in ARRIVALS else BATCH[1:]
+        # The exact state on the truth's grid (50 Hz) and until the peer first answers (k 0).
+        batch = [t for t in BATCH if (t != "ODOMETRY" or k in ARRIVALS)
+                 and (t != "HIL_STATE_QUATERNION" or k == 0 or _due(k, 20))]
         sends = len(types) // len(batch)
         assert types == batch * sends, (k, types)
         assert datagrams[k] == datagrams[k][:len(batch)] * sends, k      # byte for byte
@@ -188,7 +190,9 @@ def test_each_step_is_odometry_then_the_state_then_hil_sensor_last(flight):
     for k, msg in flight["sensor"].items():
         expected = 63 | (448 if _due(k, 10) else 0) | (6656 if _due(k, 40) else 0)
         assert (msg.fields_updated, msg.id, msg.diff_pressure) == (expected, 0, 0.0), k
-        assert flight["state"][k].time_usec == msg.time_usec
+        assert (k in flight["state"]) == (k == 0 or _due(k, 20)), k
+        if k in flight["state"]:
+            assert flight["state"][k].time_usec == msg.time_usec
 
 
 def test_at_rest_the_accelerometer_reads_minus_g_and_the_gyro_its_bias(flight):
