@@ -21,6 +21,10 @@ scenarios: [trajectory]
 controllers: [mellinger, se3]
 observers: [none, cdobc]
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm]
 factors:
   loop_delay_steps: [0, 1, 2, 3, 10]
 keep_logs: failed

@@ -21,6 +21,10 @@ scenarios: [waypoint-gust]
 controllers: [pid, indi]
 observers: [none]
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [gust_peak_deviation_m, rms_position_error_m.norm]
 keep_logs: failed
 metrics: [gust_peak_deviation_m, gust_recovery_time_s, rms_position_error_m.norm,
           max_position_error_m, actuator_hf_rms]

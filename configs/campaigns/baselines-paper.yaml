@@ -10,6 +10,10 @@ scenarios: [attitude, waypoint, trajectory]
 controllers: [pid, mellinger, se3]
 observers: all
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm]
 keep_logs: failed
 metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm, max_position_error_m,
           actuator_hf_rms, peak_tilt_deg, disturbance_estimate_rms_error.roll]

@@ -23,6 +23,10 @@ scenarios: [trajectory-wind]
 controllers: [mellinger, se3]
 observers: [none, cdobc]
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm]
 factors:
   wind.east_m_s: [0.25, 1.5, 3.0]   # not 0: the turbulence is carried by the mean wind
   wind.north_m_s: [0.0]

@@ -12,6 +12,10 @@ description: "Centre of mass 2 to 8 mm forward from 4 s, in the hold, every obse
 scenarios: [short]
 observers: all
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [rms_position_error_m.norm, peak_tilt_deg]
 factors:
   payload.com_offset.x_m: [0.002, 0.003, 0.004, 0.006, 0.008]
   payload.com_offset.start_s: [4.0]   # in the hold at (1, 0, 2) m, 0.5 s before the landing

@@ -16,6 +16,10 @@ description: "Rotor 1 losing 10 to 40 % of its thrust at 4 s, in the hold, every
 scenarios: [short]
 observers: all
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [rms_position_error_m.norm, peak_tilt_deg]
 factors:
   faults.rotor_loss.loss: [0.1, 0.2, 0.25, 0.3, 0.4]
   faults.rotor_loss.start_s: [4.0]   # in the hold at (1, 0, 2) m, 0.5 s before the landing

@@ -9,6 +9,10 @@ description: "The way-point scenario's landing without and with the ground effec
 scenarios: [waypoint, waypoint-ground-effect]
 observers: all
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [landing_touchdown_speed_m_s, landing_final_descent_s, rms_position_error_m.norm]
 keep_logs: failed
 metrics: [landing_final_descent_s, landing_touchdown_speed_m_s, landing_rebound_m,
           rms_position_error_m.norm]

@@ -16,6 +16,10 @@ description: "A 2 m/s 1-cosine gust on a held way-point: every observer with and
 scenarios: [waypoint-gust]
 observers: all
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [gust_peak_deviation_m, rms_position_error_m.norm]
 factors:
   force_observer: [false, true]
 keep_logs: all

@@ -7,6 +7,10 @@ description: "The spiral on the imu rung with the EKF, the gyro's noise density 
 scenarios: [trajectory]
 observers: all
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm, actuator_hf_rms]
 factors:
   sensing: [imu]
   estimator: [ekf]

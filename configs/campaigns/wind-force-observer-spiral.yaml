@@ -14,6 +14,10 @@ description: "Mean wind 0.25 to 3 m/s on the spiral in wind, every observer with
 scenarios: [trajectory-wind]
 observers: all
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll]
 factors:
   wind.east_m_s: [0.25, 1.5, 3.0]   # not 0: the turbulence is carried by the mean wind
   wind.north_m_s: [0.0]

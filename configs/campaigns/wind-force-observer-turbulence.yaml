@@ -16,6 +16,10 @@ description: "Light and moderate turbulence (MIL-HDBK-1797) on the way-points in
 scenarios: [waypoint-wind]
 observers: all
 seeds: 30
+sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a cell stops
+  min_seeds: 6      # at 6 when every flight has the same outcome and each metric's 95 %
+  rel_half_width: 0.02   # interval is within 2 % of its mean
+  metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll]
 factors:
   wind.turbulence.w20_m_s: [7.717, 15.433]   # 15 and 30 knots: light and moderate
   wind.east_m_s: [0.25, 3.0]
