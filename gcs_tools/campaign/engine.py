@@ -12,6 +12,10 @@ Every row is written to ``DIR/rows/<task_id>.json`` as it arrives, and the table
 (``results.parquet``, ``results.csv``) is rebuilt from those files, so an interrupted campaign
 keeps what it flew and a rerun flies only the tasks without a row.
 
+With the SPEC's ``reuse`` key or ``--reuse`` (:mod:`.reuse`), a task whose flight another
+campaign's folder already has gets that row, copied into ``rows/`` before anything flies, and is
+not flown.
+
 A SPEC with ``sequential`` (:mod:`.sequential`) flies each cell's first ``min_seeds`` seeds and
 then, each time a cell's flights are all in and do not settle it, its next seed, added to the
 running ``as_completed`` so that no worker waits for a round; a rerun counts the rows already in
@@ -25,6 +29,7 @@ import sys
 import time
 from pathlib import Path
 
+from . import reuse as reuse_rows
 from .sequential import Plan
 from .spec import CampaignSpec, Task, expand, load_spec
 
@@ -179,7 +184,8 @@ def _check_scheduler(scheduler: str) -> None:
 
 def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler: str = "local",
                  workers: int | None = None, dry_run: bool = False, stream=None,
-                 quiet: bool = False, on_row=None, report: bool = True, fly: bool = True):
+                 quiet: bool = False, on_row=None, report: bool = True, fly: bool = True,
+                 reuse=()):
     """Fly a campaign's missing tasks, write the table and the report; return the table.
 
     Parameters
@@ -201,7 +207,10 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
         Write ``report.md`` and its figures at the end.
     fly : bool
         False: fly nothing, write the table and the report of the tasks already in ``out_dir``
-        (an interrupted campaign's results so far).
+        (an interrupted campaign's results so far); nothing is reused.
+    reuse : list of str, optional
+        Campaign folders to take identical flights' rows from (``--reuse``), after the SPEC's
+        ``reuse`` key's (:mod:`.reuse`).
 
     Returns
     -------
@@ -214,6 +223,17 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     tasks = expand(spec)
     out = Path(out_dir)
     done = load_rows(out) if out.exists() else {}
+    found = reuse_rows.sources(spec, out, reuse) if (spec.reuse or reuse) and fly else []
+    taken = reuse_rows.take([t for t in tasks if t.task_id not in done], found,
+                            [f.name for f in spec.factors]) if found else {}
+    if found and not quiet:
+        print(f"campaign {spec.name}: {reuse_rows.summary(taken, found, would=dry_run)}",
+              file=stream)
+    if taken and not dry_run:
+        out.mkdir(parents=True, exist_ok=True)
+        for row in taken.values():
+            _save_row(out, row)
+    done.update(taken)
     # Seed by seed: an interrupted campaign leaves every cell with the same seeds flown, and a
     # rerun (or one with more --seeds) completes them in the same order.
     todo = sorted((t for t in tasks if t.task_id not in done), key=lambda t: t.seed)
@@ -228,7 +248,8 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
         print(f"campaign {spec.name}: {_count(len(tasks), 'task')} ("
               f"{_count(len(spec.scenarios), 'scenario')} x {_count(points, 'factor point')} x "
               f"{_count(len(spec.observers), 'observer')} x {_count(len(spec.seeds), 'seed')}), "
-              f"{len(tasks) - len(todo)} already in {out}, {len(todo)} to fly; about "
+              f"{len(tasks) - len(todo)} already in {out}" +
+              (f" ({len(taken)} of them reused)" if taken else "") + f", {len(todo)} to fly; about "
               f"{_duration(est)} on {_count(n, 'worker')}", file=stream)
         return None
     if not fly and len(todo) == len(tasks):
@@ -251,7 +272,9 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
         print(f"campaign {spec.name}: all {len(tasks)} tasks already in {out}; nothing to fly",
               file=stream)
     rows = load_rows(out)
-    ordered = [rows[t.task_id] for t in tasks if t.task_id in rows]
+    # Rows flown before rows carried flight_id: their task's (the task id is a hash of the same
+    # inputs and the version).
+    ordered = [{"flight_id": t.flight_id, **rows[t.task_id]} for t in tasks if t.task_id in rows]
     frame = write_table(ordered, out, [f.name for f in spec.factors])
     if report:
         from .report import write_report
@@ -359,7 +382,7 @@ def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row, plan: Plan 
             task = todo[i]
             row = {"task_id": task.task_id, "scenario": task.scenario,
                    "observer": task.observer, "seed": task.seed, **task.factors,
-                   "completed": False, "diverged": False, "failed": True,
+                   "flight_id": task.flight_id, "completed": False, "diverged": False, "failed": True,
                    "reason": f"task failed on the cluster: {type(row).__name__}: {row}"}
         _save_row(out, row)
         more = plan.record(row) if plan is not None else None
@@ -397,7 +420,8 @@ def _spec_record(spec: CampaignSpec) -> dict:
             "factors": {f.name: list(f.values) if f.values is not None else [f.low, f.high]
                         for f in spec.factors},
             "design": spec.design, "samples": spec.samples, "sampling_seed": spec.sampling_seed,
-            "metrics": list(spec.metrics),
+            "metrics": list(spec.metrics), "params": dict(spec.params), "speed": spec.speed,
+            "reuse": list(spec.reuse),
             **({"sequential": {"min_seeds": spec.sequential.min_seeds,
                                "metrics": list(spec.sequential.metrics),
                                "rel_half_width": spec.sequential.rel_half_width}}

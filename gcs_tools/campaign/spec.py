@@ -6,7 +6,9 @@ crossed as a full grid, or sampled by a seeded Latin hypercube
 (:class:`scipy.stats.qmc.LatinHypercube`). Each task is keyed on a hash of everything that decides
 its flight (the scenario file's contents with the factors applied, the observer, the seed, the
 autopilot parameters, the simulation speed) and the project's version, so a rerun of a campaign
-knows which flights it already has.
+knows which flights it already has; and carries its flight's identity (:mod:`.identity`), which
+another campaign's identical flight shares, so that one may reuse the other's row (the SPEC's
+``reuse`` key, :mod:`.reuse`).
 """
 from __future__ import annotations
 
@@ -38,6 +40,7 @@ from dobc_sitl_shared.controllers import CONTROLLERS, CTRL_TYPE
 from dobc_sitl_shared.estimators import ESTIMATORS
 from dobc_sitl_shared.observers import OBSERVERS
 
+from .identity import flight_id, sitl_configs
 from .sequential import MIN_SEEDS_LOWEST, SequentialRule
 
 __all__ = ["CampaignSpec", "Factor", "Task", "load_spec", "expand", "project_version",
@@ -181,6 +184,9 @@ class CampaignSpec:
     metrics: tuple[str, ...] = DEFAULT_METRICS
     params: dict = field(default_factory=dict)
     sequential: SequentialRule | None = None
+    reuse: tuple[str, ...] = ()
+    """Campaign folders whose rows of identical flights this one takes instead of flying them
+    (as written in the SPEC: a bare name is a folder beside the campaign's own, ``reuse.py``)."""
 
 
 @dataclass(frozen=True)
@@ -204,6 +210,9 @@ class Task:
         Autopilot parameters set before arming (the SPEC's ``params`` and ``param.*`` factors).
     speed : str
     keep_logs : str
+    flight_id : str
+        The flight's identity (:func:`.identity.flight_id`): what the SITL flies, without the
+        speed and the names; the same in every campaign that flies this flight.
     """
 
     task_id: str
@@ -215,6 +224,7 @@ class Task:
     params: dict
     speed: str
     keep_logs: str
+    flight_id: str = ""
 
 
 def _err(path, key, message):
@@ -325,7 +335,8 @@ def load_spec(path: str | Path) -> CampaignSpec:
     data = load_yaml(path)
     known = {"name", "description", "scenarios", "observers", "controllers", "seeds", "factors",
              "design",
-             "samples", "sampling_seed", "keep_logs", "speed", "metrics", "params", "sequential"}
+             "samples", "sampling_seed", "keep_logs", "speed", "metrics", "params", "sequential",
+             "reuse"}
     unknown = sorted(set(data) - known)
     if unknown:
         raise _err(path, unknown[0], f"unknown key (known: {', '.join(sorted(known))})")
@@ -389,7 +400,29 @@ def load_spec(path: str | Path) -> CampaignSpec:
                         samples=samples,
                         sampling_seed=require(data, "sampling_seed", path, int, default=0),
                         keep_logs=keep, speed=str(speed), metrics=tuple(metrics),
-                        params=dict(params), sequential=_sequential(data, path, seeds, metrics))
+                        params=dict(params), sequential=_sequential(data, path, seeds, metrics),
+                        reuse=_reuse(data, path))
+
+
+def _reuse(data: dict, path) -> tuple[str, ...]:
+    """The SPEC's ``reuse`` key: campaign folders, each a bare name (a folder beside the
+    campaign's own) or a path; that each is a campaign folder is checked when the campaign runs
+    (``reuse.sources``), where the campaign's folder is known."""
+    if "reuse" not in data:
+        return ()
+    raw = data["reuse"]
+    if isinstance(raw, str):
+        raw = [raw]
+    if not isinstance(raw, list) or not raw:
+        raise _err(path, "reuse", f"must be a list of campaign folders (a name beside this "
+                   f"campaign's folder, or a path), got {raw!r}")
+    for i, item in enumerate(raw):
+        if not isinstance(item, str) or not item.strip():
+            raise _err(path, f"reuse[{i}]", f"must be a campaign folder's name or path, got "
+                       f"{item!r}")
+    if len(set(raw)) != len(raw):
+        raise _err(path, "reuse", "lists a folder twice")
+    return tuple(raw)
 
 
 def _sequential(data: dict, path, seeds: tuple, metrics: list) -> SequentialRule | None:
@@ -661,9 +694,19 @@ def _task_id(scenario_yaml: dict, observer: str, seed: int, params: dict, speed:
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
+def _identity(*args) -> str:
+    """:func:`.identity.flight_id`, or ``""`` (no identity: never reused, nor reusable) for a
+    scenario the loader refuses once the factors are set; its flight fails with that error."""
+    try:
+        return flight_id(*args)
+    except ConfigError:
+        return ""
+
+
 def expand(spec: CampaignSpec) -> list[Task]:
     """Every task of the campaign, in a stable order: scenario, factor point, observer, seed."""
     version = project_version()
+    configs, resolved = sitl_configs(), {}
     tasks = []
     for scenario in spec.scenarios:
         name, contents = _scenario_file(scenario)
@@ -674,7 +717,9 @@ def expand(spec: CampaignSpec) -> list[Task]:
                 for seed in spec.seeds:
                     tasks.append(Task(_task_id(scenario_yaml, observer, seed, params, spec.speed,
                                                version), name, scenario_yaml, observer, seed,
-                                      dict(point), params, spec.speed, spec.keep_logs))
+                                      dict(point), params, spec.speed, spec.keep_logs,
+                                      _identity(scenario_yaml, observer, seed, params, version,
+                                                configs, resolved)))
     # A sampled design can draw the same point twice (a whole-number factor): fly it once.
     unique = {}
     for t in tasks:

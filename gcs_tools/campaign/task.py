@@ -18,11 +18,11 @@ import time
 from pathlib import Path
 
 import numpy as np
-import yaml
 
 from ..analysis import flight_data as fd
 from ..logreader import read_log
 from ..run_flight import fly_once
+from .identity import scenario_text
 from .spec import Task, project_version
 
 __all__ = ["run_task", "flatten_metrics", "DIVERGED_TILT_DEG", "DIVERGED_POSITION_M"]
@@ -91,19 +91,20 @@ def run_task(task: Task, out_dir: str | None = None) -> dict:
     Returns
     -------
     dict
-        ``task_id``, ``scenario``, ``observer``, ``seed``, one column per factor, ``completed``,
+        ``task_id``, ``scenario``, ``observer``, ``seed``, one column per factor, ``flight_id``
+        (the flight's identity, :mod:`.identity`), ``completed``,
         ``diverged``, ``failed`` (an error, not a flight result), ``reason``, the metrics'
         columns, ``max_tilt_deg``, ``log``, ``host``, ``version``.
     """
     work = Path(tempfile.mkdtemp(prefix=f"campaign-{task.task_id}-"))
     row = {"task_id": task.task_id, "scenario": task.scenario, "observer": task.observer,
-           "seed": task.seed, **task.factors}
+           "seed": task.seed, **task.factors, "flight_id": task.flight_id}
     wall0 = time.monotonic()
     log_path = work / f"{task.scenario}-{task.observer}-s{task.seed}-{task.task_id}.mcap"
     tilt = []
     try:
         scenario_path = work / f"{task.scenario}.yaml"
-        scenario_path.write_text(yaml.safe_dump(task.scenario_yaml, sort_keys=False))
+        scenario_path.write_text(scenario_text(task.scenario_yaml))
         metrics = fly_once(str(scenario_path), task.observer, task.seed, task.speed,
                            str(log_path), spawn=True, quiet=True, params=task.params,
                            on_tables=lambda tables: tilt.append(_max_tilt_deg(tables)))
