@@ -207,6 +207,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fly seeds 0..N-1 instead of the SPEC's seeds (a smaller run of the same "
                         "design; a later run with more seeds into the same DIR flies only the new "
                         "ones)")
+    p.add_argument("--reuse", action="append", default=[], metavar="DIR",
+                   help="a campaign folder whose rows of identical flights (the same flight_id) "
+                        "are copied instead of flown (repeatable; after the SPEC's reuse key; a "
+                        "bare name is a folder beside --out)")
     p = sub.add_parser("keygen", help="write a new MAVLink signing key to FILE (mode 0600)",
                        description="Write a MAVLink 2 signing key: one line of 64 hexadecimal "
                                    "digits (the 32-byte secret), readable by its owner only, for "
@@ -639,7 +643,8 @@ def _cmd_campaign(args) -> int:
             raise CliError("--seeds must be at least 1")
         spec = dataclasses.replace(spec, seeds=tuple(range(args.seeds)))
     frame = run_campaign(spec, args.out, scheduler=args.scheduler, workers=args.workers,
-                         dry_run=args.dry_run, quiet=args.quiet, fly=not args.report_only)
+                         dry_run=args.dry_run, quiet=args.quiet, fly=not args.report_only,
+                         reuse=args.reuse)
     if frame is not None:
         failed = int(frame["failed"].fillna(False).astype(bool).sum())
         print(f"{len(frame)} flights ({failed} failed); results: "

@@ -239,7 +239,7 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     todo = sorted((t for t in tasks if t.task_id not in done), key=lambda t: t.seed)
     plan = Plan(tasks, done, spec.sequential) if spec.sequential is not None else None
     if dry_run and plan is not None:
-        _dry_run_sequential(spec, tasks, plan, out, workers, stream)
+        _dry_run_sequential(spec, tasks, plan, out, workers, stream, len(taken))
         return None
     if dry_run:
         n = workers or (os.cpu_count() or 1)
@@ -283,7 +283,7 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
 
 
 def _dry_run_sequential(spec: CampaignSpec, tasks: list, plan: Plan, out: Path, workers,
-                        stream) -> None:
+                        stream, reused: int = 0) -> None:
     """A sequential campaign's dry run: the fewest and the most flights still to fly."""
     n = workers or (os.cpu_count() or 1)
     least, most = plan.bounds()
@@ -295,7 +295,8 @@ def _dry_run_sequential(spec: CampaignSpec, tasks: list, plan: Plan, out: Path, 
           f"{_count(len(plan.cells) // max(1, len(spec.scenarios) * len(spec.observers)), 'factor point')}"
           f" x {_count(len(spec.observers), 'observer')}) of {min(spec.sequential.min_seeds, seeds)} "
           f"to {_count(seeds, 'seed')}: {len(tasks)} tasks at most, {flown} already in {out} "
-          f"({done} cells done); {len(least)} to {len(most)} flights to fly; about "
+          f"({done} cells done" + (f", {reused} rows reused" if reused else "") + "); "
+          f"{len(least)} to {len(most)} flights to fly; about "
           f"{_duration(estimate_wall_s(least, n))} to {_duration(estimate_wall_s(most, n))} on "
           f"{_count(n, 'worker')}", file=stream)
 
