@@ -7,6 +7,7 @@ would fail to connect.
 """
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 
@@ -176,13 +177,19 @@ def test_bad_reuse_entries_are_refused_naming_the_file_and_key(tmp_path):
         assert err.value.path == str(path) and err.value.key == key
     _source(tmp_path)
     out = tmp_path / "results" / "gyro"
-    for value, why in ((["nothere"], r"is not a campaign folder \(no spec.json there\)"),
-                       (["gyro-missing/"], "is not a campaign folder"),
+    (tmp_path / "results" / "empty").mkdir()
+    for value, why in ((["empty"], r"is not a campaign folder \(no spec.json there\)"),
+                       ([f"{tmp_path / 'results' / 'empty'}/"], "is not a campaign folder"),
                        (["claims"], "is this campaign's own folder")):
         path = _spec(tmp_path, "bad", reuse=value)
         where = tmp_path / "results" / ("claims" if value == ["claims"] else "gyro")
         with pytest.raises(ConfigError, match=why) as err:
             run_campaign(path, where if value == ["claims"] else out, dry_run=True, quiet=True)
         assert err.value.path == str(path) and err.value.key == "reuse[0]"
+    # A SPEC's folder that is not there at all: nothing to take, said, and the campaign goes on.
+    lines = io.StringIO()
+    run_campaign(_spec(tmp_path, "later", reuse=["nothere"]), out, dry_run=True, stream=lines)
+    assert "0 flights would be reused: 0 from " in lines.getvalue()
+    assert "nothere (not there: nothing flown into it yet)" in lines.getvalue(), lines.getvalue()
     with pytest.raises(ConfigError, match="--reuse: elsewhere: "):
         run_campaign(_spec(tmp_path, "ok"), out, dry_run=True, reuse=["elsewhere"])

@@ -27,6 +27,7 @@ sequential:        # 30 seeds only where the seed matters (docs/campaigns.md): a
   metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm]
 factors:
   loop_delay_steps: [0, 1, 2, 3, 10]
+reuse: [baselines-paper]     # its identical flights (the default level) are copied, not flown again
 keep_logs: failed
 metrics: [rms_position_error_m.norm, rms_attitude_error_deg.roll, max_position_error_m, actuator_hf_rms,
           max_tilt_deg]

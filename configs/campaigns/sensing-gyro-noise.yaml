@@ -15,6 +15,7 @@ factors:
   sensing: [imu]
   estimator: [ekf]
   sensors.gyro.noise_density_deg_s_rthz: [0.005, 0.01, 0.02, 0.04]
+reuse: [sensing-claims]     # its identical flights (the default level) are copied, not flown again
 keep_logs: failed
 metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm, actuator_hf_rms,
           disturbance_estimate_rms_error.roll, estimation_error.rate_rms_deg_s]

@@ -15,6 +15,7 @@ factors:
   sensing: [imu]
   estimator: [ekf]
   sensors.mocap.latency_s: [0.0, 0.01, 0.02, 0.04]
+reuse: [sensing-claims]     # its identical flights (the default level) are copied, not flown again
 keep_logs: failed
 metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm, actuator_hf_rms,
           estimation_error.position_rms_m, estimation_error.attitude_rms_deg]

@@ -47,12 +47,15 @@ class Source:
     unidentified : int
         Rows whose identity could not be computed (no ``version``, a scenario or SPEC no longer
         there): never taken.
+    missing : bool
+        A SPEC's ``reuse`` folder that does not exist (yet): nothing to take, said in the summary.
     """
 
     folder: Path
     rows: dict = field(default_factory=dict)
     factors: tuple = ()
     unidentified: int = 0
+    missing: bool = False
 
 
 def sources(spec, out: Path, extra=()) -> list[Source]:
@@ -60,7 +63,10 @@ def sources(spec, out: Path, extra=()) -> list[Source]:
 
     A bare name is a folder beside ``out``; anything with a ``/`` is a path (relative to the
     working directory). Each must be a campaign folder (its ``spec.json``) other than ``out``;
-    an error names the SPEC file and the key (``reuse[i]``), or ``--reuse``.
+    an error names the SPEC file and the key (``reuse[i]``), or ``--reuse``. A SPEC's folder that
+    does not exist at all is not an error (the campaign it names has not been flown into that
+    place yet, e.g. a user's own ``--out``): it is a :class:`Source` with ``missing`` set, and the
+    summary line says nothing was taken from it. A ``--reuse`` folder must exist.
     """
     from .engine import load_rows
     found, seen = [], set()
@@ -69,6 +75,9 @@ def sources(spec, out: Path, extra=()) -> list[Source]:
     for entry, where, key in entries:
         folder = out.parent / entry if "/" not in entry and entry not in (".", "..") \
             else Path(entry)
+        if where != "--reuse" and not folder.exists():
+            found.append(Source(folder, missing=True))
+            continue
         if not (folder / "spec.json").is_file():
             raise ConfigError(where, key, f"{folder} is not a campaign folder (no spec.json "
                               f"there); a bare name is a folder beside {out}, else a path")
@@ -168,6 +177,9 @@ def summary(taken: dict, found: list[Source], would: bool = False) -> str:
     counts = _count_by_folder(taken)
     parts = []
     for source in found:
+        if source.missing:
+            parts.append(f"0 from {source.folder} (not there: nothing flown into it yet)")
+            continue
         extra = f", {source.unidentified} without an identity" if source.unidentified else ""
         parts.append(f"{counts.get(str(source.folder), 0)} from {source.folder} "
                      f"({len(source.rows)} identified flights there{extra})")
