@@ -120,7 +120,8 @@ def require(mapping: Any, key: str, path: str | Path, kind: type = float, prefix
     value = mapping[key]
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(path, dotted, f"must be a number, got {value!r}")
+            raise ConfigError(path, dotted, f"must be a number, got {value!r}"
+                              + _numeric_text_hint(value))
         value = float(value)
         if not math.isfinite(value):
             raise ConfigError(path, dotted, f"must be finite, got {value!r}")
@@ -132,6 +133,28 @@ def require(mapping: Any, key: str, path: str | Path, kind: type = float, prefix
     if not isinstance(value, kind):
         raise ConfigError(path, dotted, f"must be a {kind.__name__}, got {value!r}")
     return value
+
+
+def _numeric_text_hint(value: Any) -> str:
+    """For text that reads as a number: how to write it as one. PyYAML follows YAML 1.1, which
+    takes ``1e9`` and ``8e-05`` (no decimal point) for text, not a float."""
+    if not isinstance(value, str):
+        return ""
+    try:
+        number = float(value)
+    except ValueError:
+        return ""
+    if not math.isfinite(number):
+        return ""
+    mantissa, e, exponent = value.strip().lower().partition("e")
+    if not e:
+        return f" (text, not a number: write {mantissa} unquoted)"
+    if "." not in mantissa:
+        mantissa += ".0"
+    if exponent[:1] not in ("+", "-"):
+        exponent = "+" + exponent
+    return (f" (text, not a number: write {mantissa}e{exponent}, unquoted; YAML's floats need a "
+            "decimal point and a signed exponent)")
 
 
 def _reject_unknown(mapping: dict, known: set[str], path: str | Path, prefix: str = "") -> None:
@@ -694,9 +717,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         raise ConfigError(path, "duration_s", "must be positive")
     disturbance = require(data, "disturbance", path, dict, default={})
     _reject_unknown(disturbance, {"roll", "pitch", "yaw", "z"}, path, "disturbance")
+    from .signals import Profile  # the simulator's own check of each component, at load
     for axis, profile in disturbance.items():
-        if not isinstance(profile, list):
-            raise ConfigError(path, f"disturbance.{axis}", "must be a list of signal components")
+        Profile.from_config(profile, path, f"disturbance.{axis}")
     noise = require(data, "noise", path, dict, default={"enabled": False})
     _reject_unknown(noise, {"enabled", "var_pos_m2", "var_vel_m2_s2", "hold_s"}, path, "noise")
     noise = {

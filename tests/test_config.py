@@ -70,3 +70,27 @@ def test_signal_values():
     assert prof(2.25) == pytest.approx(2.0 + math.sin(1.125 * math.pi) - 0.25, rel=1e-9)
     assert prof(10.0) == pytest.approx(-0.5 + 0.0, abs=1e-9)
     assert prof.derivative(2.25) == pytest.approx(-1.0 + 0.5 * math.pi * math.cos(1.125 * math.pi), rel=1e-9)
+
+
+@pytest.mark.parametrize("written, key, says", [
+    ("value: 8e-05", "value", "got '8e-05' (text, not a number: write 8.0e-05, unquoted"),
+    ("value: 1e9", "value", "got '1e9' (text, not a number: write 1.0e+9, unquoted"),
+    ("value: '3'", "value", "got '3' (text, not a number: write 3 unquoted)"),
+    ("value: abc", "value", "got 'abc'"),
+    ("value: .nan", "value", "must be finite"),
+    ("value: 8.0e-5, end: 1.0", "end", "must be after start"),
+])
+def test_a_scenarios_disturbance_is_checked_when_it_is_read(tmp_path, written, key, says):
+    """The scenario loader (what gcs and a campaign read before spawning anything) checks each
+    disturbance component as the simulator will, naming the file and the key; a number YAML
+    reads as text says how to write it (a YAML float needs a point and a signed exponent)."""
+    path = _write(tmp_path, "s.yaml", "kind: attitude\nduration_s: 10\nreference: {}\n"
+                                      f"disturbance:\n  roll:\n    - {{type: step, start: 2.0, {written}}}\n")
+    with pytest.raises(ConfigError) as err:
+        load_scenario(path)
+    assert err.value.key == f"disturbance.roll[0].{key}" and str(path) in str(err.value)
+    assert says in str(err.value), str(err.value)
+    if "write " in says:        # the written advice reads back as the number
+        import yaml
+        advice = str(err.value).split("write ")[1].split(" unquoted")[0].rstrip(",")
+        assert yaml.safe_load(f"v: {advice}")["v"] == float(written.split(": ")[1].strip("'"))
