@@ -159,6 +159,24 @@ factors:
                         "  sensing: [imu]\n  sensors.mocap.latency_s: [-0.01]\n", "n.yaml"))
 
 
+def test_the_position_source_factor_flies_the_flow_deck_on_the_imu_rung_only(tmp_path):
+    spec = load_spec(_spec(tmp_path, "scenarios: [short]\nobservers: [none]\nseeds: 1\nfactors:\n"
+                           "  sensing: [imu]\n  sensors.position_source: [mocap, flow]\n"))
+    tasks = expand(spec)
+    assert [t.scenario_yaml["sensors"] for t in tasks] == [{"position_source": "mocap"},
+                                                           {"position_source": "flow"}]
+    from dobc_sitl_shared.config import check_sensor_overrides, load_sensors
+    sensors = load_sensors(overrides=check_sensor_overrides(tasks[1].scenario_yaml["sensors"], "t"))
+    assert sensors.position_source == "flow"
+    with pytest.raises(ConfigError) as err:
+        load_spec(_spec(tmp_path, "scenarios: [short]\nobservers: [none]\nseeds: 1\nfactors:\n"
+                        "  sensing: [imu]\n  sensors.position_source: [gps]\n", "g.yaml"))
+    assert err.value.key == "factors.sensors.position_source[0]" and "mocap, flow" in str(err.value)
+    with pytest.raises(ConfigError, match="flies the paper rung"):
+        load_spec(_spec(tmp_path, "scenarios: [short]\nobservers: [none]\nseeds: 1\nfactors:\n"
+                        "  sensors.position_source: [flow]\n", "p2.yaml"))
+
+
 def test_latin_hypercube_is_seeded_and_stratified(tmp_path):
     text = """
 scenarios: [short]

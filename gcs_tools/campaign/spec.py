@@ -25,6 +25,7 @@ import numpy as np
 
 from dobc_sitl_shared.config import (
     MODEL_ERROR_KEYS,
+    POSITION_SOURCES,
     SENSING_RUNGS,
     ConfigError,
     check_aerodynamics,
@@ -77,6 +78,7 @@ FACTOR_KINDS = {
     "sensors.gyro.noise_density_deg_s_rthz": "non-negative",
     "sensors.accel.noise_density_ug_rthz": "non-negative",
     "sensors.mocap.latency_s": "non-negative",
+    "sensors.position_source": POSITION_SOURCES,
     "sensing": SENSING_RUNGS,
     "estimator": ESTIMATORS,
     "controller": CONTROLLERS,
@@ -97,10 +99,11 @@ wind at 20 ft. A wind factor needs scenarios with ``aerodynamics`` (``docs/distu
 
 
 SENSOR_FACTORS = ("sensors.gyro.noise_density_deg_s_rthz", "sensors.accel.noise_density_ug_rthz",
-                  "sensors.mocap.latency_s")
+                  "sensors.mocap.latency_s", "sensors.position_source")
 """The factors setting a key of the scenario's ``sensors`` overrides (``sensors.PART.KEY``, in
 the vehicle file's units: the gyro's and the accelerometer's noise densities, deg/s/sqrt(Hz) and
-ug/sqrt(Hz), the motion capture's latency, s; issue 22's finding 2). They act on the imu rung
+ug/sqrt(Hz), the motion capture's latency, s; issue 22's finding 2; and
+``sensors.position_source``, ``mocap`` or ``flow``, the Flow deck). They act on the imu rung
 only: a scenario (or ``sensing`` factor) on the paper rung refuses the SPEC on load."""
 
 
@@ -545,6 +548,10 @@ def _apply(data: dict, factors: dict) -> tuple[dict, dict]:
             data.setdefault("wind", {}).setdefault("turbulence", {})["w20_m_s"] = value
         elif name in ITEM_FACTORS:
             _set_item(data, *ITEM_FACTORS[name], value)
+        elif name == "sensors.position_source":
+            sensors = data.setdefault("sensors", {})
+            if isinstance(sensors, dict):   # else the scenario's own mistake: its check names it
+                sensors["position_source"] = value
         elif name in SENSOR_FACTORS:
             _, part, key = name.split(".")
             sensors = data.setdefault("sensors", {})
