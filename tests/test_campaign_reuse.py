@@ -85,11 +85,11 @@ def test_speed_and_names_do_not_change_a_flight(tmp_path):
     assert len({t.flight_id for t in a}) == 4
 
 
-def _source(tmp_path: Path) -> tuple[Path, list]:
+def _source(tmp_path: Path, **keys) -> tuple[Path, list]:
     """A campaign folder as an older campaign left it: spec.json without params, rows without
     flight_id, one of them failed; a factor at its default (noise_scale 1)."""
     spec = load_spec(_spec(tmp_path, "claims", factors={"sensing": ["imu"], "estimator": ["ekf"],
-                                                        "noise_scale": [1.0]}))
+                                                        "noise_scale": [1.0]}, **keys))
     folder = tmp_path / "results" / "claims"
     (folder / "rows").mkdir(parents=True)
     record = engine._spec_record(spec)
@@ -103,6 +103,28 @@ def _source(tmp_path: Path) -> tuple[Path, list]:
                                   "reason": "", "rms_attitude_error_deg.roll": 0.1 + i,
                                   "controller": "backstepping", "version": "0.1.0"})
     return folder, tasks
+
+
+def test_an_old_row_whose_inputs_changed_since_gets_no_identity(tmp_path):
+    """A row without flight_id is identified from its SPEC and scenario files as they are now,
+    and only when they still give its own task_id: else it would be taken for a flight it was
+    not (the SPEC's params or the scenario edited after it flew)."""
+    from gcs_tools.campaign import reuse
+    scenario = tmp_path / "spiral.yaml"
+    scenario.write_text(yaml.safe_dump(_scenario_file("trajectory")[1]))
+    folder, flown = _source(tmp_path, scenarios=[str(scenario)])
+    source = reuse._load(folder, engine.load_rows(folder))
+    assert set(source.rows) == {t.flight_id for i, t in enumerate(flown) if i != 3}
+    assert source.unidentified == 0
+    spec = tmp_path / "claims.yaml"
+    data = json.loads(spec.read_text())
+    spec.write_text(json.dumps(data | {"params": {"MPC_XY_CRUISE": 1.0}}))
+    source = reuse._load(folder, engine.load_rows(folder))
+    assert not source.rows and source.unidentified == 3
+    spec.write_text(json.dumps(data))
+    scenario.write_text(yaml.safe_dump(_scenario_file("trajectory")[1] | {"duration_s": 139.0}))
+    source = reuse._load(folder, engine.load_rows(folder))
+    assert not source.rows and source.unidentified == 3
 
 
 def test_a_campaign_takes_identical_flights_rows_instead_of_flying_them(tmp_path):

@@ -11,7 +11,10 @@ and ``reused_from`` (``FOLDER:TASK_ID`` of the row it copies), and is not flown
 A row flown before rows carried ``flight_id`` gets it computed from its folder's ``spec.json``
 (the scenarios, the factors in the SPEC's order, the SPEC's ``params``, read from the SPEC file
 itself when ``spec.json`` is older than its ``params`` record) and the row's scenario, factors,
-observer, seed and ``version``. A failed row (an error, not a flight) is never taken.
+observer, seed and ``version``, and is taken only if those inputs with the SPEC's ``speed`` give
+the row's own ``task_id`` back (a hash of the same scenario contents, parameters and version): a
+row flown before its scenario file or its SPEC's ``params`` changed is not given the identity of
+a flight it was not. A failed row (an error, not a flight) is never taken.
 """
 from __future__ import annotations
 
@@ -108,7 +111,7 @@ def _load(folder: Path, rows: dict) -> Source:
 def _identifier(record: dict):
     """A function of a row of the campaign ``record`` (its ``spec.json``) giving its flight's
     identity, or None where the row or its SPEC no longer says enough."""
-    from .spec import _apply, _scenario_file
+    from .spec import _apply, _scenario_file, _task_id
     configs, resolved, contents = sitl_configs(), {}, {}
     for entry in record.get("scenarios", []):
         try:
@@ -116,10 +119,12 @@ def _identifier(record: dict):
         except ConfigError:
             continue          # a scenario file gone since: its rows are not identified
         contents.setdefault(name, data)
-    params = record.get("params")
-    if params is None:        # a spec.json written before it recorded params: the SPEC's own
+    params, speed = record.get("params"), record.get("speed")
+    if params is None or speed is None:   # a spec.json older than these records: the SPEC's own
         try:
-            params = load_yaml(record["path"]).get("params", {})
+            own = load_yaml(record["path"])
+            params = own.get("params", {}) if params is None else params
+            speed = str(own.get("speed", "max")) if speed is None else speed
         except (ConfigError, KeyError, OSError):
             params = None
     names = list(record.get("factors", {}))
@@ -131,8 +136,11 @@ def _identifier(record: dict):
         factors = {n: row[n] for n in names}
         try:
             scenario_yaml, factor_params = _apply(contents[row["scenario"]], factors)
-            return flight_id(scenario_yaml, row["observer"], row["seed"],
-                             {**params, **factor_params}, row["version"], configs, resolved)
+            inputs = (scenario_yaml, row["observer"], row["seed"], {**params, **factor_params})
+            # The inputs as they are now must be the row's own (its task_id hashes them).
+            if _task_id(*inputs, speed, row["version"]) != row.get("task_id"):
+                return None
+            return flight_id(*inputs, row["version"], configs, resolved)
         except (ConfigError, KeyError, TypeError):
             return None
     return identify
