@@ -4,7 +4,8 @@
  * (tests/test_autopilot_native.py checks it on random states about several homes); and on the
  * imu rung the estimate's snapshot (services/hil.py:estimate_snapshot, with ned_to_geodetic;
  * tests/test_sensing_native.py), and the EKF's output (estimation/ekf.py:Ekf._output, with
- * rotations.rotate_small; tests/test_sensing_native.py). The MAVLink 2
+ * rotations.rotate_small), IMU front end, measurement update and prediction's covariance
+ * (ekf._gain, ekf._covariance_update, ekf._propagated; tests/test_sensing_native.py). The MAVLink 2
  * framing it once held is dobc_sitl_shared/_framing.c.
  *
  * Why it exists: the decoding is on the lockstep's critical path once a millisecond, before the
@@ -47,7 +48,10 @@
     "autopilot/estimation/lpf2p.py LowPass2p.apply 8e40f75cc68a4935\n" \
     "autopilot/estimation/ekf.py Ekf._sample 7ea57ab7779b12e3\n" \
     "autopilot/estimation/ekf.py _gain 27187c5f3700b761\n" \
-    "autopilot/estimation/ekf.py _covariance_update d00e44eaf1f4fc19\n"
+    "autopilot/estimation/ekf.py _covariance_update d00e44eaf1f4fc19\n" \
+    "autopilot/estimation/ekf.py _propagated b18a5a2506916abf\n" \
+    "autopilot/estimation/rotations.py quat_exp f4c815aa9759a6d7\n" \
+    "autopilot/estimation/rotations.py rotation_matrix 3f09dafc48b347e0\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -593,7 +597,8 @@ done:
     return result;
 }
 
-/* -- the EKF's measurement update (estimation/ekf.py: Ekf._correct, Ekf._update_covariance) ----
+/* -- the EKF's measurement update and prediction covariance (estimation/ekf.py: _gain,
+ * _covariance_update, _propagated) ---------------------------------------------------------
  * On the imu rung every motion-capture sample (100 Hz) makes two updates before the step's
  * answer, position then attitude, and the attitude's needs the covariance after the position's.
  * Their 3x3 innovation covariance inverse (ekf._inverse, by cofactors), the normalised innovation
@@ -763,6 +768,127 @@ static PyObject *ekf_update_covariance(PyObject *module, PyObject *const *args, 
     Py_RETURN_NONE;
 }
 
+/* ekf_propagate(P, dt, n, r, v, w, g_b, rh, q_sample, q_bias, out): ekf._propagated into out
+ * (12 x 12): A (rotations.quat_exp and rotation_matrix for its attitude block), A P A' (two
+ * dgemms, k = 12, the chains of fused multiply-adds above), symmetrised, the process noise
+ * n q_sample on the diagonal and q_bias dt on the bias's. */
+static PyObject *ekf_propagate(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 11 || !PyLong_Check(args[2])) {
+        PyErr_SetString(PyExc_TypeError, "ekf_propagate(P, dt, n: int, r, v, w, g_b, rh, "
+                        "q_sample, q_bias, out)");
+        return NULL;
+    }
+    const double dt = PyFloat_AsDouble(args[1]), q_bias = PyFloat_AsDouble(args[9]);
+    if ((dt == -1.0 || q_bias == -1.0) && PyErr_Occurred())
+        return NULL;
+    const long n = PyLong_AsLong(args[2]);
+    if (n == -1 && PyErr_Occurred())
+        return NULL;
+    double r[9], v[3], w[3], g[3], rh[9];
+    if (read_doubles(args[3], r, 9, "r") < 0 || read_doubles(args[4], v, 3, "v") < 0
+        || read_doubles(args[5], w, 3, "w") < 0 || read_doubles(args[6], g, 3, "g_b") < 0
+        || read_doubles(args[7], rh, 9, "rh") < 0)
+        return NULL;
+    Py_buffer pv, qv, ov;
+    if (get_matrix(args[0], &pv, 12, 12, 0, "P") < 0)
+        return NULL;
+    if (get_matrix(args[8], &qv, 1, 12, 0, "q_sample") < 0) {
+        PyBuffer_Release(&pv);
+        return NULL;
+    }
+    if (get_matrix(args[10], &ov, 12, 12, 1, "out") < 0) {
+        PyBuffer_Release(&pv);
+        PyBuffer_Release(&qv);
+        return NULL;
+    }
+    /* rotation_matrix(quat_exp(-wx * dt, -wy * dt, -wz * dt)) */
+    const double ex = (-w[0]) * dt, ey = (-w[1]) * dt, ez = (-w[2]) * dt;
+    const double angle = sqrt(ex * ex + ey * ey + ez * ez);
+    double qw, qx, qy, qz;
+    if (angle < 1e-9) {
+        qw = 1.0 - angle * angle / 8.0;
+        qx = 0.5 * ex;
+        qy = 0.5 * ey;
+        qz = 0.5 * ez;
+    } else {
+        const double s = sin(0.5 * angle) / angle;
+        qw = cos(0.5 * angle);
+        qx = s * ex;
+        qy = s * ey;
+        qz = s * ez;
+    }
+    const double d[9] = {1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy - qw * qz),
+                         2.0 * (qx * qz + qw * qy), 2.0 * (qx * qy + qw * qz),
+                         1.0 - 2.0 * (qx * qx + qz * qz), 2.0 * (qy * qz - qw * qx),
+                         2.0 * (qx * qz - qw * qy), 2.0 * (qy * qz + qw * qx),
+                         1.0 - 2.0 * (qx * qx + qy * qy)};
+    const double vx = v[0], vy = v[1], vz = v[2], wx = w[0], wy = w[1], wz = w[2];
+    const double gx = g[0], gy = g[1], gz = g[2];
+    double a[12][12] = {{0.0}};
+    for (int i = 0; i < 12; i++)
+        a[i][i] = 1.0;
+    for (int i = 0; i < 3; i++) {   /* the position rows */
+        const double r0 = r[3 * i], r1 = r[3 * i + 1], r2 = r[3 * i + 2];
+        a[i][3] = r0 * dt;
+        a[i][4] = r1 * dt;
+        a[i][5] = r2 * dt;
+        a[i][6] = (r2 * vy - r1 * vz) * dt;
+        a[i][7] = (r0 * vz - r2 * vx) * dt;
+        a[i][8] = (r1 * vx - r0 * vy) * dt;
+        a[i][9] = rh[3 * i];
+        a[i][10] = rh[3 * i + 1];
+        a[i][11] = rh[3 * i + 2];
+    }
+    a[3][4] = wz * dt;
+    a[3][5] = (-wy) * dt;
+    a[3][7] = (-gz) * dt;
+    a[3][8] = gy * dt;
+    a[3][9] = -dt;
+    a[4][3] = (-wz) * dt;
+    a[4][5] = wx * dt;
+    a[4][6] = gz * dt;
+    a[4][8] = (-gx) * dt;
+    a[4][10] = -dt;
+    a[5][3] = wy * dt;
+    a[5][4] = (-wx) * dt;
+    a[5][6] = (-gy) * dt;
+    a[5][7] = gx * dt;
+    a[5][11] = -dt;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++)
+            a[6 + i][6 + j] = d[3 * i + j];
+    const double *P = (const double *)pv.buf, *q = (const double *)qv.buf;
+    double x[12][12], y[12][12];
+    for (int i = 0; i < 12; i++)        /* A @ P */
+        for (int j = 0; j < 12; j++) {
+            double acc = 0.0;
+            for (int k = 0; k < 12; k++)
+                acc = fma(a[i][k], P[12 * k + j], acc);
+            x[i][j] = acc;
+        }
+    for (int i = 0; i < 12; i++)        /* (A P) @ A' */
+        for (int j = 0; j < 12; j++) {
+            double acc = 0.0;
+            for (int k = 0; k < 12; k++)
+                acc = fma(x[i][k], a[j][k], acc);
+            y[i][j] = acc;
+        }
+    double *o = (double *)ov.buf;
+    for (int i = 0; i < 12; i++)
+        for (int j = 0; j < 12; j++)
+            o[12 * i + j] = 0.5 * (y[i][j] + y[j][i]);
+    const double nd = (double)n, bias = q_bias * dt;
+    for (int i = 0; i < 12; i++)
+        o[13 * i] = o[13 * i] + nd * q[i];
+    for (int i = 9; i < 12; i++)
+        o[13 * i] = o[13 * i] + bias;
+    PyBuffer_Release(&pv);
+    PyBuffer_Release(&qv);
+    PyBuffer_Release(&ov);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"decode_state", (PyCFunction)(void (*)(void))decode_state, METH_FASTCALL,
      "decode_state(fields, terms, MeasuredState) -> (MeasuredState, snapshot): hil.decode_state\n"
@@ -781,6 +907,8 @@ static PyMethodDef methods[] = {
      "measurement into gain (12 x 3), its correction and normalised innovation."},
     {"ekf_update_covariance", (PyCFunction)(void (*)(void))ekf_update_covariance, METH_FASTCALL,
      "ekf_update_covariance(P, gain, rows, ex, ey, ez, out): Ekf._update_covariance into out."},
+    {"ekf_propagate", (PyCFunction)(void (*)(void))ekf_propagate, METH_FASTCALL,
+     "ekf_propagate(P, dt, n, r, v, w, g_b, rh, q_sample, q_bias, out): ekf._propagated into out."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -489,18 +489,52 @@ def test_the_ekf_update_refuses_what_the_reference_refuses():
 
 
 def test_the_ekf_update_twin_s_references_cover_what_the_python_runs():
+    import numpy as np
     from test_twin_digest import covered, executed
 
-    from autopilot.estimation.ekf import _covariance_update, _gain
+    from autopilot.estimation.ekf import _covariance_update, _gain, _propagated
+    from autopilot.estimation.rotations import rotation_matrix
 
     P, i0, y, r = _random_update(random.Random(2))
 
     def update():
         gain, dx, _ = _gain(P, i0, y, r)
-        _covariance_update(P, gain, P[i0:i0 + 3, :], *dx[6:9])
+        cov = _covariance_update(P, gain, P[i0:i0 + 3, :], *dx[6:9])
+        _propagated(cov, 0.01, 10, rotation_matrix((1.0, 0.0, 0.0, 0.0)), (1.0, 0.0, 0.0),
+                    (0.1, 0.2, 0.3), (0.0, 0.0, -9.81), (0.0,) * 9, np.zeros(12), 1e-6)
 
     # A comprehension runs as a code object of its own, but it is in its function's syntax tree
     # and so in the function's digest.
     ran = {(path, name) for path, name in executed(update) if "<" not in name}
     assert ("autopilot/estimation/ekf.py", "_inverse") in ran
     assert not ran - covered("autopilot/_native.c")
+
+
+def test_the_ekf_prediction_is_the_reference_s_to_the_bit_on_random_states():
+    """ekf_propagate against ekf._propagated (numpy's A P A') on 2000 random covariances and
+    predictions (any attitude, 1 to 12 samples, rates up to 30 rad/s, the first-order branch of
+    quat_exp at rest): every float of the new covariance to the bit."""
+    import numpy as np
+
+    from autopilot import native as ap_native
+    from autopilot.estimation.ekf import _propagated
+    from autopilot.estimation.rotations import rotation_matrix
+
+    _, fast = _ekf_pair()
+    assert fast._native_propagate is not None
+    rng = random.Random(24)
+    for _ in range(2000):
+        P, _, _, _ = _random_update(rng)
+        q = [rng.gauss(0.0, 1.0) for _ in range(4)]
+        n = math.sqrt(sum(c * c for c in q))
+        rate = rng.choice((0.0, 1e-8, 1.0, 30.0))
+        args = (0.001 * rng.randint(1, 12), rng.randint(1, 12),
+                rotation_matrix(tuple(c / n for c in q)),
+                tuple(rng.uniform(-10, 10) for _ in range(3)),
+                tuple(rng.uniform(-rate, rate) for _ in range(3)),
+                tuple(rng.uniform(-9.81, 9.81) for _ in range(3)),
+                tuple(rng.uniform(-1e-5, 1e-5) for _ in range(9)))
+        q_sample = np.array([rng.random() * 1e-6 for _ in range(9)] + [0.0] * 3)
+        twin = np.empty((12, 12))
+        ap_native.module.ekf_propagate(P, *args, q_sample, 1e-6, twin)
+        assert _propagated(P, *args, q_sample, 1e-6).tobytes() == twin.tobytes()

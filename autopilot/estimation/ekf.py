@@ -180,19 +180,59 @@ def _covariance_update(P, gain, rows, ex: float, ey: float, ez: float) -> np.nda
     return P
 
 
+def _propagated(P0, dt: float, n: int, r, v, w, g_b, rh, q_sample, q_bias: float):
+    """The prediction's ``A P0 A' + Q`` (the module docstring), symmetrised, from the rotation,
+    body velocity, mean rate and body gravity before the prediction: a new array."""
+    r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
+    vx, vy, vz = v
+    wx, wy, wz = w
+    gx, gy, gz = g_b
+    # A, row by row (see the module docstring); the attitude block is exp(-[w dt]x).
+    d00, d01, d02, d10, d11, d12, d20, d21, d22 = rotation_matrix(
+        quat_exp(-wx * dt, -wy * dt, -wz * dt))
+    a = np.array((
+        (1.0, 0.0, 0.0, r00 * dt, r01 * dt, r02 * dt,
+         (r02 * vy - r01 * vz) * dt, (r00 * vz - r02 * vx) * dt, (r01 * vx - r00 * vy) * dt,
+         rh[0], rh[1], rh[2]),
+        (0.0, 1.0, 0.0, r10 * dt, r11 * dt, r12 * dt,
+         (r12 * vy - r11 * vz) * dt, (r10 * vz - r12 * vx) * dt, (r11 * vx - r10 * vy) * dt,
+         rh[3], rh[4], rh[5]),
+        (0.0, 0.0, 1.0, r20 * dt, r21 * dt, r22 * dt,
+         (r22 * vy - r21 * vz) * dt, (r20 * vz - r22 * vx) * dt, (r21 * vx - r20 * vy) * dt,
+         rh[6], rh[7], rh[8]),
+        (0.0, 0.0, 0.0, 1.0, wz * dt, -wy * dt, 0.0, -gz * dt, gy * dt, -dt, 0.0, 0.0),
+        (0.0, 0.0, 0.0, -wz * dt, 1.0, wx * dt, gz * dt, 0.0, -gx * dt, 0.0, -dt, 0.0),
+        (0.0, 0.0, 0.0, wy * dt, -wx * dt, 1.0, -gy * dt, gx * dt, 0.0, 0.0, 0.0, -dt),
+        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d00, d01, d02, 0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d10, d11, d12, 0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d20, d21, d22, 0.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0),
+        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0),
+        (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)))
+    P = a @ P0 @ a.T
+    # Symmetrised here, once per prediction: the updates' P - K S K' keeps it to rounding.
+    P = 0.5 * (P + P.T)
+    P[_DIAG] += n * q_sample
+    P[_BIAS_DIAG] += q_bias * dt
+    return P
+
+
+_DIAG = np.diag_indices(12)
+_BIAS_DIAG = (np.arange(9, 12), np.arange(9, 12))
 _UPDATE_TWIN = []       # [whether the twin's update sums as numpy does here], once known
 
 
 def update_twin_matches() -> bool:
-    """Whether the C twin's ``ekf_gain`` and ``ekf_update_covariance`` give :func:`_gain`'s and
-    :func:`_covariance_update`'s numbers to the bit on this machine: numpy hands their products
-    to its BLAS, whose kernels the C transcribes for the shapes it has (``autopilot/_native.c``,
-    "the EKF's measurement update"); another machine's BLAS may sum otherwise, and then the
-    Python runs. Checked once a process on fixed random covariances (a diagonal one among them,
+    """Whether the C twin's ``ekf_gain``, ``ekf_update_covariance`` and ``ekf_propagate`` give
+    :func:`_gain`'s, :func:`_covariance_update`'s and :func:`_propagated`'s numbers to the bit
+    on this machine: numpy hands their products to its BLAS, whose kernels the C transcribes
+    for the shapes it has (``autopilot/_native.c``, "the EKF's measurement update"); another
+    machine's BLAS may sum otherwise, and then the Python runs. Checked once a process on fixed random covariances (a diagonal one among them,
     whose zeros carry signs), in a few milliseconds."""
     if not _UPDATE_TWIN:
         module = native.module
-        ok = hasattr(module, "ekf_gain") and hasattr(module, "ekf_update_covariance")
+        ok = all(hasattr(module, name) for name in
+                 ("ekf_gain", "ekf_update_covariance", "ekf_propagate"))
         rng = np.random.default_rng(22)
         for case in range(48 if ok else 0):
             m = rng.standard_normal((12, 12)) * 10.0 ** float(rng.integers(-6, 3))
@@ -208,6 +248,17 @@ def update_twin_matches() -> bool:
             module.ekf_update_covariance(P, twin_gain, rows, ex, ey, ez, twin_cov)
             ok = (gain.tobytes() == twin_gain.tobytes() and cov.tobytes() == twin_cov.tobytes()
                   and [v.hex() for v in dx + [nis]] == [v.hex() for v in twin_dx + [twin_nis]])
+            # A prediction of 1 to 12 samples from a random attitude, velocity, rate, gravity.
+            q = rng.standard_normal(4)
+            args = (0.001 * float(rng.integers(1, 13)), int(rng.integers(1, 13)),
+                    rotation_matrix(tuple((q / np.linalg.norm(q)).tolist())),
+                    *(tuple((rng.standard_normal(3) * s).tolist()) for s in (3.0, 2.0, 9.8)),
+                    tuple((rng.standard_normal(9) * 1e-5).tolist()))
+            q_sample = rng.random(12) * 1e-6
+            q_sample[9:] = 0.0
+            twin_cov = np.empty((12, 12))
+            module.ekf_propagate(cov, *args, q_sample, 1e-6, twin_cov)
+            ok = ok and _propagated(cov, *args, q_sample, 1e-6).tobytes() == twin_cov.tobytes()
             if not ok:
                 break
         _UPDATE_TWIN.append(ok)
@@ -226,6 +277,7 @@ class Ekf(ImuEstimator):
 
     name = "ekf"
     _native_gain = _native_covariance = None    # the twin's update, where it matches (__init__)
+    _native_propagate = None                    # the twin's prediction, likewise
 
     def __init__(self, config: dict, g: float, compiled: bool | None = None):
         super().__init__(config, g)
@@ -237,6 +289,7 @@ class Ekf(ImuEstimator):
             if update_twin_matches():
                 self._native_gain = native.module.ekf_gain
                 self._native_covariance = native.module.ekf_update_covariance
+                self._native_propagate = native.module.ekf_propagate
         self.period_s = 1.0 / value(config, "ekf.predict_hz")
         xy, z = value(config, "ekf.proc_acc_xy"), value(config, "ekf.proc_acc_z")
         att = value(config, "ekf.proc_att_rad_s")
@@ -267,8 +320,6 @@ class Ekf(ImuEstimator):
             p0[i_delta, i_delta] += var / (g * g)
             p0[i_delta, i_bias] = p0[i_bias, i_delta] = sign * var / g
         self._p0_no_reference = p0
-        self._diag = np.diag_indices(12)
-        self._bias_diag = (np.arange(9, 12), np.arange(9, 12))
         self._history = History(self.max_age_s, self.period_s)
         window, p = self.nis_window, self.false_alarm_p
         self.monitors = {"position": NisMonitor(3, window, p, "position"),
@@ -377,39 +428,16 @@ class Ekf(ImuEstimator):
 
     def _propagate(self, dt: float, n: int, r, v, w, g_b, rh) -> None:
         """The prediction's ``P <- A P A' + Q`` (module docstring), from the rotation, body
-        velocity, mean rate and body gravity before the prediction."""
-        r00, r01, r02, r10, r11, r12, r20, r21, r22 = r
-        vx, vy, vz = v
-        wx, wy, wz = w
-        gx, gy, gz = g_b
-        # A, row by row (see the module docstring); the attitude block is exp(-[w dt]x).
-        d00, d01, d02, d10, d11, d12, d20, d21, d22 = rotation_matrix(
-            quat_exp(-wx * dt, -wy * dt, -wz * dt))
-        a = np.array((
-            (1.0, 0.0, 0.0, r00 * dt, r01 * dt, r02 * dt,
-             (r02 * vy - r01 * vz) * dt, (r00 * vz - r02 * vx) * dt, (r01 * vx - r00 * vy) * dt,
-             rh[0], rh[1], rh[2]),
-            (0.0, 1.0, 0.0, r10 * dt, r11 * dt, r12 * dt,
-             (r12 * vy - r11 * vz) * dt, (r10 * vz - r12 * vx) * dt, (r11 * vx - r10 * vy) * dt,
-             rh[3], rh[4], rh[5]),
-            (0.0, 0.0, 1.0, r20 * dt, r21 * dt, r22 * dt,
-             (r22 * vy - r21 * vz) * dt, (r20 * vz - r22 * vx) * dt, (r21 * vx - r20 * vy) * dt,
-             rh[6], rh[7], rh[8]),
-            (0.0, 0.0, 0.0, 1.0, wz * dt, -wy * dt, 0.0, -gz * dt, gy * dt, -dt, 0.0, 0.0),
-            (0.0, 0.0, 0.0, -wz * dt, 1.0, wx * dt, gz * dt, 0.0, -gx * dt, 0.0, -dt, 0.0),
-            (0.0, 0.0, 0.0, wy * dt, -wx * dt, 1.0, -gy * dt, gx * dt, 0.0, 0.0, 0.0, -dt),
-            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d00, d01, d02, 0.0, 0.0, 0.0),
-            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d10, d11, d12, 0.0, 0.0, 0.0),
-            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, d20, d21, d22, 0.0, 0.0, 0.0),
-            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0),
-            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 0.0),
-            (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0)))
-        P = a @ self._P @ a.T
-        # Symmetrised here, once per prediction: the updates' P - K S K' keeps it to rounding.
-        P = 0.5 * (P + P.T)
-        P[self._diag] += n * self._q_sample
-        P[self._bias_diag] += self._q_bias * dt
-        self._P = P
+        velocity, mean rate and body gravity before the prediction (:func:`_propagated`, or its C
+        twin where it matches)."""
+        if self._native_propagate is not None:
+            P = np.empty((12, 12))
+            self._native_propagate(self._P, dt, n, r, v, w, g_b, rh, self._q_sample,
+                                   self._q_bias, P)
+            self._P = P
+        else:
+            self._P = _propagated(self._P, dt, n, r, v, w, g_b, rh, self._q_sample,
+                                  self._q_bias)
 
     def _refresh(self) -> None:
         """Rotation matrix and world velocity of the current q and v."""
