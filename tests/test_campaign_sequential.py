@@ -217,3 +217,24 @@ def test_a_spec_without_the_key_flies_every_seed_and_the_metrics_default_to_the_
     spec = load_spec(_spec_file(SPEC.replace("metrics: [rms_attitude_error_deg.roll]",
                                              "metrics: [a.b, c]")))
     assert spec.sequential == SequentialRule(6, ("a.b", "c"), 0.02)
+
+
+def test_a_misspelt_metric_stops_the_campaign_instead_of_settling_every_cell(cluster, tmp_path):
+    """A name no flight writes has no finite value in any flight, which alone would settle every
+    cell at min_seeds: the first row flown without it stops the campaign, its rows kept."""
+    from gcs_tools.campaign.sequential import unknown_metrics
+    rule = dataclasses.replace(RULE, metrics=(ROLL, "estimation_error.position_rms_m", "rms_x"))
+    flown = {"failed": False, ROLL: None, "estimation_error": None}   # the paper rung's: empty
+    assert unknown_metrics(flown, rule) == ["rms_x"]
+    assert unknown_metrics({"failed": True}, rule) == []              # no metrics: says nothing
+    assert unknown_metrics({"failed": False, "estimation_error.other": 1.0}, rule) == [
+        ROLL, "estimation_error.position_rms_m", "rms_x"]
+    address, calls = cluster
+    path = _spec_file(SPEC.replace("metrics: [rms_attitude_error_deg.roll]",
+                                   "metrics: [rms_attitude_error_deg.rol]"))
+    out = tmp_path / "out"
+    with pytest.raises(ConfigError) as err:
+        run_campaign(path, out, scheduler=address, report=False, quiet=True)
+    assert err.value.path == str(path) and err.value.key == "sequential.metrics"
+    assert "rms_attitude_error_deg.rol: not a column" in str(err.value)
+    assert 1 <= len(engine.load_rows(out)) <= len(calls) < 24

@@ -30,7 +30,7 @@ import time
 from pathlib import Path
 
 from . import reuse as reuse_rows
-from .sequential import Plan
+from .sequential import Plan, unknown_metrics
 from .spec import CampaignSpec, Task, expand, load_spec
 
 __all__ = ["run_campaign", "run_on_cluster", "load_rows", "write_table", "estimate_wall_s", "Progress",
@@ -262,7 +262,7 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
         print(f"campaign {spec.name}: reporting {len(tasks) - len(todo)} of {len(tasks)} tasks "
               f"({len(todo)} not flown)", file=stream)
     elif plan is not None and first:
-        _fly(first, out, scheduler, workers, stream, quiet, on_row, plan)
+        _fly(first, out, scheduler, workers, stream, quiet, on_row, plan, spec.path)
     elif plan is not None and not quiet:
         print(f"campaign {spec.name}: every cell settled or at its last seed in {out}; nothing "
               f"to fly ({plan.tally()})", file=stream)
@@ -370,9 +370,11 @@ def _warm_up(fn) -> None:
     import gcs_tools.run_flight  # noqa: F401
 
 
-def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row, plan: Plan | None = None):
+def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row, plan: Plan | None = None,
+         spec_path=None):
     """Fly ``todo`` (and, with a sequential ``plan``, each cell's next seed while its flights
-    do not settle it), saving each row as it arrives."""
+    do not settle it), saving each row as it arrives. A flown row without one of the plan's
+    metrics stops the campaign (its rows kept), naming the SPEC's ``sequential.metrics``."""
     from functools import partial
 
     from .task import run_task
@@ -386,6 +388,13 @@ def _fly(todo, out: Path, scheduler, workers, stream, quiet, on_row, plan: Plan 
                    "flight_id": task.flight_id, "completed": False, "diverged": False, "failed": True,
                    "reason": f"task failed on the cluster: {type(row).__name__}: {row}"}
         _save_row(out, row)
+        unknown = unknown_metrics(row, plan.rule) if plan is not None else ()
+        if unknown:
+            from dobc_sitl_shared.config import ConfigError
+            raise ConfigError(spec_path, "sequential.metrics", f"{', '.join(unknown)}: not a "
+                              f"column of the flights' rows (e.g. rms_attitude_error_deg.roll; "
+                              f"docs/metrics.md), so it would settle every cell unmeasured; the "
+                              f"rows flown so far are in {out}")
         more = plan.record(row) if plan is not None else None
         progress.update(row)
         if on_row is not None:

@@ -34,8 +34,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SequentialRule", "Plan", "settled", "outcome", "cell_key", "CONFIDENCE",
-           "MIN_SEEDS_LOWEST"]
+__all__ = ["SequentialRule", "Plan", "settled", "outcome", "cell_key", "unknown_metrics",
+           "CONFIDENCE", "MIN_SEEDS_LOWEST"]
 
 CONFIDENCE = 0.95
 """Coverage of the interval whose width the rule bounds (the report's level, ``report.CONFIDENCE``)."""
@@ -122,6 +122,21 @@ def settled(rows: list[dict], rule: SequentialRule) -> tuple[bool, str]:
             rel = f"{half / abs(mean):.2%} of the mean" if mean else "a mean of 0"
             return False, f"{metric}'s half-width is {rel}"
     return True, f"within {rule.rel_half_width:.2%} of the mean on every metric"
+
+
+def unknown_metrics(row: dict, rule: SequentialRule) -> list[str]:
+    """The rule's metrics that a row flown now is without: not metrics at all (a misspelt name).
+
+    A flight's row has a column for every metric, empty where it has none (a metric object
+    that is empty as a whole, ``estimation_error`` on the paper rung, is one empty column), so a
+    name it lacks would count as "no finite value in any flight" and settle every cell at
+    ``min_seeds`` unasked. A failed row (no metrics) says nothing; nor does a row flown before a
+    metric was added, which is why only the rows of the running campaign's own flights are asked.
+    """
+    if row.get("failed"):
+        return []
+    return [m for m in rule.metrics
+            if m not in row and row.get(m.split(".", 1)[0], 0) is not None]
 
 
 def cell_key(scenario: str, factors: dict, observer: str) -> tuple:
