@@ -109,7 +109,7 @@ def test_the_noise_has_the_firmwares_standard_deviations():
     cm = np.array([m.current_distance for m in msgs if m.get_type() == "DISTANCE_SENSOR"])
     # 0.2 px at 2 sin(21 deg) / 35 rad per px: 4.096e-3 rad
     assert fx.std() == pytest.approx(0.2 * 2.0 * math.sin(math.radians(21.0)) / 35.0, rel=0.05)
-    # zranger2's model at 3 m: 0.0025 (1 + exp(ln(80) / 1.5 * 0.5)) = 9.3 mm, in whole cm
+    # zranger2's model at 3 m: 0.0025 (1 + exp(ln(80) / 1.5 * 0.5)) = 13.3 mm, in whole cm
     std = 0.0025 * (1.0 + math.exp(math.log(80.0) / 1.5 * 0.5))
     assert std == pytest.approx(SENSORS.tof.std_m(3.0))
     assert (cm * 0.01).std() == pytest.approx(math.sqrt(std ** 2 + 0.01 ** 2 / 12.0), rel=0.1)
