@@ -191,12 +191,18 @@ def test_the_schema_refuses_bad_items_naming_file_and_key(tmp_path):
         _schedule(payload=[{"kind": "com_offset", "offset_m": [0.05, 0.0]}])
 
 
-def test_campaign_factors_set_the_first_item_of_their_kind_or_add_one(tmp_path):
+def _short_spec(tmp_path):
+    """A function of a SPEC's factors giving the file of a one-flight SPEC of ``short``."""
     def spec(factors):
         path = tmp_path / "spec.yaml"
         path.write_text(yaml.safe_dump({"name": "t", "scenarios": ["short"], "observers": ["cdobc"],
                                         "seeds": 1, "factors": factors}))
         return path
+    return spec
+
+
+def test_campaign_factors_set_the_first_item_of_their_kind_or_add_one(tmp_path):
+    spec = _short_spec(tmp_path)
     tasks = expand(load_spec(spec({"faults.rotor_loss.loss": [0.1, 0.4],
                                    "payload.com_offset.x_m": [0.004],
                                    "payload.pick_up.mass_kg": [0, 0.003]})))
@@ -217,11 +223,7 @@ def test_campaign_factors_set_the_first_item_of_their_kind_or_add_one(tmp_path):
 
 
 def test_a_start_factor_times_the_item_in_flight_and_refuses_one_that_changes_nothing(tmp_path):
-    def spec(factors):
-        path = tmp_path / "spec.yaml"
-        path.write_text(yaml.safe_dump({"name": "t", "scenarios": ["short"], "observers": ["cdobc"],
-                                        "seeds": 1, "factors": factors}))
-        return path
+    spec = _short_spec(tmp_path)
     # Listed before the factor that adds the item, applied after it.
     tasks = expand(load_spec(spec({"faults.rotor_loss.start_s": [4.0, 6.5],
                                    "faults.rotor_loss.loss": [0.2],
