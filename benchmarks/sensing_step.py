@@ -2,8 +2,8 @@
 
 What a rung costs the simulator per 1 ms step before it waits for the answer: building the step's
 datagrams (``HilBridge._state_frame`` on the paper rung; ``simulator/sensor_frames.py``'s batch on
-the imu rung: ODOMETRY at 100 Hz, the exact state, HIL_SENSOR with the sensor models) and sending
-them over loopback UDP. The states replayed are those of the closed-loop hover of
+the imu rung: ODOMETRY at 100 Hz, the exact state at 50 Hz as in flight, HIL_SENSOR with the
+sensor models) and sending them over loopback UDP. The states replayed are those of the closed-loop hover of
 ``controller_step.py``, timed like the other benchmarks (best time of each chunk over the
 repeats). Each rung uses the C twins where built (the paper rung's state frame, the imu rung's
 state frame and inertial sensors, ``simulator/_native.c``); the imu rung is timed a second time
@@ -45,6 +45,7 @@ def _bridge(vehicle, imu: bool, compiled: bool | None = None):
                        sensing=sensing)
     bridge.peer = sink.getsockname()
     bridge.armed_k = 0
+    bridge._answered = True      # as in flight: the imu rung's truth then on its 50 Hz grid
     return bridge, sink
 
 

@@ -227,8 +227,9 @@ def update_twin_matches() -> bool:
     :func:`_gain`'s, :func:`_covariance_update`'s and :func:`_propagated`'s numbers to the bit
     on this machine: numpy hands their products to its BLAS, whose kernels the C transcribes
     for the shapes it has (``autopilot/_native.c``, "the EKF's measurement update"); another
-    machine's BLAS may sum otherwise, and then the Python runs. Checked once a process on fixed random covariances (a diagonal one among them,
-    whose zeros carry signs), in a few milliseconds."""
+    machine's BLAS may sum otherwise, and then the Python runs. Checked once a process on fixed
+    random covariances (a diagonal one among them, whose zeros carry signs) and predictions, in
+    a few milliseconds."""
     if not _UPDATE_TWIN:
         module = native.module
         ok = all(hasattr(module, name) for name in
@@ -271,8 +272,10 @@ class Ekf(ImuEstimator):
     ``compiled``: compute the output and the running filter's IMU step with the C twins of
     :meth:`_output` and of :meth:`imu` with :meth:`_sample` (``autopilot/_native.c``
     ``ekf_output`` and ``ekf_imu``, the same numbers to the bit; the autopilot's twin,
-    ``autopilot/native.py``); None: when it is built, up to date and DOBC_PURE_PYTHON does not
-    say otherwise.
+    ``autopilot/native.py``), and the measurement updates' and the prediction's covariance with
+    ``ekf_gain``, ``ekf_update_covariance`` and ``ekf_propagate`` where they match numpy's
+    products on this machine (:func:`update_twin_matches`); None: when it is built, up to date
+    and DOBC_PURE_PYTHON does not say otherwise.
     """
 
     name = "ekf"
