@@ -221,3 +221,21 @@ def test_the_covariance_left_for_after_the_answer_gives_the_same_filter_to_the_b
     assert np.array_equal(eager.covariance, lazy.covariance)
     assert eager.monitors["attitude"].count == lazy.monitors["attitude"].count > 2000
     assert eager.monitors["position"].window_sum == lazy.monitors["position"].window_sum
+
+
+@pytest.mark.parametrize("key", ["ekf.flow_std_rad", "ekf.tof_std_a_m", "ekf.position_std_m",
+                                 "ekf.predict_hz"])
+def test_a_zero_noise_figure_or_rate_is_refused_when_the_filter_is_built(key):
+    """A measurement noise of zero would make an update's covariance singular in flight (the
+    daemon would raise from np.linalg.inv); it is refused when the EKF is built, naming the
+    file and the key, as a missing key is."""
+    from autopilot.estimation.ekf import Ekf
+    from dobc_sitl_shared.config import ConfigError
+    config = est_config.load()
+    section, name = key.split(".")
+    config[section] = dict(config[section], **{name: 0.0})
+    with pytest.raises(ConfigError) as err:
+        Ekf(config, 9.81)
+    assert err.value.key == key and "must be above 0, got 0.0" in str(err.value)
+    assert err.value.path.endswith("estimation.yaml")
+    Ekf(est_config.load(), 9.81)                        # the shipped figures are all positive

@@ -187,7 +187,7 @@ class ImuEstimator(Estimator):
 
     def __init__(self, config: dict, g: float):
         super().__init__(config, g)
-        rate = value(config, "imu.rate_hz")
+        rate = value(config, "imu.rate_hz", positive=True)
         self.dt_imu = 1.0 / rate
         self._gyro_range = value(config, "imu.gyro_range_rad_s")
         self._accel_range = value(config, "imu.accel_range_m_s2")

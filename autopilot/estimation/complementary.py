@@ -45,10 +45,10 @@ class Complementary(ImuEstimator):
 
     def __init__(self, config: dict, g: float):
         super().__init__(config, g)
-        self.period_s = 1.0 / value(config, "complementary.rate_hz")
+        self.period_s = 1.0 / value(config, "complementary.rate_hz", positive=True)
         self._mahony = Mahony(value(config, "complementary.two_kp"),
                               value(config, "complementary.two_ki"))
-        std = value(config, "complementary.position_std_m")
+        std = value(config, "complementary.position_std_m", positive=True)
         self._kf = PositionKalman(value(config, "complementary.acc_noise_m_s2_rthz"), std)
         self._history = History(self.max_age_s, self.period_s)
         self.monitors = {"position": NisMonitor(3, self.nis_window, self.false_alarm_p, "position")}

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from dobc_sitl_shared.config import configs_dir, load_yaml, require
+from dobc_sitl_shared.config import ConfigError, configs_dir, load_yaml, require
 
 __all__ = ["load", "value"]
 
@@ -20,13 +20,14 @@ def load(path: str | Path | None = None) -> dict:
     return load_yaml(path) | {"__file__": str(path)}
 
 
-def value(config: dict, dotted: str, kind: type = float):
-    """``config[a][b]...`` for ``dotted = "a.b..."``, checked to be a ``kind``.
+def value(config: dict, dotted: str, kind: type = float, positive: bool = False):
+    """``config[a][b]...`` for ``dotted = "a.b..."``, checked to be a ``kind`` (and above 0 with
+    ``positive``: a rate, or a noise figure whose square a filter inverts).
 
     Raises
     ------
     dobc_sitl_shared.config.ConfigError
-        Naming the file and the key, when the key is missing or not a ``kind``.
+        Naming the file and the key, when the key is missing, not a ``kind``, or not positive.
 
     Examples
     --------
@@ -39,4 +40,9 @@ def value(config: dict, dotted: str, kind: type = float):
     for name in sections:
         mapping = require(mapping, name, path, dict, prefix)
         prefix = f"{prefix}.{name}" if prefix else name
-    return require(mapping, key, path, kind, prefix)
+    got = require(mapping, key, path, kind, prefix)
+    if positive and not got > 0:
+        raise ConfigError(path, f"{prefix}.{key}" if prefix else key,
+                          f"must be above 0, got {got!r} (a rate, or a noise figure a filter "
+                          "divides by)")
+    return got

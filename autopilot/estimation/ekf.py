@@ -293,7 +293,7 @@ class Ekf(ImuEstimator):
                 self._native_gain = native.module.ekf_gain
                 self._native_covariance = native.module.ekf_update_covariance
                 self._native_propagate = native.module.ekf_propagate
-        self.period_s = 1.0 / value(config, "ekf.predict_hz")
+        self.period_s = 1.0 / value(config, "ekf.predict_hz", positive=True)
         xy, z = value(config, "ekf.proc_acc_xy"), value(config, "ekf.proc_acc_z")
         att = value(config, "ekf.proc_att_rad_s")
         d = self.dt_imu
@@ -301,9 +301,9 @@ class Ekf(ImuEstimator):
                                    (xy * d) ** 2, (xy * d) ** 2, (z * d) ** 2,
                                    (att * d) ** 2, (att * d) ** 2, (att * d) ** 2,
                                    0.0, 0.0, 0.0])
-        self._r_pos = value(config, "ekf.position_std_m") ** 2
-        self._r_att = value(config, "ekf.attitude_std_rad") ** 2
-        self._r_baro = value(config, "ekf.baro_std_m") ** 2
+        self._r_pos = value(config, "ekf.position_std_m", positive=True) ** 2
+        self._r_att = value(config, "ekf.attitude_std_rad", positive=True) ** 2
+        self._r_baro = value(config, "ekf.baro_std_m", positive=True) ** 2
         self.use_baro = value(config, "ekf.use_baro", bool)
         self.raw_gyro_in_filter = value(config, "ekf.gyro_before_lowpass", bool)
         init = [value(config, f"ekf.initial_std.{key}") for key in
@@ -330,9 +330,9 @@ class Ekf(ImuEstimator):
                          "baro": NisMonitor(1, window, p, "barometer")}
         """The divergence check of each kind of measurement, by name (the Flow deck's, "flow"
         and "distance", from its first measurement)."""
-        self._r_flow = value(config, "ekf.flow_std_rad") ** 2
+        self._r_flow = value(config, "ekf.flow_std_rad", positive=True) ** 2
         self._flow_min_h = value(config, "ekf.flow_min_height_m")
-        self._tof_model = tuple(value(config, f"ekf.tof_{key}") for key in
+        self._tof_model = tuple(value(config, f"ekf.tof_{key}", positive=True) for key in
                                 ("std_a_m", "point_a_m", "std_b_m", "point_b_m"))
         self._r_tof_quantum = value(config, "ekf.tof_resolution_m") ** 2 / 12.0
         self._min_cos_tilt = value(config, "ekf.min_cos_tilt")
