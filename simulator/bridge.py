@@ -367,6 +367,8 @@ class HilBridge:
         end_k = None if duration_s is None else int(round(duration_s / plant.dt))
         zero = plant.zero_input     # no disturbance (and still air) before arming
         delayed = self._delay_line if self.loop_delay_steps else None
+        # The imu rung's work of a step that its batch does not carry, done once it has gone.
+        after_send = None if self.sensing is None else self.sensing.after_send
         while self.running and (end_k is None or k < end_k):
             self.k = k
             time_usec = k * dt_us
@@ -374,6 +376,8 @@ class HilBridge:
             if not (self.drop_every and k % self.drop_every == self.drop_every - 1):
                 self._send(frame)
             # The rest of this step overlaps the autopilot's computation of its answer.
+            if after_send is not None:
+                after_send()
             ts = self.scenario_time()
             dist = self.disturbance(ts) if ts >= 0.0 else zero
             plant.prepare(dist)

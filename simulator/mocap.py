@@ -55,12 +55,27 @@ class Mocap:
         A sample is ``(measured_k, north_m, east_m, down_m, (qw, qx, qy, qz))``: the step it
         was measured at, the measured position (NED about home) and attitude (FRD in NED).
         """
+        self.measure(k, pos_ned, euler_ned_frd)
+        return self.deliver(k)
+
+    def measure(self, k: int, pos_ned, euler_ned_frd):
+        """The measuring half of :meth:`step`: the sample taken at step ``k`` if due (it is
+        then on its way, delivered ``latency_steps`` later), else None."""
         if k % self.every == 0:
             w, sp, sa = self._normals.next(), self._pos_std, self._att_std
             q = frames.euler_to_quat(euler_ned_frd[0] + sa * w[3], euler_ned_frd[1] + sa * w[4],
                                      euler_ned_frd[2] + sa * w[5])
-            self._line.append((k + self.latency_steps, k, pos_ned[0] + sp * w[0],
-                               pos_ned[1] + sp * w[1], pos_ned[2] + sp * w[2], q))
+            entry = (k + self.latency_steps, k, pos_ned[0] + sp * w[0],
+                     pos_ned[1] + sp * w[1], pos_ned[2] + sp * w[2], q)
+            self._line.append(entry)
+            return entry[1:]
+        return None
+
+    def deliver(self, k: int):
+        """The delivering half of :meth:`step`: the sample due at step ``k``, or None. With a
+        latency of one step or more, a sample measured at ``k`` is never delivered at ``k``, so
+        delivering before measuring gives what :meth:`step` gives (``ImuRung`` measures after
+        its batch has gone)."""
         line = self._line
         if line and line[0][0] <= k:
             return line.popleft()[1:]

@@ -137,6 +137,8 @@ class ImuRung:
         self._ids = (sysid, compid)
         self._hil_sensor = FastFrame(mavlink.MAVLink_hil_sensor_message)
         self._odometry = FastFrame(mavlink.MAVLink_odometry_message)
+        self._measure_due = None     # (k, position NED, Euler angles): after_send's to measure
+        self._odometry_ready = {}    # measured step -> its ODOMETRY frame, on its way
         pose = [0.0] * 21
         for i, var in zip(_DIAGONAL, [sensors.mocap.position_std_m ** 2] * 3
                           + [sensors.mocap.attitude_std_rad ** 2] * 3):
@@ -168,12 +170,41 @@ class ImuRung:
         seed = self._seed
         for name in ("gyro", "accel", "barometer", "magnetometer"):
             getattr(self, name).restart(stream(seed, name, flight=True))
+        # A measurement not yet taken would have been taken before the restart and dropped by
+        # it (the delay line is emptied): drop it.
+        self._measure_due = None
+        self._odometry_ready.clear()
         if self.mocap is not None:
             self.mocap.restart(stream(seed, "mocap", flight=True))
         else:
             self.flow_deck.restart(stream(seed, "flow", flight=True),
                                    stream(seed, "tof", flight=True))
         self._k0 = k0
+
+    def after_send(self) -> None:
+        """The work of this step that its batch does not carry, once it has gone: the motion
+        capture's measurement (noise and attitude) and its ODOMETRY's encoding, delivered
+        ``latency_steps`` later (only with a latency of a step or more; without, the
+        measurement is delivered in the same batch and :meth:`frames` takes it). The bridge
+        calls it after sending; :meth:`frames` does it itself first if nobody did, so the
+        frames are the same to the bit either way (the motion capture draws from its own
+        stream, in the same order)."""
+        due = self._measure_due
+        if due is None:
+            return
+        self._measure_due = None
+        sample = self.mocap.measure(*due)
+        self._odometry_ready[sample[0]] = self._odometry_payload(sample)
+
+    def _odometry_payload(self, sample) -> bytes:
+        measured_k, north, east, down, mq = sample
+        return self._odometry.body.pack((measured_k + self._k0) * self._dt_us, north, east, down,
+                                        *mq, *self._odometry_tail)
+
+    def _encode_odometry(self, sample) -> bytes:
+        """ODOMETRY of ``sample``; its frame (and sequence number) made at delivery."""
+        payload = self._odometry_ready.pop(sample[0], None) or self._odometry_payload(sample)
+        return self._odometry.frame(*self._ids, payload)
 
     def _felt(self, impulse, q, f_frd, rates_flu) -> tuple:
         """The true specific force (FRD) and rates (FLU) with a touchdown's impulse: the
@@ -254,14 +285,22 @@ class ImuRung:
             if self.batched:
                 return b"".join(deck) + state_frame + sensor
             return _datagrams(*deck, state_frame, sensor)
-        sample = self.mocap.step(k_sensors, frames.enu_to_ned(s[0], s[1], s[2]),
-                                 (roll, pitch, yaw))
-        if sample is None:
+        mocap = self.mocap
+        if mocap.latency_steps < 1:
+            sample = mocap.step(k_sensors, frames.enu_to_ned(s[0], s[1], s[2]),
+                                (roll, pitch, yaw))
+            odometry = None if sample is None else self._encode_odometry(sample)
+        else:
+            # Measured after the batch has gone (after_send); delivered pre-encoded.
+            if self._measure_due is not None:
+                self.after_send()       # a caller that does not call after_send
+            sample = mocap.deliver(k_sensors)
+            if k_sensors % mocap.every == 0:
+                self._measure_due = (k_sensors, frames.enu_to_ned(s[0], s[1], s[2]),
+                                     (roll, pitch, yaw))
+            odometry = None if sample is None else self._encode_odometry(sample)
+        if odometry is None:
             return state_frame + sensor if self.batched else _datagrams(state_frame, sensor)
-        measured_k, north, east, down, mq = sample
-        odometry = self._odometry.encode(*self._ids, (measured_k + self._k0) * self._dt_us,
-                                         north, east, down,
-                                         *mq, *self._odometry_tail)
         if self.batched:
             return odometry + state_frame + sensor
         return _datagrams(odometry, state_frame, sensor)

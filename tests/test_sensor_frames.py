@@ -49,3 +49,46 @@ def test_resting_on_the_ground_it_reads_minus_g_even_with_the_rotors_turning():
     assert msg.abs_pressure == pytest.approx(955.98, abs=0.01)         # ISA at 488 m
     assert msg.pressure_alt == pytest.approx(488.0, abs=0.01)
     assert math.hypot(msg.xmag, msg.ymag, msg.zmag) == pytest.approx(0.4836, abs=0.002)
+
+
+def test_the_motion_capture_measured_after_the_send_gives_the_same_batches():
+    """The bridge measures the motion capture once the batch has gone (``after_send``): the same
+    datagrams to the bit (sequence numbers included) as a rung whose caller never calls it, over
+    3000 steps with two restarts for the flight (one on a measuring step, whose sample on its
+    way is dropped), and the ODOMETRY samples are a bare ``Mocap.step``'s, same stream."""
+    import random
+
+    from simulator.mocap import Mocap
+    from simulator.sensor_noise import stream
+
+    sensors = load_sensors()
+    rungs = [ImuRung(Derivative(VEHICLE).__call__, VEHICLE.g, sensors, 3, 0.001, 488.0, 1, 51)
+             for _ in range(2)]
+    bare = Mocap(sensors.mocap, stream(3, "mocap"), 0.001)
+    assert rungs[0].mocap.latency_steps >= 1        # the deferred path is the default's
+    rng = random.Random(1)
+    state = [0.0, 0.0, 1.0] + [0.0] * 9 + [hover_speed(VEHICLE)] * 4
+    odometry, seqs = 0, []
+    for k in range(3000):
+        state = [v + rng.gauss(0, 1e-3) for v in state]
+        sent = [rung.frames(k, k * 1000, state, (0.0,) * 4, b"") for rung in rungs]
+        rungs[0].after_send()
+        assert sent[0] == sent[1], k
+        msgs = mavlink.MAVLink(None).parse_buffer(sent[0])
+        seqs += [m.get_seq() for m in msgs if m.get_type() == "ODOMETRY"]
+        if k < 1500:
+            roll, pitch, yaw = frames.euler_enu_flu_to_ned_frd(*state[6:9])
+            sample = bare.step(k, frames.enu_to_ned(*state[:3]), (roll, pitch, yaw))
+            if sample is not None:
+                m = msgs[0]
+                assert m.get_type() == "ODOMETRY" and m.time_usec == sample[0] * 1000
+                assert (m.x, m.y, m.z) == pytest.approx(sample[1:4], abs=1e-6)
+                odometry += 1
+            else:
+                assert len(msgs) == 1
+        if k in (1500, 2000):       # 2000: a measuring step (the sample is dropped)
+            for rung in rungs:
+                rung.restart_for_flight(k)
+    assert odometry == 149
+    # A frame's sequence number is taken when it is sent: a dropped sample takes none.
+    assert seqs == [i & 0xFF for i in range(len(seqs))]
