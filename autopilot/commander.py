@@ -132,6 +132,7 @@ class Commander:
         self.runner = None
         self.meas = None
         self._snapshot = None
+        self._snapshot_due = None   # (function, arguments) of a snapshot made when first asked
         self._sp = None
         self._t_us = 0
         self.omega_cmd = ZERO4
@@ -171,7 +172,14 @@ class Commander:
         return self.source.prearm_reason()
 
     def state(self):
-        return None if self._snapshot is None else state_snapshot(self._snapshot)
+        snapshot = self._snapshot
+        if snapshot is None:
+            due = self._snapshot_due
+            if due is None:
+                return None
+            self._snapshot_due = None
+            snapshot = self._snapshot = due[0](*due[1])
+        return state_snapshot(snapshot)
 
     def targets(self):
         sp = self._sp
@@ -237,8 +245,17 @@ class Commander:
 
     # -- the control step (hot path) ------------------------------------------------------------
     def step(self, meas: MeasuredState, snapshot, wall_now: float):
-        """One control step for the HIL state ``meas``; returns the rotor commands (rad/s)."""
-        self.meas, self._snapshot, self._t_us = meas, snapshot, snapshot[0]
+        """One control step for the HIL state ``meas``; returns the rotor commands (rad/s).
+
+        ``snapshot`` is the state's snapshot for the services (``vehicle_status.py``), or
+        ``(t_us, make, args)``: its step time and how to make it, ``make(*args)``, when a service
+        first asks for it (:meth:`state`, after the answer: nothing in the step reads it; the
+        imu rung's estimate)."""
+        if snapshot.__class__ is tuple and len(snapshot) == 3:
+            self._t_us, make, args = snapshot
+            self.meas, self._snapshot, self._snapshot_due = meas, None, (make, args)
+        else:       # (a due snapshot left over is never made: state() reads this one)
+            self.meas, self._snapshot, self._t_us = meas, snapshot, snapshot[0]
         self.wall_now = self.last_hil_wall = wall_now
         if self.offboard.pending:       # the common case, an empty queue, costs no call
             self.offboard.activate_due(meas.t)

@@ -36,7 +36,6 @@ from dobc_sitl_shared.hil_codec import is_one_frame, pack_message, parse_datagra
 from dobc_sitl_shared.lockstep_wait import LONG_GAP_S, WaitPolicy
 from dobc_sitl_shared.protocol import rate_param
 
-from .core_types import MeasuredState
 from .link_budget import LinkBudget
 from .parameters import ParamSpec
 from .services.hil import (
@@ -400,10 +399,12 @@ class Daemon:
             if baro_alt is not None:
                 estimator.baro(t_s, baro_alt)
         # The estimator's clock is its own: the step flies at the simulation's time.
-        meas = MeasuredState(t_us * 1e-6, *source.estimator.state(t_s)[1:])
+        meas = source.estimator.state_stamped(t_s, t_us * 1e-6)
         if flight_start:
             commander.on_flight_start(meas)
-        return meas, self.hil.snapshot(t_us, meas, commander.home)
+        # The services' snapshot of the estimate, made when one first reads it (after the
+        # answer: the step does not need it).
+        return meas, (t_us, self.hil.snapshot, (t_us, meas, commander.home))
 
     def _on_truth(self, data: bytes, fields) -> None:
         """The imu rung's HIL_STATE_QUATERNION: ground truth. It sets home (the local origin of

@@ -223,6 +223,30 @@ def test_the_covariance_left_for_after_the_answer_gives_the_same_filter_to_the_b
     assert eager.monitors["position"].window_sum == lazy.monitors["position"].window_sum
 
 
+def test_the_estimate_stamped_with_the_step_time_is_the_state_s_floats(truth, stream):
+    """The daemon flies each step on ``state_stamped(t_s, stamp)`` (the C twin builds it in one
+    go, ekf.py ``_state_stamped_c``): the very floats of ``state(t_s)`` with the stamp replaced
+    (repr: signed zeros too), before the filter starts and in flight, over 3 s of the spiral."""
+    config, g = est_config.load(), load_vehicle().g
+    est = create("ekf", config, g)
+    arrivals, measured = stream.mocap_t_arrival, stream.mocap_t_measured
+    j = started = 0
+    for k in range(int(round((REST_S + 3.0) / DT))):
+        t = k * DT
+        while j < len(arrivals) and arrivals[j] <= t + 1e-9:
+            est.position(measured[j], stream.mocap_pos_ned[j], stream.mocap_q_ned_frd[j])
+            j += 1
+        est.imu(t, stream.gyro_frd[k], stream.accel_frd[k])
+        stamp = k * 1e-3 + 7.0
+        got = est.state_stamped(t, stamp)
+        assert repr(tuple(got)) == repr((stamp, *est.state(t)[1:])), k
+        assert type(got) is type(est.state(t))
+        started += est._started
+        est.finish_step()
+    assert started > 2000 and est.state_stamped.__name__ == (
+        "_state_stamped_c" if est.compiled else "state_stamped")
+
+
 @pytest.mark.parametrize("key", ["ekf.flow_std_rad", "ekf.tof_std_a_m", "ekf.position_std_m",
                                  "ekf.predict_hz"])
 def test_a_zero_noise_figure_or_rate_is_refused_when_the_filter_is_built(key):

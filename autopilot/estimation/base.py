@@ -132,6 +132,12 @@ class Estimator:
         """The estimate for the controllers at ``t_s`` (ENU / FLU, SI)."""
         raise NotImplementedError
 
+    def state_stamped(self, t_s: float, stamp_s: float) -> MeasuredState:
+        """:meth:`state` at ``t_s`` (the estimator's clock) stamped ``stamp_s`` instead (the
+        daemon's step flies at the simulation's time): the same floats but the stamp. A filter
+        may build it in one go (the EKF's C twin does)."""
+        return MeasuredState(stamp_s, *self.state(t_s)[1:])
+
     @property
     def calibrated(self) -> bool:
         """The sensors' start-up calibration is done (always, without sensors)."""

@@ -287,6 +287,7 @@ class Ekf(ImuEstimator):
         self.compiled = native.TWIN.choose(compiled)
         if self.compiled:
             self._output, self.imu = self._output_c, self._imu_c
+            self.state_stamped = self._state_stamped_c
             self._native_output, self._euler_terms = native.module.ekf_output, native.euler_terms()
             self._native_imu = native.module.ekf_imu
             if update_twin_matches():
@@ -599,6 +600,15 @@ class Ekf(ImuEstimator):
         if due:
             self._predict(t_s)
         return True
+
+    def _state_stamped_c(self, t_s: float, stamp_s: float) -> MeasuredState:
+        """:meth:`state_stamped` by the C twin: :meth:`_output_c` of ``t_s`` with the stamp
+        ``stamp_s`` (the twin's first argument is only the stamp), one MeasuredState."""
+        if not self._started:
+            return ImuEstimator.state_stamped(self, t_s, stamp_s)
+        return self._native_output(stamp_s, t_s - self._t_pred, self._q, self._n, self._sums,
+                                   self._p, self._v_world, self._rates, self._euler_terms,
+                                   MeasuredState)
 
     def _output_c(self, t_s: float) -> MeasuredState:
         """:meth:`_output` by the C twin."""
