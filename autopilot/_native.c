@@ -5,7 +5,9 @@
  * imu rung the estimate's snapshot (services/hil.py:estimate_snapshot, with ned_to_geodetic;
  * tests/test_sensing_native.py), and the EKF's output (estimation/ekf.py:Ekf._output, with
  * rotations.rotate_small), IMU front end, measurement update and prediction's covariance
- * (ekf._gain, ekf._covariance_update, ekf._propagated; tests/test_sensing_native.py). The MAVLink 2
+ * (ekf._gain, ekf._covariance_update, ekf._propagated; tests/test_sensing_native.py), and the imu
+ * rung's step input in flight in one call, HIL_SENSOR's fields in and the estimate out
+ * (services/hil.py:sensor_step, the front end and the output above; ekf_sensor). The MAVLink 2
  * framing it once held is dobc_sitl_shared/_framing.c.
  *
  * Why it exists: the decoding is on the lockstep's critical path once a millisecond, before the
@@ -51,7 +53,10 @@
     "autopilot/estimation/ekf.py _covariance_update d00e44eaf1f4fc19\n" \
     "autopilot/estimation/ekf.py _propagated b18a5a2506916abf\n" \
     "autopilot/estimation/rotations.py quat_exp f4c815aa9759a6d7\n" \
-    "autopilot/estimation/rotations.py rotation_matrix 3f09dafc48b347e0\n"
+    "autopilot/estimation/rotations.py rotation_matrix 3f09dafc48b347e0\n" \
+    "autopilot/services/hil.py sensor_step 9050049ff3fd010e\n" \
+    "autopilot/estimation/base.py Estimator.state_stamped e227a574c4f3dfde\n" \
+    "autopilot/estimation/base.py ImuEstimator.state 80a51caa6ecdd0e2\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -346,15 +351,10 @@ static PyObject *estimate_snapshot(PyObject *module, PyObject *const *args, Py_s
 
 #define NE 3    /* native.euler_terms(): the gimbal-lock sine of quat_to_euler, 2 pi, pi */
 
-/* ekf_output(t_s, tau, q, n, sums, p, v_world, rates, terms, MeasuredState) -> MeasuredState */
-static PyObject *ekf_output(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+/* ekf_output(t_s, tau, q, n, sums, p, v_world, rates, terms, MeasuredState) -> MeasuredState;
+ * output() is its body, which ekf_sensor shares (args as ekf_output's, already checked) */
+static PyObject *output(PyObject *const *args)
 {
-    if (nargs != 10 || !PyLong_Check(args[3]) || !PyTuple_Check(args[6])
-        || !PyType_Check(args[9]) || !PyType_IsSubtype((PyTypeObject *)args[9], &PyTuple_Type)) {
-        PyErr_SetString(PyExc_TypeError, "ekf_output(t_s, tau, q, n: int, sums, p, "
-                        "v_world: tuple, rates, terms, MeasuredState)");
-        return NULL;
-    }
     double q[4], p[3], vw[3], tm[NE];
     const double t_s = PyFloat_AsDouble(args[0]), tau = PyFloat_AsDouble(args[1]);
     if ((t_s == -1.0 || tau == -1.0) && PyErr_Occurred())
@@ -396,6 +396,28 @@ static PyObject *ekf_output(PyObject *module, PyObject *const *args, Py_ssize_t 
     return measured_state(args[9], t_s, floats(3, pos), args[6], floats(3, euler), args[7]);
 }
 
+/* ekf_output's arguments: 0 if they are of the types it needs, -1 with TypeError if not */
+static int output_args(PyObject *const *args)
+{
+    if (!PyLong_Check(args[3]) || !PyTuple_Check(args[6]) || !PyType_Check(args[9])
+        || !PyType_IsSubtype((PyTypeObject *)args[9], &PyTuple_Type)) {
+        PyErr_SetString(PyExc_TypeError, "ekf_output(t_s, tau, q, n: int, sums, p, "
+                        "v_world: tuple, rates, terms, MeasuredState)");
+        return -1;
+    }
+    return 0;
+}
+
+static PyObject *ekf_output(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 10) {
+        PyErr_SetString(PyExc_TypeError, "ekf_output(t_s, tau, q, n: int, sums, p, "
+                        "v_world: tuple, rates, terms, MeasuredState)");
+        return NULL;
+    }
+    return output_args(args) < 0 ? NULL : output(args);
+}
+
 /* -- the EKF's IMU front end (estimation/base.py:ImuEstimator.imu, ekf.py:Ekf._sample) --------
  * Every imu-rung step, before the controller runs: the sample's checks, FRD -> FLU, the gyro bias
  * calibration's running sums (gyro_bias.py:GyroBiasCalibration.add), the two 2-pole low-passes
@@ -409,13 +431,15 @@ static PyObject *ekf_output(PyObject *module, PyObject *const *args, Py_ssize_t 
 enum {
     A_T_NOW, A_T_IMU, A_GYRO_RANGE, A_ACCEL_RANGE, A_FLIGHT_START, A_STARTED, A_CALIBRATION,
     A_GYRO_LP, A_ACCEL_LP, A_ACCEL_BIAS, A_ACCEL_SCALE, A_RAW_GYRO, A_RATES, A_ACCEL, A_SUMS, A_N,
-    A_T_PRED, A_PERIOD, A_T_FIRST, A_WINDOW, A_T_LAST, A_BIAS, A_COEFFICIENTS, A_S, N_ATTRS
+    A_T_PRED, A_PERIOD, A_T_FIRST, A_WINDOW, A_T_LAST, A_BIAS, A_COEFFICIENTS, A_S, A_Q, A_P,
+    A_V_WORLD, A_PREDICT, A_STATE_STAMPED, N_ATTRS
 };
 static const char *attr_names[N_ATTRS] = {
     "_t_now", "_t_imu", "_gyro_range", "_accel_range", "_flight_start", "_started",
     "_calibration", "_gyro_lp", "_accel_lp", "accel_bias_m_s2", "accel_scale",
     "raw_gyro_in_filter", "_rates", "_accel", "_sums", "_n", "_t_pred", "period_s", "_t_first",
-    "window_samples", "_t_last", "bias_rad_s", "coefficients", "_s"
+    "window_samples", "_t_last", "bias_rad_s", "coefficients", "_s", "_q", "_p", "_v_world",
+    "_predict", "state_stamped"
 };
 static PyObject *attr[N_ATTRS];     /* interned at import */
 
@@ -478,19 +502,26 @@ static void lowpass(const double *c, double *s, double x, double y, double z, do
 /* ekf_imu(est, t_s, gyro_frd, accel_frd) -> None (the Python's to do: nothing was changed),
  * False (done) or True (done but for the prediction, est._predict(t_s), which _sample would
  * call now). */
+static PyObject *imu_step(PyObject *est, double t_s, const double *g, const double *f);
+
 static PyObject *ekf_imu(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
 {
     if (nargs != 4) {
         PyErr_SetString(PyExc_TypeError, "ekf_imu(est, t_s, gyro_frd, accel_frd)");
         return NULL;
     }
-    PyObject *est = args[0];
     double g[3], f[3];
     const double t_s = PyFloat_AsDouble(args[1]);
     if (t_s == -1.0 && PyErr_Occurred())
         return NULL;
     if (read_doubles(args[2], g, 3, "gyro_frd") < 0 || read_doubles(args[3], f, 3, "accel_frd") < 0)
         return NULL;
+    return imu_step(args[0], t_s, g, f);
+}
+
+/* ekf_imu's body: the sample t_s, gyro g, accelerometer f (FRD) into the running filter est */
+static PyObject *imu_step(PyObject *est, double t_s, const double *g, const double *f)
+{
     double t_now, t_imu, lim_g, lim_a;
     if (get_double(est, A_T_NOW, &t_now) < 0 || get_double(est, A_T_IMU, &t_imu) < 0
         || get_double(est, A_GYRO_RANGE, &lim_g) < 0 || get_double(est, A_ACCEL_RANGE, &lim_a) < 0)
@@ -594,6 +625,102 @@ done:
     Py_XDECREF(cal);
     Py_XDECREF(glp);
     Py_XDECREF(alp);
+    return result;
+}
+
+/* -- the imu rung's step input in flight (services/hil.py:sensor_step) ----------------------
+ * One call for a HIL_SENSOR's fields into the running EKF and its estimate out, every imu-rung
+ * step before the controller runs: sensor_sample's time and inertial sample, the front end above
+ * (ekf_imu), Ekf._predict where it is due (the Python's, called from here), and the output
+ * (ekf_output) stamped with the step's time, as Ekf._state_stamped_c makes it. A sample with a
+ * barometer reading, fields of other types than the wire's, and whatever ekf_imu leaves to the
+ * Python are handed back before anything is changed: None, then sensor_step's Python runs. */
+
+#define FIELDS_BARO (512 | 2048 | 4096)     /* services/hil.py:FIELDS_BARO */
+
+/* ekf_sensor(est, terms, MeasuredState, fields, epoch_us, stamp_s) -> MeasuredState | None */
+static PyObject *ekf_sensor(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 6 || !PyTuple_Check(args[3]) || PyTuple_GET_SIZE(args[3]) < 15
+        || !PyFloat_Check(args[5])) {
+        PyErr_SetString(PyExc_TypeError, "ekf_sensor(est, terms, MeasuredState, fields: tuple "
+                        "(HIL_SENSOR's, wire order), epoch_us, stamp_s: float)");
+        return NULL;
+    }
+    PyObject *est = args[0], *fields = args[3];
+    /* sensor_sample: fields[14] & FIELDS_BARO == FIELDS_BARO is a barometer sample (the
+     * Python's); t_s = (fields[0] - epoch_us) * 1e-6; gyro fields[4:7], accel fields[1:4] */
+    PyObject *updated = PyTuple_GET_ITEM(fields, 14), *t0 = PyTuple_GET_ITEM(fields, 0);
+    if (!PyLong_CheckExact(updated) || !PyLong_CheckExact(t0) || !PyLong_CheckExact(args[4]))
+        Py_RETURN_NONE;
+    const long flags = PyLong_AsLong(updated);
+    if (flags == -1 && PyErr_Occurred()) {
+        PyErr_Clear();
+        Py_RETURN_NONE;
+    }
+    if ((flags & FIELDS_BARO) == FIELDS_BARO)
+        Py_RETURN_NONE;
+    double g[3], f[3];
+    for (int i = 0; i < 3; i++) {
+        PyObject *a = PyTuple_GET_ITEM(fields, 1 + i), *w = PyTuple_GET_ITEM(fields, 4 + i);
+        if (!PyFloat_CheckExact(a) || !PyFloat_CheckExact(w))
+            Py_RETURN_NONE;
+        f[i] = PyFloat_AS_DOUBLE(a);
+        g[i] = PyFloat_AS_DOUBLE(w);
+    }
+    PyObject *d = PyNumber_Subtract(t0, args[4]);
+    if (d == NULL)
+        return NULL;
+    const double dus = PyLong_AsDouble(d);     /* int * float: the int as PyLong_AsDouble */
+    Py_DECREF(d);
+    if (dus == -1.0 && PyErr_Occurred()) {
+        PyErr_Clear();      /* too large for a float: the Python's (OverflowError) */
+        Py_RETURN_NONE;
+    }
+    const double t_s = dus * 1e-6;
+    PyObject *due = imu_step(est, t_s, g, f);
+    if (due == NULL || due == Py_None)
+        return due;
+    PyObject *t = PyFloat_FromDouble(t_s);
+    if (t == NULL) {
+        Py_DECREF(due);
+        return NULL;
+    }
+    if (due == Py_True) {
+        PyObject *r = PyObject_CallMethodOneArg(est, attr[A_PREDICT], t);
+        if (r == NULL) {
+            Py_DECREF(due);
+            Py_DECREF(t);
+            return NULL;
+        }
+        Py_DECREF(r);
+    }
+    Py_DECREF(due);
+    /* Ekf._state_stamped_c(t_s, stamp_s) */
+    const int started = get_truth(est, A_STARTED);
+    if (started <= 0) {
+        PyObject *r = started < 0 ? NULL : PyObject_CallMethodObjArgs(est, attr[A_STATE_STAMPED],
+                                                                      t, args[5], NULL);
+        Py_DECREF(t);
+        return r;
+    }
+    Py_DECREF(t);
+    double t_pred;
+    if (get_double(est, A_T_PRED, &t_pred) < 0)
+        return NULL;
+    PyObject *o[10] = {args[5], PyFloat_FromDouble(t_s - t_pred),
+                       PyObject_GetAttr(est, attr[A_Q]), PyObject_GetAttr(est, attr[A_N]),
+                       PyObject_GetAttr(est, attr[A_SUMS]), PyObject_GetAttr(est, attr[A_P]),
+                       PyObject_GetAttr(est, attr[A_V_WORLD]), PyObject_GetAttr(est, attr[A_RATES]),
+                       args[1], args[2]};
+    PyObject *result = NULL;
+    int ok = 1;
+    for (int i = 1; i < 8; i++)
+        ok &= o[i] != NULL;
+    if (ok && output_args(o) == 0)
+        result = output(o);
+    for (int i = 1; i < 8; i++)
+        Py_XDECREF(o[i]);
     return result;
 }
 
@@ -902,6 +1029,9 @@ static PyMethodDef methods[] = {
     {"ekf_imu", (PyCFunction)(void (*)(void))ekf_imu, METH_FASTCALL,
      "ekf_imu(est, t_s, gyro_frd, accel_frd) -> None | bool: ImuEstimator.imu's plain step of a\n"
      "running Ekf (None: nothing done, the Python's; True: Ekf._predict(t_s) is due)."},
+    {"ekf_sensor", (PyCFunction)(void (*)(void))ekf_sensor, METH_FASTCALL,
+     "ekf_sensor(est, terms, MeasuredState, fields, epoch_us, stamp_s) -> MeasuredState | None:\n"
+     "hil.sensor_step of a running Ekf (None: nothing done, the Python's)."},
     {"ekf_gain", (PyCFunction)(void (*)(void))ekf_gain, METH_FASTCALL,
      "ekf_gain(P, i0, innovation, r, gain) -> (dx, nis): Ekf._correct's gain of a 3-state\n"
      "measurement into gain (12 x 3), its correction and normalised innovation."},

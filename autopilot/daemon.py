@@ -48,6 +48,7 @@ from .services.hil import (
     flow_sample,
     mocap_sample,
     sensor_sample,
+    sensor_step,
 )
 
 __all__ = ["Daemon", "GcsLink", "rate_specs"]
@@ -393,13 +394,23 @@ class Daemon:
         flight_start = source.flight_due
         if flight_start:
             source.start_flight(t_us)
-        t_s, gyro, accel, baro_alt = sensor_sample(fields, source.epoch_us)
-        for estimator in source.fed:
-            estimator.imu(t_s, gyro, accel)
-            if baro_alt is not None:
-                estimator.baro(t_s, baro_alt)
-        # The estimator's clock is its own: the step flies at the simulation's time.
-        meas = source.estimator.state_stamped(t_s, t_us * 1e-6)
+        fed = source.fed
+        if len(fed) == 1 and fed[0] is source.estimator:
+            # In flight: one estimator, its step input in one C call where it has one (the
+            # compiled EKF; None: a sample the Python takes), the same floats as sensor_step.
+            # The estimator's clock is its own: the step flies at the simulation's time.
+            estimator, stamp_s = fed[0], t_us * 1e-6
+            twin = estimator.sensor_twin
+            meas = None if twin is None else twin(fields, source.epoch_us, stamp_s)
+            if meas is None:
+                meas = sensor_step(estimator, fields, source.epoch_us, stamp_s)
+        else:
+            t_s, gyro, accel, baro_alt = sensor_sample(fields, source.epoch_us)
+            for estimator in fed:
+                estimator.imu(t_s, gyro, accel)
+                if baro_alt is not None:
+                    estimator.baro(t_s, baro_alt)
+            meas = source.estimator.state_stamped(t_s, t_us * 1e-6)
         if flight_start:
             commander.on_flight_start(meas)
         # The services' snapshot of the estimate, made when one first reads it (after the

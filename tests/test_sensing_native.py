@@ -538,3 +538,117 @@ def test_the_ekf_prediction_is_the_reference_s_to_the_bit_on_random_states():
         twin = np.empty((12, 12))
         ap_native.module.ekf_propagate(P, *args, q_sample, 1e-6, twin)
         assert _propagated(P, *args, q_sample, 1e-6).tobytes() == twin.tobytes()
+
+
+# -- the imu rung's step input in one call (autopilot/_native.c ekf_sensor) ----------------------
+
+def _sensor_fields(rng, t_us, lim_g, lim_a, baro_every=0):
+    """HIL_SENSOR's wire tuple (as FastFrame.decode unpacks it: float32 values) at t_us."""
+    import struct
+
+    gyro = [rng.uniform(-1.1, 1.1) * lim_g * rng.choice((0.01, 0.01, 1.0)) for _ in range(3)]
+    accel = [rng.uniform(-1.1, 1.1) * lim_a * rng.choice((0.05, 0.05, 1.0)) for _ in range(3)]
+    if rng.random() < 0.01:
+        (gyro if rng.random() < 0.5 else accel)[rng.randrange(3)] = rng.choice(
+            (math.nan, math.inf, -math.inf))
+    flags = rng.choice((0, 7 | 56, 7 | 56 | 448, 512 | 2048 | 4096 | 63, 512 | 4096, 2048))
+    if baro_every and t_us % baro_every == 0:
+        flags |= 512 | 2048 | 4096
+    alt = rng.choice((rng.uniform(-5.0, 30.0), math.nan, 1e6))
+    f32 = struct.unpack("<6f", struct.pack("<6f", *accel, *gyro))
+    return (t_us, *f32, 0.2, 0.0, 0.4, 1000.0, 0.0, alt, 20.0, flags, 0)
+
+
+def test_the_sensor_step_in_one_call_is_the_reference_s_to_the_bit_on_random_frames():
+    """hil.sensor_step's C twin (``sensor_twin``) against its Python on 15 000 random HIL_SENSOR
+    tuples after a calibration at rest: rates and forces up to and past the full scales, NaN and
+    infinite fields, barometer samples (the Python's) with good and bad altitudes, times that
+    stand still or go back, predictions due, restarts for a flight, an epoch that moves: the
+    same estimate, front end, refusals and filter state."""
+    from autopilot.core_types import MeasuredState
+    from autopilot.services.hil import sensor_step
+
+    ref, fast = _ekf_pair()
+    assert ref.sensor_twin is None and fast.sensor_twin is not None
+    for k in range(1500):   # at rest: the calibration freezes, the filter starts
+        for est in (ref, fast):
+            est.imu(k * 0.001, (0.01, -0.02, 0.005), (0.0, 0.0, -9.81))
+            est.position(k * 0.001, (0.0, 0.0, -1.0))
+    rng = random.Random(11)
+    lim_g, lim_a = ref._gyro_range, ref._accel_range
+    t_us, epoch, twin_steps = 1_500_000, 0, 0
+    for _ in range(15_000):
+        t_us += rng.choice((1000, 1000, 1000, 1000, 0, -2000, 1300))
+        fields = _sensor_fields(rng, t_us, lim_g, lim_a)
+        if rng.random() < 0.001:
+            epoch = t_us - rng.randrange(5000)
+            for est in (ref, fast):
+                est.restart_flight()
+        stamp = t_us * 1e-6
+        state = fast.sensor_twin(fields, epoch, stamp)
+        twin_steps += state is not None
+        if state is None:
+            state = sensor_step(fast, fields, epoch, stamp)
+        _same_state(sensor_step(ref, fields, epoch, stamp), state)
+        assert type(state) is MeasuredState
+        _same_front_end(ref, fast)
+        assert ref.rejected == fast.rejected
+        fast.finish_step()
+        ref.finish_step()
+        assert bits([*ref._v, *ref._b]) == bits([*fast._v, *fast._b])
+    assert sum(ref.rejected.values()) > 500 and twin_steps > 5000
+    assert ref.covariance.tobytes() == fast.covariance.tobytes()
+
+
+def test_the_sensor_step_in_one_call_is_the_reference_s_to_the_bit_in_flight():
+    """12 s of the spiral as HIL_SENSOR tuples (the barometer every 20 ms) into a Python and a
+    compiled filter, with mocap position and attitude at 100 Hz: every step's estimate equal to
+    the bit, the twin taking the steps without a barometer sample."""
+    import struct
+    import sys
+
+    from autopilot.services.hil import sensor_step
+
+    sys.path.insert(0, os.path.dirname(__file__))
+    from estimation_flight import DT, sensors, spiral_truth
+
+    truth = spiral_truth(12.0)
+    stream = sensors(truth, seed=4)
+    ref, fast = _ekf_pair()
+    arrivals, measured = stream.mocap_t_arrival, stream.mocap_t_measured
+    j = twin_steps = 0
+    for k in range(len(truth.t)):
+        t_us = k * round(DT * 1e6)
+        while j < len(arrivals) and arrivals[j] <= k * DT + 1e-9:
+            for est in (ref, fast):
+                est.position(measured[j], stream.mocap_pos_ned[j], stream.mocap_q_ned_frd[j])
+            j += 1
+        f32 = struct.unpack("<6f", struct.pack("<6f", *stream.accel_frd[k], *stream.gyro_frd[k]))
+        flags = 63 | (512 | 2048 | 4096 if k % 20 == 0 else 0)
+        fields = (t_us, *f32, 0.2, 0.0, 0.4, 1000.0, 0.0, 0.01 * (k % 7), 20.0, flags, 0)
+        stamp = t_us * 1e-6
+        state = fast.sensor_twin(fields, 0, stamp)
+        twin_steps += state is not None
+        if state is None:
+            state = sensor_step(fast, fields, 0, stamp)
+        _same_state(sensor_step(ref, fields, 0, stamp), state)
+        _same_front_end(ref, fast)
+        for est in (ref, fast):
+            est.finish_step()
+    assert ref._started and j > 1000 and twin_steps > 11_000     # of 14 000
+    assert ref.covariance.tobytes() == fast.covariance.tobytes()
+
+
+def test_the_sensor_step_twin_s_references_cover_what_the_python_runs():
+    from test_twin_digest import covered, executed
+
+    from autopilot.services.hil import sensor_step
+
+    ref, _ = _ekf_pair()
+    for k in range(1500):
+        ref.imu(k * 0.001, (0.01, -0.02, 0.005), (0.0, 0.0, -9.81))
+    fields = (1_500_000, 0.0, 0.0, -9.81, 0.01, -0.02, 0.005, 0.2, 0.0, 0.4, 1000.0, 0.0, 1.0,
+              20.0, 63, 0)
+    ran = executed(lambda: sensor_step(ref, fields, 0, 1.5))
+    assert ("autopilot/services/hil.py", "sensor_step") in ran
+    assert not ran - covered("autopilot/_native.c")

@@ -86,6 +86,10 @@ class Estimator:
     """
 
     name: ClassVar[str] = ""
+    sensor_twin = None
+    """A compiled imu-rung step input, ``(fields, epoch_us, stamp_s) -> MeasuredState or None``:
+    ``autopilot.services.hil.sensor_step`` of this estimator in one C call, or None when a
+    sample is the Python's (nothing changed then); None here (the compiled EKF sets one)."""
 
     def __init__(self, config: dict, g: float):
         self.config = config

@@ -122,6 +122,7 @@ the same numbers, in the same order: only when they run changes.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -275,7 +276,8 @@ class Ekf(ImuEstimator):
     ``autopilot/native.py``), and the measurement updates' and the prediction's covariance with
     ``ekf_gain``, ``ekf_update_covariance`` and ``ekf_propagate`` where they match numpy's
     products on this machine (:func:`update_twin_matches`); None: when it is built, up to date
-    and DOBC_PURE_PYTHON does not say otherwise.
+    and DOBC_PURE_PYTHON does not say otherwise. Compiled, its ``sensor_twin`` is the daemon's
+    step input in flight in one C call (``ekf_sensor``: ``autopilot.services.hil.sensor_step``).
     """
 
     name = "ekf"
@@ -290,6 +292,10 @@ class Ekf(ImuEstimator):
             self.state_stamped = self._state_stamped_c
             self._native_output, self._euler_terms = native.module.ekf_output, native.euler_terms()
             self._native_imu = native.module.ekf_imu
+            sensor = getattr(native.module, "ekf_sensor", None)     # a build before it: None
+            if sensor is not None:
+                self.sensor_twin = functools.partial(sensor, self, self._euler_terms,
+                                                     MeasuredState)
             if update_twin_matches():
                 self._native_gain = native.module.ekf_gain
                 self._native_covariance = native.module.ekf_update_covariance

@@ -25,8 +25,8 @@ from dobc_sitl_shared.hil_codec import ACTUATORS, STATE, FastFrame, clamp_unit
 from .. import native
 from ..core_types import MeasuredState
 
-__all__ = ["HilLink", "decode_state", "estimate_snapshot", "sensor_sample", "mocap_sample",
-           "flow_sample", "distance_sample", "SENSOR", "ODOMETRY", "OPTICAL_FLOW", "DISTANCE",
+__all__ = ["HilLink", "decode_state", "estimate_snapshot", "sensor_sample", "sensor_step",
+           "mocap_sample", "flow_sample", "distance_sample", "SENSOR", "ODOMETRY", "OPTICAL_FLOW", "DISTANCE",
            "FIELDS_BARO"]
 
 LOCKSTEP_FLAG = 1
@@ -48,6 +48,18 @@ def sensor_sample(fields, epoch_us: int = 0):
     m/s^2, baro altitude m or None when this sample has no new barometer reading)."""
     baro = fields[12] if fields[14] & FIELDS_BARO == FIELDS_BARO else None
     return (fields[0] - epoch_us) * 1e-6, fields[4:7], fields[1:4], baro
+
+
+def sensor_step(estimator, fields, epoch_us: int, stamp_s: float) -> MeasuredState:
+    """The imu rung's step input with one estimator fed (in flight): HIL_SENSOR's fields
+    (:func:`sensor_sample`) into ``estimator``, its estimate at the sample's time stamped
+    ``stamp_s`` out. The reference of the compiled EKF's ``sensor_twin`` (``autopilot/_native.c``
+    ``ekf_sensor``)."""
+    t_s, gyro, accel, baro_alt = sensor_sample(fields, epoch_us)
+    estimator.imu(t_s, gyro, accel)
+    if baro_alt is not None:
+        estimator.baro(t_s, baro_alt)
+    return estimator.state_stamped(t_s, stamp_s)
 
 
 def mocap_sample(fields, epoch_us: int = 0):
