@@ -102,7 +102,7 @@ class Progress:
             return
         if self.tty:
             self.stream.write("\r" + self.line()[:150].ljust(150))
-            if self.done == self.total if self.plan is None else not self.plan.bounds()[1]:
+            if self._left()[0] == 0:            # nothing left, even at most: the last line
                 self.stream.write("\n")
         else:
             what = "FAILED: " + str(row.get("reason")) if row.get("failed") else \
