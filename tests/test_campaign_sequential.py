@@ -220,8 +220,11 @@ def test_a_spec_without_the_key_flies_every_seed_and_the_metrics_default_to_the_
 
 
 def test_a_misspelt_metric_stops_the_campaign_instead_of_settling_every_cell(cluster, tmp_path):
-    """A name no flight writes has no finite value in any flight, which alone would settle every
-    cell at min_seeds: the first row flown without it stops the campaign, its rows kept."""
+    """A name no flight writes has no finite value in any flight, so it never holds a cell back:
+    the first row flown without it stops the campaign, its rows kept. Beside a real metric that
+    keeps both CDOBC cells flying to seed 12 (36 flights), no flight past the first 24 (every
+    cell's first six seeds, queued at the start) is queued: the check raises before any row is
+    recorded in the plan, however fast the flights come back."""
     from gcs_tools.campaign.sequential import unknown_metrics
     rule = dataclasses.replace(RULE, metrics=(ROLL, "estimation_error.position_rms_m", "rms_x"))
     flown = {"failed": False, ROLL: None, "estimation_error": None}   # the paper rung's: empty
@@ -231,10 +234,10 @@ def test_a_misspelt_metric_stops_the_campaign_instead_of_settling_every_cell(clu
         ROLL, "estimation_error.position_rms_m", "rms_x"]
     address, calls = cluster
     path = _spec_file(SPEC.replace("metrics: [rms_attitude_error_deg.roll]",
-                                   "metrics: [rms_attitude_error_deg.rol]"))
+                                   "metrics: [rms_attitude_error_deg.roll, rms_attitude_error_deg.rol]"))
     out = tmp_path / "out"
     with pytest.raises(ConfigError) as err:
         run_campaign(path, out, scheduler=address, report=False, quiet=True)
     assert err.value.path == str(path) and err.value.key == "sequential.metrics"
     assert "rms_attitude_error_deg.rol: not a column" in str(err.value)
-    assert 1 <= len(engine.load_rows(out)) <= len(calls) < 24
+    assert 1 <= len(engine.load_rows(out)) <= len(calls) <= 24
