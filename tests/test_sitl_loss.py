@@ -22,7 +22,7 @@ import numpy as np
 from pymavlink.dialects.v20 import common as mavlink
 from relay import Relay
 from sitl import ROOT, Sitl, pick_instance, short_mission
-from test_sitl_robustness import _hop
+from test_sitl_robustness import HOP_M, _hop
 
 from dobc_sitl_shared.config import load_scenario
 from gcs_tools.mission_files import Mission, item_from_message, item_to_message, read_mission, write_mission
@@ -111,9 +111,16 @@ def test_hil_link_survives_5_percent_loss(tmp_path):
           f"resends (without loss {clean_counts['resends']})")
     # Every lost state or answer costs one resend (a lost greeting or truth row none).
     assert lossy_counts["resends"] >= 0.5 * lost_states
-    # The truth rows travel the HIL link too (the autopilot relays them): 5 % are lost.
+    # The truth rows travel the HIL link too (the autopilot relays them): 5 % are lost. Each
+    # run's rows end when its ground station has seen the disarmed heartbeat and stops reading,
+    # a tail of a few rows that depends on the machine's timing (0.04 to 0.16 s of simulation
+    # after 3 s on a quiet machine), so the share lost is counted where both runs have rows:
+    # up to the lossy run's last row, which is on the ground (so no part of the flight is left out).
+    last = max(lossy)
+    assert lossy[last][10] < 0.02 and max(lossy[k][10] for k in lossy) > 0.9 * HOP_M
+    within = [k for k in clean if k <= last]
     common = sorted(set(lossy) & set(clean))
-    assert set(lossy) <= set(clean) and len(common) > 0.9 * len(clean)
+    assert set(lossy) <= set(clean) and len(common) > 0.9 * len(within)
     a = np.array([lossy[k] for k in common])
     b = np.array([clean[k] for k in common])
     assert np.array_equal(a, b), "a lost datagram changed the flight"
