@@ -7,7 +7,9 @@
  * rotations.rotate_small), IMU front end, measurement update and prediction's covariance
  * (ekf._gain, ekf._covariance_update, ekf._propagated; tests/test_sensing_native.py), and the imu
  * rung's step input in flight in one call, HIL_SENSOR's fields in and the estimate out
- * (services/hil.py:sensor_step, the front end and the output above; ekf_sensor). The MAVLink 2
+ * (services/hil.py:sensor_step, the front end and the output above; ekf_sensor), and the motion
+ * capture's whole update in one call (ekf.py:Ekf._position with history.py's lookup and shift,
+ * both corrections, the resets and consistency.py's divergence check; ekf_position). The MAVLink 2
  * framing it once held is dobc_sitl_shared/_framing.c.
  *
  * Why it exists: the decoding is on the lockstep's critical path once a millisecond, before the
@@ -49,14 +51,22 @@
     "autopilot/estimation/gyro_bias.py GyroBiasCalibration.add 3307bdebe76691a4\n" \
     "autopilot/estimation/lpf2p.py LowPass2p.apply 8e40f75cc68a4935\n" \
     "autopilot/estimation/ekf.py Ekf._sample 7ea57ab7779b12e3\n" \
-    "autopilot/estimation/ekf.py _gain 27187c5f3700b761\n" \
-    "autopilot/estimation/ekf.py _covariance_update d00e44eaf1f4fc19\n" \
     "autopilot/estimation/ekf.py _propagated b18a5a2506916abf\n" \
-    "autopilot/estimation/rotations.py quat_exp f4c815aa9759a6d7\n" \
     "autopilot/estimation/rotations.py rotation_matrix 3f09dafc48b347e0\n" \
     "autopilot/services/hil.py sensor_step 9050049ff3fd010e\n" \
     "autopilot/estimation/base.py Estimator.state_stamped e227a574c4f3dfde\n" \
-    "autopilot/estimation/base.py ImuEstimator.state 80a51caa6ecdd0e2\n"
+    "autopilot/estimation/base.py ImuEstimator.state 80a51caa6ecdd0e2\n" \
+    "autopilot/estimation/ekf.py Ekf._position 00596e8560ac6fa6\n" \
+    "autopilot/estimation/ekf.py Ekf._correct b03537d7616d9026\n" \
+    "autopilot/estimation/ekf.py Ekf._apply c77929b75a76c7ad\n" \
+    "autopilot/estimation/ekf.py Ekf._refresh 32323f169dc5306d\n" \
+    "autopilot/estimation/ekf.py Ekf.finish_step 84554837f1a86a93\n" \
+    "autopilot/estimation/ekf.py Ekf._update_covariance 23cec932e553839e\n" \
+    "autopilot/estimation/history.py History.at ced3d21584f09e73\n" \
+    "autopilot/estimation/history.py History.shift 9b749e898fbba7ad\n" \
+    "autopilot/estimation/consistency.py NisMonitor.add 052cbcf916f3b8fd\n" \
+    "autopilot/estimation/rotations.py rotate_by 7e7ecee9af770cba\n" \
+    "autopilot/estimation/rotations.py quat_error 76343698c5e98099\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -756,6 +766,68 @@ static int get_matrix(PyObject *obj, Py_buffer *view, Py_ssize_t rows, Py_ssize_
     return 0;
 }
 
+/* ekf_gain's body on a 12 x 12 P: the gain into g (12 x 3), the correction into dx (12), the NIS;
+ * -1 with ZeroDivisionError for a singular S, as _inverse's 1.0 / det raises. */
+static int gain3(const double *P, int i0, const double *y, double r, double *g, double *dx,
+                 double *nis_out)
+{
+    /* _inverse(rows[:, i0:i0 + 3].tolist(), r) */
+    const double *s0 = P + 12 * i0 + i0, *s1 = s0 + 12, *s2 = s1 + 12;
+    const double b = s0[1], c = s0[2], e = s1[2];
+    const double a = s0[0] + r, d = s1[1] + r, f = s2[2] + r;
+    const double ca = d * f - e * e, cb = c * e - b * f, cc = b * e - c * d;
+    const double cd = a * f - c * c, ce = b * c - a * e, cf = a * d - b * b;
+    const double den = a * ca + b * cb + c * cc;
+    if (den == 0.0) {
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+        return -1;
+    }
+    const double k = 1.0 / den;
+    const double si[3][3] = {{ca * k, cb * k, cc * k}, {cb * k, cd * k, ce * k},
+                             {cc * k, ce * k, cf * k}};
+    /* s_inv_y and nis: sum() of the products, from 0 */
+    double siy[3];
+    for (int i = 0; i < 3; i++)
+        siy[i] = ((0.0 + si[i][0] * y[0]) + si[i][1] * y[1]) + si[i][2] * y[2];
+    *nis_out = ((0.0 + y[0] * siy[0]) + y[1] * siy[1]) + y[2] * siy[2];
+    /* gain = P[:, i0:i0 + 3] @ s_inv (dgemm), dx = gain @ y (dgemv) */
+    for (int i = 0; i < 12; i++) {
+        const double *pr = P + 12 * i + i0;
+        double *gr = g + 3 * i;
+        for (int j = 0; j < 3; j++)
+            gr[j] = fma(pr[2], si[2][j], fma(pr[1], si[1][j], fma(pr[0], si[0][j], 0.0)));
+        dx[i] = fma(gr[2], y[2], fma(gr[0], y[0], fma(gr[1], y[1], 0.0)));
+    }
+    return 0;
+}
+
+/* ekf_update_covariance's body into o (12 x 12, apart from the inputs): P - g h (h = H P, 3 x 12)
+ * and the reset's J P J'. */
+static void update_cov(const double *P, const double *g, const double *h, double ex, double ey,
+                       double ez, double *o)
+{
+    for (int i = 0; i < 12; i++)
+        for (int c = 0; c < 12; c++) {
+            const double *gr = g + 3 * i;
+            o[12 * i + c] = P[12 * i + c]
+                - fma(gr[2], h[24 + c], fma(gr[1], h[12 + c], fma(gr[0], h[c], 0.0)));
+        }
+    const double j[3][3] = {{1.0, 0.5 * ez, -0.5 * ey}, {-0.5 * ez, 1.0, 0.5 * ex},
+                            {0.5 * ey, -0.5 * ex, 1.0}};
+    double t[36];       /* J @ P[6:9, :] */
+    for (int a = 0; a < 3; a++)
+        for (int c = 0; c < 12; c++)
+            t[12 * a + c] = fma(j[a][2], o[96 + c], fma(j[a][1], o[84 + c],
+                                                        fma(j[a][0], o[72 + c], 0.0)));
+    memcpy(o + 72, t, sizeof t);
+    for (int i = 0; i < 12; i++) {  /* P[:, 6:9] @ J' */
+        double *row = o + 12 * i + 6;
+        const double r0 = row[0], r1 = row[1], r2 = row[2];
+        for (int a = 0; a < 3; a++)
+            row[a] = fma(r2, j[a][2], fma(r1, j[a][1], fma(r0, j[a][0], 0.0)));
+    }
+}
+
 /* ekf_gain(P, i0, innovation, r, gain) -> (dx, nis): Ekf._correct's gain for a measurement of
  * the three states i0 .. i0 + 2 with noise variance r, written into gain (12 x 3); dx the
  * correction K y (a list of 12 floats), nis y' S^-1 y. */
@@ -785,37 +857,12 @@ static PyObject *ekf_gain(PyObject *module, PyObject *const *args, Py_ssize_t na
         PyBuffer_Release(&pv);
         return NULL;
     }
-    const double *P = (const double *)pv.buf;
-    double *g = (double *)gv.buf;
-    /* _inverse(rows[:, i0:i0 + 3].tolist(), r) */
-    const double *s0 = P + 12 * i0 + i0, *s1 = s0 + 12, *s2 = s1 + 12;
-    const double b = s0[1], c = s0[2], e = s1[2];
-    const double a = s0[0] + r, d = s1[1] + r, f = s2[2] + r;
-    const double ca = d * f - e * e, cb = c * e - b * f, cc = b * e - c * d;
-    const double cd = a * f - c * c, ce = b * c - a * e, cf = a * d - b * b;
-    const double den = a * ca + b * cb + c * cc;
-    if (den == 0.0) {
+    double dx[12], nis;
+    const int err = gain3((const double *)pv.buf, (int)i0, y, r, (double *)gv.buf, dx, &nis);
+    if (err < 0) {
         PyBuffer_Release(&pv);
         PyBuffer_Release(&gv);
-        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
         return NULL;
-    }
-    const double k = 1.0 / den;
-    const double si[3][3] = {{ca * k, cb * k, cc * k}, {cb * k, cd * k, ce * k},
-                             {cc * k, ce * k, cf * k}};
-    /* s_inv_y and nis: sum() of the products, from 0 */
-    double siy[3];
-    for (int i = 0; i < 3; i++)
-        siy[i] = ((0.0 + si[i][0] * y[0]) + si[i][1] * y[1]) + si[i][2] * y[2];
-    const double nis = ((0.0 + y[0] * siy[0]) + y[1] * siy[1]) + y[2] * siy[2];
-    /* gain = P[:, i0:i0 + 3] @ s_inv (dgemm), dx = gain @ y (dgemv) */
-    double dx[12];
-    for (int i = 0; i < 12; i++) {
-        const double *pr = P + 12 * i + i0;
-        double *gr = g + 3 * i;
-        for (int j = 0; j < 3; j++)
-            gr[j] = fma(pr[2], si[2][j], fma(pr[1], si[1][j], fma(pr[0], si[0][j], 0.0)));
-        dx[i] = fma(gr[2], y[2], fma(gr[0], y[0], fma(gr[1], y[1], 0.0)));
     }
     PyBuffer_Release(&pv);
     PyBuffer_Release(&gv);
@@ -867,26 +914,7 @@ static PyObject *ekf_update_covariance(PyObject *module, PyObject *const *args, 
     const double *P = (const double *)pv.buf, *g = (const double *)gv.buf,
                  *h = (const double *)rv.buf;
     double o[144];      /* computed apart, so out may be any of the inputs */
-    for (int i = 0; i < 12; i++)
-        for (int c = 0; c < 12; c++) {
-            const double *gr = g + 3 * i;
-            o[12 * i + c] = P[12 * i + c]
-                - fma(gr[2], h[24 + c], fma(gr[1], h[12 + c], fma(gr[0], h[c], 0.0)));
-        }
-    const double j[3][3] = {{1.0, 0.5 * ez, -0.5 * ey}, {-0.5 * ez, 1.0, 0.5 * ex},
-                            {0.5 * ey, -0.5 * ex, 1.0}};
-    double t[36];       /* J @ P[6:9, :] */
-    for (int a = 0; a < 3; a++)
-        for (int c = 0; c < 12; c++)
-            t[12 * a + c] = fma(j[a][2], o[96 + c], fma(j[a][1], o[84 + c],
-                                                        fma(j[a][0], o[72 + c], 0.0)));
-    memcpy(o + 72, t, sizeof t);
-    for (int i = 0; i < 12; i++) {  /* P[:, 6:9] @ J' */
-        double *row = o + 12 * i + 6;
-        const double r0 = row[0], r1 = row[1], r2 = row[2];
-        for (int a = 0; a < 3; a++)
-            row[a] = fma(r2, j[a][2], fma(r1, j[a][1], fma(r0, j[a][0], 0.0)));
-    }
+    update_cov(P, g, h, ex, ey, ez, o);
     memcpy(ov.buf, o, sizeof o);
     PyBuffer_Release(&pv);
     PyBuffer_Release(&gv);
@@ -1016,6 +1044,606 @@ static PyObject *ekf_propagate(PyObject *module, PyObject *const *args, Py_ssize
     Py_RETURN_NONE;
 }
 
+/* -- the EKF's motion-capture update in one call (estimation/ekf.py:Ekf._position) ------------
+ * On the imu rung every motion-capture sample (100 Hz) is two updates before the step's answer:
+ * the history's lookup at the measured time (history.py:History.at), the position's correction
+ * (Ekf._correct with the gain above, Ekf._apply: the state, the reset's q <- q exp(delta) by
+ * rotations.rotate_by, Ekf._refresh, History.shift, the divergence check NisMonitor.add), the
+ * lookup again for the attitude (the same entries, the corrections since: its interpolation is
+ * kept), rotations.quat_error, the position's covariance (Ekf.finish_step, Ekf._update_covariance)
+ * and the attitude's correction, whose covariance is left pending as the Python leaves it. What
+ * the Python would refuse or cannot reach here (a lookup past the history, a NaN time, entries
+ * not of the Python's shape) is handed back before anything is changed: None, and Ekf._position
+ * runs. The window's sum is math.fsum's: the correctly rounded sum (Shewchuk's partials, as
+ * CPython's msum); a check that trips, or a NIS not finite, is NisMonitor.add's own (called), so
+ * its reason and the failsafe's flag are the Python's words, in the step. */
+
+enum {
+    B_HISTORY, B_PENDING, B_COV, B_R_POS, B_R_ATT, B_V_WORLD, B_P, B_V, B_B, B_Q, B_R, B_MONITORS,
+    B_NAME, B_UPDATE_COV, B_FINISH, B_FLAG, B_ENTRIES, B_VELOCITY, B_RATE, B_DP, B_DQ, B_SPAN,
+    B_LAST, B_COUNT, B_VALUES, B_THRESHOLDS, B_MAXLEN, B_APPEND, B_ADD, N_B
+};
+static const char *b_names[N_B] = {
+    "_history", "_pending", "_P", "_r_pos", "_r_att", "_v_world", "_p", "_v", "_b", "_q", "_R",
+    "monitors", "name", "_update_covariance", "finish_step", "_flag", "_entries", "_velocity",
+    "_rate", "_dp", "_dq", "span_s", "last", "count", "_values", "thresholds", "maxlen", "append",
+    "add"
+};
+static PyObject *b_attr[N_B];       /* interned at import */
+static PyObject *kind_position, *kind_attitude, *rows_key[2], *shape_gain, *shape_cov, *one;
+
+static int b_doubles(PyObject *obj, int a, double *out, Py_ssize_t n)
+{
+    PyObject *v = PyObject_GetAttr(obj, b_attr[a]);
+    if (v == NULL)
+        return -1;
+    const int r = read_doubles(v, out, n, b_names[a]);
+    Py_DECREF(v);
+    return r;
+}
+
+static int b_double(PyObject *obj, int a, double *out)
+{
+    PyObject *v = PyObject_GetAttr(obj, b_attr[a]);
+    if (v == NULL)
+        return -1;
+    *out = PyFloat_AsDouble(v);
+    Py_DECREF(v);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+/* obj.<a> = a tuple of n new floats */
+static int b_set_floats(PyObject *obj, int a, Py_ssize_t n, const double *v)
+{
+    PyObject *t = floats((int)n, v);
+    if (t == NULL)
+        return -1;
+    const int r = PyObject_SetAttr(obj, b_attr[a], t);
+    Py_DECREF(t);
+    return r;
+}
+
+/* rotations.quat_mul: a * b */
+static void qmul(const double *a, const double *b, double *o)
+{
+    const double aw = a[0], ax = a[1], ay = a[2], az = a[3];
+    const double bw = b[0], bx = b[1], by = b[2], bz = b[3];
+    o[0] = aw * bw - ax * bx - ay * by - az * bz;
+    o[1] = aw * bx + ax * bw + ay * bz - az * by;
+    o[2] = aw * by - ax * bz + ay * bw + az * bx;
+    o[3] = aw * bz + ax * by - ay * bx + az * bw;
+}
+
+/* q times 1.0 / math.sqrt(|q|^2), in place; -1 with ZeroDivisionError for a zero q */
+static int qnormalise(double *q)
+{
+    const double s = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (s == 0.0) {
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+        return -1;
+    }
+    const double n = 1.0 / s;
+    for (int i = 0; i < 4; i++)
+        q[i] = q[i] * n;
+    return 0;
+}
+
+/* rotations.rotate_by(q, rx, ry, rz) into o: q * quat_exp(r), renormalised; -1 with math.sin's
+ * ValueError for an infinite angle or the normalisation's ZeroDivisionError */
+static int rotate_by(const double *q, double rx, double ry, double rz, double *o)
+{
+    double e[4];
+    const double angle = sqrt(rx * rx + ry * ry + rz * rz);
+    if (angle < 1e-9) {
+        e[0] = 1.0 - angle * angle / 8.0;
+        e[1] = 0.5 * rx;
+        e[2] = 0.5 * ry;
+        e[3] = 0.5 * rz;
+    }
+    else {
+        if (isinf(angle)) {
+            math_domain_error();
+            return -1;
+        }
+        const double s = sin(0.5 * angle) / angle;
+        e[0] = cos(0.5 * angle);
+        e[1] = s * rx;
+        e[2] = s * ry;
+        e[3] = s * rz;
+    }
+    qmul(q, e, o);
+    return qnormalise(o);
+}
+
+/* rotations.quat_error(e, m) into o: delta with m = e * exp(delta), the shorter way round */
+static void qerror(const double *e, const double *m, double *o)
+{
+    const double c[4] = {e[0], -e[1], -e[2], -e[3]};
+    double r[4];
+    qmul(c, m, r);
+    if (r[0] < 0.0)
+        for (int i = 0; i < 4; i++)
+            r[i] = -r[i];
+    const double s = sqrt(r[1] * r[1] + r[2] * r[2] + r[3] * r[3]);
+    if (s < 1e-12) {
+        o[0] = 2.0 * r[1];
+        o[1] = 2.0 * r[2];
+        o[2] = 2.0 * r[3];
+        return;
+    }
+    const double k = 2.0 * py_atan2(s, r[0]) / s;
+    o[0] = k * r[1];
+    o[1] = k * r[2];
+    o[2] = k * r[3];
+}
+
+/* One history entry (t, position, quaternion): 1 read (p, q may be NULL), 0 not a 3-tuple (the
+ * Python's), -1 error */
+static int history_entry(PyObject *entries, Py_ssize_t i, double *t, double *p, double *q)
+{
+    PyObject *e = PySequence_GetItem(entries, i);
+    if (e == NULL)
+        return -1;
+    int r = 0;
+    if (PyTuple_CheckExact(e) && PyTuple_GET_SIZE(e) == 3) {
+        *t = PyFloat_AsDouble(PyTuple_GET_ITEM(e, 0));
+        r = (*t == -1.0 && PyErr_Occurred()) ? -1 : 1;
+        if (r == 1 && p != NULL && (read_doubles(PyTuple_GET_ITEM(e, 1), p, 3, "position") < 0
+                                    || read_doubles(PyTuple_GET_ITEM(e, 2), q, 4, "quat") < 0))
+            r = -1;
+    }
+    Py_DECREF(e);
+    return r;
+}
+
+/* History.at(t_s) but for the corrections applied since the entries were stored (dp, dq), which
+ * history_resolve adds: 1 found, 0 None or not of the Python's shapes (the Python's), -1 error */
+typedef struct {
+    double pos[3], quat[4], turn[3];
+    int turned;
+} past_t;
+
+static int history_past(PyObject *entries, double t_s, double span, const double *vel,
+                        const double *rate, past_t *out)
+{
+    const Py_ssize_t n = PyObject_Length(entries);
+    if (n <= 0)
+        return (int)n;
+    double t_new, p_new[3], q_new[4];
+    int r = history_entry(entries, n - 1, &t_new, p_new, q_new);
+    if (r <= 0)
+        return r;
+    out->turned = 0;
+    if (t_s >= t_new) {
+        const double dt = t_s - t_new;
+        if (rate != NULL && dt > 0.0) {
+            out->turned = 1;
+            for (int i = 0; i < 3; i++)
+                out->turn[i] = rate[i] * dt;
+        }
+        for (int i = 0; i < 3; i++)
+            out->pos[i] = p_new[i] + vel[i] * dt;
+        memcpy(out->quat, q_new, sizeof q_new);
+        return 1;
+    }
+    double t_old;
+    if ((r = history_entry(entries, 0, &t_old, NULL, NULL)) <= 0)
+        return r;
+    if (t_s < t_old || t_new - t_s > span)
+        return 0;
+    Py_ssize_t i = n - 2;
+    double t0, t1, p0[3], p1[3], q0[4], q1[4];
+    for (;;) {
+        if (i < 0)      /* not for a time at or after the oldest entry's */
+            return 0;
+        if ((r = history_entry(entries, i, &t0, NULL, NULL)) <= 0)
+            return r;
+        if (!(t0 > t_s))
+            break;
+        i--;
+    }
+    if ((r = history_entry(entries, i, &t0, p0, q0)) <= 0
+        || (r = history_entry(entries, i + 1, &t1, p1, q1)) <= 0)
+        return r;
+    if (t1 - t0 == 0.0) {
+        PyErr_SetString(PyExc_ZeroDivisionError, "float division by zero");
+        return -1;
+    }
+    const double a = (t_s - t0) / (t1 - t0);
+    const double b = 1.0 - a;
+    for (int k = 0; k < 3; k++)
+        out->pos[k] = b * p0[k] + a * p1[k];
+    if (q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3] < 0.0)
+        for (int k = 0; k < 4; k++)
+            q1[k] = -q1[k];
+    for (int k = 0; k < 4; k++)
+        out->quat[k] = b * q0[k] + a * q1[k];
+    return 1;
+}
+
+/* The rest of History.at: the corrections' sum and product, the turn past the newest entry */
+static int history_resolve(const past_t *past, const double *dp, const double *dq, double *pos,
+                           double *quat)
+{
+    double q[4];
+    qmul(past->quat, dq, q);
+    if (qnormalise(q) < 0)
+        return -1;
+    if (past->turned) {
+        if (rotate_by(q, past->turn[0], past->turn[1], past->turn[2], quat) < 0)
+            return -1;
+    }
+    else
+        memcpy(quat, q, sizeof q);
+    for (int i = 0; i < 3; i++)
+        pos[i] = past->pos[i] + dp[i];
+    return 0;
+}
+
+/* math.fsum of n finite floats into *out, correctly rounded (Shewchuk's non-overlapping partials
+ * and the final half-even correction, as CPython's msum): 1; 0 if a partial sum overflowed or
+ * the partials outgrew their room (then the Python's, which raises or copes) */
+static int fsum_finite(const double *x, Py_ssize_t n, double *out)
+{
+    double p[64];
+    int m = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double v = x[i];
+        int k = 0;
+        for (int j = 0; j < m; j++) {
+            double y = p[j];
+            if (fabs(v) < fabs(y)) {
+                const double t = v;
+                v = y;
+                y = t;
+            }
+            const double hi = v + y;
+            const double lo = y - (hi - v);
+            if (lo != 0.0)
+                p[k++] = lo;
+            v = hi;
+        }
+        m = k;
+        if (v != 0.0) {
+            if (!isfinite(v) || m >= 64)
+                return 0;
+            p[m++] = v;
+        }
+    }
+    double hi = 0.0, lo = 0.0;
+    if (m > 0) {
+        hi = p[--m];
+        while (m > 0) {
+            const double v = hi, y = p[--m];
+            hi = v + y;
+            lo = y - (hi - v);
+            if (lo != 0.0)
+                break;
+        }
+        if (m > 0 && ((lo < 0.0 && p[m - 1] < 0.0) || (lo > 0.0 && p[m - 1] > 0.0))) {
+            const double y = lo * 2.0, v = hi + y;
+            if (y == v - hi)
+                hi = v;
+        }
+    }
+    *out = hi;
+    return 1;
+}
+
+/* reason = self.monitors[kind].add(nis); if reason: self._flag(f"{self.name}: {reason}") */
+static int nis_check(PyObject *est, PyObject *kind, double nis)
+{
+    PyObject *monitors = PyObject_GetAttr(est, b_attr[B_MONITORS]);
+    if (monitors == NULL)
+        return -1;
+    PyObject *mon = PyObject_GetItem(monitors, kind);
+    Py_DECREF(monitors);
+    if (mon == NULL)
+        return -1;
+    PyObject *value = PyFloat_FromDouble(nis), *values = NULL, *thresholds = NULL, *maxlen = NULL;
+    int result = -1, fast = 0;
+    if (value == NULL)
+        goto done;
+    if (isfinite(nis)) {    /* NisMonitor.add's window with nis appended, its sum, its limit */
+        values = PyObject_GetAttr(mon, b_attr[B_VALUES]);
+        thresholds = values ? PyObject_GetAttr(mon, b_attr[B_THRESHOLDS]) : NULL;
+        maxlen = thresholds ? PyObject_GetAttr(values, b_attr[B_MAXLEN]) : NULL;
+        if (maxlen == NULL)
+            goto done;
+        const Py_ssize_t len = PyObject_Length(values);
+        if (len < 0)
+            goto done;
+        Py_ssize_t cap = PY_SSIZE_T_MAX;
+        if (maxlen != Py_None && (cap = PyLong_AsSsize_t(maxlen)) == -1 && PyErr_Occurred())
+            goto done;
+        const Py_ssize_t drop = len >= cap ? len - cap + 1 : 0, count = len - drop + 1;
+        double x[256], total, limit;
+        if (cap >= 1 && count <= 256 && PyTuple_Check(thresholds)
+            && count <= PyTuple_GET_SIZE(thresholds)) {
+            PyObject *it = PyObject_GetIter(values), *item;
+            if (it == NULL)
+                goto done;
+            Py_ssize_t i = 0;
+            while ((item = PyIter_Next(it)) != NULL) {
+                const double v = PyFloat_AsDouble(item);
+                Py_DECREF(item);
+                if (v == -1.0 && PyErr_Occurred())
+                    break;
+                if (i >= drop && i - drop < count - 1)
+                    x[i - drop] = v;
+                i++;
+            }
+            Py_DECREF(it);
+            if (PyErr_Occurred())
+                goto done;
+            x[count - 1] = nis;
+            limit = PyFloat_AsDouble(PyTuple_GET_ITEM(thresholds, count - 1));
+            if (limit == -1.0 && PyErr_Occurred())
+                goto done;
+            fast = i == len && fsum_finite(x, count, &total) && total <= limit;
+        }
+    }
+    if (fast) {     /* self.last = nis; self.count += 1; values.append(nis): no reason */
+        PyObject *c = PyObject_GetAttr(mon, b_attr[B_COUNT]), *c1 = c ? PyNumber_Add(c, one) : NULL;
+        Py_XDECREF(c);
+        if (c1 == NULL)
+            goto done;
+        const int bad = PyObject_SetAttr(mon, b_attr[B_LAST], value) < 0
+            || PyObject_SetAttr(mon, b_attr[B_COUNT], c1) < 0;
+        Py_DECREF(c1);
+        PyObject *r = bad ? NULL : PyObject_CallMethodOneArg(values, b_attr[B_APPEND], value);
+        if (r == NULL)
+            goto done;
+        Py_DECREF(r);
+        result = 0;
+        goto done;
+    }
+    PyObject *reason = PyObject_CallMethodOneArg(mon, b_attr[B_ADD], value);
+    if (reason == NULL)
+        goto done;
+    const int truth = PyObject_IsTrue(reason);
+    if (truth <= 0) {
+        Py_DECREF(reason);
+        result = truth;
+        goto done;
+    }
+    PyObject *name = PyObject_GetAttr(est, b_attr[B_NAME]);
+    PyObject *text = name ? PyUnicode_FromFormat("%S: %S", name, reason) : NULL;
+    Py_XDECREF(name);
+    Py_DECREF(reason);
+    PyObject *r = text ? PyObject_CallMethodOneArg(est, b_attr[B_FLAG], text) : NULL;
+    Py_XDECREF(text);
+    if (r != NULL) {
+        Py_DECREF(r);
+        result = 0;
+    }
+done:
+    Py_XDECREF(value);
+    Py_XDECREF(values);
+    Py_XDECREF(thresholds);
+    Py_XDECREF(maxlen);
+    Py_DECREF(mon);
+    return result;
+}
+
+/* self._pending.append((self._update_covariance, (gain, rows, ex, ey, ez))): gain a new array of
+ * g, rows P_obj[i0:i0 + 3, :] (which 0: i0 = 0, 1: i0 = 6) */
+static int append_pending(PyObject *est, PyObject *empty, PyObject *P_obj, int which,
+                          const double *g, double ex, double ey, double ez)
+{
+    PyObject *gain = PyObject_CallOneArg(empty, shape_gain);
+    if (gain == NULL)
+        return -1;
+    Py_buffer gv;
+    if (get_matrix(gain, &gv, 12, 3, 1, "gain") < 0) {
+        Py_DECREF(gain);
+        return -1;
+    }
+    memcpy(gv.buf, g, 36 * sizeof(double));
+    PyBuffer_Release(&gv);
+    PyObject *rows = PyObject_GetItem(P_obj, rows_key[which]);
+    PyObject *work = rows ? PyObject_GetAttr(est, b_attr[B_UPDATE_COV]) : NULL;
+    PyObject *wargs = work ? Py_BuildValue("(OOddd)", gain, rows, ex, ey, ez) : NULL;
+    PyObject *entry = wargs ? PyTuple_Pack(2, work, wargs) : NULL;
+    PyObject *pending = entry ? PyObject_GetAttr(est, b_attr[B_PENDING]) : NULL;
+    PyObject *r = pending ? PyObject_CallMethodOneArg(pending, b_attr[B_APPEND], entry) : NULL;
+    Py_DECREF(gain);
+    Py_XDECREF(rows);
+    Py_XDECREF(work);
+    Py_XDECREF(wargs);
+    Py_XDECREF(entry);
+    Py_XDECREF(pending);
+    if (r == NULL)
+        return -1;
+    Py_DECREF(r);
+    return 0;
+}
+
+/* The history's corrections as ekf_position holds them while it runs */
+typedef struct {
+    PyObject *obj;
+    double dp[3], dq[4], vel[3];
+} hist_t;
+
+/* Ekf._apply(dx, gain, rows, nis, kind) after the gain g of the P in P_obj: the state's
+ * correction, the reset, the covariance work's entry (deferred: left to the caller, whose next
+ * correction runs it at once, but appended here on an error after the point where the Python
+ * appends it), Ekf._refresh, History.shift, the divergence check */
+static int apply(PyObject *est, PyObject *empty, hist_t *h, const double *dx, double nis,
+                 PyObject *kind, PyObject *P_obj, int which, const double *g, int deferred)
+{
+    double vwb[3], p[3], v[3], b[3], q[4];
+    if (b_doubles(est, B_V_WORLD, vwb, 3) < 0 || b_doubles(est, B_P, p, 3) < 0
+        || b_doubles(est, B_V, v, 3) < 0)
+        return -1;
+    const double np_[3] = {p[0] + dx[0], p[1] + dx[1], p[2] + dx[2]};
+    const double nv[3] = {v[0] + dx[3], v[1] + dx[4], v[2] + dx[5]};
+    if (b_set_floats(est, B_P, 3, np_) < 0 || b_set_floats(est, B_V, 3, nv) < 0
+        || b_doubles(est, B_B, b, 3) < 0)
+        return -1;
+    const double nb[3] = {b[0] + dx[9], b[1] + dx[10], b[2] + dx[11]};
+    const double ex = dx[6], ey = dx[7], ez = dx[8];
+    double nq[4];
+    if (b_set_floats(est, B_B, 3, nb) < 0 || b_doubles(est, B_Q, q, 4) < 0
+        || rotate_by(q, ex, ey, ez, nq) < 0 || b_set_floats(est, B_Q, 4, nq) < 0)
+        return -1;
+    if (!deferred && append_pending(est, empty, P_obj, which, g, ex, ey, ez) < 0)
+        return -1;
+    /* Ekf._refresh: rotations.rotation_matrix(q), the world velocity */
+    const double w = nq[0], x = nq[1], y = nq[2], z = nq[3];
+    const double r[9] = {1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y),
+                         2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x),
+                         2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)};
+    const double vw[3] = {r[0] * nv[0] + r[1] * nv[1] + r[2] * nv[2],
+                          r[3] * nv[0] + r[4] * nv[1] + r[5] * nv[2],
+                          r[6] * nv[0] + r[7] * nv[1] + r[8] * nv[2]};
+    /* History.shift(dx[0:3], vw - v_world_before, (ex, ey, ez)) */
+    const double ndp[3] = {h->dp[0] + dx[0], h->dp[1] + dx[1], h->dp[2] + dx[2]};
+    double ndq[4];
+    if (b_set_floats(est, B_R, 9, r) < 0 || b_set_floats(est, B_V_WORLD, 3, vw) < 0
+        || b_set_floats(h->obj, B_DP, 3, ndp) < 0)
+        goto late;
+    memcpy(h->dp, ndp, sizeof ndp);
+    if (rotate_by(h->dq, ex, ey, ez, ndq) < 0 || b_set_floats(h->obj, B_DQ, 4, ndq) < 0)
+        goto late;
+    memcpy(h->dq, ndq, sizeof ndq);
+    const double nvel[3] = {h->vel[0] + (vw[0] - vwb[0]), h->vel[1] + (vw[1] - vwb[1]),
+                            h->vel[2] + (vw[2] - vwb[2])};
+    if (b_set_floats(h->obj, B_VELOCITY, 3, nvel) < 0)
+        goto late;
+    memcpy(h->vel, nvel, sizeof nvel);
+    if (nis_check(est, kind, nis) < 0)
+        goto late;
+    return 0;
+late:
+    if (deferred) {
+        PyObject *type, *value, *tb;
+        PyErr_Fetch(&type, &value, &tb);
+        if (append_pending(est, empty, P_obj, which, g, ex, ey, ez) < 0) {
+            Py_XDECREF(type);
+            Py_XDECREF(value);
+            Py_XDECREF(tb);
+            return -1;
+        }
+        PyErr_Restore(type, value, tb);
+    }
+    return -1;
+}
+
+/* ekf_position(empty, est, t_measured_s, pos, quat) -> True | None: Ekf._position of a filter
+ * whose gain and covariance twins match numpy here (empty is numpy.empty) */
+static PyObject *ekf_position(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "ekf_position(empty, est, t_measured_s, pos, quat)");
+        return NULL;
+    }
+    PyObject *empty = args[0], *est = args[1];
+    const double t_s = PyFloat_AsDouble(args[2]);
+    if (t_s == -1.0 && PyErr_Occurred())
+        return NULL;
+    double pos[3], quat[4];
+    const int has_quat = args[4] != Py_None;
+    if (read_doubles(args[3], pos, 3, "pos") < 0
+        || (has_quat && read_doubles(args[4], quat, 4, "quat") < 0))
+        return NULL;
+    if (isnan(t_s))
+        Py_RETURN_NONE;
+    hist_t h = {PyObject_GetAttr(est, b_attr[B_HISTORY])};
+    PyObject *entries = NULL, *rate_obj = NULL, *P_obj = NULL, *P2_obj = NULL, *result = NULL;
+    Py_buffer pv = {0}, p2v = {0};
+    double span, rate[3], hp[3], hq[4];
+    past_t past;
+    if (h.obj == NULL || (entries = PyObject_GetAttr(h.obj, b_attr[B_ENTRIES])) == NULL
+        || (rate_obj = PyObject_GetAttr(h.obj, b_attr[B_RATE])) == NULL
+        || b_double(h.obj, B_SPAN, &span) < 0 || b_doubles(h.obj, B_VELOCITY, h.vel, 3) < 0
+        || b_doubles(h.obj, B_DP, h.dp, 3) < 0 || b_doubles(h.obj, B_DQ, h.dq, 4) < 0
+        || (rate_obj != Py_None && read_doubles(rate_obj, rate, 3, "rate") < 0))
+        goto done;
+    /* past = self._history.at(t_measured_s); None: the Python's (its refusal) */
+    const int found = history_past(entries, t_s, span, h.vel, rate_obj == Py_None ? NULL : rate,
+                                   &past);
+    if (found <= 0) {
+        if (found == 0)
+            result = Py_NewRef(Py_None);
+        goto done;
+    }
+    if (history_resolve(&past, h.dp, h.dq, hp, hq) < 0)
+        goto done;
+    /* self._correct(0, pos - past, self._r_pos, "position"): finish_step first */
+    PyObject *pending = PyObject_GetAttr(est, b_attr[B_PENDING]);
+    const int due = pending ? PyObject_IsTrue(pending) : -1;
+    Py_XDECREF(pending);
+    if (due < 0)
+        goto done;
+    if (due) {
+        PyObject *r = PyObject_CallMethodNoArgs(est, b_attr[B_FINISH]);
+        if (r == NULL)
+            goto done;
+        Py_DECREF(r);
+    }
+    double r_pos, y1[3] = {pos[0] - hp[0], pos[1] - hp[1], pos[2] - hp[2]};
+    double g1[36], dx1[12], nis1;
+    if ((P_obj = PyObject_GetAttr(est, b_attr[B_COV])) == NULL
+        || get_matrix(P_obj, &pv, 12, 12, 0, "P") < 0)
+        goto done;
+    if (b_double(est, B_R_POS, &r_pos) < 0 || gain3((const double *)pv.buf, 0, y1, r_pos, g1, dx1,
+                                                     &nis1) < 0
+        || apply(est, empty, &h, dx1, nis1, kind_position, P_obj, 0, g1, has_quat) < 0)
+        goto done;
+    if (!has_quat) {
+        result = Py_NewRef(Py_True);
+        goto done;
+    }
+    /* _, q_then = self._history.at(t_measured_s): the same interpolation, today's corrections */
+    double q_then[4], y2[3], r_att, g2[36], dx2[12], nis2;
+    if (history_resolve(&past, h.dp, h.dq, hp, q_then) < 0)
+        goto late;
+    qerror(q_then, quat, y2);
+    /* self._correct(6, ...): finish_step runs the position's _update_covariance */
+    PyObject *fresh = PyList_New(0);
+    if (fresh == NULL)
+        goto late;
+    const int set = PyObject_SetAttr(est, b_attr[B_PENDING], fresh);
+    Py_DECREF(fresh);
+    if (set < 0)
+        goto late;
+    if ((P2_obj = PyObject_CallOneArg(empty, shape_cov)) == NULL
+        || get_matrix(P2_obj, &p2v, 12, 12, 1, "P") < 0)
+        goto done;
+    const double *P1 = (const double *)pv.buf;
+    update_cov(P1, g1, P1, dx1[6], dx1[7], dx1[8], (double *)p2v.buf);
+    if (PyObject_SetAttr(est, b_attr[B_COV], P2_obj) < 0 || b_double(est, B_R_ATT, &r_att) < 0
+        || gain3((const double *)p2v.buf, 6, y2, r_att, g2, dx2, &nis2) < 0
+        || apply(est, empty, &h, dx2, nis2, kind_attitude, P2_obj, 1, g2, 0) < 0)
+        goto done;
+    result = Py_NewRef(Py_True);
+    goto done;
+late:   /* an error before the attitude's finish_step: the position's work is pending */
+    {
+        PyObject *type, *value, *tb;
+        PyErr_Fetch(&type, &value, &tb);
+        if (append_pending(est, empty, P_obj, 0, g1, dx1[6], dx1[7], dx1[8]) < 0) {
+            Py_XDECREF(type);
+            Py_XDECREF(value);
+            Py_XDECREF(tb);
+        }
+        else
+            PyErr_Restore(type, value, tb);
+    }
+done:
+    if (pv.obj != NULL)
+        PyBuffer_Release(&pv);
+    if (p2v.obj != NULL)
+        PyBuffer_Release(&p2v);
+    Py_XDECREF(P_obj);
+    Py_XDECREF(P2_obj);
+    Py_XDECREF(entries);
+    Py_XDECREF(rate_obj);
+    Py_XDECREF(h.obj);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"decode_state", (PyCFunction)(void (*)(void))decode_state, METH_FASTCALL,
      "decode_state(fields, terms, MeasuredState) -> (MeasuredState, snapshot): hil.decode_state\n"
@@ -1039,6 +1667,9 @@ static PyMethodDef methods[] = {
      "ekf_update_covariance(P, gain, rows, ex, ey, ez, out): Ekf._update_covariance into out."},
     {"ekf_propagate", (PyCFunction)(void (*)(void))ekf_propagate, METH_FASTCALL,
      "ekf_propagate(P, dt, n, r, v, w, g_b, rh, q_sample, q_bias, out): ekf._propagated into out."},
+    {"ekf_position", (PyCFunction)(void (*)(void))ekf_position, METH_FASTCALL,
+     "ekf_position(empty, est, t_measured_s, pos, quat) -> True | None: Ekf._position of a running\n"
+     "Ekf whose update twins match (None: nothing done, the Python's); empty is numpy.empty."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1058,6 +1689,27 @@ PyMODINIT_FUNC PyInit__native(void)
             Py_DECREF(math);
             return NULL;
         }
+    }
+    for (int i = 0; i < N_B; i++) {
+        b_attr[i] = PyUnicode_InternFromString(b_names[i]);
+        if (b_attr[i] == NULL) {
+            Py_DECREF(math);
+            return NULL;
+        }
+    }
+    kind_position = PyUnicode_InternFromString("position");
+    kind_attitude = PyUnicode_InternFromString("attitude");
+    one = PyLong_FromLong(1);
+    shape_gain = Py_BuildValue("(ii)", 12, 3);
+    shape_cov = Py_BuildValue("(ii)", 12, 12);
+    rows_key[0] = Py_BuildValue("(NN)", PySlice_New(PyLong_FromLong(0), PyLong_FromLong(3), NULL),
+                                PySlice_New(NULL, NULL, NULL));
+    rows_key[1] = Py_BuildValue("(NN)", PySlice_New(PyLong_FromLong(6), PyLong_FromLong(9), NULL),
+                                PySlice_New(NULL, NULL, NULL));
+    if (kind_position == NULL || kind_attitude == NULL || one == NULL || shape_gain == NULL
+        || shape_cov == NULL || rows_key[0] == NULL || rows_key[1] == NULL) {
+        Py_DECREF(math);
+        return NULL;
     }
     py_hypot = PyObject_GetAttrString(math, "hypot");
     Py_DECREF(math);

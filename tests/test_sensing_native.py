@@ -302,7 +302,8 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_on_random_states():
 def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
     """The two filters fed the same 20 s of the spiral (IMU every 1 ms, mocap position and
     attitude at 100 Hz, 12 ms late): every step's state equal to the bit, so the filters
-    never part."""
+    never part, and after every motion-capture sample (the twin's ekf_position) the whole
+    filter (:func:`_same_filter`)."""
     import sys
 
     sys.path.insert(0, os.path.dirname(__file__))
@@ -312,12 +313,23 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
     stream = sensors(truth, seed=3)
     ref, fast = _ekf_pair()
     arrivals, measured = stream.mocap_t_arrival, stream.mocap_t_measured
-    j = 0
+    j = twin_updates = 0
+    native_position = fast._native_position
+
+    def counted(*args):     # the motion capture's update in one call (ekf_position)
+        nonlocal twin_updates
+        done = native_position(*args)
+        twin_updates += done is not None
+        return done
+
+    fast._native_position = counted
     for k in range(len(truth.t)):
         t = k * DT
         while j < len(arrivals) and arrivals[j] <= t + 1e-9:
             for est in (ref, fast):
                 est.position(measured[j], stream.mocap_pos_ned[j], stream.mocap_q_ned_frd[j])
+            if ref._started:
+                _same_filter(ref, fast)
             j += 1
         used = [est.imu(t, stream.gyro_frd[k], stream.accel_frd[k]) for est in (ref, fast)]
         assert used[0] == used[1]
@@ -326,6 +338,7 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
         for est in (ref, fast):
             est.finish_step()
     assert ref._started and j > 2000 and ref._calibration.residual_rad_s is not None
+    assert twin_updates > 2000 and ref.monitors["attitude"].count > 2000
     # The measurement updates' covariance too (the twin's ekf_gain and ekf_update_covariance).
     assert fast._native_gain is not None
     assert ref.covariance.tobytes() == fast.covariance.tobytes()
@@ -652,3 +665,190 @@ def test_the_sensor_step_twin_s_references_cover_what_the_python_runs():
     ran = executed(lambda: sensor_step(ref, fields, 0, 1.5))
     assert ("autopilot/services/hil.py", "sensor_step") in ran
     assert not ran - covered("autopilot/_native.c")
+
+
+# -- the motion capture's whole update in one call (autopilot/_native.c ekf_position) ------------
+
+def _same_array(x, y) -> bool:
+    """Two float arrays the same to the bit, as :func:`bits` has it (a NaN equals a NaN: the
+    gain twin's fused chains and numpy's BLAS need not give a NaN the same sign)."""
+    return x.shape == y.shape and (x.tobytes() == y.tobytes()
+                                   or bits(x.ravel().tolist()) == bits(y.ravel().tolist()))
+
+
+def _same_filter(a, b):
+    """Everything a measurement update reads or changes: the means, the reset's attitude and
+    rotation, the covariance and the work left pending (in order, with its arguments), the
+    history (entries, corrections, extrapolation), every divergence check's window, the
+    refusals and the divergence flag."""
+    assert bits([*a._p, *a._v, *a._b, *a._q, *a._R, *a._v_world]) == bits(
+        [*b._p, *b._v, *b._b, *b._q, *b._R, *b._v_world])
+    assert _same_array(a._P, b._P)
+    assert len(a._pending) == len(b._pending)
+    for (work_a, args_a), (work_b, args_b) in zip(a._pending, b._pending):
+        assert work_a.__func__ is work_b.__func__ and len(args_a) == len(args_b)
+        for x, y in zip(args_a, args_b):
+            if hasattr(x, "tobytes"):
+                assert _same_array(x, y)
+            else:
+                assert bits(x if isinstance(x, tuple) else [x]) == bits(
+                    y if isinstance(y, tuple) else [y])
+    ha, hb = a._history, b._history
+    assert bits([*ha._dp, *ha._dq, *ha._velocity, *(ha._rate or ())]) == bits(
+        [*hb._dp, *hb._dq, *hb._velocity, *(hb._rate or ())])
+    assert [bits([t, *p, *q]) for t, p, q in ha._entries] == [
+        bits([t, *p, *q]) for t, p, q in hb._entries]
+    assert a.monitors.keys() == b.monitors.keys()
+    for name, mon in a.monitors.items():
+        other = b.monitors[name]
+        assert bits(mon._values) == bits(other._values) and mon.count == other.count
+        assert (mon.last is None) == (other.last is None)
+        assert mon.last is None or bits([mon.last]) == bits([other.last])
+    assert a.rejected == b.rejected and a.diverged == b.diverged
+
+
+def _started_pair():
+    ref, fast = _ekf_pair()
+    assert ref._position != ref._position_c and fast._position == fast._position_c
+    for k in range(1500):   # at rest: the calibration freezes, the filter starts
+        for est in (ref, fast):
+            est.imu(k * 0.001, (0.01, -0.02, 0.005), (0.0, 0.0, -9.81))
+            est.position(k * 0.001, (0.0, 0.0, -1.0))
+    assert ref._started and fast._started
+    return ref, fast
+
+
+def test_the_mocap_update_in_one_call_is_the_reference_s_to_the_bit_on_random_samples():
+    """Ekf._position's C twin against its Python on 4000 random motion-capture samples of a
+    tumbling filter: times inside the history, between its entries and past the newest (the
+    extrapolation and the turn), older than it (refused); attitudes or none; consistent
+    innovations and outliers that trip the divergence check (its reason, the flag); NaN and
+    infinite positions and attitudes (refused by the front); covariance work pending from
+    predictions and updates, or not; restarts. After every sample the whole filter the same."""
+    from dobc_sitl_shared import frames
+
+    ref, fast = _started_pair()
+    calls = {"twin": 0, "python": 0}
+    native_position = fast._native_position
+
+    def counted(*args):
+        done = native_position(*args)
+        calls["twin" if done is not None else "python"] += 1
+        return done
+
+    fast._native_position = counted
+    rng = random.Random(41)
+    t = 1.5
+    for _ in range(10_000):
+        t += 0.001
+        gyro = tuple(rng.gauss(0.0, 1.0) for _ in range(3))
+        accel = tuple(rng.gauss(0.0, 2.0) + (-9.81 if i == 2 else 0.0) for i in range(3))
+        for est in (ref, fast):
+            est.imu(t, gyro, accel)
+        if rng.random() < 0.4:
+            lag = rng.choice((0.0, 0.0005, 0.004, 0.012, 0.03, 0.0995, 0.15))
+            t_meas = t - lag + rng.choice((0.0, 0.0, 0.0007, -0.0003))
+            p = ref._p
+            scale = rng.choice((0.0, 1e-3, 1e-2, 1e-2, 0.1, 3.0))
+            pos = tuple(c + rng.gauss(0.0, scale) for c in frames.enu_to_ned(*p))
+            if rng.random() < 0.01:
+                pos = tuple(rng.choice((c, math.nan, math.inf)) for c in pos)
+            quat = None
+            if rng.random() < 0.7:
+                q = ref._q
+                turn = rng.choice((0.0, 1e-3, 1e-2, 0.3))
+                q = rotations_turned(q, [rng.gauss(0.0, turn) for _ in range(3)])
+                quat = frames.quat_enu_flu_to_ned_frd(*q)
+                if rng.random() < 0.01:
+                    quat = (math.nan, *quat[1:])
+                elif rng.random() < 0.3:
+                    quat = tuple(-c for c in quat)
+            used = [est.position(t_meas, pos, quat) for est in (ref, fast)]
+            assert used[0] == used[1]
+            _same_filter(ref, fast)
+        if rng.random() < 0.5:
+            for est in (ref, fast):
+                est.finish_step()
+        if rng.random() < 0.0005:
+            for est in (ref, fast):
+                est.reset()
+    assert calls["twin"] > 3000 and calls["python"] == 0     # the refusals are the front's
+    assert ref.diverged is not None and sum(ref.rejected.values()) > 100
+    ref.finish_step()
+    fast.finish_step()
+    _same_filter(ref, fast)
+
+
+def rotations_turned(q, r):
+    from autopilot.estimation.rotations import rotate_by
+
+    return rotate_by(q, *r)
+
+
+@pytest.mark.parametrize("case", ["pos_inf", "pos_nan", "quat_nan", "quat_zero", "cov_nan",
+                                  "singular", "outlier", "time_nan", "older", "newer",
+                                  "zero_history_turn", "no_monitor"])
+def test_the_mocap_update_twin_fails_and_hands_back_as_the_reference(case):
+    """Ekf._position called directly with what the front refuses, or on a filter gone bad:
+    the same exception (type and words) or result, and the same filter after it, whatever
+    was half done when the Python raised (the position's covariance work pending included)."""
+    import numpy as np
+
+    ref, fast = _started_pair()
+    for est in (ref, fast):
+        est.imu(1.5, (0.3, -0.2, 0.1), (0.5, 0.0, -9.81))
+        est.finish_step()
+    t_meas, pos, quat = 1.495, (0.01, -0.02, 1.03), (1.0, 0.0, 0.0, 0.0)
+    if case == "pos_inf":
+        pos = (math.inf, 0.0, 1.0)
+    elif case == "pos_nan":
+        pos = (0.0, math.nan, 1.0)
+    elif case == "quat_nan":
+        quat = (math.nan, 0.0, 0.0, 0.0)
+    elif case == "quat_zero":
+        quat = (0.0, 0.0, 0.0, 0.0)
+    elif case == "time_nan":
+        t_meas = math.nan
+    elif case == "older":
+        t_meas = 1.2
+    elif case == "newer":
+        t_meas = 1.53
+    for est in (ref, fast):
+        if case == "cov_nan":
+            est._P = est._P.copy()
+            est._P[3, 4] = est._P[4, 3] = math.nan
+        elif case == "singular":
+            est._P = est._P.copy()
+            est._P[0:3, 0:3] = -est._r_pos * np.eye(3)
+        elif case == "outlier":
+            pos = (30.0, -40.0, 2.0)
+        elif case == "zero_history_turn":   # the history's lookup divides by zero
+            est._history._dq = (0.0, 0.0, 0.0, 0.0)
+        elif case == "no_monitor":      # a KeyError after the position's reset: its work pending
+            del est.monitors["position"]
+    outcomes = []
+    for est in (ref, fast):
+        try:
+            outcomes.append(("returned", est._position(t_meas, pos, quat)))
+        except Exception as error:   # noqa: BLE001 -- whichever the reference raises
+            outcomes.append((type(error), str(error)))
+    assert outcomes[0] == outcomes[1]
+    _same_filter(ref, fast)
+    if case == "outlier":
+        assert ref.diverged and "position innovations inconsistent" in ref.diverged
+    if case == "no_monitor":
+        assert outcomes[0][0] is KeyError and len(ref._pending) == 1
+
+
+def test_the_mocap_update_twin_s_references_cover_what_the_python_runs():
+    from test_twin_digest import covered, executed
+
+    ref, _ = _started_pair()
+    ref.imu(1.5, (0.3, -0.2, 0.1), (0.5, 0.0, -9.81))
+    ran = executed(lambda: (ref._position(1.4995, (0.01, -0.02, 1.03), (1.0, 0.0, 0.0, 0.0)),
+                            ref._position(1.5005, (0.01, -0.02, 1.03), None)))
+    assert ("autopilot/estimation/history.py", "History.at") in ran
+    assert ("autopilot/estimation/consistency.py", "NisMonitor.add") in ran
+    ran = {(path, name) for path, name in ran if "<" not in name}     # in their functions' digests
+    helpers = {("autopilot/estimation/ekf.py", "Ekf._propagate")}   # finish_step's: its own twin
+    assert not ran - covered("autopilot/_native.c") - helpers

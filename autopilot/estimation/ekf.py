@@ -275,7 +275,8 @@ class Ekf(ImuEstimator):
     ``ekf_output`` and ``ekf_imu``, the same numbers to the bit; the autopilot's twin,
     ``autopilot/native.py``), and the measurement updates' and the prediction's covariance with
     ``ekf_gain``, ``ekf_update_covariance`` and ``ekf_propagate`` where they match numpy's
-    products on this machine (:func:`update_twin_matches`); None: when it is built, up to date
+    products on this machine (:func:`update_twin_matches`), and there the whole motion-capture
+    update in one call (``ekf_position``: :meth:`_position`); None: when it is built, up to date
     and DOBC_PURE_PYTHON does not say otherwise. Compiled, its ``sensor_twin`` is the daemon's
     step input in flight in one C call (``ekf_sensor``: ``autopilot.services.hil.sensor_step``).
     """
@@ -283,6 +284,7 @@ class Ekf(ImuEstimator):
     name = "ekf"
     _native_gain = _native_covariance = None    # the twin's update, where it matches (__init__)
     _native_propagate = None                    # the twin's prediction, likewise
+    _native_position = None                     # the twin's whole mocap update, likewise
 
     def __init__(self, config: dict, g: float, compiled: bool | None = None):
         super().__init__(config, g)
@@ -300,6 +302,10 @@ class Ekf(ImuEstimator):
                 self._native_gain = native.module.ekf_gain
                 self._native_covariance = native.module.ekf_update_covariance
                 self._native_propagate = native.module.ekf_propagate
+                position = getattr(native.module, "ekf_position", None)     # a build before it
+                if position is not None:
+                    self._native_position = functools.partial(position, np.empty)
+                    self._position = self._position_c
         self.period_s = 1.0 / value(config, "ekf.predict_hz", positive=True)
         xy, z = value(config, "ekf.proc_acc_xy"), value(config, "ekf.proc_acc_z")
         att = value(config, "ekf.proc_att_rad_s")
@@ -468,6 +474,14 @@ class Ekf(ImuEstimator):
             _, q_then = self._history.at(t_measured_s)
             self._correct(6, quat_error(q_then, quat), self._r_att, "attitude")
         return True
+
+    def _position_c(self, t_measured_s: float, pos, quat) -> bool:
+        """:meth:`_position` in one C call (``ekf_position``: the history's lookups and shift,
+        both corrections with their resets and divergence checks, the position's covariance,
+        the attitude's left pending), or the Python where the twin hands it back (None, nothing
+        changed: a lookup past the history, whose refusal is the Python's)."""
+        done = self._native_position(self, t_measured_s, pos, quat)
+        return Ekf._position(self, t_measured_s, pos, quat) if done is None else done
 
     def _baro(self, t_s: float, alt_m: float) -> bool:
         if not self.use_baro:
