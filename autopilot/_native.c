@@ -66,7 +66,9 @@
     "autopilot/estimation/history.py History.shift 9b749e898fbba7ad\n" \
     "autopilot/estimation/consistency.py NisMonitor.add 052cbcf916f3b8fd\n" \
     "autopilot/estimation/rotations.py rotate_by 7e7ecee9af770cba\n" \
-    "autopilot/estimation/rotations.py quat_error 76343698c5e98099\n"
+    "autopilot/estimation/rotations.py quat_error 76343698c5e98099\n" \
+    "autopilot/estimation/base.py ImuEstimator.position 8c962ddc707b1570\n" \
+    "dobc_sitl_shared/frames.py quat_ned_frd_to_enu_flu 762a5558c26e8037\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -1061,13 +1063,15 @@ static PyObject *ekf_propagate(PyObject *module, PyObject *const *args, Py_ssize
 enum {
     B_HISTORY, B_PENDING, B_COV, B_R_POS, B_R_ATT, B_V_WORLD, B_P, B_V, B_B, B_Q, B_R, B_MONITORS,
     B_NAME, B_UPDATE_COV, B_FINISH, B_FLAG, B_ENTRIES, B_VELOCITY, B_RATE, B_DP, B_DQ, B_SPAN,
-    B_LAST, B_COUNT, B_VALUES, B_THRESHOLDS, B_MAXLEN, B_APPEND, B_ADD, N_B
+    B_LAST, B_COUNT, B_VALUES, B_THRESHOLDS, B_MAXLEN, B_APPEND, B_ADD, B_MOCAP_POS,
+    B_POSITION_SEEN, B_MOCAP_QUAT, B_T_NOW, B_DT_IMU, B_STARTED, B_MAX_AGE, B_T_START, N_B
 };
 static const char *b_names[N_B] = {
     "_history", "_pending", "_P", "_r_pos", "_r_att", "_v_world", "_p", "_v", "_b", "_q", "_R",
     "monitors", "name", "_update_covariance", "finish_step", "_flag", "_entries", "_velocity",
     "_rate", "_dp", "_dq", "span_s", "last", "count", "_values", "thresholds", "maxlen", "append",
-    "add"
+    "add", "_mocap_pos", "position_seen", "_mocap_quat", "_t_now", "dt_imu", "_started",
+    "max_age_s", "_t_start"
 };
 static PyObject *b_attr[N_B];       /* interned at import */
 static PyObject *kind_position, *kind_attitude, *rows_key[2], *shape_gain, *shape_cov, *one;
@@ -1530,23 +1534,16 @@ late:
     return -1;
 }
 
-/* ekf_position(empty, est, t_measured_s, pos, quat) -> True | None: Ekf._position of a filter
- * whose gain and covariance twins match numpy here (empty is numpy.empty) */
-static PyObject *ekf_position(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+/* Ekf._position(t_s, pos, quat or NULL) of a filter whose gain and covariance twins match numpy
+ * here (empty is numpy.empty); front: ImuEstimator.position's writes (_mocap_pos = pos,
+ * position_seen, _mocap_quat = quat) are made first, once the lookup has found the past */
+static PyObject *position_update(PyObject *empty, PyObject *est, double t_s, const double *pos,
+                                 const double *quat_or_null, int front)
 {
-    if (nargs != 5) {
-        PyErr_SetString(PyExc_TypeError, "ekf_position(empty, est, t_measured_s, pos, quat)");
-        return NULL;
-    }
-    PyObject *empty = args[0], *est = args[1];
-    const double t_s = PyFloat_AsDouble(args[2]);
-    if (t_s == -1.0 && PyErr_Occurred())
-        return NULL;
-    double pos[3], quat[4];
-    const int has_quat = args[4] != Py_None;
-    if (read_doubles(args[3], pos, 3, "pos") < 0
-        || (has_quat && read_doubles(args[4], quat, 4, "quat") < 0))
-        return NULL;
+    double quat[4];
+    const int has_quat = quat_or_null != NULL;
+    if (has_quat)
+        memcpy(quat, quat_or_null, sizeof quat);
     if (isnan(t_s))
         Py_RETURN_NONE;
     hist_t h = {PyObject_GetAttr(est, b_attr[B_HISTORY])};
@@ -1570,6 +1567,16 @@ static PyObject *ekf_position(PyObject *module, PyObject *const *args, Py_ssize_
     }
     if (history_resolve(&past, h.dp, h.dq, hp, hq) < 0)
         goto done;
+    if (front) {
+        PyObject *seen = Py_NewRef(Py_True);
+        if (b_set_floats(est, B_MOCAP_POS, 3, pos) < 0
+            || PyObject_SetAttr(est, b_attr[B_POSITION_SEEN], seen) < 0
+            || (has_quat && b_set_floats(est, B_MOCAP_QUAT, 4, quat) < 0)) {
+            Py_DECREF(seen);
+            goto done;
+        }
+        Py_DECREF(seen);
+    }
     /* self._correct(0, pos - past, self._r_pos, "position"): finish_step first */
     PyObject *pending = PyObject_GetAttr(est, b_attr[B_PENDING]);
     const int due = pending ? PyObject_IsTrue(pending) : -1;
@@ -1644,6 +1651,77 @@ done:
     return result;
 }
 
+/* ekf_position(empty, est, t_measured_s, pos, quat) -> True | None: Ekf._position */
+static PyObject *ekf_position(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "ekf_position(empty, est, t_measured_s, pos, quat)");
+        return NULL;
+    }
+    const double t_s = PyFloat_AsDouble(args[2]);
+    if (t_s == -1.0 && PyErr_Occurred())
+        return NULL;
+    double pos[3], quat[4];
+    const int has_quat = args[4] != Py_None;
+    if (read_doubles(args[3], pos, 3, "pos") < 0
+        || (has_quat && read_doubles(args[4], quat, 4, "quat") < 0))
+        return NULL;
+    return position_update(args[0], args[1], t_s, pos, has_quat ? quat : NULL, 0);
+}
+
+/* ekf_mocap(empty, est, t_measured_s, pos_ned_m, q_ned_frd) -> True | None: ImuEstimator.position
+ * of a running Ekf (its checks, frames.ned_to_enu and quat_ned_frd_to_enu_flu) and Ekf._position
+ * as ekf_position; a sample it refuses, one before the start and whatever ekf_position hands back
+ * are handed back before anything is changed: None, and ImuEstimator.position runs. */
+static PyObject *ekf_mocap(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 5) {
+        PyErr_SetString(PyExc_TypeError, "ekf_mocap(empty, est, t_measured_s, pos_ned_m, q_ned_frd)");
+        return NULL;
+    }
+    PyObject *est = args[1];
+    const double t_s = PyFloat_AsDouble(args[2]);
+    if (t_s == -1.0 && PyErr_Occurred())
+        return NULL;
+    double ned[3], q[4];
+    const int has_quat = args[4] != Py_None;
+    if (read_doubles(args[3], ned, 3, "pos_ned_m") < 0
+        || (has_quat && read_doubles(args[4], q, 4, "q_ned_frd") < 0))
+        return NULL;
+    if (!(isfinite(ned[0]) && isfinite(ned[1]) && isfinite(ned[2]) && isfinite(t_s)))
+        Py_RETURN_NONE;     /* "position not finite": the Python's */
+    double quat[4];
+    if (has_quat) {
+        const double norm2 = q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3];
+        if (!isfinite(norm2) || fabs(norm2 - 1.0) > 1e-3)
+            Py_RETURN_NONE;     /* "mocap attitude not a unit quaternion" */
+        const double s = sqrt(0.5);     /* frames._HALF_SQRT2 = math.sqrt(0.5) */
+        quat[0] = s * (q[0] + q[3]);
+        quat[1] = s * (q[1] + q[2]);
+        quat[2] = s * (q[1] - q[2]);
+        quat[3] = s * (q[0] - q[3]);
+    }
+    double t_now, dt_imu, max_age, t_start;
+    if (b_double(est, B_T_NOW, &t_now) < 0 || b_double(est, B_DT_IMU, &dt_imu) < 0)
+        return NULL;
+    if (t_s > t_now + dt_imu)
+        Py_RETURN_NONE;     /* "position measured after the newest imu sample" */
+    PyObject *flag = PyObject_GetAttr(est, b_attr[B_STARTED]);
+    const int running = flag ? PyObject_IsTrue(flag) : -1;
+    Py_XDECREF(flag);
+    if (running <= 0) {     /* before the start: the Python's */
+        if (running < 0)
+            return NULL;
+        Py_RETURN_NONE;
+    }
+    if (b_double(est, B_MAX_AGE, &max_age) < 0 || b_double(est, B_T_START, &t_start) < 0)
+        return NULL;
+    if (t_now - t_s > max_age || t_s < t_start)
+        Py_RETURN_NONE;     /* "position too old", "... before the estimator started" */
+    const double pos[3] = {ned[1], ned[0], -ned[2]};    /* frames.ned_to_enu */
+    return position_update(args[0], est, t_s, pos, has_quat ? quat : NULL, 1);
+}
+
 static PyMethodDef methods[] = {
     {"decode_state", (PyCFunction)(void (*)(void))decode_state, METH_FASTCALL,
      "decode_state(fields, terms, MeasuredState) -> (MeasuredState, snapshot): hil.decode_state\n"
@@ -1670,6 +1748,9 @@ static PyMethodDef methods[] = {
     {"ekf_position", (PyCFunction)(void (*)(void))ekf_position, METH_FASTCALL,
      "ekf_position(empty, est, t_measured_s, pos, quat) -> True | None: Ekf._position of a running\n"
      "Ekf whose update twins match (None: nothing done, the Python's); empty is numpy.empty."},
+    {"ekf_mocap", (PyCFunction)(void (*)(void))ekf_mocap, METH_FASTCALL,
+     "ekf_mocap(empty, est, t_measured_s, pos_ned_m, q_ned_frd) -> True | None:\n"
+     "ImuEstimator.position of a running Ekf with ekf_position's update (None: the Python's)."},
     {NULL, NULL, 0, NULL},
 };
 

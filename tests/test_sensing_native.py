@@ -303,7 +303,7 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
     """The two filters fed the same 20 s of the spiral (IMU every 1 ms, mocap position and
     attitude at 100 Hz, 12 ms late): every step's state equal to the bit, so the filters
     never part, and after every motion-capture sample (the twin's ekf_position) the whole
-    filter (:func:`_same_filter`)."""
+    filter (:func:`_same_filter`): the twin's ekf_mocap takes every sample after the start."""
     import sys
 
     sys.path.insert(0, os.path.dirname(__file__))
@@ -314,15 +314,15 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
     ref, fast = _ekf_pair()
     arrivals, measured = stream.mocap_t_arrival, stream.mocap_t_measured
     j = twin_updates = 0
-    native_position = fast._native_position
+    native_mocap = fast._native_mocap
 
-    def counted(*args):     # the motion capture's update in one call (ekf_position)
+    def counted(*args):     # the motion capture's sample in one call (ekf_mocap)
         nonlocal twin_updates
-        done = native_position(*args)
+        done = native_mocap(*args)
         twin_updates += done is not None
         return done
 
-    fast._native_position = counted
+    fast._native_mocap = counted
     for k in range(len(truth.t)):
         t = k * DT
         while j < len(arrivals) and arrivals[j] <= t + 1e-9:
@@ -710,6 +710,7 @@ def _same_filter(a, b):
 def _started_pair():
     ref, fast = _ekf_pair()
     assert ref._position != ref._position_c and fast._position == fast._position_c
+    assert ref.position != ref._mocap_c and fast.position == fast._mocap_c
     for k in range(1500):   # at rest: the calibration freezes, the filter starts
         for est in (ref, fast):
             est.imu(k * 0.001, (0.01, -0.02, 0.005), (0.0, 0.0, -9.81))
@@ -719,24 +720,25 @@ def _started_pair():
 
 
 def test_the_mocap_update_in_one_call_is_the_reference_s_to_the_bit_on_random_samples():
-    """Ekf._position's C twin against its Python on 4000 random motion-capture samples of a
+    """ImuEstimator.position with Ekf._position in one C call (ekf_mocap) against the Python
+    on 4000 random motion-capture samples of a
     tumbling filter: times inside the history, between its entries and past the newest (the
     extrapolation and the turn), older than it (refused); attitudes or none; consistent
     innovations and outliers that trip the divergence check (its reason, the flag); NaN and
-    infinite positions and attitudes (refused by the front); covariance work pending from
+    infinite positions and attitudes, attitudes not unit (refused: handed back); work pending from
     predictions and updates, or not; restarts. After every sample the whole filter the same."""
     from dobc_sitl_shared import frames
 
     ref, fast = _started_pair()
     calls = {"twin": 0, "python": 0}
-    native_position = fast._native_position
+    native_mocap = fast._native_mocap
 
     def counted(*args):
-        done = native_position(*args)
+        done = native_mocap(*args)
         calls["twin" if done is not None else "python"] += 1
         return done
 
-    fast._native_position = counted
+    fast._native_mocap = counted
     rng = random.Random(41)
     t = 1.5
     for _ in range(10_000):
@@ -763,6 +765,8 @@ def test_the_mocap_update_in_one_call_is_the_reference_s_to_the_bit_on_random_sa
                     quat = (math.nan, *quat[1:])
                 elif rng.random() < 0.3:
                     quat = tuple(-c for c in quat)
+                elif rng.random() < 0.02:
+                    quat = tuple(1.01 * c for c in quat)
             used = [est.position(t_meas, pos, quat) for est in (ref, fast)]
             assert used[0] == used[1]
             _same_filter(ref, fast)
@@ -772,7 +776,7 @@ def test_the_mocap_update_in_one_call_is_the_reference_s_to_the_bit_on_random_sa
         if rng.random() < 0.0005:
             for est in (ref, fast):
                 est.reset()
-    assert calls["twin"] > 3000 and calls["python"] == 0     # the refusals are the front's
+    assert calls["twin"] > 3000 and calls["python"] > 200    # handed back: the refusals
     assert ref.diverged is not None and sum(ref.rejected.values()) > 100
     ref.finish_step()
     fast.finish_step()
@@ -851,4 +855,22 @@ def test_the_mocap_update_twin_s_references_cover_what_the_python_runs():
     assert ("autopilot/estimation/consistency.py", "NisMonitor.add") in ran
     ran = {(path, name) for path, name in ran if "<" not in name}     # in their functions' digests
     helpers = {("autopilot/estimation/ekf.py", "Ekf._propagate")}   # finish_step's: its own twin
+    assert not ran - covered("autopilot/_native.c") - helpers
+
+
+def test_the_mocap_sample_twin_s_references_cover_what_the_python_runs():
+    from test_twin_digest import covered, executed
+
+    from dobc_sitl_shared import frames
+
+    ref, _ = _started_pair()
+    ref.imu(1.5, (0.3, -0.2, 0.1), (0.5, 0.0, -9.81))
+    quat = frames.quat_enu_flu_to_ned_frd(*ref._q)
+    ran = executed(lambda: (ref.position(1.4995, (0.01, -0.02, -1.03), quat),
+                            ref.position(1.4995, (0.01, -0.02, -1.03), None)))
+    assert ("autopilot/estimation/base.py", "ImuEstimator.position") in ran
+    assert ("dobc_sitl_shared/frames.py", "quat_ned_frd_to_enu_flu") in ran
+    assert not ref.diverged
+    ran = {(path, name) for path, name in ran if "<" not in name}
+    helpers = {("autopilot/estimation/ekf.py", "Ekf._propagate")}
     assert not ran - covered("autopilot/_native.c") - helpers

@@ -276,7 +276,8 @@ class Ekf(ImuEstimator):
     ``autopilot/native.py``), and the measurement updates' and the prediction's covariance with
     ``ekf_gain``, ``ekf_update_covariance`` and ``ekf_propagate`` where they match numpy's
     products on this machine (:func:`update_twin_matches`), and there the whole motion-capture
-    update in one call (``ekf_position``: :meth:`_position`); None: when it is built, up to date
+    sample in one call (``ekf_mocap``: :meth:`position` with :meth:`_position`, whose C is
+    ``ekf_position``); None: when it is built, up to date
     and DOBC_PURE_PYTHON does not say otherwise. Compiled, its ``sensor_twin`` is the daemon's
     step input in flight in one C call (``ekf_sensor``: ``autopilot.services.hil.sensor_step``).
     """
@@ -284,7 +285,7 @@ class Ekf(ImuEstimator):
     name = "ekf"
     _native_gain = _native_covariance = None    # the twin's update, where it matches (__init__)
     _native_propagate = None                    # the twin's prediction, likewise
-    _native_position = None                     # the twin's whole mocap update, likewise
+    _native_position = _native_mocap = None     # the twin's whole mocap update, likewise
 
     def __init__(self, config: dict, g: float, compiled: bool | None = None):
         super().__init__(config, g)
@@ -306,6 +307,8 @@ class Ekf(ImuEstimator):
                 if position is not None:
                     self._native_position = functools.partial(position, np.empty)
                     self._position = self._position_c
+                    self._native_mocap = functools.partial(native.module.ekf_mocap, np.empty)
+                    self.position = self._mocap_c
         self.period_s = 1.0 / value(config, "ekf.predict_hz", positive=True)
         xy, z = value(config, "ekf.proc_acc_xy"), value(config, "ekf.proc_acc_z")
         att = value(config, "ekf.proc_att_rad_s")
@@ -482,6 +485,15 @@ class Ekf(ImuEstimator):
         changed: a lookup past the history, whose refusal is the Python's)."""
         done = self._native_position(self, t_measured_s, pos, quat)
         return Ekf._position(self, t_measured_s, pos, quat) if done is None else done
+
+    def _mocap_c(self, t_measured_s: float, pos_ned_m, q_ned_frd=None) -> bool:
+        """:meth:`position` with its checks and frames in the same C call (``ekf_mocap``), or
+        the Python where the twin hands it back (a sample refused, one before the start, and
+        whatever ``ekf_position`` hands back)."""
+        done = self._native_mocap(self, t_measured_s, pos_ned_m, q_ned_frd)
+        if done is None:
+            return ImuEstimator.position(self, t_measured_s, pos_ned_m, q_ned_frd)
+        return done
 
     def _baro(self, t_s: float, alt_m: float) -> bool:
         if not self.use_baro:
