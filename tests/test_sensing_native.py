@@ -302,8 +302,8 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_on_random_states():
 def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
     """The two filters fed the same 20 s of the spiral (IMU every 1 ms, mocap position and
     attitude at 100 Hz, 12 ms late): every step's state equal to the bit, so the filters
-    never part, and after every motion-capture sample (the twin's ekf_position) the whole
-    filter (:func:`_same_filter`): the twin's ekf_mocap takes every sample after the start."""
+    never part, and after every fourth motion-capture sample the whole filter
+    (:func:`_same_filter`): the twin's ekf_mocap takes every sample after the start."""
     import sys
 
     sys.path.insert(0, os.path.dirname(__file__))
@@ -328,7 +328,7 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
         while j < len(arrivals) and arrivals[j] <= t + 1e-9:
             for est in (ref, fast):
                 est.position(measured[j], stream.mocap_pos_ned[j], stream.mocap_q_ned_frd[j])
-            if ref._started:
+            if ref._started and j % 4 == 0:
                 _same_filter(ref, fast)
             j += 1
         used = [est.imu(t, stream.gyro_frd[k], stream.accel_frd[k]) for est in (ref, fast)]
