@@ -486,7 +486,8 @@ SHIPPED = {
     "faults-rotor-loss": 720, "faults-rotor-loss-in-flight": 900, "ground-effect-landing": 360,
     "gust": 360, "model-error-inertia": 600, "model-error-kf": 600, "model-error-mass": 900,
     "paper-claims": 360, "sensing-claims": 720, "sensing-delay": 540, "sensing-gyro-noise": 720,
-    "sensing-mocap-latency": 720, "sensing-model-error-mass": 540, "smoke": 8,
+    "sensing-mocap-latency": 720, "sensing-model-error-inertia": 540, "sensing-model-error-mass": 540,
+    "smoke": 8,
     "wind-force-observer": 1080, "wind-force-observer-spiral": 1080,
     "wind-force-observer-spiral-turbulence": 1440, "wind-force-observer-turbulence": 1440,
 }
