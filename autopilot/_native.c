@@ -749,6 +749,19 @@ static PyObject *ekf_sensor(PyObject *module, PyObject *const *args, Py_ssize_t 
  * hardware's or libm's), and native.blas_sums_match() compares them with numpy's on this machine
  * before the twin's update is used: where a BLAS sums otherwise, the Python runs. */
 
+/* The fused multiply-add: fma() is correctly rounded by definition, so the processor's instruction
+ * and libm's function give the same float. -fno-builtin (setup.py) makes every fma() a call into
+ * libm (about 2 ns each, 3456 of them in a prediction's A P A'); where GCC can build a clone for
+ * processors with FMA and pick it at load time (target_clones, an ifunc), the functions below
+ * that multiply matrices carry it and use the instruction, the default clone libm's call. */
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+#define FMA_CLONES __attribute__((target_clones("fma", "default")))
+#define FMA __builtin_fma
+#else
+#define FMA_CLONES
+#define FMA fma
+#endif
+
 /* A C-contiguous float64 buffer of rows x cols, writable if asked; -1 with TypeError if not. */
 static int get_matrix(PyObject *obj, Py_buffer *view, Py_ssize_t rows, Py_ssize_t cols,
                       int writable, const char *name)
@@ -770,6 +783,7 @@ static int get_matrix(PyObject *obj, Py_buffer *view, Py_ssize_t rows, Py_ssize_
 
 /* ekf_gain's body on a 12 x 12 P: the gain into g (12 x 3), the correction into dx (12), the NIS;
  * -1 with ZeroDivisionError for a singular S, as _inverse's 1.0 / det raises. */
+FMA_CLONES
 static int gain3(const double *P, int i0, const double *y, double r, double *g, double *dx,
                  double *nis_out)
 {
@@ -797,14 +811,15 @@ static int gain3(const double *P, int i0, const double *y, double r, double *g, 
         const double *pr = P + 12 * i + i0;
         double *gr = g + 3 * i;
         for (int j = 0; j < 3; j++)
-            gr[j] = fma(pr[2], si[2][j], fma(pr[1], si[1][j], fma(pr[0], si[0][j], 0.0)));
-        dx[i] = fma(gr[2], y[2], fma(gr[0], y[0], fma(gr[1], y[1], 0.0)));
+            gr[j] = FMA(pr[2], si[2][j], FMA(pr[1], si[1][j], FMA(pr[0], si[0][j], 0.0)));
+        dx[i] = FMA(gr[2], y[2], FMA(gr[0], y[0], FMA(gr[1], y[1], 0.0)));
     }
     return 0;
 }
 
 /* ekf_update_covariance's body into o (12 x 12, apart from the inputs): P - g h (h = H P, 3 x 12)
  * and the reset's J P J'. */
+FMA_CLONES
 static void update_cov(const double *P, const double *g, const double *h, double ex, double ey,
                        double ez, double *o)
 {
@@ -812,21 +827,21 @@ static void update_cov(const double *P, const double *g, const double *h, double
         for (int c = 0; c < 12; c++) {
             const double *gr = g + 3 * i;
             o[12 * i + c] = P[12 * i + c]
-                - fma(gr[2], h[24 + c], fma(gr[1], h[12 + c], fma(gr[0], h[c], 0.0)));
+                - FMA(gr[2], h[24 + c], FMA(gr[1], h[12 + c], FMA(gr[0], h[c], 0.0)));
         }
     const double j[3][3] = {{1.0, 0.5 * ez, -0.5 * ey}, {-0.5 * ez, 1.0, 0.5 * ex},
                             {0.5 * ey, -0.5 * ex, 1.0}};
     double t[36];       /* J @ P[6:9, :] */
     for (int a = 0; a < 3; a++)
         for (int c = 0; c < 12; c++)
-            t[12 * a + c] = fma(j[a][2], o[96 + c], fma(j[a][1], o[84 + c],
-                                                        fma(j[a][0], o[72 + c], 0.0)));
+            t[12 * a + c] = FMA(j[a][2], o[96 + c], FMA(j[a][1], o[84 + c],
+                                                        FMA(j[a][0], o[72 + c], 0.0)));
     memcpy(o + 72, t, sizeof t);
     for (int i = 0; i < 12; i++) {  /* P[:, 6:9] @ J' */
         double *row = o + 12 * i + 6;
         const double r0 = row[0], r1 = row[1], r2 = row[2];
         for (int a = 0; a < 3; a++)
-            row[a] = fma(r2, j[a][2], fma(r1, j[a][1], fma(r0, j[a][0], 0.0)));
+            row[a] = FMA(r2, j[a][2], FMA(r1, j[a][1], FMA(r0, j[a][0], 0.0)));
     }
 }
 
@@ -925,6 +940,27 @@ static PyObject *ekf_update_covariance(PyObject *module, PyObject *const *args, 
     Py_RETURN_NONE;
 }
 
+/* A P A' into y: two dgemms, k = 12, each element a chain of fused multiply-adds from +0.0 */
+FMA_CLONES
+static void a_p_at(double a[12][12], const double *P, double y[12][12])
+{
+    double x[12][12];
+    for (int i = 0; i < 12; i++)        /* A @ P */
+        for (int j = 0; j < 12; j++) {
+            double acc = 0.0;
+            for (int k = 0; k < 12; k++)
+                acc = FMA(a[i][k], P[12 * k + j], acc);
+            x[i][j] = acc;
+        }
+    for (int i = 0; i < 12; i++)        /* (A P) @ A' */
+        for (int j = 0; j < 12; j++) {
+            double acc = 0.0;
+            for (int k = 0; k < 12; k++)
+                acc = FMA(x[i][k], a[j][k], acc);
+            y[i][j] = acc;
+        }
+}
+
 /* ekf_propagate(P, dt, n, r, v, w, g_b, rh, q_sample, q_bias, out): ekf._propagated into out
  * (12 x 12): A (rotations.quat_exp and rotation_matrix for its attitude block), A P A' (two
  * dgemms, k = 12, the chains of fused multiply-adds above), symmetrised, the process noise
@@ -1016,21 +1052,8 @@ static PyObject *ekf_propagate(PyObject *module, PyObject *const *args, Py_ssize
         for (int j = 0; j < 3; j++)
             a[6 + i][6 + j] = d[3 * i + j];
     const double *P = (const double *)pv.buf, *q = (const double *)qv.buf;
-    double x[12][12], y[12][12];
-    for (int i = 0; i < 12; i++)        /* A @ P */
-        for (int j = 0; j < 12; j++) {
-            double acc = 0.0;
-            for (int k = 0; k < 12; k++)
-                acc = fma(a[i][k], P[12 * k + j], acc);
-            x[i][j] = acc;
-        }
-    for (int i = 0; i < 12; i++)        /* (A P) @ A' */
-        for (int j = 0; j < 12; j++) {
-            double acc = 0.0;
-            for (int k = 0; k < 12; k++)
-                acc = fma(x[i][k], a[j][k], acc);
-            y[i][j] = acc;
-        }
+    double y[12][12];
+    a_p_at(a, P, y);
     double *o = (double *)ov.buf;
     for (int i = 0; i < 12; i++)
         for (int j = 0; j < 12; j++)
