@@ -2,7 +2,9 @@
  * dynamics.py, eqs 1 to 7; with aerodynamics, aerodynamics.py), the measured state's HIL fields (simulator/sensors.py with the
  * frame and geodetic conversions of dobc_sitl_shared/frames.py) and, on the imu sensing rung,
  * the attitude, specific force and MPU-9250 samples of each step (simulator/sensor_frames.py
- * ImuRung._inertial with simulator/imu.py InertialSensor.sample; tests/test_sensing_native.py). Each function is a transcription of its
+ * ImuRung._inertial with simulator/imu.py InertialSensor.sample) and the whole batch of a plain
+ * step, those samples with their noise rows drawn and HIL_SENSOR packed and framed
+ * (ImuRung._plain_batch; tests/test_sensing_native.py). Each function is a transcription of its
  * Python reference, operation for operation in the same order, so the results are the same to
  * the bit (tests/test_simulator_native.py checks both on random and chained inputs).
  *
@@ -17,6 +19,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <math.h>
+#include <string.h>
 
 #include "../dobc_sitl_shared/_cpython_float.h"
 
@@ -41,7 +44,13 @@
     "simulator/imu.py InertialSensor.twin_terms b5a28db18f3d8247\n" \
     "simulator/imu.py InertialSensor.twin_inputs 9fafa5399ebb2533\n" \
     "dobc_sitl_shared/frames.py world_to_body 22add3946bffae5d\n" \
-    "dobc_sitl_shared/frames.py flu_to_frd e3ab726d2973e0fa\n"
+    "dobc_sitl_shared/frames.py flu_to_frd e3ab726d2973e0fa\n" \
+    "simulator/sensor_frames.py ImuRung._plain_batch 37f2f930d3fafbde\n" \
+    "simulator/sensor_noise.py Normals.next 9cbc93189e3b6ff3\n" \
+    "dobc_sitl_shared/hil_codec.py FastFrame.__init__ 9d71cba3019828b2\n" \
+    "dobc_sitl_shared/hil_codec.py FastFrame.encode ab43fa2253d43c17\n" \
+    "dobc_sitl_shared/hil_codec.py FastFrame.frame f375f0a1fd582901\n" \
+    "dobc_sitl_shared/hil_codec.py FastFrame.frame_py c9038f6911019a0c\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -519,57 +528,50 @@ static int inertial_sample(const double *in, const double *w, PyObject *bias, Py
     return 0;
 }
 
-/* inertial_fields(state, inputs, constants, terms, accel_bias, accel_states, accel_w, accel_terms,
- * gyro_bias, gyro_states, gyro_w, gyro_terms) -> ImuRung._inertial's 13 floats. */
-static PyObject *inertial_fields(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+/* ImuRung._inertial without an impulse, from its unpacked floats: the attitude and the two
+ * samples into all[13]. The rows of normals come from next_row (the accelerometer's drawn, its
+ * sample taken, then the gyroscope's, as in Python), or, given, from w. */
+typedef struct {
+    const double *s, *dist, *cv, *terms;
+    int aero;
+    const Inertial *t;            /* accelerometer, gyroscope */
+    PyObject *bias[2], *states[2];
+    PyObject *sensor[2];          /* the InertialSensors, to draw each row from; or NULL: w */
+    double w[2][6];
+} InertialCall;
+
+static int next_row(PyObject *sensor, double *w);
+
+static int inertial_core(InertialCall *a, double *all)
 {
-    double s[NS], dist[7], cv[NC + NA], terms[NT], ti[2][NI], w[2][6], d[NS], f[3], out[6];
-    if (nargs != 12) {
-        PyErr_SetString(PyExc_TypeError,
-                        "inertial_fields(state, inputs, constants, terms, accel_bias, "
-                        "accel_states, accel_w, accel_terms, gyro_bias, gyro_states, gyro_w, "
-                        "gyro_terms)");
-        return NULL;
-    }
-    const Py_ssize_t n_const = PySequence_Size(args[2]);
-    if (n_const < 0)
-        return NULL;
-    const int aero = n_const == NC + NA;
-    if (read_doubles(args[0], s, NS, "state") < 0
-        || read_doubles(args[1], dist, aero ? 7 : 4, "inputs") < 0
-        || read_doubles(args[2], cv, aero ? NC + NA : NC, "constants") < 0
-        || read_doubles(args[3], terms, NT, "terms") < 0
-        || read_doubles(args[6], w[0], 6, "accel_w") < 0
-        || read_doubles(args[7], ti[0], NI, "accel_terms") < 0
-        || read_doubles(args[10], w[1], 6, "gyro_w") < 0
-        || read_doubles(args[11], ti[1], NI, "gyro_terms") < 0)
-        return NULL;
-    const double g = terms[0], half_pi = terms[1], two_pi = terms[2], pi = terms[3];
+    const double *s = a->s, *cv = a->cv;
+    double d[NS], f[3], out[6];
+    const double g = a->terms[0], half_pi = a->terms[1], two_pi = a->terms[2], pi = a->terms[3];
     const Consts c = {cv[0], cv[1], cv[2], cv[3], cv[4], cv[5], cv[6], cv[7], cv[8], cv[9],
                       cv[10], cv[11], cv[12], cv[13], cv[14]};
     const double *av = cv + NC;
-    const Aero a = {av[0], av[1], av[2], av[3], av[4], av[5], av[6], av[7], av[8]};
-    Inertial t[2];
-    for (int j = 0; j < 2; j++)
-        t[j] = (Inertial){ti[j][0], ti[j][1], ti[j][2], ti[j][3], ti[j][4], ti[j][5], ti[j][6],
-                          ti[j][7], ti[j][8], ti[j][9]};
+    const Aero ae = {av[0], av[1], av[2], av[3], av[4], av[5], av[6], av[7], av[8]};
 
     /* frames.euler_enu_flu_to_ned_frd, then frames.euler_to_quat */
     const double roll = s[6], pitch = -s[7], yaw = py_mod(half_pi - s[8] + pi, two_pi) - pi;
-    if (isinf(roll) || isinf(pitch) || isinf(yaw))
-        return math_domain_error();   /* math.cos(inf) */
+    if (isinf(roll) || isinf(pitch) || isinf(yaw)) {
+        math_domain_error();   /* math.cos(inf) */
+        return -1;
+    }
     const double cr = cos(0.5 * roll), sr = sin(0.5 * roll);
     const double cp = cos(0.5 * pitch), sp = sin(0.5 * pitch);
     const double cy = cos(0.5 * yaw), sy = sin(0.5 * yaw);
     const double qw = cr * cp * cy + sr * sp * sy, qx = sr * cp * cy - cr * sp * sy;
     const double qy = cr * sp * cy + sr * cp * sy, qz = cr * cp * sy - sr * sp * cy;
     /* The plant's derivative at the state, the rotor command equal to the speeds. */
-    if (isinf(s[6]) || isinf(s[7]) || isinf(s[8]))
-        return math_domain_error();
-    if (aero)
-        derivative_aero(s, s + 12, dist, &c, &a, d);
+    if (isinf(s[6]) || isinf(s[7]) || isinf(s[8])) {
+        math_domain_error();
+        return -1;
+    }
+    if (a->aero)
+        derivative_aero(s, s + 12, a->dist, &c, &ae, d);
     else
-        derivative(s, s + 12, dist, &c, d);
+        derivative(s, s + 12, a->dist, &c, d);
     if (s[2] <= 0.0 && d[5] <= 0.0) {
         f[0] = 0.0; f[1] = 0.0; f[2] = -g;
     }
@@ -585,21 +587,293 @@ static PyObject *inertial_fields(PyObject *module, PyObject *const *args, Py_ssi
     }
     /* frames.flu_to_frd of the body rates */
     const double rates[3] = {s[9], -s[10], -s[11]};
-    if (inertial_sample(f, w[0], args[4], args[5], &t[0], out) < 0
-        || inertial_sample(rates, w[1], args[8], args[9], &t[1], out + 3) < 0)
-        return NULL;
-    const double all[13] = {roll, pitch, yaw, qw, qx, qy, qz,
-                            out[0], out[1], out[2], out[3], out[4], out[5]};
-    PyObject *result = PyTuple_New(13);
+    const double *in[2] = {f, rates};
+    for (int j = 0; j < 2; j++) {
+        if (a->sensor[j] != NULL && next_row(a->sensor[j], a->w[j]) < 0)
+            return -1;
+        if (inertial_sample(in[j], a->w[j], a->bias[j], a->states[j], &a->t[j], out + 3 * j) < 0)
+            return -1;
+    }
+    const double v[13] = {roll, pitch, yaw, qw, qx, qy, qz,
+                          out[0], out[1], out[2], out[3], out[4], out[5]};
+    memcpy(all, v, sizeof v);
+    return 0;
+}
+
+static PyObject *float_tuple(const double *v, Py_ssize_t n)
+{
+    PyObject *result = PyTuple_New(n);
     if (result == NULL)
         return NULL;
-    for (int i = 0; i < 13; i++) {
-        PyObject *v = PyFloat_FromDouble(all[i]);
-        if (v == NULL) {
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *f = PyFloat_FromDouble(v[i]);
+        if (f == NULL) {
             Py_DECREF(result);
             return NULL;
         }
-        PyTuple_SET_ITEM(result, i, v);
+        PyTuple_SET_ITEM(result, i, f);
+    }
+    return result;
+}
+
+/* inertial_fields(state, inputs, constants, terms, accel_bias, accel_states, accel_w, accel_terms,
+ * gyro_bias, gyro_states, gyro_w, gyro_terms) -> ImuRung._inertial's 13 floats. */
+static PyObject *inertial_fields(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    double s[NS], dist[7], cv[NC + NA], terms[NT], ti[2][NI], all[13];
+    if (nargs != 12) {
+        PyErr_SetString(PyExc_TypeError,
+                        "inertial_fields(state, inputs, constants, terms, accel_bias, "
+                        "accel_states, accel_w, accel_terms, gyro_bias, gyro_states, gyro_w, "
+                        "gyro_terms)");
+        return NULL;
+    }
+    const Py_ssize_t n_const = PySequence_Size(args[2]);
+    if (n_const < 0)
+        return NULL;
+    InertialCall a = {s, dist, cv, terms, n_const == NC + NA, NULL,
+                      {args[4], args[8]}, {args[5], args[9]}, {NULL, NULL}, {{0.0}}};
+    if (read_doubles(args[0], s, NS, "state") < 0
+        || read_doubles(args[1], dist, a.aero ? 7 : 4, "inputs") < 0
+        || read_doubles(args[2], cv, a.aero ? NC + NA : NC, "constants") < 0
+        || read_doubles(args[3], terms, NT, "terms") < 0
+        || read_doubles(args[6], a.w[0], 6, "accel_w") < 0
+        || read_doubles(args[7], ti[0], NI, "accel_terms") < 0
+        || read_doubles(args[10], a.w[1], 6, "gyro_w") < 0
+        || read_doubles(args[11], ti[1], NI, "gyro_terms") < 0)
+        return NULL;
+    Inertial t[2];
+    for (int j = 0; j < 2; j++)
+        t[j] = (Inertial){ti[j][0], ti[j][1], ti[j][2], ti[j][3], ti[j][4], ti[j][5], ti[j][6],
+                          ti[j][7], ti[j][8], ti[j][9]};
+    a.t = t;
+    if (inertial_core(&a, all) < 0)
+        return NULL;
+    return float_tuple(all, 13);
+}
+
+/* -- the imu rung's plain step in one call (simulator/sensor_frames.py ImuRung._plain_batch:
+ * _inertial, the held magnetometer and barometer samples, HIL_SENSOR packed and framed as
+ * dobc_sitl_shared/hil_codec.py FastFrame.encode and FastFrame.frame_py do it) -------------- */
+
+static PyObject *str_normals, *str_rows, *str_i, *str_next, *str_bias, *str_states;
+static PyObject *str_field, *str_pressure, *str_alt, *str_temperature, *str_seq;
+
+/* sensor_noise.Normals.next() of an InertialSensor's _normals: the row at _i and _i + 1, or at
+ * the end of the block (or anything else) the method itself, which draws the next block. */
+static int next_row(PyObject *sensor, double *w)
+{
+    PyObject *normals = PyObject_GetAttr(sensor, str_normals);
+    if (normals == NULL)
+        return -1;
+    PyObject *row = NULL, *rows = PyObject_GetAttr(normals, str_rows);
+    PyObject *index = rows == NULL ? NULL : PyObject_GetAttr(normals, str_i);
+    if (index == NULL)
+        goto done;
+    const Py_ssize_t i = PyLong_CheckExact(index) ? PyLong_AsSsize_t(index) : -1;
+    if (i == -1 && PyErr_Occurred())
+        goto done;
+    if (PyList_CheckExact(rows) && i >= 0 && i < PyList_GET_SIZE(rows)) {
+        PyObject *next = PyLong_FromSsize_t(i + 1);
+        if (next == NULL)
+            goto done;
+        row = PyList_GET_ITEM(rows, i);
+        Py_INCREF(row);
+        const int set = PyObject_SetAttr(normals, str_i, next);
+        Py_DECREF(next);
+        if (set < 0)
+            Py_CLEAR(row);
+    }
+    else
+        row = PyObject_CallMethodNoArgs(normals, str_next);
+done:
+    Py_DECREF(normals);
+    Py_XDECREF(rows);
+    Py_XDECREF(index);
+    if (row == NULL)
+        return -1;
+    const int r = read_doubles(row, w, 6, "a row of normals");
+    Py_DECREF(row);
+    return r;
+}
+
+/* A float attribute, as struct's 'f' takes it. */
+static int attr_double(PyObject *obj, PyObject *name, double *out)
+{
+    PyObject *v = PyObject_GetAttr(obj, name);
+    if (v == NULL)
+        return -1;
+    *out = PyFloat_AsDouble(v);
+    Py_DECREF(v);
+    return (*out == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static int int_arg(PyObject *obj, long lo, long hi, const char *what, long *out)
+{
+    *out = PyLong_AsLong(obj);
+    if (*out == -1 && PyErr_Occurred())
+        return -1;
+    if (*out < lo || *out > hi) {
+        PyErr_Format(PyExc_ValueError, "%s must be %ld..%ld, got %ld", what, lo, hi, *out);
+        return -1;
+    }
+    return 0;
+}
+
+/* CRC-16/MCRF4XX (MAVLink's X.25 checksum), as fastcrc.crc16.mcrf4xx computes it (the copy in
+ * dobc_sitl_shared/_framing.c is that twin's). */
+static unsigned int crc_x25(const unsigned char *p, Py_ssize_t n, unsigned int crc)
+{
+    for (Py_ssize_t i = 0; i < n; i++) {
+        unsigned int tmp = (p[i] ^ (crc & 0xFF)) & 0xFF;
+        tmp = (tmp ^ (tmp << 4)) & 0xFF;
+        crc = ((crc >> 8) ^ (tmp << 8) ^ (tmp << 3) ^ (tmp >> 4)) & 0xFFFF;
+    }
+    return crc;
+}
+
+#define SENSOR_PAYLOAD 65   /* HIL_SENSOR's '<QfffffffffffffIB' */
+#define NB (NT + 2 * NI)    /* the packed floats after the plant's constants */
+
+/* imu_batch(packed, accel, gyro, magnetometer, barometer, codec, sysid, compid, msgid,
+ * crc_extra, time_usec, state, inputs, state_frame) -> bytes or None: ImuRung._plain_batch.
+ * packed: the doubles of ImuRung._twin_terms, flat (constants, terms, accel's, gyro's). None,
+ * having read but changed nothing, before the sensors' first sample (a low-pass not primed)
+ * or for arguments not of the bridge's types (the Python then runs, and raises its errors). */
+static PyObject *imu_batch(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    double s[NS], dist[7], cv[NC + NA + NB], all[13], held[7];
+    long ids[4];
+    if (nargs != 14 || !PyBytes_Check(args[0])) {
+        PyErr_SetString(PyExc_TypeError,
+                        "imu_batch(packed: bytes, accel, gyro, magnetometer, barometer, codec, "
+                        "sysid, compid, msgid, crc_extra, time_usec, state, inputs, state_frame)");
+        return NULL;
+    }
+    const Py_ssize_t packed = PyBytes_GET_SIZE(args[0]);
+    const int aero = packed == (Py_ssize_t)sizeof(double) * (NC + NA + NB);
+    if (!aero && packed != (Py_ssize_t)sizeof(double) * (NC + NB)) {
+        PyErr_SetString(PyExc_ValueError, "imu_batch: packed holds the constants and terms");
+        return NULL;
+    }
+    memcpy(cv, PyBytes_AS_STRING(args[0]), packed);
+    if (int_arg(args[6], 0, 255, "sysid", &ids[0]) < 0
+        || int_arg(args[7], 0, 255, "compid", &ids[1]) < 0
+        || int_arg(args[8], 0, 0xFFFFFF, "msgid", &ids[2]) < 0
+        || int_arg(args[9], 0, 255, "crc_extra", &ids[3]) < 0)
+        return NULL;
+    PyObject *time_usec = args[10], *state_frame = args[13];
+    if (!PyLong_CheckExact(time_usec) || !PyBytes_CheckExact(state_frame))
+        Py_RETURN_NONE;
+    const unsigned long long t_us = PyLong_AsUnsignedLongLong(time_usec);
+    if (t_us == (unsigned long long)-1 && PyErr_Occurred()) {   /* negative or over 64 bits */
+        PyErr_Clear();
+        Py_RETURN_NONE;
+    }
+    if (!PyList_CheckExact(args[11]) || !PyTuple_CheckExact(args[12])
+        || read_doubles(args[11], s, NS, "state") < 0
+        || read_doubles(args[12], dist, aero ? 7 : 4, "inputs") < 0) {
+        PyErr_Clear();
+        Py_RETURN_NONE;
+    }
+    const double *terms = cv + (aero ? NC + NA : NC), *ti = terms + NT;
+    const Inertial t[2] = {
+        {ti[0], ti[1], ti[2], ti[3], ti[4], ti[5], ti[6], ti[7], ti[8], ti[9]},
+        {ti[10], ti[11], ti[12], ti[13], ti[14], ti[15], ti[16], ti[17], ti[18], ti[19]}};
+    InertialCall a = {s, dist, cv, terms, aero, t, {NULL, NULL}, {NULL, NULL},
+                      {args[1], args[2]}, {{0.0}}};
+    PyObject *result = NULL;
+    for (int j = 0; j < 2; j++) {
+        a.bias[j] = PyObject_GetAttr(a.sensor[j], str_bias);
+        a.states[j] = a.bias[j] == NULL ? NULL : PyObject_GetAttr(a.sensor[j], str_states);
+        if (a.states[j] == NULL)
+            goto done;
+    }
+    if (a.states[0] == Py_None || a.states[1] == Py_None) {   /* primed in Python */
+        result = Py_NewRef(Py_None);
+        goto done;
+    }
+    if (inertial_core(&a, all) < 0)
+        goto done;
+    /* mx, my, mz = magnetometer.field_gauss; the barometer's latest sample */
+    PyObject *field = PyObject_GetAttr(args[3], str_field);
+    if (field == NULL)
+        goto done;
+    const int bad = read_doubles(field, held, 3, "field_gauss");
+    Py_DECREF(field);
+    if (bad < 0 || attr_double(args[4], str_pressure, &held[3]) < 0
+        || attr_double(args[4], str_alt, &held[5]) < 0
+        || attr_double(args[4], str_temperature, &held[6]) < 0)
+        goto done;
+    held[4] = 0.0;
+    /* FastFrame.encode: the payload in wire order ... */
+    unsigned char payload[SENSOR_PAYLOAD];
+    for (int i = 0; i < 8; i++)
+        payload[i] = (unsigned char)(t_us >> (8 * i));
+    const double floats[13] = {all[7], all[8], all[9], all[10], all[11], all[12],
+                               held[0], held[1], held[2], held[3], held[4], held[5], held[6]};
+    for (int i = 0; i < 13; i++)
+        if (PyFloat_Pack4(floats[i], (char *)payload + 8 + 4 * i, 1) < 0)
+            goto done;   /* OverflowError, as struct's 'f' */
+    const unsigned long updated = 0x3F;   /* FIELDS_ACCEL | FIELDS_GYRO */
+    for (int i = 0; i < 4; i++)
+        payload[60 + i] = (unsigned char)(updated >> (8 * i));
+    payload[64] = 0;   /* id */
+    /* ... and FastFrame.frame: the codec's sequence number, then frame_py's bytes */
+    PyObject *seq_obj = PyObject_GetAttr(args[5], str_seq);
+    if (seq_obj == NULL)
+        goto done;
+    long seq = PyLong_AsLong(seq_obj);
+    Py_DECREF(seq_obj);
+    if (seq == -1 && PyErr_Occurred())
+        goto done;
+    PyObject *next_seq = PyLong_FromLong((seq + 1) & 0xFF);
+    if (next_seq == NULL)
+        goto done;
+    const int set = PyObject_SetAttr(args[5], str_seq, next_seq);
+    Py_DECREF(next_seq);
+    if (set < 0)
+        goto done;
+    if (seq < 0 || seq > 255) {
+        PyErr_Format(PyExc_ValueError, "seq must be 0..255, got %ld", seq);
+        goto done;
+    }
+    Py_ssize_t plen = SENSOR_PAYLOAD;
+    while (plen > 0 && payload[plen - 1] == 0)
+        plen--;
+    const int empty = plen == 0;
+    if (empty)
+        plen = 1;
+    const Py_ssize_t head = PyBytes_GET_SIZE(state_frame);
+    result = PyBytes_FromStringAndSize(NULL, head + plen + 12);
+    if (result == NULL)
+        goto done;
+    unsigned char *out = (unsigned char *)PyBytes_AS_STRING(result);
+    memcpy(out, PyBytes_AS_STRING(state_frame), head);
+    unsigned char *f = out + head;
+    f[0] = 0xFD;
+    f[1] = (unsigned char)plen;
+    f[2] = 0;
+    f[3] = 0;
+    f[4] = (unsigned char)seq;
+    f[5] = (unsigned char)ids[0];
+    f[6] = (unsigned char)ids[1];
+    f[7] = ids[2] & 0xFF;
+    f[8] = (ids[2] >> 8) & 0xFF;
+    f[9] = (ids[2] >> 16) & 0xFF;
+    if (empty)
+        f[10] = 0;
+    else
+        memcpy(f + 10, payload, plen);
+    const unsigned char extra = (unsigned char)ids[3];
+    unsigned int crc = crc_x25(f + 1, 9 + plen, 0xFFFF);
+    crc = crc_x25(&extra, 1, crc);
+    f[10 + plen] = crc & 0xFF;
+    f[11 + plen] = crc >> 8;
+done:
+    for (int j = 0; j < 2; j++) {
+        Py_XDECREF(a.bias[j]);
+        Py_XDECREF(a.states[j]);
     }
     return result;
 }
@@ -625,6 +899,11 @@ static PyMethodDef methods[] = {
      "accel_terms, gyro_bias, gyro_states, gyro_w, gyro_terms) -> tuple: the imu rung's\n"
      "attitude and inertial samples (sensor_frames.ImuRung._inertial); the bias and low-pass\n"
      "lists are updated in place as InertialSensor.sample updates them."},
+    {"imu_batch", (PyCFunction)(void (*)(void))imu_batch, METH_FASTCALL,
+     "imu_batch(packed, accel, gyro, magnetometer, barometer, codec, sysid, compid, msgid,\n"
+     "crc_extra, time_usec, state, inputs, state_frame) -> bytes or None: the imu rung's plain\n"
+     "step (sensor_frames.ImuRung._plain_batch); None, having changed nothing, where the\n"
+     "Python is to run."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -642,6 +921,14 @@ PyMODINIT_FUNC PyInit__native(void)
     Py_DECREF(math);
     if (py_hypot == NULL)
         return NULL;
+    struct { PyObject **name; const char *text; } names[] = {
+        {&str_normals, "_normals"}, {&str_rows, "_rows"}, {&str_i, "_i"}, {&str_next, "next"},
+        {&str_bias, "bias"}, {&str_states, "_states"}, {&str_field, "field_gauss"},
+        {&str_pressure, "pressure_hpa"}, {&str_alt, "pressure_alt_m"},
+        {&str_temperature, "temperature_c"}, {&str_seq, "seq"}};
+    for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
+        if ((*names[i].name = PyUnicode_InternFromString(names[i].text)) == NULL)
+            return NULL;
     PyObject *module = PyModule_Create(&module_def);
     if (module != NULL && (PyModule_AddStringConstant(module, "TRANSCRIBES", TRANSCRIBES) < 0
                            || PyModule_AddStringConstant(module, "BUILT_FROM", BUILT_FROM) < 0))

@@ -32,7 +32,9 @@ motion capture pulled it back.
 """
 from __future__ import annotations
 
+import functools
 import math
+from array import array
 
 from pymavlink.dialects.v20 import common as mavlink
 
@@ -86,7 +88,8 @@ class ImuRung:
     compiled : bool or None
         Compute the attitude, the specific force and the accelerometer's and gyroscope's samples
         with the C twin (``simulator/_native.c`` ``inertial_fields``: bit for bit
-        :meth:`_inertial` with ``InertialSensor.sample``, about ten times faster). None (the
+        :meth:`_inertial` with ``InertialSensor.sample``, about ten times faster), and a plain
+        step's whole batch in one call (``imu_batch``: :meth:`_plain_batch`). None (the
         default): where it is built and current (``native.TWIN``) and ``derivative`` is the
         plant's own ``Derivative`` or ``AeroDerivative`` (a bound ``__call__``, as the plant
         keeps it), whose arithmetic the twin has; any other derivative runs in Python. True
@@ -128,14 +131,31 @@ class ImuRung:
             self._twin = native.module.inertial_fields
             self._twin_terms = (constants, (g, frames._HALF_PI, frames._TWO_PI, math.pi),
                                 self.accel.twin_terms(), self.gyro.twin_terms())
+        self._ids = (sysid, compid)
+        self._hil_sensor = FastFrame(mavlink.MAVLink_hil_sensor_message)
+        # The batch of a plain step (:meth:`_plain_batch`), with the motion capture as the
+        # position source: in one C call where the twin runs (``imu_batch``, its floats packed
+        # once).
+        self._batch = None
+        if self.mocap is not None:
+            self._batch = self._plain_batch
+            if self._twin is not None:
+                codec = self._hil_sensor
+                self._batch = functools.partial(
+                    native.module.imu_batch,
+                    array("d", sum(self._twin_terms[:2], ()) + self._twin_terms[2]
+                          + self._twin_terms[3]).tobytes(),
+                    self.accel, self.gyro, self.magnetometer, self.barometer, codec, sysid,
+                    compid, codec.msgid, codec._extra)
+        # The slower sensors' common period: a step off it is none's sampling step.
+        self._grid = math.gcd(self.magnetometer.every, self.barometer.every,
+                              1 if self.mocap is None else self.mocap.every)
         self._dt_us = round(dt * 1e6)
         self._seed = seed
         self._k0 = 0                 # the step the sensors' schedules count from
         self.fault = None
         """Testing aid, set by the bridge for a step: ``"nan"`` sends a NaN gyro, ``"range"``
         an accelerometer beyond its full scale (the real samples are drawn all the same)."""
-        self._ids = (sysid, compid)
-        self._hil_sensor = FastFrame(mavlink.MAVLink_hil_sensor_message)
         self._odometry = FastFrame(mavlink.MAVLink_odometry_message)
         self._measure_due = None     # (k, position NED, Euler angles): after_send's to measure
         self._odometry_ready = {}    # measured step -> its ODOMETRY frame, on its way
@@ -236,6 +256,21 @@ class ImuRung:
         gx, gy, gz = self.gyro.sample(*frames.flu_to_frd(*rates))
         return (roll, pitch, yaw, *q, ax, ay, az, gx, gy, gz)
 
+    def _plain_batch(self, time_usec: int, s, inputs, state_frame: bytes) -> bytes:
+        """The batch of a plain step, one on which no slower sensor samples and the motion
+        capture neither measures nor delivers (:meth:`frames` decides), as one datagram: the
+        state frame and HIL_SENSOR with this step's accelerometer and gyroscope and the
+        magnetometer's and barometer's latest samples. The reference of the C twin
+        ``imu_batch`` (``simulator/_native.c``), which hands back None, having drawn and changed
+        nothing, before the sensors' first sample after a (re)start (their low-pass is primed in
+        Python) and for a time or state frame not of the bridge's types."""
+        roll, pitch, yaw, *q, ax, ay, az, gx, gy, gz = self._inertial(s, inputs)
+        mx, my, mz = self.magnetometer.field_gauss
+        baro = self.barometer
+        return state_frame + self._hil_sensor.encode(
+            *self._ids, time_usec, ax, ay, az, gx, gy, gz, mx, my, mz, baro.pressure_hpa, 0.0,
+            baro.pressure_alt_m, baro.temperature_c, FIELDS_ACCEL | FIELDS_GYRO, 0)
+
     def frames(self, k: int, time_usec: int, s, inputs, state_frame: bytes,
                impulse=None) -> bytes | tuple:
         """The step's datagram: its frames back to back (ODOMETRY if due, the state, HIL_SENSOR),
@@ -257,6 +292,15 @@ class ImuRung:
             ``Plant.contact_impulse`` of the step that led here: what the ground removed (that
             step's samples are computed in Python).
         """
+        k_sensors = k - self._k0
+        batch = self._batch
+        if (batch is not None and impulse is None and self.fault is None and self.batched
+                and k_sensors % self._grid and self._measure_due is None):
+            line = self.mocap._line         # nothing to deliver now
+            if not line or line[0][0] > k_sensors:
+                datagram = batch(time_usec, s, inputs, state_frame)
+                if datagram is not None:
+                    return datagram
         twin, accel, gyro = self._twin, self.accel, self.gyro
         if twin is not None and impulse is None and (accel_in := accel.twin_inputs()) is not None:
             gyro_in = gyro.twin_inputs()    # primed with the accelerometer: both or neither
@@ -271,7 +315,6 @@ class ImuRung:
             az = -1.0e4         # about 1000 g: beyond any accelerometer's full scale
         updated = FIELDS_ACCEL | FIELDS_GYRO
         mag, baro = self.magnetometer, self.barometer
-        k_sensors = k - self._k0
         if mag.sample(k_sensors, q):
             updated |= FIELDS_MAG
         if baro.sample(k_sensors, s[2]):

@@ -175,6 +175,110 @@ def test_the_references_cover_what_the_python_runs(vehicle):
     assert not ran - covered("simulator/_native.c") - helpers
 
 
+# -- the plain step in one call (simulator/_native.c imu_batch, ImuRung._plain_batch) ----------
+
+def counted(rung):
+    """Wrap the rung's plain-step batch to count the calls that took the step."""
+    calls = {"taken": 0, "handed back": 0}
+    batch = rung._batch
+
+    def count(*args):
+        datagram = batch(*args)
+        calls["taken" if datagram is not None else "handed back"] += 1
+        return datagram
+
+    rung._batch = count
+    return calls
+
+
+def test_the_plain_step_in_one_call_is_the_reference_s_to_the_bit(vehicle):
+    """``imu_batch`` against ``_plain_batch`` on 2500 chained random states (saturating samples
+    among them) across a block of the noise streams (1000 rows) and the sequence number's wrap:
+    the same datagram, the same sensors' states and draws after it; and inside ``frames`` the C
+    took 9 steps in 10 (the others sample the slower sensors) and no datagram moved."""
+    plant, ref, fast = pair(vehicle, seed=4)
+    rng = random.Random(5)
+    top = vehicle.omega_max
+    state = [0.0, 0.0, 1.0] + [0.0] * 9 + [0.5 * top] * 4
+    for rung in (ref, fast):
+        rung.frames(0, 0, state, (0.0,) * 4, b"")          # primes the low-passes, samples all
+        rung._hil_sensor.seq = 200
+    for k in range(1, 2500):
+        if k % 7 == 0:
+            state = [rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(0.1, 3.0),
+                     *(rng.uniform(-3, 3) for _ in range(3)),
+                     rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5), rng.uniform(-7, 7),
+                     *(rng.uniform(-60, 60) for _ in range(3)),
+                     *(rng.uniform(0, top) for _ in range(4))]
+        else:
+            state = [v + rng.gauss(0, 1e-3) for v in state]
+        inputs = (rng.gauss(0, 1e-3), rng.gauss(0, 1e-3), rng.gauss(0, 1e-3), rng.gauss(0, 0.3))
+        frame = b"truth" if k % 20 == 0 else b""
+        a = ref._plain_batch(k * 1000, state, inputs, frame)
+        b = fast._batch(k * 1000, state, inputs, frame)
+        assert a == b, k
+        same_sensors(ref, fast)
+        assert ref.accel._normals._i == fast.accel._normals._i
+        assert ref._hil_sensor.seq == fast._hil_sensor.seq
+    assert fast.accel._normals._i < 2499 - 1000         # a block was drawn on the way
+    plant, ref, fast = pair(vehicle, seed=6)
+    calls = counted(fast)
+    state = [0.0, 0.0, 1.0] + [0.0] * 9 + [0.5 * top] * 4
+    for k in range(1000):
+        state = [v + rng.gauss(0, 1e-3) for v in state]
+        out = [rung.frames(k, k * 1000, state, (0.0,) * 4, b"") for rung in (ref, fast)]
+        fast.after_send()
+        assert out[0] == out[1], k
+    same_sensors(ref, fast)
+    assert calls == {"taken": 900, "handed back": 0}
+
+
+def test_the_plain_step_in_one_call_hands_back_what_the_python_runs(vehicle):
+    """Before the sensors' first sample after a restart (their low-pass primed in Python), and
+    for a time or state frame not of the bridge's types, ``imu_batch`` hands back None having
+    drawn and changed nothing; a NaN rate and an infinite angle raise the reference's errors."""
+    plant, ref, fast = pair(vehicle, seed=2)
+    state = [0.0, 0.0, 1.0] + [0.0] * 9 + [2000.0] * 4
+    twin = fast._batch
+    calls = counted(fast)
+    for rung in (ref, fast):
+        rung.restart_for_flight(0)
+        assert rung.frames(1, 1000, state, (0.0,) * 4, b"") is not None    # primes: Python
+    assert calls == {"taken": 0, "handed back": 1}
+    before = (fast.accel._normals._i, fast.gyro._normals._i, fast._hil_sensor.seq,
+              bits(fast.accel.bias))
+    for args in ((-1, state, (0.0,) * 4, b""), (1.0, state, (0.0,) * 4, b""),
+                 (2000, tuple(state), (0.0,) * 4, b""), (2000, state, [0.0] * 4, b""),
+                 (2000, state, (0.0,) * 4, bytearray()), (2000, state[:15], (0.0,) * 4, b"")):
+        assert twin(*args) is None
+    assert (fast.accel._normals._i, fast.gyro._normals._i, fast._hil_sensor.seq,
+            bits(fast.accel.bias)) == before
+    bad = list(state)
+    bad[9] = math.nan
+    for rung in (ref, fast):
+        with pytest.raises(ValueError, match="NaN"):
+            rung._batch(2000, bad, (0.0,) * 4, b"")
+    bad = list(state)
+    bad[6] = math.inf
+    for rung in (ref, fast):
+        with pytest.raises(ValueError, match="math domain error"):
+            rung._batch(2000, bad, (0.0,) * 4, b"")
+    with pytest.raises(TypeError, match="imu_batch"):
+        twin.func(1)
+
+
+def test_the_plain_step_twin_s_references_cover_what_the_python_runs(vehicle):
+    from test_twin_digest import covered, executed
+
+    plant, ref, _ = pair(vehicle)
+    state = [0.0, 0.0, 1.0, 0.1, 0.2, 0.3, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6] + [2000.0] * 4
+    ref.frames(0, 0, state, (0.0,) * 4, b"")             # primes the low-passes (Python on both)
+    ran = executed(lambda: ref._plain_batch(1000, state, (0.0,) * 4, b""))
+    assert ("simulator/imu.py", "InertialSensor.sample") in ran
+    assert ("dobc_sitl_shared/hil_codec.py", "FastFrame.encode") in ran
+    assert not ran - covered("simulator/_native.c")
+
+
 # -- the autopilot's side: the imu rung's estimate snapshot (autopilot/_native.c) ---------------
 
 HOMES = [(47.397742, 8.545594, 488.0), (-33.86, 151.21, 3.0), (0.0, 0.0, 0.0),
