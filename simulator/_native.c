@@ -720,16 +720,37 @@ static int int_arg(PyObject *obj, long lo, long hi, const char *what, long *out)
     return 0;
 }
 
-/* CRC-16/MCRF4XX (MAVLink's X.25 checksum), as fastcrc.crc16.mcrf4xx computes it (the copy in
- * dobc_sitl_shared/_framing.c is that twin's). */
+/* CRC-16/MCRF4XX (MAVLink's X.25 checksum), as fastcrc.crc16.mcrf4xx computes it. A byte's step
+ * of dobc_sitl_shared/_framing.c's crc_x25, crc' = (crc >> 8) ^ g((byte ^ crc) & 0xFF), through a
+ * table of g filled at import from that bitwise step (the same function, so the same sums). */
+static unsigned int crc_table[256];
+
+static unsigned int crc_byte(unsigned int byte, unsigned int crc)   /* _framing.c's step */
+{
+    unsigned int tmp = (byte ^ (crc & 0xFF)) & 0xFF;
+    tmp = (tmp ^ (tmp << 4)) & 0xFF;
+    return ((crc >> 8) ^ (tmp << 8) ^ (tmp << 3) ^ (tmp >> 4)) & 0xFFFF;
+}
+
 static unsigned int crc_x25(const unsigned char *p, Py_ssize_t n, unsigned int crc)
 {
-    for (Py_ssize_t i = 0; i < n; i++) {
-        unsigned int tmp = (p[i] ^ (crc & 0xFF)) & 0xFF;
-        tmp = (tmp ^ (tmp << 4)) & 0xFF;
-        crc = ((crc >> 8) ^ (tmp << 8) ^ (tmp << 3) ^ (tmp >> 4)) & 0xFFFF;
-    }
+    for (Py_ssize_t i = 0; i < n; i++)
+        crc = (crc >> 8) ^ crc_table[(p[i] ^ crc) & 0xFF];
     return crc;
+}
+
+/* crc_x25(data, crc) -> int: the checksum of the table above, for the tests. */
+static PyObject *py_crc_x25(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 2 || !PyBytes_Check(args[0])) {
+        PyErr_SetString(PyExc_TypeError, "crc_x25(data: bytes, crc)");
+        return NULL;
+    }
+    long crc;
+    if (int_arg(args[1], 0, 0xFFFF, "crc", &crc) < 0)
+        return NULL;
+    return PyLong_FromUnsignedLong(crc_x25((const unsigned char *)PyBytes_AS_STRING(args[0]),
+                                           PyBytes_GET_SIZE(args[0]), (unsigned int)crc));
 }
 
 #define SENSOR_PAYLOAD 65   /* HIL_SENSOR's '<QfffffffffffffIB' */
@@ -904,6 +925,8 @@ static PyMethodDef methods[] = {
      "crc_extra, time_usec, state, inputs, state_frame) -> bytes or None: the imu rung's plain\n"
      "step (sensor_frames.ImuRung._plain_batch); None, having changed nothing, where the\n"
      "Python is to run."},
+    {"crc_x25", (PyCFunction)(void (*)(void))py_crc_x25, METH_FASTCALL,
+     "crc_x25(data, crc) -> int: MAVLink's X.25 checksum as imu_batch sums it, for the tests."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -926,6 +949,8 @@ PyMODINIT_FUNC PyInit__native(void)
         {&str_bias, "bias"}, {&str_states, "_states"}, {&str_field, "field_gauss"},
         {&str_pressure, "pressure_hpa"}, {&str_alt, "pressure_alt_m"},
         {&str_temperature, "temperature_c"}, {&str_seq, "seq"}};
+    for (unsigned int b = 0; b < 256; b++)
+        crc_table[b] = crc_byte(b, 0);
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         if ((*names[i].name = PyUnicode_InternFromString(names[i].text)) == NULL)
             return NULL;

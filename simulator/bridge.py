@@ -20,6 +20,7 @@ at once (``dobc_sitl_shared.lockstep_wait``).
 """
 from __future__ import annotations
 
+import math
 import os
 import select
 import sys
@@ -136,6 +137,9 @@ class HilBridge:
         self._last_spin = (0.0, 0.0)    # the last wait's spin: (lost to other tasks, spun) s
         self._answered = False      # the peer has answered a state since we adopted it
         self._truthless = False     # this step's imu batch carries no HIL_STATE_QUATERNION
+        # The disturbance at a scenario time, kept: on the imu rung the next step's, evaluated
+        # while the autopilot computes this step's answer (its batch's sensors need it first).
+        self._dist_ts, self._dist = math.nan, None
 
     # -- helpers -------------------------------------------------------------------------------
     def _say(self, text: str) -> None:
@@ -180,7 +184,7 @@ class HilBridge:
     def _sensor_frames(self, time_usec: int) -> tuple:
         """The imu rung's batch of this step: the exact state among the sensors' messages."""
         ts = self.scenario_time()
-        dist = self.disturbance(ts) if ts >= 0.0 else self.plant.zero_input
+        dist = self._disturbance(ts) if ts >= 0.0 else self.plant.zero_input
         if self.bad_imu_at_s is not None:
             step = round((ts - self.bad_imu_at_s) / self.plant.dt) if ts >= 0.0 else -1
             self.sensing.fault = (BAD_IMU_FAULTS[step] if 0 <= step < len(BAD_IMU_FAULTS)
@@ -195,6 +199,15 @@ class HilBridge:
         return self.sensing.frames(self.k, time_usec, plant.state, dist,
                                    b"" if self._truthless else self._truth_state(time_usec),
                                    impulse)
+
+    def _disturbance(self, ts: float):
+        """``disturbance(ts)``, evaluated once for a scenario time: the one kept if it is at
+        ``ts`` (a function of the time, so the same inputs)."""
+        if ts == self._dist_ts:
+            return self._dist
+        dist = self.disturbance(ts)
+        self._dist_ts, self._dist = ts, dist
+        return dist
 
     def _truth_state(self, time_usec: int) -> bytes:
         """The imu rung's HIL_STATE_QUATERNION: the exact state (or, as a testing aid, a wrong
@@ -379,7 +392,11 @@ class HilBridge:
             if after_send is not None:
                 after_send()
             ts = self.scenario_time()
-            dist = self.disturbance(ts) if ts >= 0.0 else zero
+            dist = (zero if ts < 0.0 else self._dist if ts == self._dist_ts
+                    else self.disturbance(ts))
+            if after_send is not None and self.armed_k is not None:
+                # The next step's, for its batch (its scenario time is known once armed).
+                self._disturbance((k + 1 - self.armed_k) * plant.dt)
             plant.prepare(dist)
             # Truth on the scenario clock's grid once armed, so two runs sample the same instants,
             # the arming step first of all. While disarmed, whether this is the arming step is

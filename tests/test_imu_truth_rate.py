@@ -61,3 +61,39 @@ def test_a_resend_to_a_new_peer_carries_the_truth_before_hil_sensor(bridge):
     again = bridge._resend_frame(frame, 7000)
     assert _ids(again) == [STATE_ID, SENSOR_ID] and again.endswith(frame)
     assert bridge._resend_frame(again, 7000) is again         # put in once
+
+
+def test_each_step_s_disturbance_is_evaluated_once_ahead_and_is_the_one_both_use():
+    """Once armed, the imu rung's bridge evaluates the next step's disturbance after the send
+    (the batch's sensors need it before the next one): each scenario time once, in order, and
+    the sensors and the plant of a step get the very inputs of the profile at its time. A real
+    bridge run off lockstep (real time, 0.2 s), no peer."""
+    from dobc_sitl_shared.signals import Profile
+
+    vehicle = load_vehicle()
+    plant = Plant(vehicle)
+    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    sock.bind(("127.0.0.1", 0))
+    sensing = ImuRung(plant._f, vehicle.g, load_sensors(), 0, plant.dt, HOME[2], SYSID, COMPID)
+    profile = DisturbanceProfile({"roll": Profile([("sine", 0.0, 10.0, 1e-4, 31.0, 0.2, 0.0)]),
+                                  "z": Profile([("step", 0.05, 10.0, 0.01, 0.0, 0.0)])})
+    asked, felt, prepared = [], {}, {}
+
+    def disturbance(t):
+        asked.append(t)
+        return profile(t)
+
+    frames, prepare = sensing.frames, plant.prepare
+    b = HilBridge(plant, disturbance, MeasurementNoise(0, 1e-3, 1e-3), HOME, sock,
+                  lockstep=False, sensing=sensing)
+    sensing.frames = lambda k, t_us, s, inputs, *rest: (felt.__setitem__(k, inputs),
+                                                         frames(k, t_us, s, inputs, *rest))[1]
+    plant.prepare = lambda dist: (prepared.__setitem__(b.k, dist), prepare(dist))[1]
+    b.armed_k = 0
+    b.run(duration_s=0.2)
+    sock.close()
+    assert len(felt) == 200 and felt.keys() == prepared.keys()
+    assert asked == [k * plant.dt for k in range(201)]          # each once, the next ahead
+    for k, inputs in felt.items():
+        assert inputs is prepared[k] and inputs == profile(k * plant.dt), k
+    assert felt[100][0] != felt[101][0] and felt[100][3] == 0.01

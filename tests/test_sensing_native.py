@@ -267,6 +267,17 @@ def test_the_plain_step_in_one_call_hands_back_what_the_python_runs(vehicle):
         twin.func(1)
 
 
+def test_the_batch_s_checksum_table_sums_as_the_codec_s_crc():
+    """imu_batch's table-driven X.25 checksum against the codec's (fastcrc) on 2000 random
+    strings of 0 to 299 bytes, and the frames' own checks in the tests above."""
+    from dobc_sitl_shared.hil_codec import _crc
+
+    rng = random.Random(8)
+    for n in range(2000):
+        data = bytes(rng.randrange(256) for _ in range(rng.randrange(300)))
+        assert native.module.crc_x25(data, 0xFFFF) == _crc(data), n
+
+
 def test_the_plain_step_twin_s_references_cover_what_the_python_runs(vehicle):
     from test_twin_digest import covered, executed
 
