@@ -46,7 +46,7 @@
     "dobc_sitl_shared/frames.py world_to_body 22add3946bffae5d\n" \
     "dobc_sitl_shared/frames.py flu_to_frd e3ab726d2973e0fa\n" \
     "simulator/sensor_frames.py ImuRung._plain_batch 37f2f930d3fafbde\n" \
-    "simulator/sensor_noise.py Normals.next 9cbc93189e3b6ff3\n" \
+    "simulator/sensor_noise.py Normals.next b7f77b9fdf95cd40\n" \
     "dobc_sitl_shared/hil_codec.py FastFrame.__init__ 9d71cba3019828b2\n" \
     "dobc_sitl_shared/hil_codec.py FastFrame.encode ab43fa2253d43c17\n" \
     "dobc_sitl_shared/hil_codec.py FastFrame.frame f375f0a1fd582901\n" \
@@ -656,40 +656,51 @@ static PyObject *inertial_fields(PyObject *module, PyObject *const *args, Py_ssi
  * _inertial, the held magnetometer and barometer samples, HIL_SENSOR packed and framed as
  * dobc_sitl_shared/hil_codec.py FastFrame.encode and FastFrame.frame_py do it) -------------- */
 
-static PyObject *str_normals, *str_rows, *str_i, *str_next, *str_bias, *str_states;
+static PyObject *str_normals, *str_flat, *str_width, *str_i, *str_next, *str_bias, *str_states;
 static PyObject *str_field, *str_pressure, *str_alt, *str_temperature, *str_seq;
 
-/* sensor_noise.Normals.next() of an InertialSensor's _normals: the row at _i and _i + 1, or at
- * the end of the block (or anything else) the method itself, which draws the next block. */
+/* sensor_noise.Normals.next() of an InertialSensor's _normals: the six floats at _i of its
+ * flat block and _i + 6, or at the block's end (or anything else) the method itself, which
+ * draws the next block. */
 static int next_row(PyObject *sensor, double *w)
 {
     PyObject *normals = PyObject_GetAttr(sensor, str_normals);
     if (normals == NULL)
         return -1;
-    PyObject *row = NULL, *rows = PyObject_GetAttr(normals, str_rows);
-    PyObject *index = rows == NULL ? NULL : PyObject_GetAttr(normals, str_i);
-    if (index == NULL)
-        goto done;
+    PyObject *row = NULL, *index = NULL, *width = NULL, *flat = PyObject_GetAttr(normals, str_flat);
+    if (flat == NULL || (index = PyObject_GetAttr(normals, str_i)) == NULL
+        || (width = PyObject_GetAttr(normals, str_width)) == NULL)
+        goto fail;
     const Py_ssize_t i = PyLong_CheckExact(index) ? PyLong_AsSsize_t(index) : -1;
     if (i == -1 && PyErr_Occurred())
-        goto done;
-    if (PyList_CheckExact(rows) && i >= 0 && i < PyList_GET_SIZE(rows)) {
-        PyObject *next = PyLong_FromSsize_t(i + 1);
-        if (next == NULL)
-            goto done;
-        row = PyList_GET_ITEM(rows, i);
-        Py_INCREF(row);
-        const int set = PyObject_SetAttr(normals, str_i, next);
+        goto fail;
+    const long n = PyLong_CheckExact(width) ? PyLong_AsLong(width) : -1;
+    if (n == -1 && PyErr_Occurred())
+        goto fail;
+    if (n == 6 && PyList_CheckExact(flat) && i >= 0 && i <= PyList_GET_SIZE(flat) - 6) {
+        for (int j = 0; j < 6; j++) {
+            w[j] = PyFloat_AsDouble(PyList_GET_ITEM(flat, i + j));
+            if (w[j] == -1.0 && PyErr_Occurred())
+                goto fail;
+        }
+        PyObject *next = PyLong_FromSsize_t(i + 6);
+        if (next == NULL || PyObject_SetAttr(normals, str_i, next) < 0) {
+            Py_XDECREF(next);
+            goto fail;
+        }
         Py_DECREF(next);
-        if (set < 0)
-            Py_CLEAR(row);
+        Py_DECREF(normals);
+        Py_DECREF(flat);
+        Py_DECREF(index);
+        Py_DECREF(width);
+        return 0;
     }
-    else
-        row = PyObject_CallMethodNoArgs(normals, str_next);
-done:
+    row = PyObject_CallMethodNoArgs(normals, str_next);
+fail:
     Py_DECREF(normals);
-    Py_XDECREF(rows);
+    Py_XDECREF(flat);
     Py_XDECREF(index);
+    Py_XDECREF(width);
     if (row == NULL)
         return -1;
     const int r = read_doubles(row, w, 6, "a row of normals");
@@ -945,7 +956,8 @@ PyMODINIT_FUNC PyInit__native(void)
     if (py_hypot == NULL)
         return NULL;
     struct { PyObject **name; const char *text; } names[] = {
-        {&str_normals, "_normals"}, {&str_rows, "_rows"}, {&str_i, "_i"}, {&str_next, "next"},
+        {&str_normals, "_normals"}, {&str_flat, "_flat"}, {&str_width, "_width"}, {&str_i, "_i"},
+        {&str_next, "next"},
         {&str_bias, "bias"}, {&str_states, "_states"}, {&str_field, "field_gauss"},
         {&str_pressure, "pressure_hpa"}, {&str_alt, "pressure_alt_m"},
         {&str_temperature, "temperature_c"}, {&str_seq, "seq"}};

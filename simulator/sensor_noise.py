@@ -78,19 +78,23 @@ class Normals:
     """Standard normal draws, ``width`` a row, handed out one row at a time.
 
     Drawn from ``rng`` in blocks of ``block`` rows: one numpy call per block rather than one
-    per step, with the same numbers in the same order whatever is asked in between.
+    per step, with the same numbers in the same order whatever is asked in between. The block is
+    kept as one flat list of floats (row after row), not a list of rows: a thousand lists living
+    for a thousand steps set off the garbage collector's collections, floats do not.
     """
 
     def __init__(self, rng: np.random.Generator, width: int, block: int = 1000):
         self._rng, self._shape = rng, (block, width)
-        self._rows: list = []
-        self._i = 0
+        self._width = width
+        self._flat: list = []
+        self._i = 0                  # the next row's first float in _flat
 
     def next(self) -> list[float]:
         """The next row of ``width`` standard normal floats."""
-        if self._i == len(self._rows):
-            self._rows = self._rng.standard_normal(self._shape).tolist()
-            self._i = 0
-        row = self._rows[self._i]
-        self._i += 1
-        return row
+        i = self._i
+        if i == len(self._flat):
+            self._flat = self._rng.standard_normal(self._shape).ravel().tolist()
+            i = 0
+        j = i + self._width
+        self._i = j
+        return self._flat[i:j]

@@ -220,7 +220,7 @@ def test_the_plain_step_in_one_call_is_the_reference_s_to_the_bit(vehicle):
         same_sensors(ref, fast)
         assert ref.accel._normals._i == fast.accel._normals._i
         assert ref._hil_sensor.seq == fast._hil_sensor.seq
-    assert fast.accel._normals._i < 2499 - 1000         # a block was drawn on the way
+    assert fast.accel._normals._i == 6 * (2500 - 2000)    # two blocks were drawn on the way
     plant, ref, fast = pair(vehicle, seed=6)
     calls = counted(fast)
     state = [0.0, 0.0, 1.0] + [0.0] * 9 + [0.5 * top] * 4
