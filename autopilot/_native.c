@@ -1307,6 +1307,13 @@ static int history_resolve(const past_t *past, const double *dp, const double *d
     return 0;
 }
 
+/* |x| inline (fabs, which -fno-builtin makes a libm call, in the sum's inner loop) */
+#if defined(__GNUC__)
+#define ABS __builtin_fabs
+#else
+#define ABS fabs
+#endif
+
 /* math.fsum of n finite floats into *out, correctly rounded (Shewchuk's non-overlapping partials
  * and the final half-even correction, as CPython's msum): 1; 0 if a partial sum overflowed or
  * the partials outgrew their room (then the Python's, which raises or copes) */
@@ -1319,7 +1326,7 @@ static int fsum_finite(const double *x, Py_ssize_t n, double *out)
         int k = 0;
         for (int j = 0; j < m; j++) {
             double y = p[j];
-            if (fabs(v) < fabs(y)) {
+            if (ABS(v) < ABS(y)) {
                 const double t = v;
                 v = y;
                 y = t;
