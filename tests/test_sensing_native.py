@@ -177,18 +177,24 @@ def test_the_references_cover_what_the_python_runs(vehicle):
 
 # -- the plain step in one call (simulator/_native.c imu_batch, ImuRung._plain_batch) ----------
 
-def counted(rung):
-    """Wrap the rung's plain-step batch to count the calls that took the step."""
-    calls = {"taken": 0, "handed back": 0}
-    batch = rung._batch
+def count_calls(obj, name, taken="taken", handed="handed back"):
+    """Wrap the twin ``obj.<name>`` to count its calls: ``taken`` where it did the work, ``handed``
+    where it handed back None for the Python to do it. The counts, a dict filled as it runs."""
+    calls = {taken: 0, handed: 0}
+    twin = getattr(obj, name)
 
     def count(*args):
-        datagram = batch(*args)
-        calls["taken" if datagram is not None else "handed back"] += 1
-        return datagram
+        done = twin(*args)
+        calls[taken if done is not None else handed] += 1
+        return done
 
-    rung._batch = count
+    setattr(obj, name, count)
     return calls
+
+
+def counted(rung):
+    """The rung's plain-step batch counted (:func:`count_calls`)."""
+    return count_calls(rung, "_batch")
 
 
 def test_the_plain_step_in_one_call_is_the_reference_s_to_the_bit(vehicle):
@@ -428,16 +434,9 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
     stream = sensors(truth, seed=3)
     ref, fast = _ekf_pair()
     arrivals, measured = stream.mocap_t_arrival, stream.mocap_t_measured
-    j = twin_updates = 0
-    native_mocap = fast._native_mocap
-
-    def counted(*args):     # the motion capture's sample in one call (ekf_mocap)
-        nonlocal twin_updates
-        done = native_mocap(*args)
-        twin_updates += done is not None
-        return done
-
-    fast._native_mocap = counted
+    j = 0
+    # The motion capture's sample in one call (ekf_mocap).
+    mocap_calls = count_calls(fast, "_native_mocap", "twin", "python")
     for k in range(len(truth.t)):
         t = k * DT
         while j < len(arrivals) and arrivals[j] <= t + 1e-9:
@@ -453,7 +452,7 @@ def test_the_ekf_output_is_the_reference_s_to_the_bit_in_flight():
         for est in (ref, fast):
             est.finish_step()
     assert ref._started and j > 2000 and ref._calibration.residual_rad_s is not None
-    assert twin_updates > 2000 and ref.monitors["attitude"].count > 2000
+    assert mocap_calls["twin"] > 2000 and ref.monitors["attitude"].count > 2000
     # The measurement updates' covariance too (the twin's ekf_gain and ekf_update_covariance).
     assert fast._native_gain is not None
     assert ref.covariance.tobytes() == fast.covariance.tobytes()
@@ -845,15 +844,7 @@ def test_the_mocap_update_in_one_call_is_the_reference_s_to_the_bit_on_random_sa
     from dobc_sitl_shared import frames
 
     ref, fast = _started_pair()
-    calls = {"twin": 0, "python": 0}
-    native_mocap = fast._native_mocap
-
-    def counted(*args):
-        done = native_mocap(*args)
-        calls["twin" if done is not None else "python"] += 1
-        return done
-
-    fast._native_mocap = counted
+    calls = count_calls(fast, "_native_mocap", "twin", "python")
     rng = random.Random(41)
     t = 1.5
     for _ in range(10_000):
