@@ -1,5 +1,7 @@
 /* The MAVLink 2 framing of dobc_sitl_shared/hil_codec.py's FastFrame in C: frame (FastFrame.frame_py) and
- * check (FastFrame.decode_py's checks), byte for byte (tests/test_hil_codec.py compares them).
+ * check (FastFrame.decode_py's checks), byte for byte (tests/test_hil_codec.py compares them); and
+ * json_text, the ground station's record of a received frame (dobc_sitl_shared/json_text.py's
+ * wire text, tests/test_json_text.py compares them).
  *
  * Why it exists: both ends of the HIL link frame and check two messages a millisecond, on the
  * lockstep's critical path (docs/performance.md). The Python code stays the reference and the
@@ -7,6 +9,9 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <math.h>
+#include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 /* The Python this file transcribes: each reference with the digest of its code (and of the
@@ -17,7 +22,9 @@
 #define TRANSCRIBES \
     "dobc_sitl_shared/hil_codec.py FastFrame.__init__ 9d71cba3019828b2\n" \
     "dobc_sitl_shared/hil_codec.py FastFrame.frame_py c9038f6911019a0c\n" \
-    "dobc_sitl_shared/hil_codec.py FastFrame.decode_py 41179c25755e1f6b\n"
+    "dobc_sitl_shared/hil_codec.py FastFrame.decode_py 41179c25755e1f6b\n" \
+    "dobc_sitl_shared/hil_codec.py wire_fields 288c42e6ccab109c\n" \
+    "dobc_sitl_shared/json_text.py wire_text_builder 094ef9afd6d07751\n"
 
 /* The hashes of the referenced files as they were built, set by setup.py when the digests above
  * held then: the start-up check need not parse a file that has not changed since. */
@@ -146,6 +153,149 @@ static PyObject *check(PyObject *module, PyObject *const *args, Py_ssize_t nargs
     return out;
 }
 
+/* json_text(spec, data) -> bytes or None: the recorded JSON text of the checked frame data
+ * (dobc_sitl_shared/json_text.py: wire_text_builder's text, `,"_raw":` and the frame's base64
+ * included, as Recorder._record_wire writes it), for a message without strings. spec is
+ * json_text._wire_spec's description of the message: u16 payload size, u16 field count, then per
+ * field in the text's order u8 struct code, u8 key length, u16 wire offset, u16 item count (0: a
+ * scalar), the key text ("name":). The payload is zero-extended to its size (wire_fields); each
+ * float32 or double is float.__repr__ of its value (PyOS_double_to_string, 'r',
+ * Py_DTSF_ADD_DOT_0), or null where it is not finite (the template's replace of nan and inf),
+ * each integer its decimal. None for a frame shorter than its length byte says. */
+static const char B64[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+
+static char *put_float(char *o, double v)
+{
+    if (!isfinite(v)) {
+        memcpy(o, "null", 4);
+        return o + 4;
+    }
+    char *r = PyOS_double_to_string(v, 'r', 0, Py_DTSF_ADD_DOT_0, NULL);
+    if (r == NULL)
+        return NULL;
+    size_t k = strlen(r);
+    memcpy(o, r, k);
+    PyMem_Free(r);
+    return o + k;
+}
+
+static char *put_item(char *o, char code, const unsigned char *p)
+{
+    switch (code) {
+    case 'f': { float x; memcpy(&x, p, 4); return put_float(o, (double)x); }
+    case 'd': { double x; memcpy(&x, p, 8); return put_float(o, x); }
+    case 'B': return o + sprintf(o, "%u", (unsigned)p[0]);
+    case 'b': return o + sprintf(o, "%d", (int)(signed char)p[0]);
+    case 'H': { uint16_t x; memcpy(&x, p, 2); return o + sprintf(o, "%u", (unsigned)x); }
+    case 'h': { int16_t x; memcpy(&x, p, 2); return o + sprintf(o, "%d", (int)x); }
+    case 'I': { uint32_t x; memcpy(&x, p, 4); return o + sprintf(o, "%lu", (unsigned long)x); }
+    case 'i': { int32_t x; memcpy(&x, p, 4); return o + sprintf(o, "%ld", (long)x); }
+    case 'Q': { uint64_t x; memcpy(&x, p, 8); return o + sprintf(o, "%llu", (unsigned long long)x); }
+    case 'q': { int64_t x; memcpy(&x, p, 8); return o + sprintf(o, "%lld", (long long)x); }
+    }
+    PyErr_Format(PyExc_ValueError, "json_text: unknown struct code %c", code);
+    return NULL;
+}
+
+static int item_size(char code)
+{
+    switch (code) {
+    case 'B': case 'b': return 1;
+    case 'H': case 'h': return 2;
+    case 'I': case 'i': case 'f': return 4;
+    case 'Q': case 'q': case 'd': return 8;
+    }
+    return 0;
+}
+
+static PyObject *json_text(PyObject *module, PyObject *const *args, Py_ssize_t nargs)
+{
+    if (nargs != 2 || !PyBytes_Check(args[0]) || !PyBytes_Check(args[1])) {
+        PyErr_SetString(PyExc_TypeError, "json_text(spec: bytes, data: bytes)");
+        return NULL;
+    }
+    const unsigned char *s = (const unsigned char *)PyBytes_AS_STRING(args[0]);
+    const Py_ssize_t slen = PyBytes_GET_SIZE(args[0]);
+    const unsigned char *d = (const unsigned char *)PyBytes_AS_STRING(args[1]);
+    const Py_ssize_t n = PyBytes_GET_SIZE(args[1]);
+    if (slen < 4 || n < 10 || n < 10 + (Py_ssize_t)d[1])
+        Py_RETURN_NONE;
+    const unsigned size = s[0] | (s[1] << 8), nfields = s[2] | (s[3] << 8);
+    if (size > 255)
+        Py_RETURN_NONE;
+    unsigned char payload[256];
+    const unsigned plen = d[1] < size ? d[1] : size;
+    memcpy(payload, d + 10, plen);
+    memset(payload + plen, 0, size - plen);
+    /* Bound: each item at most 25 characters (a float repr, "-9223372036854775808") and a comma,
+     * a key and its brackets, the base64 of the frame and the frame around it. */
+    char buf[16384];
+    char *o = buf, *end = buf + sizeof buf;
+    *o++ = '{';
+    Py_ssize_t at = 4;
+    for (unsigned f = 0; f < nfields; f++) {
+        if (at + 6 > slen)
+            goto bad;
+        const char code = (char)s[at];
+        const unsigned klen = s[at + 1], off = s[at + 2] | (s[at + 3] << 8),
+                       count = s[at + 4] | (s[at + 5] << 8);
+        at += 6;
+        const int isz = item_size(code);
+        const unsigned items = count ? count : 1;
+        if (isz == 0 || at + klen > slen || off + items * isz > size
+            || (end - o) < (Py_ssize_t)(klen + 4 + 26 * items))
+            goto bad;
+        if (f)
+            *o++ = ',';
+        memcpy(o, s + at, klen);
+        o += klen;
+        at += klen;
+        if (count)
+            *o++ = '[';
+        for (unsigned i = 0; i < items; i++) {
+            if (i)
+                *o++ = ',';
+            o = put_item(o, code, payload + off + i * isz);
+            if (o == NULL)
+                return NULL;
+        }
+        if (count)
+            *o++ = ']';
+    }
+    static const char raw_key[] = ",\"_raw\":\"";
+    if ((end - o) < (Py_ssize_t)(sizeof raw_key + 4 * (n / 3 + 1) + 2))
+        goto bad;
+    memcpy(o, raw_key, sizeof raw_key - 1);
+    o += sizeof raw_key - 1;
+    Py_ssize_t i = 0;
+    for (; i + 2 < n; i += 3) {      /* base64.b64encode: the standard alphabet, padded */
+        const unsigned v = (d[i] << 16) | (d[i + 1] << 8) | d[i + 2];
+        *o++ = B64[v >> 18];
+        *o++ = B64[(v >> 12) & 63];
+        *o++ = B64[(v >> 6) & 63];
+        *o++ = B64[v & 63];
+    }
+    if (n - i == 1) {
+        const unsigned v = d[i] << 16;
+        *o++ = B64[v >> 18];
+        *o++ = B64[(v >> 12) & 63];
+        *o++ = '=';
+        *o++ = '=';
+    } else if (n - i == 2) {
+        const unsigned v = (d[i] << 16) | (d[i + 1] << 8);
+        *o++ = B64[v >> 18];
+        *o++ = B64[(v >> 12) & 63];
+        *o++ = B64[(v >> 6) & 63];
+        *o++ = '=';
+    }
+    *o++ = '"';
+    *o++ = '}';
+    return PyBytes_FromStringAndSize(buf, o - buf);
+bad:
+    PyErr_SetString(PyExc_ValueError, "json_text: a spec that does not fit its message");
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"frame", (PyCFunction)(void (*)(void))frame, METH_FASTCALL,
      "frame(payload, seq, sysid, compid, msgid, crc_extra) -> bytes: hil_codec.FastFrame.frame's\n"
@@ -153,6 +303,9 @@ static PyMethodDef methods[] = {
     {"check", (PyCFunction)(void (*)(void))check, METH_FASTCALL,
      "check(data, msgid, size, crc_extra) -> payload or None: hil_codec.FastFrame.decode's frame\n"
      "checks; the payload is zero-padded to the message's full size."},
+    {"json_text", (PyCFunction)(void (*)(void))json_text, METH_FASTCALL,
+     "json_text(spec, data) -> bytes or None: the recorded JSON text of a checked frame of a\n"
+     "message without strings (json_text.wire_bytes_builder)."},
     {NULL, NULL, 0, NULL},
 };
 

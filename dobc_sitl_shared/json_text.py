@@ -17,6 +17,10 @@ type, a builder of the same text that does less (``docs/performance.md`` has the
   int in a float field, a value of a type JSON does not take) goes the generic way, which
   gives the reference text or raises as before.
 
+For a message without strings the recorder takes the whole record, ``,"_raw":`` and the
+frame's base64 included, from one C call (:func:`wire_bytes_builder`, ``json_text`` of
+``dobc_sitl_shared/_framing.c``: the same bytes, the floats through CPython's own repr).
+
 ``tests/test_json_text.py`` checks the text equals the generic path's on every message of the
 common dialect, parsed and built locally, with random, zero, NaN and infinite contents.
 """
@@ -31,9 +35,9 @@ from json.encoder import encode_basestring_ascii
 from operator import attrgetter
 from typing import Any
 
-from dobc_sitl_shared.hil_codec import wire_index
+from dobc_sitl_shared.hil_codec import TWIN, wire_index
 
-__all__ = ["generic_json_text", "text_builder", "wire_text_builder"]
+__all__ = ["generic_json_text", "text_builder", "wire_bytes_builder", "wire_text_builder"]
 
 _to_json = json.JSONEncoder(separators=(",", ":")).encode
 _FLOAT_TYPES = frozenset({"float", "double"})
@@ -196,3 +200,41 @@ def wire_text_builder(msg_class: type) -> Callable[[tuple, bytes, str], str | No
             return None
 
     return build
+
+
+def _wire_spec(msg_class: type) -> bytes | None:
+    """What the C ``json_text`` needs to write :func:`wire_text_builder`'s record of
+    ``msg_class`` (``dobc_sitl_shared/_framing.c`` says the layout), or None for a message with a
+    string (its text stays Python's). The fields in the text's order (``fieldnames``), each with
+    its struct code, its key as the template has it, its wire offset and its item count (0: a
+    scalar), as :func:`_compile` reads them."""
+    groups, count = [], ""
+    for ch in msg_class.unpacker.format.lstrip("<"):
+        if ch.isdigit():
+            count += ch
+        else:
+            groups.append(ch)
+            count = ""
+    if any(code in "sc" for code in groups):
+        return None
+    code_of = dict(zip(msg_class.ordered_fieldnames, groups))
+    lengths = dict(zip(msg_class.ordered_fieldnames, msg_class.array_lengths))
+    wire = _wire_offsets(msg_class)
+    spec = [struct.pack("<HH", msg_class.unpacker.size, len(msg_class.fieldnames))]
+    for name in msg_class.fieldnames:
+        key = (encode_basestring_ascii(name) + ":").encode("ascii")
+        spec.append(struct.pack("<BBHH", ord(code_of[name]), len(key), wire[name][0],
+                                lengths.get(name, 0)) + key)
+    return b"".join(spec)
+
+
+def wire_bytes_builder(msg_class: type) -> Callable[[bytes], bytes | None] | None:
+    """``build(raw)``: the record :class:`~dobc_sitl_shared.recorder.Recorder` writes for the
+    checked frame ``raw`` of ``msg_class`` (``wire_text_builder``'s text with ``raw``'s base64,
+    encoded), in one C call; None where the C twin is not used (not built, DOBC_PURE_PYTHON, or
+    written for another version of this Python) or the message has a string."""
+    spec = _wire_spec(msg_class)
+    if spec is None or not TWIN.available():
+        return None
+    json_text = TWIN.module.json_text
+    return lambda raw: json_text(spec, raw)

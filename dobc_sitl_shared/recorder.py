@@ -50,7 +50,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from dobc_sitl_shared.hil_codec import decode_frame, wire_index
-from dobc_sitl_shared.json_text import text_builder, wire_text_builder
+from dobc_sitl_shared.json_text import text_builder, wire_bytes_builder, wire_text_builder
 from dobc_sitl_shared.mcap_writer import MAX_TIME_NS, ChunkedWriter
 
 __all__ = [
@@ -174,6 +174,7 @@ class _Channel:
     time_field: str | None
     time_index: int | None          # of time_field in the unpacked wire tuple
     time_factor_ns: int
+    wire_bytes: Callable[[bytes], bytes | None] | None   # the whole record in C, or None
 
 
 class Recorder:
@@ -314,16 +315,19 @@ class Recorder:
 
     def _record_wire(self, msg_class: type, fields: tuple, raw: bytes, link: str) -> None:
         channel = self._channels.get((msg_class, link)) or self._new_channel(msg_class, link)
-        text = channel.wire_text(fields, raw, base64.b64encode(raw).decode("ascii"))
-        if text is None:        # the compiled code cannot vouch for it: the object's way
-            self._record(decode_frame(raw, msg_class, fields), link, None)
-            return
+        data = None if channel.wire_bytes is None else channel.wire_bytes(raw)
+        if data is None:
+            text = channel.wire_text(fields, raw, base64.b64encode(raw).decode("ascii"))
+            if text is None:        # the compiled code cannot vouch for it: the object's way
+                self._record(decode_frame(raw, msg_class, fields), link, None)
+                return
+            data = text.encode()
         if channel.time_index is None:
             log_time_ns = self._last_time_ns
         else:
             log_time_ns = self._stamp_ns(fields[channel.time_index], channel)
         self._last_time_ns = log_time_ns
-        self._write(channel.channel_id, log_time_ns, text.encode())
+        self._write(channel.channel_id, log_time_ns, data)
 
     def _stamp_ns(self, stamp: int, channel: _Channel) -> int:
         """A message's own time stamp as a log time, ns; the last log time for a stamp no clock
@@ -370,7 +374,7 @@ class Recorder:
         channel = _Channel(channel_id, text_builder(msg_class), wire_text_builder(msg_class),
                            time_field,
                            None if time_field is None else wire_index(msg_class)[time_field],
-                           factor)
+                           factor, wire_bytes_builder(msg_class))
         self._channels[(msg_class, link)] = channel
         return channel
 

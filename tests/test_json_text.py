@@ -9,8 +9,15 @@ import pytest
 from mavlink_samples import random_value
 from pymavlink.dialects.v20 import common as mavlink
 
-from dobc_sitl_shared.hil_codec import decode_frame
-from dobc_sitl_shared.json_text import _compile, _Fallback, generic_json_text, text_builder
+from dobc_sitl_shared.hil_codec import decode_frame, wire_fields
+from dobc_sitl_shared.json_text import (
+    _compile,
+    _Fallback,
+    generic_json_text,
+    text_builder,
+    wire_bytes_builder,
+    wire_text_builder,
+)
 
 
 def _reference(msg, frame):
@@ -93,3 +100,37 @@ def test_non_finite_floats_become_null_and_odd_types_go_the_generic_way():
     frame = bytes(gen.pack(mav))
     assert _ours(gen, frame).startswith(_compile(type(gen))(gen, frame[1]))   # no fallback
     assert _ours(gen, frame) == _reference(gen, frame)
+
+
+@pytest.mark.parametrize("odd", [False, True], ids=["finite", "odd floats"])
+def test_the_c_record_is_the_python_record_of_every_common_message_without_strings(odd):
+    """``_framing.c``'s json_text (wire_bytes_builder) against the recorder's Python record of
+    the decoded frame and the generic json path: random contents, NaN and infinities, zero
+    tails cut by MAVLink 2, and a frame with a signature block after its CRC."""
+    if wire_bytes_builder(mavlink.MAVLink_hil_sensor_message) is None:
+        pytest.skip("dobc_sitl_shared/_framing.c is not built or not used")
+    rng = random.Random(47 + odd)
+    mav = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    covered = checked = 0
+    for cls in mavlink.mavlink_map.values():
+        build = wire_bytes_builder(cls)
+        if build is None:
+            assert "s" in cls.unpacker.format or "c" in cls.unpacker.format, cls.msgname
+            continue
+        covered += 1
+        lengths = dict(zip(cls.ordered_fieldnames, cls.array_lengths))
+        wire = wire_text_builder(cls)
+        for k in range(12):
+            args = [random_value(rng, t, lengths[f], odd) for f, t in zip(cls.fieldnames, cls.fieldtypes)]
+            if k == 0:      # all zero: the payload cut to one byte
+                args = [[0] * len(a) if isinstance(a, list) else 0 for a in args]
+            frame = bytes(cls(*args).pack(mav))
+            if k == 1:      # a signature block after the CRC: in _raw, not in the fields
+                frame += bytes(rng.randrange(256) for _ in range(13))
+            b64 = base64.b64encode(frame).decode("ascii")
+            want = _reference(decode_frame(frame[:12 + frame[1]]), frame)
+            fields = wire_fields(cls, frame)
+            assert build(frame) == want.encode(), cls.msgname
+            assert wire(fields, frame, b64) in (want, None), cls.msgname
+            checked += 1
+    assert covered >= 180 and checked == 12 * covered
