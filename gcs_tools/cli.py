@@ -207,6 +207,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fly seeds 0..N-1 instead of the SPEC's seeds (a smaller run of the same "
                         "design; a later run with more seeds into the same DIR flies only the new "
                         "ones)")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="fly again the flights of DIR whose row says failed (an error around the "
+                        "flight, not its result: a SITL that did not start, a lockstep broken on "
+                        "an overloaded machine); their new rows replace them. Without it a rerun "
+                        "keeps every row")
     p.add_argument("--reuse", action="append", default=[], metavar="DIR",
                    help="a campaign folder whose rows of identical flights (the same flight_id) "
                         "are copied instead of flown (repeatable; after the SPEC's reuse key; a "
@@ -644,7 +649,7 @@ def _cmd_campaign(args) -> int:
         spec = dataclasses.replace(spec, seeds=tuple(range(args.seeds)))
     frame = run_campaign(spec, args.out, scheduler=args.scheduler, workers=args.workers,
                          dry_run=args.dry_run, quiet=args.quiet, fly=not args.report_only,
-                         reuse=args.reuse)
+                         reuse=args.reuse, retry_failed=args.retry_failed)
     if frame is not None:
         failed = int(frame["failed"].fillna(False).astype(bool).sum())
         print(f"{len(frame)} flights ({failed} failed); results: "

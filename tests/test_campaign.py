@@ -10,6 +10,7 @@ import itertools
 import json
 import math
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -331,6 +332,38 @@ def test_rerun_of_a_completed_campaign_flies_nothing(local_campaign, capsys):
     pd.testing.assert_frame_equal(again, frame.reset_index(drop=True), check_dtype=False)
 
 
+def test_retry_failed_flies_the_failed_rows_again_and_only_them(local_campaign, tmp_path, capsys):
+    """A row that says failed (as a lockstep broken on an overloaded machine leaves one) stays
+    on a plain rerun; ``--retry-failed`` flies that task again, replaces its row with the
+    flight's (the same metrics as the first time: the flight is the seed's), and flies nothing
+    else."""
+    spec, source, frame = local_campaign
+    out = tmp_path / "out"
+    shutil.copytree(source, out)
+    rows = sorted((out / "rows").glob("*.json"))
+    victim = rows[3]
+    first = json.loads(victim.read_text())
+    broken = {k: v for k, v in first.items() if k in ("task_id", "flight_id", "scenario",
+                                                      "observer", "seed", "disturbance_scale")}
+    broken.update(completed=False, diverged=False, failed=True,
+                  reason="LinkError: the autopilot ran past t = 3.000 s (at 3.001 s)")
+    victim.write_text(json.dumps(broken, sort_keys=True))
+    others = {p.name: p.stat().st_mtime_ns for p in rows if p != victim}
+
+    assert cli.main(["campaign", str(spec), "--out", str(out)]) == 0
+    assert json.loads(victim.read_text())["failed"] is True          # kept without the flag
+    assert "1 failed" in capsys.readouterr().out
+
+    assert cli.main(["campaign", str(spec), "--out", str(out), "--retry-failed"]) == 0
+    captured = capsys.readouterr()
+    assert "1 failed flight in" in captured.err and "(0 failed)" in captured.out
+    again = json.loads(victim.read_text())
+    assert again["failed"] is False and again["completed"] is True
+    assert {k: v for k, v in again.items() if k not in NOT_COMPARED} == \
+        {k: v for k, v in first.items() if k not in NOT_COMPARED}
+    assert {p.name: p.stat().st_mtime_ns for p in rows if p != victim} == others
+    table = pd.read_parquet(out / "results.parquet")
+    assert len(table) == 8 and not table.failed.any()
 def _flight_columns(frame) -> pd.DataFrame:
     keep = [c for c in frame.columns if c not in NOT_COMPARED]
     return frame[keep].sort_values("task_id").reset_index(drop=True)

@@ -185,7 +185,7 @@ def _check_scheduler(scheduler: str) -> None:
 def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler: str = "local",
                  workers: int | None = None, dry_run: bool = False, stream=None,
                  quiet: bool = False, on_row=None, report: bool = True, fly: bool = True,
-                 reuse=()):
+                 reuse=(), retry_failed: bool = False):
     """Fly a campaign's missing tasks, write the table and the report; return the table.
 
     Parameters
@@ -211,6 +211,10 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     reuse : list of str, optional
         Campaign folders to take identical flights' rows from (``--reuse``), after the SPEC's
         ``reuse`` key's (:mod:`.reuse`).
+    retry_failed : bool
+        Fly again the tasks whose row in ``out_dir`` says ``failed`` (an error around the flight,
+        not its result: a SITL that did not start, a lockstep broken on an overloaded machine);
+        each new row replaces the failed one. Without it a rerun keeps them, as every row.
 
     Returns
     -------
@@ -223,6 +227,12 @@ def run_campaign(spec: CampaignSpec | str | Path, out_dir: str | Path, scheduler
     tasks = expand(spec)
     out = Path(out_dir)
     done = load_rows(out) if out.exists() else {}
+    retried = [k for k, row in done.items() if row.get("failed")] if retry_failed and fly else []
+    for key in retried:
+        del done[key]           # its row file stays until the new row replaces it
+    if retried and not quiet:
+        print(f"campaign {spec.name}: {_count(len(retried), 'failed flight')} in {out} to fly "
+              "again (--retry-failed)", file=stream)
     found = reuse_rows.sources(spec, out, reuse) if (spec.reuse or reuse) and fly else []
     taken = reuse_rows.take([t for t in tasks if t.task_id not in done], found,
                             [f.name for f in spec.factors]) if found else {}
