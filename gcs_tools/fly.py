@@ -493,12 +493,37 @@ def _wait_clock(link, t_s: float, wall_timeout: float = 30.0,
             return
         _check_armed(link, armed_wall)
         if now_us > want_us:
+            if armed_wall is not None and _failsafe_text(link):
+                _await_failsafe_end(link, armed_wall, deadline)
             raise LinkError(f"the autopilot ran past t = {t_s:.3f} s (at {now_us * 1e-6:.3f} s): "
                             "the offboard lockstep did not hold it")
         if time.monotonic() > deadline:
             raise LinkError(f"the autopilot did not reach t = {t_s:.3f} s within "
                             f"{wall_timeout:.0f} s (at {now_us * 1e-6:.3f} s)")
         link.pump(timeout=0.002)
+
+
+def _await_failsafe_end(link, armed_wall: float, deadline: float) -> None:
+    """A failsafe took the vehicle out of the scripted flight (out of OFFBOARD, where alone the
+    lockstep holds the simulation): its landing ends the flight, as one during the stream does
+    (:func:`_check_armed` raises :class:`_Disarmed` with its reason once the vehicle has
+    disarmed). Raises that, or :class:`_Disarmed` saying it had not disarmed
+    :data:`LANDING_LIMIT_S` of simulation time later (a failsafe that holds)."""
+    since_sim = link.sim_time_s()
+    while time.monotonic() < deadline and link.sim_time_s() < since_sim + LANDING_LIMIT_S:
+        _check_armed(link, armed_wall)
+        link.pump(timeout=0.01)
+    raise _Disarmed(f"a failsafe ended the scripted flight, and the vehicle had not disarmed "
+                    f"{LANDING_LIMIT_S:.0f} s later ({_failsafe_text(link)})")
+
+
+def _failsafe_ended(link, first_text: int, armed_wall: float, wall_timeout: float) -> None:
+    """After a stream that ran to its end: if a failsafe fired since the text ``first_text``
+    (the flight's first), the flight is the failsafe's (:func:`_await_failsafe_end`). The
+    stream's end alone does not show it: with the vehicle out of OFFBOARD the clock runs on,
+    and the ground station may read it at the stream's very end on its way past."""
+    if any(t.startswith("Failsafe:") for t in link.texts[first_text:]):
+        _await_failsafe_end(link, armed_wall, time.monotonic() + wall_timeout)
 
 
 def _start_scripted(link, send) -> float:
@@ -536,6 +561,7 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
     period = 1.0 / float(scenario.reference.get("setpoint_rate_hz", 50.0))
     t0 = [None]
     send = _position_sender(link, t0, spiral)
+    first_text = len(link.texts)
     armed_at = _start_scripted(link, send)
     armed_wall = time.monotonic()
     t0[0] = result.t0_sim_s = _on_ms_grid(armed_at + REFERENCE_LEAD_S)
@@ -551,6 +577,7 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
     try:
         _stream_until(link, _grid_after(armed_at, t0[0], period), t0[0] + duration, send,
                       period, _Shifted(progress, t0), label, wall_timeout, armed_wall=armed_wall)
+        _failsafe_ended(link, first_text, armed_wall, wall_timeout)
     except _Disarmed as exc:
         result.reason = str(exc)
     else:
@@ -588,6 +615,7 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
                                      ATT_THRUST_IGNORE | ATT_RATES_IGNORE, list(q), 0.0, 0.0, 0.0,
                                      math.nan)
 
+    first_text = len(link.texts)
     armed_at = _start_scripted(link, climb)
     armed_wall = time.monotonic()
     t0[0] = result.t0_sim_s = _on_ms_grid(armed_at + REFERENCE_LEAD_S)
@@ -601,6 +629,7 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
                       armed_wall=armed_wall)
         _stream_until(link, t0[0] + climb_s, t0[0] + scenario.duration_s, attitude, period,
                       shifted, lambda t: "attitude", wall_timeout, armed_wall=armed_wall)
+        _failsafe_ended(link, first_text, armed_wall, wall_timeout)
     except _Disarmed as exc:
         result.reason = str(exc)
     else:

@@ -10,6 +10,7 @@ import dataclasses
 import math
 import signal
 import time
+from pathlib import Path
 
 import pytest
 from pymavlink.dialects.v20 import common as mavlink
@@ -397,3 +398,24 @@ def test_a_failsafe_that_lands_a_scripted_flight_ends_it_with_the_reason(tmp_pat
     # Scored as what it was, up to the landing: well short of the scenario's 80 s.
     assert 5.0 < metrics["sim_time_s"] < 60.0, metrics["sim_time_s"]
     assert metrics["rms_attitude_error_deg"]["roll"] is not None
+
+
+def test_a_failsafe_in_a_streams_last_seconds_is_the_flights_result_not_a_broken_link(tmp_path):
+    """The tiny hop flown by backstepping alone drifts out of a 0.5 m fence about 0.4 s before
+    its attitude stream ends (under the roll step), when every setpoint has gone out: the fence
+    lands it (GF_ACTION 5), out of OFFBOARD the lockstep no longer holds the simulation at the
+    stream's end, and the clock runs past it while the vehicle descends. Before, the ground
+    station raised "the autopilot ran past t = ...: the offboard lockstep did not hold it" (seen
+    in a campaign: an EKF divergence failsafe 25 ms before a spiral's end, the flight counted as
+    failed, an error, instead of flown), or, reading the clock on its way past the end, landed it
+    and called it completed. Now the failsafe's landing is the flight's end, with its reason."""
+    from gcs_tools.run_flight import fly_once
+    metrics = fly_once(str(Path(__file__).parent / "scenarios" / "tiny.yaml"), "none", 0, "max",
+                       str(tmp_path / "f.mcap"), quiet=True,
+                       params={"GF_MAX_HOR_DIST": 0.5, "GF_ACTION": 5})
+    assert metrics["completed"] is False
+    assert metrics["reason"] == ("the vehicle disarmed during the scripted flight (Failsafe: "
+                                 "geofence breached, 0.5 m from home (GF_MAX_HOR_DIST 0.5 m): "
+                                 "land)"), metrics["reason"]
+    # The breach 3.1 s after arming, 0.4 s before the stream's end; disarmed 1.8 s later.
+    assert 4.0 < metrics["sim_time_s"] < 6.0, metrics["sim_time_s"]
