@@ -185,6 +185,7 @@ class Daemon:
         self.flow_usec = -1         # the newest HIL_OPTICAL_FLOW's time_usec (imu rung)
         self.distance_ms = -1       # the newest downward DISTANCE_SENSOR's time_boot_ms
         self.relay_after = []       # motion capture frames to relay once the step is answered
+        self.mocap_ahead = []       # motion capture samples of the step not yet taken (no latency)
         self.foreign_hil = 0
         self.held = None            # (datagram, fields, wall time): a state the lockstep holds
         self.hil_lost_since = None  # wall time the simulator went silent (None: it is not)
@@ -276,8 +277,17 @@ class Daemon:
                             return True     # a resent batch's: measured once, used once
                         self.mocap_usec = odometry[0]
                         sample = mocap_sample(odometry, source.epoch_us)
-                        for estimator in source.fed:
-                            estimator.position(*sample)
+                        if odometry[0] > hil.last_usec >= 0:
+                            # Measured at the step this batch brings (no latency): the
+                            # estimators have not predicted to its time yet, and would
+                            # extrapolate a whole prediction period to it. It waits until the
+                            # step's IMU sample is in (after the answer), as a sample with a
+                            # step of latency meets its own prediction (docs/design.md, "Late
+                            # measurements").
+                            self.mocap_ahead.append(sample)
+                        else:
+                            for estimator in source.fed:
+                                estimator.position(*sample)
                         # The raw motion capture, for logs, once the step is answered: a send
                         # to a ground station wakes it, and it would compete with the lockstep.
                         self.relay_after.append(data)
@@ -303,6 +313,7 @@ class Daemon:
             source.restart()
             source.imu_rung = sensor
             self.mocap_usec = self.flow_usec = self.distance_ms = hil.last_usec = -1
+            self.mocap_ahead.clear()
             commander.home = None
             self.held = None
         if sensor and commander.home is None:
@@ -373,6 +384,8 @@ class Daemon:
         if commander.source.imu_rung:
             for estimator in commander.source.fed:
                 estimator.finish_step()
+            if self.mocap_ahead:
+                self._mocap_after(commander.source)
             self._relay_after()
         commander.finish_step()
         if t_us % SENSOR_RELAY_US == 0 and commander.source.imu_rung:
@@ -470,6 +483,14 @@ class Daemon:
         self._relay(data)
         if self.recorder is not None:
             self.recorder.record("hil", "in", data, self.now_sim_us)
+
+    def _mocap_after(self, source) -> None:
+        """The motion capture samples measured at the step just answered, into the estimators
+        now that its IMU sample (and the prediction it may end) is in."""
+        for sample in self.mocap_ahead:
+            for estimator in source.fed:
+                estimator.position(*sample)
+        self.mocap_ahead.clear()
 
     def _relay_after(self) -> None:
         for data in self.relay_after:

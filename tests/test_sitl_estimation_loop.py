@@ -170,6 +170,22 @@ def test_one_message_a_datagram_as_from_a_px4_simulator_flies_the_same(tmp_path,
     _same(reference[0], rows)
 
 
+def test_motion_capture_without_latency_meets_its_own_prediction_as_with_a_step_of_it(tmp_path):
+    """With no latency the motion capture's sample of a step comes in the batch that brings
+    the step's HIL_SENSOR, before it: the estimators have not predicted to its time, and the EKF
+    extrapolated its attitude a whole prediction period to meet it (in sensing-mocap-latency,
+    seed 4 at 0 ms, that tripped the divergence check near the spiral's end for four observers
+    of six). The autopilot now holds such a sample until the step's IMU sample is in, after the
+    answer: where a sample with one step of latency (measured at the same step, from the same
+    stream, delivered in the next batch) is taken. So the two flights are the same to the bit."""
+    runs = []
+    for latency_ms in (0, 1):
+        with _imu_sitl(tmp_path / f"l{latency_ms}", "--mocap-latency-ms", str(latency_ms)) \
+                as (_, client):
+            runs.append(_hover(client, 0.0, None, runs[0][1] if runs else None))
+    assert _same(runs[0][0], runs[1][0]) > 0
+
+
 def test_a_flight_on_the_imu_rung_does_not_depend_on_when_it_was_armed(tmp_path, reference):
     with _imu_sitl(tmp_path) as (_, client):
         rows, armed_s = _hover(client, arm_delay_s=1.5, not_before_s=reference[1] + 1.5)
