@@ -508,6 +508,8 @@ metrics: [rms_position_error_m.norm]
 
 _CAMPAIGNS = Path(__file__).parent.parent / "configs" / "campaigns"
 SHIPPED = {
+    "baselines-cruise-com-offset": 720, "baselines-cruise-gust": 180,
+    "baselines-cruise-rotor-loss": 720, "baselines-cruise-wind": 540,
     "baselines-delay": 600, "baselines-delay-waypoint": 300, "baselines-faults-com-offset": 240,
     "baselines-faults-rotor-loss": 240, "baselines-gust": 60, "baselines-imu": 120,
     "baselines-imu-waypoint": 60, "baselines-model-error-inertia": 480,

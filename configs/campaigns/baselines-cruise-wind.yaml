@@ -1,0 +1,24 @@
+# Issue 25, finding 3 on the way-points, for the two baselines the navigator's 2 m/s legs tip out of the
+# envelope (docs/baselines.md, "Not done"): Mellinger and SE(3) with the legs at 1 m/s (the
+# parameter MPC_XY_CRUISE, PX4's name), where both complete short.yaml (seed 0, no observer: SE(3)
+# 0.131 m RMS, 47.3 deg peak tilt; Mellinger 0.083 m, 39.3 deg), and backstepping at the same speed
+# beside them, each alone and with CDOBC (the paper's default observer; the observers on any
+# controller that outputs torques). The firmware PID and INDI fly the same disturbance at 2 m/s in
+# baselines-wind-waypoint.yaml. Shipped, not flown yet.
+name: baselines-cruise-wind
+description: "Mean wind 0.25 to 3 m/s on the way-points in wind, legs at 1 m/s: Mellinger and SE(3) beside backstepping"
+scenarios: [waypoint-wind]
+controllers: [backstepping, mellinger, se3]
+observers: [none, cdobc]
+seeds: 30
+sequential:
+  min_seeds: 6
+  rel_half_width: 0.02
+  metrics: [rms_attitude_error_deg.roll, rms_position_error_m.norm]
+factors:
+  param.MPC_XY_CRUISE: [1.0]
+  wind.east_m_s: [0.25, 1.5, 3.0]   # not 0: the turbulence is carried by the mean wind
+  wind.north_m_s: [0.0]
+keep_logs: failed
+metrics: [rms_position_error_m.norm, max_position_error_m, rms_attitude_error_deg.roll,
+          rms_attitude_error_deg.pitch, actuator_hf_rms]
