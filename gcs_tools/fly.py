@@ -493,7 +493,7 @@ def _wait_clock(link, t_s: float, wall_timeout: float = 30.0,
             return
         _check_armed(link, armed_wall)
         if now_us > want_us:
-            if armed_wall is not None and _failsafe_text(link):
+            if armed_wall is not None and _took_over(_failsafe_text(link)):
                 _await_failsafe_end(link, armed_wall, deadline)
             raise LinkError(f"the autopilot ran past t = {t_s:.3f} s (at {now_us * 1e-6:.3f} s): "
                             "the offboard lockstep did not hold it")
@@ -522,8 +522,14 @@ def _failsafe_ended(link, first_text: int, armed_wall: float, wall_timeout: floa
     (the flight's first), the flight is the failsafe's (:func:`_await_failsafe_end`). The
     stream's end alone does not show it: with the vehicle out of OFFBOARD the clock runs on,
     and the ground station may read it at the stream's very end on its way past."""
-    if any(t.startswith("Failsafe:") for t in link.texts[first_text:]):
+    if any(_took_over(t) for t in link.texts[first_text:]):
         _await_failsafe_end(link, armed_wall, time.monotonic() + wall_timeout)
+
+
+def _took_over(text: str) -> bool:
+    """Is ``text`` a failsafe's that took the vehicle out of OFFBOARD (land, return, hold,
+    terminate; not ``warn``, after which it flies on as scripted)?"""
+    return text.startswith("Failsafe:") and not text.endswith(": warn")
 
 
 def _start_scripted(link, send) -> float:

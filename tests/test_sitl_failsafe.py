@@ -419,3 +419,18 @@ def test_a_failsafe_in_a_streams_last_seconds_is_the_flights_result_not_a_broken
                                  "land)"), metrics["reason"]
     # The breach 3.1 s after arming, 0.4 s before the stream's end; disarmed 1.8 s later.
     assert 4.0 < metrics["sim_time_s"] < 6.0, metrics["sim_time_s"]
+
+
+def test_a_failsafe_that_only_warns_leaves_the_scripted_flight_to_finish(tmp_path):
+    """The same breach with GF_ACTION 1 (warning): the autopilot says so and flies on in
+    OFFBOARD, so the flight is the scripted one and completes (the ground station does not wait
+    for a failsafe landing that is not coming)."""
+    from gcs_tools.run_flight import fly_once
+    metrics = fly_once(str(Path(__file__).parent / "scenarios" / "tiny.yaml"), "none", 0, "max",
+                       str(tmp_path / "f.mcap"), quiet=True,
+                       params={"GF_MAX_HOR_DIST": 0.5, "GF_ACTION": 1})
+    assert metrics["completed"] is True, metrics["reason"]
+    assert metrics["sim_time_s"] < 8.0, metrics["sim_time_s"]
+    from gcs_tools.logreader import read_log
+    texts = "".join(read_log(str(tmp_path / "f.mcap")).tables_for("gcs")["STATUSTEXT"]["text"])
+    assert "Failsafe: geofence breached, 0.5 m from home (GF_MAX_HOR_DIST 0.5 m): warn" in texts
