@@ -208,7 +208,8 @@ def _check_armed(link, armed_wall: float | None) -> None:
 
 
 def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_timeout,
-                  then_more: bool = False, armed_wall: float | None = None):
+                  then_more: bool = False, armed_wall: float | None = None,
+                  first_text: int | None = None):
     """Stream ``send(t)`` for the grid t = start + n period_s up to ``end``, ahead of time.
 
     Each setpoint is sent up to ``LOOKAHEAD_S`` of simulation time before the time it is meant
@@ -226,7 +227,8 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
 
     ``armed_wall``: the wall time the vehicle was armed at; a heartbeat since then saying
     disarmed (a failsafe landed it, and the lockstep ended with the flight) raises
-    :class:`_Disarmed` instead of streaming on.
+    :class:`_Disarmed` instead of streaming on. ``first_text``: the index of the flight's first
+    STATUSTEXT in ``link.texts`` (:func:`_wait_clock`).
     """
     n = 0
     last = None
@@ -246,7 +248,7 @@ def _stream_until(link, start, end, send, period_s, progress, label_fn, wall_tim
             last, last_wall, n = g, now, n + 1
         if g >= stop:     # g: the first grid time not sent; the stream has gone out
             if not then_more:
-                _wait_clock(link, end, max(30.0, deadline - now), armed_wall)
+                _wait_clock(link, end, max(30.0, deadline - now), armed_wall, first_text)
             return
         if now - last_wall > 0.1:
             # Keep-alive: the newest setpoint again (the autopilot replaces a queued one of the
@@ -482,7 +484,7 @@ def _armed_instant(link, not_before: float, wait_s: float = 30.0) -> float:
 
 
 def _wait_clock(link, t_s: float, wall_timeout: float = 30.0,
-                armed_wall: float | None = None) -> None:
+                armed_wall: float | None = None, first_text: int | None = None) -> None:
     """Wait until the autopilot's clock (TIMESYNC) reads ``t_s``, where the lockstep holds it
     (``armed_wall``: as :func:`_stream_until`)."""
     want_us = round(t_s * 1e6)
@@ -493,7 +495,7 @@ def _wait_clock(link, t_s: float, wall_timeout: float = 30.0,
             return
         _check_armed(link, armed_wall)
         if now_us > want_us:
-            if armed_wall is not None and _took_over(_failsafe_text(link)):
+            if armed_wall is not None and _failsafe_since(link, first_text):
                 _await_failsafe_end(link, armed_wall, deadline)
             raise LinkError(f"the autopilot ran past t = {t_s:.3f} s (at {now_us * 1e-6:.3f} s): "
                             "the offboard lockstep did not hold it")
@@ -522,8 +524,14 @@ def _failsafe_ended(link, first_text: int, armed_wall: float, wall_timeout: floa
     (the flight's first), the flight is the failsafe's (:func:`_await_failsafe_end`). The
     stream's end alone does not show it: with the vehicle out of OFFBOARD the clock runs on,
     and the ground station may read it at the stream's very end on its way past."""
-    if any(_took_over(t) for t in link.texts[first_text:]):
+    if _failsafe_since(link, first_text):
         _await_failsafe_end(link, armed_wall, time.monotonic() + wall_timeout)
+
+
+def _failsafe_since(link, first_text: int | None) -> bool:
+    """Has a failsafe taken the vehicle out of OFFBOARD since the text ``first_text`` (the
+    flight's first; None: no flight, nothing to look at)?"""
+    return first_text is not None and any(_took_over(t) for t in link.texts[first_text:])
 
 
 def _took_over(text: str) -> bool:
@@ -582,7 +590,8 @@ def _fly_trajectory(link, scenario, progress, result, wall_timeout) -> None:
 
     try:
         _stream_until(link, _grid_after(armed_at, t0[0], period), t0[0] + duration, send,
-                      period, _Shifted(progress, t0), label, wall_timeout, armed_wall=armed_wall)
+                      period, _Shifted(progress, t0), label, wall_timeout, armed_wall=armed_wall,
+                      first_text=first_text)
         _failsafe_ended(link, first_text, armed_wall, wall_timeout)
     except _Disarmed as exc:
         result.reason = str(exc)
@@ -634,7 +643,8 @@ def _fly_attitude(link, scenario, progress, result, wall_timeout) -> None:
                       shifted, lambda t: "climb", wall_timeout, then_more=True,
                       armed_wall=armed_wall)
         _stream_until(link, t0[0] + climb_s, t0[0] + scenario.duration_s, attitude, period,
-                      shifted, lambda t: "attitude", wall_timeout, armed_wall=armed_wall)
+                      shifted, lambda t: "attitude", wall_timeout, armed_wall=armed_wall,
+                      first_text=first_text)
         _failsafe_ended(link, first_text, armed_wall, wall_timeout)
     except _Disarmed as exc:
         result.reason = str(exc)
