@@ -88,8 +88,16 @@ def _port_free(port: int) -> bool:
     return True
 
 
+# The suite runs on two pytest-xdist workers (pyproject.toml's addopts). Each worker takes its
+# instances from its own block, so that one worker's check-then-bind below never races the
+# other's: worker k's instances are ``start + k * INSTANCE_BLOCK`` and up. 600 keeps every port of
+# block 0 (instances up to 540) clear of block 1's, and block 1's below 20 200.
+INSTANCE_BLOCK = 600
+WORKER = int(os.environ.get("PYTEST_XDIST_WORKER", "gw0").removeprefix("gw") or 0)
+
+
 def free_instance(start: int = 1) -> int:
-    """The lowest instance >= ``start`` whose five ports are free now.
+    """The lowest instance >= ``start`` (in this worker's block) whose five ports are free now.
 
     For the tests that need a SITL on known port numbers (a client such as MAVSDK binds its own
     port, or the test restarts a process on the same ports). The check is not a reservation: a
@@ -97,6 +105,7 @@ def free_instance(start: int = 1) -> int:
     error (no socket of ours shares a port). ``gcs --spawn`` does not work this way: it binds
     every port itself and hands the sockets over (``gcs_tools/spawn.py``).
     """
+    start += WORKER * INSTANCE_BLOCK
     n = start
     while not all(_port_free(p + n) for p in BASE_PORTS):
         n += 1

@@ -94,10 +94,14 @@ def test_fuzz_on_every_socket_changes_nothing(tmp_path):
     common = sorted(set(fuzzed) & set(clean))
     assert len(common) > 0.99 * len(clean)
     assert np.array_equal(np.array([fuzzed[k] for k in common]), np.array([clean[k] for k in common]))
-    # The heartbeat kept its 1 Hz of wall time (more go out at once on a change of mode or arming).
+    # The heartbeat kept its 1 Hz of wall time (more go out at once on a change of mode or arming):
+    # none was lost. The beats are timed where the test receives them, in a process that shares
+    # the machine with the autopilot, the simulator and the fuzz, so on a busy machine one can be
+    # received half a second late (CI saw a gap of 1.51 s followed by one of 0.49 s: the grid held).
+    # A lost beat leaves a gap of two periods; a late one, less.
     beats = np.array(fuzz["beats"])
     gaps = np.diff(beats)
     span = beats[-1] - beats[0]
     print(f"heartbeat: {len(beats)} in {span:.1f} s of wall time, longest gap {gaps.max():.2f} s; "
           f"{counts['steps']} steps")
-    assert span > MIN_WALL_S - 1.5 and len(beats) >= span and gaps.max() < 1.5
+    assert span > MIN_WALL_S - 1.5 and len(beats) >= span and gaps.max() < 1.9
