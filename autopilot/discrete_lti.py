@@ -15,7 +15,8 @@ that describes how it really varies between samples:
   rigid body: they are integrals of the (nearly piecewise-constant) torque, hence nearly
   piecewise linear over 1 ms. A zero-order hold would treat them as half a sample late.
 
-The state transition is exact for both (the matrix exponential, ``scipy.signal.cont2discrete``),
+The state transition is exact for both (the matrix exponential of Van Loan's block matrix, as
+``scipy.signal.cont2discrete`` computes it and to the last bit: ``tests/test_discrete_lti.py``),
 so the discrete poles are exactly ``exp(s dt)`` of the continuous ones and the DC gains are kept.
 At 1 ms this matters: the observers' poles reach 250 to 480 rad/s. In closed loop on the plant,
 the estimate of a torque step follows the continuous design's step response to within 0.1 % of
@@ -23,9 +24,10 @@ the step with these holds, but errs by up to 13 % (CDOBC), 22 % (OEBDOBC) and 23
 with an all-ZOH design, and by up to 16 % and 23 % with Tustin (``tests/test_observers.py``
 checks the first figure).
 
-Mixing holds: ``cont2discrete(..., "foh")`` changes the state to ``xi = x - M1 w`` with ``M1``
-built from the first-order-hold columns only, so the columns of zero-order-hold inputs keep their
-ZOH ``Gamma`` and ``D``; the columns can therefore be taken from the two discretisations.
+Mixing holds: the first-order hold (``cont2discrete(..., "foh")``) changes the state to
+``xi = x - M1 w`` with ``M1`` built from the first-order-hold columns only, so the columns of
+zero-order-hold inputs keep their ZOH ``Gamma`` and ``D``; the columns can therefore be taken
+from the two discretisations.
 
 Stepping: at these sizes (1 to 3 states, 1 to 3 inputs) numpy's per-call overhead alone exceeds
 the arithmetic, and so does a Python loop over the matrix rows. Each system therefore compiles,
@@ -41,7 +43,7 @@ import math
 from operator import mul
 
 import numpy as np
-from scipy.signal import cont2discrete, tf2ss
+from scipy.linalg import expm
 
 __all__ = ["DiscreteStateSpace", "discretise", "miso_from_tf"]
 
@@ -197,7 +199,7 @@ def discretise(a, b, c, d, dt: float, holds) -> DiscreteStateSpace:
     holds = list(holds)
     if len(holds) != b.shape[1] or any(h not in HOLDS for h in holds):
         raise ValueError(f"need one hold from {HOLDS} per input, got {holds}")
-    results = {h: cont2discrete((a, b, c, d), dt, method=h)[:4] for h in set(holds)}
+    results = {h: _hold(a, b, c, d, dt, h) for h in set(holds)}
     phi, _, cd, _ = results[holds[0]]
     gamma = np.column_stack([results[h][1][:, j] for j, h in enumerate(holds)])
     dd = np.column_stack([results[h][3][:, j] for j, h in enumerate(holds)])
@@ -222,5 +224,42 @@ def miso_from_tf(numerators, denominator):
     """
     width = len(denominator)
     num = np.array([np.pad(np.asarray(n, float), (width - len(n), 0)) for n in numerators])
-    a, b, c, d = tf2ss(num, denominator)
+    a, b, c, d = _controllable_form(num, np.asarray(denominator, float))
     return a.T, c.T, b.T, d.T
+
+
+def _hold(a, b, c, d, dt: float, hold: str):
+    """``(Phi, Gamma, C, D)`` of ``(a, b, c, d)`` sampled at ``dt`` with every input on ``hold``.
+
+    Van Loan's block exponential: for the zero-order hold ``expm(dt [[A, B], [0, 0]])`` holds Phi
+    and Gamma in its top rows; for the first-order (triangle) hold ``expm([[A dt, B dt, 0],
+    [0, 0, I], [0, 0, 0]])`` holds Phi = E11 and the ramp's E13, with Gamma = E12 - E13 + E11 E13
+    and D + C E13 in the shifted state's coordinates. These are the operations, in this order,
+    of ``scipy.signal.cont2discrete`` (whose import alone took 0.45 s of the autopilot's start-up).
+    """
+    n, m = a.shape[0], b.shape[1]
+    if hold == "zoh":
+        top = np.hstack((a, b))
+        ms = expm(dt * np.vstack((top, np.zeros((m, n + m)))))
+        return ms[:n, :n], ms[:n, n:], c, d
+    em = np.zeros((n + 2 * m, n + 2 * m))
+    em[:n, :n + m] = np.hstack((a, b)) * dt
+    em[n:n + m, n + m:] = np.eye(m)
+    ms = expm(em)
+    e11, e12, e13 = ms[:n, :n], ms[:n, n:n + m], ms[:n, n + m:]
+    return e11, e12 - e13 + e11 @ e13, c, d + c @ e13
+
+
+def _controllable_form(num, den):
+    """``(A, B, C, D)`` of the controllable canonical form of ``num[i](s) / den(s)``, one output
+    per row of ``num`` (already as wide as ``den``), ``den`` normalised to a leading 1 first:
+    the realisation ``scipy.signal.tf2ss`` gives, to the last bit."""
+    num, den = num / den[0], den / den[0]
+    k = len(den)
+    d = num[:, :1].copy()
+    if k == 1:
+        return np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((num.shape[0], 1)), d
+    a = np.vstack((-den[1:][None, :], np.eye(k - 2, k - 1)))
+    b = np.eye(k - 1, 1)
+    c = num[:, 1:] - np.outer(num[:, 0], den[1:])
+    return a, b, c, d
