@@ -11,7 +11,7 @@ import time
 from dobc_sitl_shared.config import load_scenario
 from dobc_sitl_shared.recorder import Recorder
 
-from .analysis.metrics import flight_metrics
+from .analysis.metrics import MESSAGES, flight_metrics
 from .analysis.response import first_gust_s
 from .fly import fly_scenario
 from .link import GcsLink, LinkError, autopilot_link_of, connect_url
@@ -120,8 +120,9 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     ``params``: autopilot parameters set over MAVLink before arming (``fly_scenario``).
     ``sim_args`` (more ``simulator`` options), ``autopilot_log`` (``autopilot --log``) and
     ``controller_config`` (``autopilot --controller-config``) apply to a spawned SITL only.
-    ``on_tables``: called with the log's tables (the ground station's link), so a caller that
-    needs more from the log than the metrics need not read it again.
+    ``on_tables``: called with the tables the metrics were computed from (the ground station's
+    link, the message types of :data:`gcs_tools.analysis.metrics.MESSAGES`: the truth among
+    them), so a caller that needs only those need not read the log again.
 
     The log also holds the flight in 3D and the figures' signals (``gcs_tools/scene3d.py``).
     ``live``: a :class:`gcs_tools.live.LiveServer` (started by the caller, so that a port in use
@@ -172,7 +173,7 @@ def fly_once(scenario_name: str, observer: str, seed: int, speed: str, log_path:
     finally:
         if sitl is not None:
             sitl.stop()
-    tables = read_log(log_path).tables_for("gcs")
+    tables = read_log(log_path, names=MESSAGES).tables_for("gcs")   # what the metrics read
     if on_tables is not None:
         on_tables(tables)
     metrics = flight_metrics(tables, scenario=scenario.name, observer=result.observer, seed=seed,

@@ -17,6 +17,8 @@ from pymavlink.dialects.v20 import common as mavlink
 from dobc_sitl_shared.arrays import TRUTH_NAME
 from dobc_sitl_shared.config import configs_dir
 from gcs_tools.analysis.estimation import ESTIMATOR_TYPE, estimation_errors
+from gcs_tools.analysis.metrics import MESSAGES as METRICS_READ
+from gcs_tools.analysis.metrics import flight_metrics
 from gcs_tools.logreader import debug_array, read_log
 from gcs_tools.run_flight import fly_once
 
@@ -74,3 +76,15 @@ def test_a_short_flight_on_the_ekf_completes_and_logs_estimate_truth_and_sensors
     assert errors["rate_rms_deg_s"] < 4.0
     assert errors["position_rms_m"] < 0.012
     assert "estimation_error" not in metrics.get("missing", {})
+    # fly_once reads only the message types the metrics read (not the relayed raw sensors):
+    # the metrics are those of the whole log, to the last digit.
+    def metrics_of(tables):
+        return flight_metrics(tables, scenario=metrics["scenario"], observer=metrics["observer"],
+                              seed=0, completed=metrics["completed"],
+                              wall_time_s=metrics["wall_time_s"], window_s=tuple(metrics["window_s"]))
+    whole = metrics_of(tables)
+    assert metrics_of(read_log(str(log_path), names=METRICS_READ).tables_for("gcs")) == whole
+    assert len(whole) > 12 and "HIL_SENSOR" not in METRICS_READ
+    # and fly_once's are they (its sim_time_s is the flight's, not the log's last sample)
+    assert {k: v for k, v in whole.items() if k != "sim_time_s"} == \
+        {k: v for k, v in metrics.items() if k in whole and k != "sim_time_s"}

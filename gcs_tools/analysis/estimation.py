@@ -30,7 +30,10 @@ from dobc_sitl_shared.arrays import TRUTH_EULER, TRUTH_NAME, TRUTH_POS_ENU, TRUT
 from gcs_tools.analysis import flight_data as fd
 from gcs_tools.logreader import LogError, Table, debug_array
 
-__all__ = ["ESTIMATOR_TYPE", "NO_ESTIMATE", "estimate", "estimation_errors"]
+__all__ = ["ESTIMATOR_TYPE", "MESSAGES", "NO_ESTIMATE", "estimate", "estimation_errors"]
+
+#: The message types the estimate comes from (the truth is among ``flight_data.MESSAGES``).
+MESSAGES = ("ODOMETRY",)
 
 ESTIMATOR_TYPE = mavlink.MAV_ESTIMATOR_TYPE_AUTOPILOT
 """ODOMETRY's ``estimator_type`` of the autopilot's estimate (the motion capture's is MOCAP)."""

@@ -9,7 +9,6 @@ it) is ``None``, and the result's ``missing`` says why; it is never NaN.
 
 Example
 -------
->>> from gcs_tools.analysis.flight_data import MESSAGES         # doctest: +SKIP
 >>> from gcs_tools.logreader import read_log                    # doctest: +SKIP
 >>> tables = read_log("flight.mcap", names=MESSAGES).merged_tables()  # doctest: +SKIP
 >>> flight_metrics(tables, scenario="attitude", observer="cdobc",
@@ -33,6 +32,7 @@ from gcs_tools.analysis import flight_data as fd
 from gcs_tools.logreader import Table
 
 __all__ = [
+    "MESSAGES",
     "DEFAULTS",
     "flight_metrics",
     "attitude_errors",
@@ -42,6 +42,11 @@ __all__ = [
     "envelope_violations",
     "analysis_window",
 ]
+
+#: The message types :func:`flight_metrics` reads (the signals' and the estimate's):
+#: ``read_log(path, names=MESSAGES)`` skips decoding the rest, such as the raw sensors relayed
+#: on the imu rung (half an imu-rung log's decoding time).
+MESSAGES = fd.MESSAGES + estimation.MESSAGES
 
 #: Choices behind the metrics (docs/metrics.md says why each value).
 DEFAULTS = {
