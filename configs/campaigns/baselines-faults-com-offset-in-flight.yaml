@@ -3,8 +3,9 @@
 # (configs/scenarios/short.yaml): the centre of mass 2 to 8 mm forward from 4.0 s, in the hold at
 # (1, 0, 2) m. From arming (baselines-faults-com-offset.yaml) the PID and INDI tumble from 4 mm
 # as backstepping with every observer does; in flight backstepping with CDOBC kept 3 mm and lost
-# 4 mm (one flight each), at the paper's torque limit (1e-3 N m at 3.6 mm), which the baselines'
-# own mixers do not have: what is left of the rotors' range at 8 mm is still most of it.
+# 4 mm (one flight each), at the paper's torque limit (1e-3 N m at 3.6 mm), which binds the
+# baselines too: every controller's torques pass through eq. (6) with Table A1's limits
+# (docs/baselines.md, "The interface").
 # Which baseline flies which scenario, and why observers: none only: baselines-faults-com-offset.yaml.
 # 5 offsets x 2 controllers = 10 cells, x 30 seeds = 300 flights.
 name: baselines-faults-com-offset-in-flight

@@ -3,8 +3,9 @@
 # (configs/scenarios/short.yaml): rotor 1 losing 10 to 40 % of its thrust from 4.0 s, in the
 # hold at (1, 0, 2) m, 0.5 s before the landing. From arming (baselines-faults-rotor-loss.yaml)
 # the PID and INDI tumble from 20 % as backstepping with every observer does; in flight
-# backstepping with CDOBC kept 20 % and lost 25 % (one flight each), near the paper's torque
-# limit (1e-3 N m at 32 %), which the baselines' own mixers do not have.
+# backstepping with CDOBC kept 20 % and lost 25 % (one flight each), about where the paper's
+# torque limit binds (1e-3 N m at 24 %, docs/disturbances.md): every controller's torques pass
+# through eq. (6) with Table A1's limits, the baselines' too (docs/baselines.md, "The interface").
 # Which baseline flies which scenario, and why observers: none only: baselines-faults-rotor-loss.yaml.
 # 5 losses x 2 controllers = 10 cells, x 30 seeds = 300 flights.
 name: baselines-faults-rotor-loss-in-flight

@@ -6,7 +6,7 @@
 # overshoot of about 0.2 m past the way-point, the tilt below 3.5 deg from 3.75 s, the hold at
 # (1, 0, 2) m to 4.5 s, the landing to 9.0 s. At 4.0 s the vehicle is holding the way-point (tilt
 # 1.5 deg) with the roll step rejected, and 5 s of flight follow the fault (0.5 s of hold, the
-# landing). From arming every observer broke between 10 and 20 %, below the 32 % the torque limit
+# landing). From arming every observer broke between 10 and 20 %, below the 24 % the torque limit
 # allows (docs/disturbances.md, "Faults and payloads"): the vehicle left the ground with the whole
 # imbalance. 25 % is added between 20 and 30 %, where single flights put CDOBC's edge (seed 0:
 # 20 % completed, 0.92 m RMS, 2.4 m at worst; 25 % and 30 % tumbled). 5 losses x 6 observers x 30

@@ -2,7 +2,7 @@
 # right), from arming, on the short way-point flight (configs/scenarios/short.yaml: take-off to
 # 2 m, one way-point 1 m East under a roll torque step, landing; Table 1 noise), every attitude
 # observer: which keep the vehicle flying and on track, and where each one breaks. The paper's
-# torque limit (1e-3 N m) leaves room for a loss of about 32 % (docs/disturbances.md, "Faults and
+# torque limit (1e-3 N m) leaves room for a loss of about 24 % (docs/disturbances.md, "Faults and
 # payloads"). 4 losses x 6 observers x 30 seeds = 720 flights; docs/disturbances.md publishes a
 # run with --seeds 1 (24 flights).
 name: faults-rotor-loss
