@@ -77,14 +77,18 @@ def test_a_short_flight_on_the_ekf_completes_and_logs_estimate_truth_and_sensors
     assert errors["position_rms_m"] < 0.012
     assert "estimation_error" not in metrics.get("missing", {})
     # fly_once reads only the message types the metrics read (not the relayed raw sensors):
-    # the metrics are those of the whole log, to the last digit.
+    # the metrics are those of the whole log, to the last digit, but for sim_time_s. That one is
+    # the span of the tables read, so it moves with which types are read (21.295 against 21.3 s
+    # in one CI run: the log's last message was a relayed sensor), and fly_once replaces it with
+    # the flight's own (below), so it is not compared here.
     def metrics_of(tables):
-        return flight_metrics(tables, scenario=metrics["scenario"], observer=metrics["observer"],
-                              seed=0, completed=metrics["completed"],
-                              wall_time_s=metrics["wall_time_s"], window_s=tuple(metrics["window_s"]))
+        got = flight_metrics(tables, scenario=metrics["scenario"], observer=metrics["observer"],
+                             seed=0, completed=metrics["completed"],
+                             wall_time_s=metrics["wall_time_s"], window_s=tuple(metrics["window_s"]))
+        del got["sim_time_s"]
+        return got
     whole = metrics_of(tables)
     assert metrics_of(read_log(str(log_path), names=METRICS_READ).tables_for("gcs")) == whole
     assert len(whole) > 12 and "HIL_SENSOR" not in METRICS_READ
     # and fly_once's are they (its sim_time_s is the flight's, not the log's last sample)
-    assert {k: v for k, v in whole.items() if k != "sim_time_s"} == \
-        {k: v for k, v in metrics.items() if k in whole and k != "sim_time_s"}
+    assert whole == {k: v for k, v in metrics.items() if k in whole}
